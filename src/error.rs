@@ -1,0 +1,79 @@
+//! Errors: every user, data or numerical problem is a [`FracasError`] naming what is wrong
+//! (field, id, value, what was expected). The library never panics on user input.
+
+use std::fmt;
+
+/// The one error type of fracas. Python sees a `fracas.FracasError` subclass per variant.
+/// (Variant fields are named by the variant docs.)
+#[allow(missing_docs)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum FracasError {
+    /// Invalid scene description: `field` of item `id` has `value`, `expected` says what is allowed.
+    Scene { field: String, id: Option<u64>, value: String, expected: String },
+    /// The time step is above the critical one and the run was not told to go on.
+    TimeStep { dt: f64, dt_crit: f64 },
+    /// A scene or checkpoint file that cannot be read (corrupt, truncated, wrong version).
+    Format { path: String, reason: String },
+    /// Operating-system I/O error.
+    Io { path: String, reason: String },
+    /// A non-finite value appeared during a run.
+    Numeric { step: u64, time: f64, field: String, id: u64, value: f64 },
+}
+
+/// Result alias used across the crate.
+pub type Result<T> = std::result::Result<T, FracasError>;
+
+impl FracasError {
+    /// A scene error about `field` of item `id` (None for scene-wide settings).
+    pub fn scene(
+        field: impl Into<String>,
+        id: Option<u64>,
+        value: impl fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        FracasError::Scene {
+            field: field.into(),
+            id,
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    /// A file-format error for `path`.
+    pub fn format(path: impl Into<String>, reason: impl Into<String>) -> Self {
+        FracasError::Format { path: path.into(), reason: reason.into() }
+    }
+
+    /// Wraps an I/O error on `path`.
+    pub fn io(path: impl AsRef<std::path::Path>, err: std::io::Error) -> Self {
+        FracasError::Io { path: path.as_ref().display().to_string(), reason: err.to_string() }
+    }
+}
+
+impl fmt::Display for FracasError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FracasError::Scene { field, id, value, expected } => {
+                match id {
+                    Some(id) => write!(f, "invalid scene: {field} of id {id} is {value}")?,
+                    None => write!(f, "invalid scene: {field} is {value}")?,
+                }
+                write!(f, "; expected {expected}")
+            }
+            FracasError::TimeStep { dt, dt_crit } => write!(
+                f,
+                "time step dt = {dt:e} s exceeds the critical time step dt_crit = {dt_crit:e} s \
+                 (dt/dt_crit = {:.3}); lower dt or allow it explicitly (allow_unstable / --allow-unstable)",
+                dt / dt_crit
+            ),
+            FracasError::Format { path, reason } => write!(f, "cannot read {path}: {reason}"),
+            FracasError::Io { path, reason } => write!(f, "I/O error on {path}: {reason}"),
+            FracasError::Numeric { step, time, field, id, value } => write!(
+                f,
+                "numerical blow-up at step {step} (t = {time:e} s): {field} of DE id {id} is {value}"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for FracasError {}

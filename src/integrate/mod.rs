@@ -1,0 +1,178 @@
+//! Explicit central-difference (leapfrog) integration of rigid spheres, as YADE's
+//! NewtonIntegrator does it, and the critical time step.
+//!
+//! With v the velocity half a step back and F, T the forces at time t:
+//! a = F/m + g and α = T/I per free DOF (a blocked DOF has a = 0 and keeps its velocity, which
+//! is how motion is imposed); non-viscous damping a_k ← a_k·(1 − λ·sign(a_k·(v_k + a_k·dt/2)))
+//! (YADE `cundallDamp2nd`); v ← v + a·dt, ω ← ω + α·dt, x ← x + v·dt.
+
+pub mod critical;
+
+use crate::neighbour::CHUNK;
+use crate::scene::{Spheres, DOF_ALL, DOF_X};
+use crate::vec3::{norm2, sub, V3};
+use rayon::prelude::*;
+
+/// What one chunk of DEs reports from an integration step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ChunkReport {
+    /// ½·m·v_old·v_new + ½·I·ω_old·ω_new (the leapfrog's conserved kinetic energy at time t) [J].
+    pub kinetic_trans: f64,
+    /// Rotational part of the same [J].
+    pub kinetic_rot: f64,
+    /// Work of gravity over the step, m·g·Δx [J].
+    pub gravity_work: f64,
+    /// Energy taken by damping over the step [J].
+    pub damping: f64,
+    /// Work of the supports imposing velocities on blocked DOFs [J].
+    pub imposed_work: f64,
+    /// Largest squared displacement since the last neighbour build [m²].
+    pub max_disp2: f64,
+    /// First DE of the chunk with a non-finite position or velocity (row, field, value).
+    pub bad: Option<(usize, &'static str, f64)>,
+}
+
+/// Integration parameters.
+#[derive(Debug, Clone, Copy)]
+pub struct Leapfrog {
+    /// Time step [s].
+    pub dt: f64,
+    /// Gravity [m/s²].
+    pub gravity: V3,
+    /// Damping coefficient λ [-].
+    pub damping: f64,
+    /// Whether energies are accumulated.
+    pub track_energy: bool,
+}
+
+#[inline(always)]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Leapfrog {
+    /// Advances every sphere by one step; fills one report per chunk of [`CHUNK`] DEs.
+    pub fn step(
+        &self,
+        s: &mut Spheres,
+        force: &[V3],
+        torque: &[V3],
+        ref_pos: &[V3],
+        reports: &mut Vec<ChunkReport>,
+    ) {
+        let n = s.len();
+        reports.clear();
+        reports.resize(n.div_ceil(CHUNK), ChunkReport::default());
+        let me = *self;
+        s.pos
+            .par_chunks_mut(CHUNK)
+            .zip(s.vel.par_chunks_mut(CHUNK))
+            .zip(s.ang_vel.par_chunks_mut(CHUNK))
+            .zip(reports.par_iter_mut())
+            .enumerate()
+            .for_each(|(ch, (((pos, vel), ang), rep))| {
+                let o = ch * CHUNK;
+                for k in 0..pos.len() {
+                    let i = o + k;
+                    me.one(
+                        i,
+                        &mut pos[k],
+                        &mut vel[k],
+                        &mut ang[k],
+                        s.mass[i],
+                        s.inertia[i],
+                        s.blocked[i],
+                        force[i],
+                        torque[i],
+                        ref_pos.get(i),
+                        rep,
+                    );
+                }
+            });
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn one(
+        &self,
+        i: usize,
+        x: &mut V3,
+        v: &mut V3,
+        w: &mut V3,
+        m: f64,
+        inertia: V3,
+        blocked: u8,
+        f: V3,
+        t: V3,
+        xref: Option<&V3>,
+        rep: &mut ChunkReport,
+    ) {
+        let dt = self.dt;
+        let v_old = *v;
+        let w_old = *w;
+        if blocked != DOF_ALL {
+            for k in 0..3 {
+                if blocked & (DOF_X << k) == 0 {
+                    let a0 = f[k] / m + self.gravity[k];
+                    let a = if self.damping != 0.0 {
+                        a0 * (1.0 - self.damping * sign(a0 * (v[k] + 0.5 * dt * a0)))
+                    } else {
+                        a0
+                    };
+                    v[k] += dt * a;
+                    if self.track_energy {
+                        let mid = 0.5 * (v_old[k] + v[k]) * dt;
+                        rep.damping -= m * (a - a0) * mid;
+                        rep.gravity_work += m * self.gravity[k] * v[k] * dt;
+                    }
+                } else if self.track_energy && v[k] != 0.0 {
+                    rep.imposed_work -= f[k] * v[k] * dt;
+                }
+                if blocked & (DOF_X << (3 + k)) == 0 {
+                    let a0 = t[k] / inertia[k];
+                    let a = if self.damping != 0.0 {
+                        a0 * (1.0 - self.damping * sign(a0 * (w[k] + 0.5 * dt * a0)))
+                    } else {
+                        a0
+                    };
+                    w[k] += dt * a;
+                    if self.track_energy {
+                        rep.damping -= inertia[k] * (a - a0) * 0.5 * (w_old[k] + w[k]) * dt;
+                    }
+                } else if self.track_energy && w[k] != 0.0 {
+                    rep.imposed_work -= t[k] * w[k] * dt;
+                }
+            }
+        } else if self.track_energy {
+            for k in 0..3 {
+                rep.imposed_work -= f[k] * v[k] * dt + t[k] * w[k] * dt;
+            }
+        }
+        x[0] += v[0] * dt;
+        x[1] += v[1] * dt;
+        x[2] += v[2] * dt;
+        if self.track_energy {
+            rep.kinetic_trans += 0.5 * m * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2]);
+            rep.kinetic_rot += 0.5
+                * (inertia[0] * w_old[0] * w[0] + inertia[1] * w_old[1] * w[1] + inertia[2] * w_old[2] * w[2]);
+        }
+        if let Some(r) = xref {
+            rep.max_disp2 = rep.max_disp2.max(norm2(sub(*x, *r)));
+        }
+        let sum = x[0] + x[1] + x[2] + v[0] + v[1] + v[2] + w[0] + w[1] + w[2];
+        if !sum.is_finite() && rep.bad.is_none() {
+            for (field, val) in [("position", *x), ("velocity", *v), ("angular velocity", *w)] {
+                if let Some(bad) = val.iter().find(|c| !c.is_finite()) {
+                    rep.bad = Some((i, field, *bad));
+                    break;
+                }
+            }
+        }
+    }
+}

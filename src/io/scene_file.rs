@@ -1,0 +1,67 @@
+//! Scene files (`.fracas`): a [`container`](super::container) of kind 1 whose header holds
+//! `materials`, `walls` and `settings` (fields as in [`crate::scene`], SI units) and whose
+//! arrays are the sphere fields `id` (u64), `pos`, `vel`, `ang_vel`, `inertia` (f64, n×3),
+//! `radius`, `mass` (f64), `material` (u32), `blocked` (u8).
+
+use super::container::{Kind, Reader, Writer};
+use crate::error::Result;
+use crate::scene::{FrictMat, Scene, Settings, Spheres, Wall};
+use std::path::Path;
+
+pub(crate) fn scene_meta(scene: &Scene) -> serde_json::Value {
+    serde_json::json!({
+        "fracas_format": super::container::VERSION,
+        "materials": scene.materials,
+        "walls": scene.walls,
+        "settings": scene.settings,
+    })
+}
+
+pub(crate) fn write_spheres(w: &mut Writer, s: &Spheres) {
+    w.u64s("id", &s.id);
+    w.v3("pos", &s.pos);
+    w.v3("vel", &s.vel);
+    w.v3("ang_vel", &s.ang_vel);
+    w.f64s("radius", &s.radius);
+    w.f64s("mass", &s.mass);
+    w.v3("inertia", &s.inertia);
+    let mat: Vec<[u32; 1]> = s.material.iter().map(|&m| [m]).collect();
+    w.u32s("material", &mat);
+    w.u8s("blocked", &s.blocked);
+}
+
+pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
+    let materials: Vec<FrictMat> = r.field("materials")?;
+    let walls: Vec<Wall> = r.field("walls")?;
+    let settings: Settings = r.field("settings")?;
+    let id = r.u64s("id", None)?;
+    let n = Some(id.len());
+    let spheres = Spheres {
+        pos: r.v3("pos", n)?,
+        vel: r.v3("vel", n)?,
+        ang_vel: r.v3("ang_vel", n)?,
+        radius: r.f64s("radius", n)?,
+        mass: r.f64s("mass", n)?,
+        inertia: r.v3("inertia", n)?,
+        material: r.u32s::<1>("material", n)?.into_iter().map(|[m]| m).collect(),
+        blocked: r.u8s("blocked", n)?,
+        id,
+    };
+    Ok(Scene { materials, spheres, walls, settings })
+}
+
+/// Validates `scene` and writes it to `path`.
+pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
+    scene.validate()?;
+    let mut w = Writer::default();
+    write_spheres(&mut w, &scene.spheres);
+    w.write(path, Kind::Scene, scene_meta(scene))
+}
+
+/// Reads a scene file (or the scene part of a checkpoint) and validates it.
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    let r = Reader::open(path)?;
+    let scene = read_scene_parts(&r)?;
+    scene.validate()?;
+    Ok(scene)
+}

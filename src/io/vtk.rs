@@ -1,0 +1,167 @@
+//! VTK output for ParaView: one `.vtu` (XML UnstructuredGrid, raw appended binary) per frame
+//! for the DEs — points at the centres, one vertex cell each, point data `radius` [m],
+//! `velocity` [m/s], `angular_velocity` [rad/s], `force` [N], `id` — and one for the contact
+//! network — lines between the centres of bodies in contact, cell data `normal_force` [N] —
+//! indexed by `des.pvd` and `contacts.pvd`. The `.pvd` files are rewritten (atomically) after
+//! every frame, so a run stopped at any point leaves a readable series.
+
+use crate::error::{FracasError, Result};
+use crate::simulation::Simulation;
+use crate::vec3::{dot, V3};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A growing VTK time series in a directory.
+#[derive(Debug)]
+pub struct Series {
+    dir: PathBuf,
+    frames: Vec<(f64, String, String)>,
+}
+
+struct Appended {
+    xml: String,
+    data: Vec<u8>,
+}
+
+impl Appended {
+    fn new() -> Self {
+        Appended { xml: String::new(), data: Vec::new() }
+    }
+    fn array(&mut self, vtk_type: &str, name: &str, comps: usize, bytes: Vec<u8>) {
+        let _ = writeln!(
+            self.xml,
+            r#"<DataArray type="{vtk_type}" Name="{name}" NumberOfComponents="{comps}" format="appended" offset="{}"/>"#,
+            self.data.len()
+        );
+        self.data.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        self.data.extend_from_slice(&bytes);
+    }
+}
+
+fn f64_bytes(it: impl Iterator<Item = f64>) -> Vec<u8> {
+    it.flat_map(|x| x.to_le_bytes()).collect()
+}
+
+fn v3_bytes(a: &[V3]) -> Vec<u8> {
+    f64_bytes(a.iter().flat_map(|v| v.iter().copied()))
+}
+
+/// Writes a .vtu whose cells all have `per_cell` points, listed in `conn`.
+fn write_vtu(
+    path: &Path,
+    points: &[V3],
+    conn: &[i64],
+    per_cell: usize,
+    cell_type: u8,
+    point_data: Appended,
+    cell_data: Appended,
+) -> Result<()> {
+    let ncells = conn.len() / per_cell;
+    let mut a = Appended::new();
+    let mut xml = String::new();
+    let _ = writeln!(xml, r#"<?xml version="1.0"?>"#);
+    let _ = writeln!(
+        xml,
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+    );
+    let _ = writeln!(xml, r#"<UnstructuredGrid><Piece NumberOfPoints="{}" NumberOfCells="{}">"#, points.len(), ncells);
+    // point and cell data first (their offsets are relative to the shared appended block)
+    let base = 0usize;
+    let shift = |xml: &str, by: usize| -> String {
+        xml.lines()
+            .map(|l| {
+                if let Some(p) = l.find("offset=\"") {
+                    let rest = &l[p + 8..];
+                    let q = rest.find('"').expect("offset closes");
+                    let off: usize = rest[..q].parse().expect("offset is a number");
+                    format!("{}offset=\"{}\"{}\n", &l[..p], off + by, &rest[q + 1..])
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect()
+    };
+    let _ = write!(xml, "<PointData>\n{}</PointData>\n", shift(&point_data.xml, base));
+    a.data.extend_from_slice(&point_data.data);
+    let _ = write!(xml, "<CellData>\n{}</CellData>\n", shift(&cell_data.xml, a.data.len()));
+    a.data.extend_from_slice(&cell_data.data);
+    let mut geo = Appended::new();
+    geo.array("Float64", "Points", 3, v3_bytes(points));
+    let _ = write!(xml, "<Points>\n{}</Points>\n", shift(&geo.xml, a.data.len()));
+    a.data.extend_from_slice(&geo.data);
+    let offsets: Vec<u8> = (1..=ncells as i64).flat_map(|c| (c * per_cell as i64).to_le_bytes()).collect();
+    let mut topo = Appended::new();
+    topo.array("Int64", "connectivity", 1, conn.iter().flat_map(|x| x.to_le_bytes()).collect());
+    topo.array("Int64", "offsets", 1, offsets);
+    topo.array("UInt8", "types", 1, vec![cell_type; ncells]);
+    let _ = write!(xml, "<Cells>\n{}</Cells>\n", shift(&topo.xml, a.data.len()));
+    a.data.extend_from_slice(&topo.data);
+    let _ = write!(xml, "</Piece></UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_");
+    let mut out = xml.into_bytes();
+    out.extend_from_slice(&a.data);
+    out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
+    std::fs::write(path, out).map_err(|e| FracasError::io(path, e))
+}
+
+impl Series {
+    /// A series writing into `dir` (created if missing).
+    pub fn new(dir: &Path) -> Result<Series> {
+        std::fs::create_dir_all(dir).map_err(|e| FracasError::io(dir, e))?;
+        Ok(Series { dir: dir.to_path_buf(), frames: Vec::new() })
+    }
+
+    /// Writes one frame of `sim` and updates the `.pvd` indexes.
+    pub fn write(&mut self, sim: &Simulation) -> Result<()> {
+        let step = sim.step_count();
+        let s = &sim.spheres;
+        let des = format!("des_{step:09}.vtu");
+        let mut pd = Appended::new();
+        pd.array("Float64", "radius", 1, f64_bytes(s.radius.iter().copied()));
+        pd.array("Float64", "velocity", 3, v3_bytes(&s.vel));
+        pd.array("Float64", "angular_velocity", 3, v3_bytes(&s.ang_vel));
+        pd.array("Float64", "force", 3, v3_bytes(&sim.force));
+        pd.array("UInt64", "id", 1, s.id.iter().flat_map(|x| x.to_le_bytes()).collect());
+        let conn: Vec<i64> = (0..s.len() as i64).collect();
+        write_vtu(&self.dir.join(&des), &s.pos, &conn, 1, 1, pd, Appended::new())?;
+        // contact network: sphere pairs in force, as lines
+        let (sp, _) = sim.saved_contacts();
+        let mut lines = Vec::with_capacity(2 * sp.len());
+        let mut fnorm = Vec::with_capacity(sp.len());
+        for ([i, j], h) in &sp {
+            let (i, j) = (*i as usize, *j as usize);
+            let d = crate::vec3::sub(s.pos[j], s.pos[i]);
+            let un = s.radius[i] + s.radius[j] - dot(d, d).sqrt();
+            lines.extend([i as i64, j as i64]);
+            fnorm.push(h.kn * un.max(0.0));
+        }
+        let contacts = format!("contacts_{step:09}.vtu");
+        let mut cd = Appended::new();
+        cd.array("Float64", "normal_force", 1, f64_bytes(fnorm.into_iter()));
+        write_vtu(&self.dir.join(&contacts), &s.pos, &lines, 2, 3, Appended::new(), cd)?;
+        self.frames.push((sim.time(), des, contacts));
+        self.write_pvd()
+    }
+
+    fn write_pvd(&self) -> Result<()> {
+        for (name, pick) in [("des.pvd", 0), ("contacts.pvd", 1)] {
+            let mut x = String::from(
+                "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
+            );
+            for (t, d, c) in &self.frames {
+                let f = if pick == 0 { d } else { c };
+                let _ = writeln!(x, r#"<DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#);
+            }
+            x.push_str("</Collection>\n</VTKFile>\n");
+            let path = self.dir.join(name);
+            let tmp = self.dir.join(format!(".{name}.partial"));
+            std::fs::write(&tmp, x).map_err(|e| FracasError::io(&tmp, e))?;
+            std::fs::rename(&tmp, &path).map_err(|e| FracasError::io(&path, e))?;
+        }
+        Ok(())
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> usize {
+        self.frames.len()
+    }
+}

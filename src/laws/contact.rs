@@ -1,0 +1,216 @@
+//! Frictional elastic contact of YADE: `Ig2_Sphere_Sphere_ScGeom` / `Ig2_Wall_Sphere_ScGeom`
+//! geometry, `Ip2_FrictMat_FrictMat_FrictPhys` stiffnesses, `Law2_ScGeom_FrictPhys_CundallStrack`
+//! forces (Cundall & Strack 1979; YADE sources pkg/dem/ScGeom.cpp, Ip2_FrictMat_FrictMat_FrictPhys.cpp,
+//! ElasticContactLaw.cpp), reproduced operation for operation so that the same scene follows
+//! the same trajectories in both codes.
+//!
+//! For bodies 1, 2 with centres x1, x2, radii R1, R2 (a wall's "radius" is the sphere's):
+//! - normal n = (x2 − x1)/|x2 − x1|, penetration u_N = R1 + R2 − |x2 − x1| [m];
+//! - kn = 2·E1·R1·E2·R2/(E1·R1 + E2·R2), ks = 2·E1·R1·ν1·E2·R2·ν2/(E1·R1·ν1 + E2·R2·ν2) [N/m],
+//!   tan φ = tan(min(φ1, φ2)) — fixed when the contact is created;
+//! - F_N = kn·max(u_N, 0)·n [N];
+//! - the shear force is carried along with the contact plane (rotation by n_old × n and by the
+//!   mean spin about n over the step), then decremented by ks·Δu_s with Δu_s the tangential
+//!   relative velocity at the contact point times dt (lever arms R − u_N/2, "no ratcheting");
+//! - Coulomb cap |F_S| ≤ tan φ·|F_N|, the slip dissipating ((F_trial − F_S)/ks)·F_S [J];
+//! - body 1 receives f = −F_N − F_S and torque (R1 − u_N/2)·n × f, body 2 receives −f and
+//!   torque (R2 − u_N/2)·n × f.
+//! A contact is created when |x2 − x1| ≤ R1 + R2 and erased (history dropped) when u_N < 0.
+
+use crate::scene::FrictMat;
+use crate::vec3::{add, cross, dot, norm2, scale, sub, V3};
+
+/// History of one contact (YADE's ScGeom + FrictPhys state).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactHistory {
+    /// Whether the contact exists (geometry and physics created).
+    pub active: bool,
+    /// Normal at the previous evaluation [-].
+    pub normal: V3,
+    /// Shear force [N].
+    pub shear: V3,
+    /// Normal stiffness [N/m].
+    pub kn: f64,
+    /// Shear stiffness [N/m].
+    pub ks: f64,
+    /// tan of the friction angle [-].
+    pub tan_phi: f64,
+}
+
+/// What one contact contributes this step: force `f` on body 1 (−f on body 2), c = n × f,
+/// and the lever arms giving torques a1·c on body 1 and a2·c on body 2.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairForce {
+    /// Force on body 1 [N].
+    pub f: V3,
+    /// n × f [N].
+    pub c: V3,
+    /// Lever arm of body 1 [m].
+    pub a1: f64,
+    /// Lever arm of body 2 [m].
+    pub a2: f64,
+}
+
+/// Energy terms of one evaluation [J].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactEnergy {
+    /// ½(|F_N|²/kn + |F_S|²/ks).
+    pub elastic: f64,
+    /// Energy dissipated by Coulomb slip during this step.
+    pub friction: f64,
+}
+
+impl std::ops::AddAssign for ContactEnergy {
+    fn add_assign(&mut self, o: Self) {
+        self.elastic += o.elastic;
+        self.friction += o.friction;
+    }
+}
+
+/// Contact stiffnesses and friction of a pair of FrictMat bodies with radii r1, r2
+/// (Ip2_FrictMat_FrictMat_FrictPhys).
+pub fn frict_phys(m1: &FrictMat, r1: f64, m2: &FrictMat, r2: f64) -> (f64, f64, f64) {
+    let (ea, eb, va, vb) = (m1.young, m2.young, m1.poisson, m2.poisson);
+    let kn = 2.0 * ea * r1 * eb * r2 / (ea * r1 + eb * r2);
+    let ks_den = ea * r1 * va + eb * r2 * vb;
+    let ks = if ks_den > 0.0 { 2.0 * ea * r1 * va * eb * r2 * vb / ks_den } else { 0.0 };
+    (kn, ks, m1.friction_angle.min(m2.friction_angle).tan())
+}
+
+/// Kinematics of the two bodies of a pair.
+#[derive(Debug, Clone, Copy)]
+pub struct Bodies {
+    /// Velocity of body 1 [m/s].
+    pub v1: V3,
+    /// Angular velocity of body 1 [rad/s].
+    pub w1: V3,
+    /// Velocity of body 2 [m/s].
+    pub v2: V3,
+    /// Angular velocity of body 2 [rad/s].
+    pub w2: V3,
+}
+
+/// Cundall–Strack law on a contact of normal `n` (unit, from 1 to 2), penetration `un`, radii
+/// `r1`, `r2`; `is_new` marks the first evaluation. Updates `h` and returns the pair force.
+#[inline]
+pub fn cundall_strack(
+    n: V3,
+    un: f64,
+    r1: f64,
+    r2: f64,
+    b: &Bodies,
+    h: &mut ContactHistory,
+    is_new: bool,
+    dt: f64,
+) -> (PairForce, ContactEnergy) {
+    // ScGeom::precompute
+    let (orth, twist) = if is_new {
+        ([0.0; 3], [0.0; 3])
+    } else {
+        let orth = cross(h.normal, n);
+        let angle = dt * 0.5 * dot(h.normal, add(b.w1, b.w2));
+        (orth, scale(h.normal, angle))
+    };
+    h.normal = n;
+    let c1x = scale(n, r1 - 0.5 * un);
+    let c2x = scale(n, -(r2 - 0.5 * un));
+    let mut relv = sub(add(sub(b.v2, b.v1), cross(b.w2, c2x)), cross(b.w1, c1x));
+    relv = sub(relv, scale(n, dot(n, relv)));
+    let shear_inc = scale(relv, dt);
+    // Law2_ScGeom_FrictPhys_CundallStrack
+    let fnv = scale(n, h.kn * un.max(0.0));
+    let mut fs = h.shear;
+    fs = sub(fs, cross(fs, orth));
+    fs = sub(fs, cross(fs, twist));
+    fs = sub(fs, scale(n, dot(n, fs)));
+    fs = sub(fs, scale(shear_inc, h.ks));
+    let max_fs = norm2(fnv) * (h.tan_phi * h.tan_phi);
+    let mut friction = 0.0;
+    let fs2 = norm2(fs);
+    if fs2 > max_fs {
+        let ratio = max_fs.sqrt() / fs2.sqrt();
+        let trial = fs;
+        fs = scale(fs, ratio);
+        if h.ks > 0.0 {
+            let d = dot(scale(sub(trial, fs), 1.0 / h.ks), fs);
+            if d > 0.0 {
+                friction = d;
+            }
+        }
+    }
+    h.shear = fs;
+    let elastic = 0.5
+        * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 } + if h.ks > 0.0 { norm2(fs) / h.ks } else { 0.0 });
+    let f = scale(add(fnv, fs), -1.0);
+    (
+        PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un },
+        ContactEnergy { elastic, friction },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mat(young: f64, poisson: f64, phi: f64) -> FrictMat {
+        FrictMat { name: "m".into(), young, poisson, friction_angle: phi, density: 1000.0 }
+    }
+
+    #[test]
+    fn stiffness_is_the_harmonic_mean_of_e_r() {
+        let (kn, ks, t) = frict_phys(&mat(1e7, 0.3, 0.5), 0.01, &mat(2e7, 0.2, 0.4), 0.02);
+        let (a, b) = (1e7 * 0.01, 2e7 * 0.02);
+        assert!((kn - 2.0 * a * b / (a + b)).abs() < 1e-9 * kn);
+        let (a, b) = (a * 0.3, b * 0.2);
+        assert!((ks - 2.0 * a * b / (a + b)).abs() < 1e-9 * ks);
+        assert_eq!(t, 0.4f64.tan());
+    }
+
+    #[test]
+    fn normal_force_is_kn_times_overlap_and_torque_free() {
+        let mut h = ContactHistory { active: true, kn: 1e5, ks: 3e4, tan_phi: 0.5, ..Default::default() };
+        let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
+        let (pf, e) = cundall_strack([0.0, 0.0, 1.0], 1e-4, 0.01, 0.01, &b, &mut h, true, 1e-5);
+        assert_eq!(pf.f, [0.0, 0.0, -10.0]);
+        assert_eq!(pf.c, [0.0; 3]);
+        assert!((e.elastic - 0.5 * 1e5 * 1e-8).abs() < 1e-15);
+    }
+
+    #[test]
+    fn shear_grows_by_ks_du_then_caps_at_coulomb_and_dissipates() {
+        let (kn, ks, mu) = (1e5, 4e4, 0.5);
+        let mut h = ContactHistory { active: true, kn, ks, tan_phi: mu, ..Default::default() };
+        let n = [0.0, 0.0, 1.0];
+        let un = 1e-4; // F_N = 10 N, cap 5 N
+        let dt = 1e-4;
+        let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [1.0, 0.0, 0.0], w2: [0.0; 3] };
+        let (pf, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, true, dt);
+        // Δu_s = 1e-4 m → |F_S| = 4 N < 5 N, pointing against the motion of body 2 (on body 2: −x)
+        assert!((h.shear[0] + 4.0).abs() < 1e-12);
+        assert!((pf.f[0] - 4.0).abs() < 1e-12 && e.friction == 0.0);
+        let (_, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, false, dt);
+        assert!((h.shear[0] + 5.0).abs() < 1e-12, "capped at mu F_N");
+        // trial 8 N, slip (8 − 5)/ks, dissipation (3/ks)·5
+        assert!((e.friction - 3.0 / ks * 5.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn shear_force_follows_a_rigid_rotation_of_the_pair() {
+        // A pair rotating rigidly: the shear force must turn with the normal, not grow.
+        let (kn, ks) = (1e5, 4e4);
+        let mut h = ContactHistory {
+            active: true,
+            kn,
+            ks,
+            tan_phi: 10.0,
+            normal: [1.0, 0.0, 0.0],
+            shear: [0.0, 2.0, 0.0],
+        };
+        let th: f64 = 1e-3;
+        let n = [th.cos(), th.sin(), 0.0];
+        let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
+        cundall_strack(n, 0.0, 0.01, 0.01, &b, &mut h, false, 1e-5);
+        assert!(dot(h.shear, n).abs() < 1e-14);
+        assert!((norm2(h.shear).sqrt() - 2.0).abs() < 1e-5);
+    }
+}

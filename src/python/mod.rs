@@ -1,0 +1,659 @@
+//! Python bindings (`fracas._core`): convert and delegate. Arrays come in as numpy arrays (or
+//! sequences) and are checked for dtype and shape, naming the field; results go out as new
+//! numpy arrays. Errors are the `fracas.FracasError` hierarchy:
+//! `SceneError(FracasError, ValueError)` ⊃ `TimeStepError`, `FormatError(FracasError, ValueError)`,
+//! `FracasIOError(FracasError, OSError)`, `NumericError(FracasError, ArithmeticError)`.
+
+use crate::error::FracasError as RErr;
+use crate::io::{checkpoint, scene_file, vtk::Series};
+use crate::scene::{FrictMat, Scene as RScene, Wall, DOF_ALL};
+use crate::simulation::{SimOptions, Simulation as RSim};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList, PyType};
+use std::path::PathBuf;
+
+static ERRORS: PyOnceLock<Vec<Py<PyType>>> = PyOnceLock::new();
+const ERROR_NAMES: [&str; 6] = ["FracasError", "SceneError", "TimeStepError", "FormatError", "FracasIOError", "NumericError"];
+
+fn make_errors(py: Python<'_>) -> PyResult<Vec<Py<PyType>>> {
+    let b = py.import("builtins")?;
+    let ty = b.getattr("type")?;
+    let mk = |name: &str, bases: Vec<Bound<'_, PyAny>>, doc: &str| -> PyResult<Py<PyType>> {
+        let d = PyDict::new(py);
+        d.set_item("__module__", "fracas")?;
+        d.set_item("__doc__", doc)?;
+        let bases = pyo3::types::PyTuple::new(py, bases)?;
+        Ok(ty.call1((name, bases, d))?.cast_into::<PyType>()?.unbind())
+    };
+    let base = mk("FracasError", vec![b.getattr("Exception")?], "Base class of every fracas error.")?;
+    let scene = mk(
+        "SceneError",
+        vec![base.bind(py).clone().into_any(), b.getattr("ValueError")?],
+        "Invalid scene or argument; the message names the field, the id and the value.",
+    )?;
+    let dt = mk("TimeStepError", vec![scene.bind(py).clone().into_any()], "dt exceeds the critical time step.")?;
+    let fmt = mk(
+        "FormatError",
+        vec![base.bind(py).clone().into_any(), b.getattr("ValueError")?],
+        "A scene or checkpoint file that cannot be read (corrupt, truncated, wrong version).",
+    )?;
+    let io = mk("FracasIOError", vec![base.bind(py).clone().into_any(), b.getattr("OSError")?], "I/O failure.")?;
+    let num = mk(
+        "NumericError",
+        vec![base.bind(py).clone().into_any(), b.getattr("ArithmeticError")?],
+        "A non-finite value appeared during a run; the message says where and when.",
+    )?;
+    Ok(vec![base, scene, dt, fmt, io, num])
+}
+
+fn err_class(py: Python<'_>, k: usize) -> Bound<'_, PyType> {
+    ERRORS.get(py).expect("errors created at module init")[k].bind(py).clone()
+}
+
+fn to_py(e: RErr) -> PyErr {
+    Python::attach(|py| {
+        let k = match e {
+            RErr::Scene { .. } => 1,
+            RErr::TimeStep { .. } => 2,
+            RErr::Format { .. } => 3,
+            RErr::Io { .. } => 4,
+            RErr::Numeric { .. } => 5,
+        };
+        PyErr::from_type(err_class(py, k), e.to_string())
+    })
+}
+
+fn scene_err(field: &str, value: impl std::fmt::Display, expected: &str) -> PyErr {
+    to_py(RErr::scene(field, None, value, expected))
+}
+
+/// Float64 array of shape (rows, cols) (cols None: 1-D), rows checked if given.
+fn f64_array(obj: &Bound<'_, PyAny>, field: &str, cols: Option<usize>, rows: Option<usize>) -> PyResult<(Vec<f64>, usize)> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj,))
+        .map_err(|e| scene_err(field, format!("an object numpy cannot read ({e})"), "a float64 array"))?;
+    let dtype = arr.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    let size: usize = dtype.getattr("itemsize")?.extract()?;
+    let name: String = dtype.getattr("name")?.extract()?;
+    let is_list = !obj.is_instance(&np.getattr("ndarray")?)?;
+    let arr = if kind == "f" && size == 8 {
+        arr
+    } else if is_list && (kind == "i" || kind == "u" || kind == "f") {
+        np.call_method1("asarray", (obj, "float64"))?
+    } else {
+        return Err(scene_err(&format!("{field} dtype"), name, "float64 (convert with numpy.asarray(x, dtype=numpy.float64))"));
+    };
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    let ok = match cols {
+        Some(c) => shape.len() == 2 && shape[1] == c,
+        None => shape.len() == 1,
+    };
+    let want = match cols {
+        Some(c) => format!("shape ({}, {c})", rows.map_or("n".into(), |r| r.to_string())),
+        None => format!("shape ({},)", rows.map_or("n".into(), |r| r.to_string())),
+    };
+    if !ok || rows.is_some_and(|r| shape.first() != Some(&r)) {
+        return Err(scene_err(&format!("{field} shape"), format!("{shape:?}"), &want));
+    }
+    let a = arr.cast::<PyArrayDyn<f64>>().map_err(|_| scene_err(field, name, "a float64 array"))?;
+    let ro = a.readonly();
+    let data: Vec<f64> = ro.as_array().iter().copied().collect();
+    Ok((data, shape[0]))
+}
+
+fn v3_array(obj: &Bound<'_, PyAny>, field: &str, rows: Option<usize>) -> PyResult<Vec<[f64; 3]>> {
+    let (d, _) = f64_array(obj, field, Some(3), rows)?;
+    Ok(d.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+/// Integer array (any integer dtype) of shape (rows,), values in [0, max].
+fn int_array(obj: &Bound<'_, PyAny>, field: &str, rows: usize, max: u64) -> PyResult<Vec<u64>> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let arr = np
+        .call_method1("asarray", (obj,))
+        .map_err(|e| scene_err(field, format!("an object numpy cannot read ({e})"), "an integer array"))?;
+    let dtype = arr.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    let name: String = dtype.getattr("name")?.extract()?;
+    if kind != "i" && kind != "u" {
+        return Err(scene_err(&format!("{field} dtype"), name, "an integer dtype"));
+    }
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    if shape != [rows] {
+        return Err(scene_err(&format!("{field} shape"), format!("{shape:?}"), &format!("shape ({rows},)")));
+    }
+    let list: Vec<i128> = arr.call_method0("tolist")?.extract()?;
+    list.into_iter()
+        .map(|v| {
+            if v < 0 || v as u128 > max as u128 {
+                Err(scene_err(field, v, &format!("an integer in [0, {max}]")))
+            } else {
+                Ok(v as u64)
+            }
+        })
+        .collect()
+}
+
+fn v3_out<'py>(py: Python<'py>, a: &[[f64; 3]]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = a.iter().flat_map(|v| v.iter().copied()).collect();
+    Array2::from_shape_vec((a.len(), 3), flat).expect("n×3").into_pyarray(py)
+}
+
+/// Parses YADE's blockedDOFs string ("xyzXYZ", lower case translations, upper case rotations).
+fn dofs_from_str(s: &str) -> PyResult<u8> {
+    let mut b = 0u8;
+    for c in s.chars() {
+        b |= match c {
+            'x' => 1,
+            'y' => 2,
+            'z' => 4,
+            'X' => 8,
+            'Y' => 16,
+            'Z' => 32,
+            _ => return Err(scene_err("blocked", format!("{s:?}"), "letters of 'xyzXYZ' (YADE blockedDOFs)")),
+        };
+    }
+    Ok(b)
+}
+
+/// A scene being described: materials, spheres, walls and settings.
+#[pyclass(name = "Scene", module = "fracas._core")]
+#[derive(Clone)]
+pub struct Scene {
+    inner: RScene,
+}
+
+#[pymethods]
+impl Scene {
+    #[new]
+    fn new() -> Self {
+        Scene { inner: RScene::default() }
+    }
+
+    /// Adds a YADE FrictMat; returns its index. young [Pa], poisson = ks/kn [-],
+    /// frictionAngle [rad], density [kg/m³].
+    #[pyo3(signature = (*, young, poisson, frictionAngle, density, name = None))]
+    #[allow(non_snake_case)]
+    fn add_material(&mut self, young: f64, poisson: f64, frictionAngle: f64, density: f64, name: Option<String>) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let m = FrictMat { name: name.unwrap_or_else(|| format!("mat{k}")), young, poisson, friction_angle: frictionAngle, density };
+        let mut probe = RScene { materials: vec![m.clone()], ..Default::default() };
+        probe.validate().map_err(|e| to_py(relabel(e, k)))?;
+        probe.materials.clear();
+        Ok(self.inner.add_material(m))
+    }
+
+    /// Adds n spheres. `pos` (n,3) [m], `radius` (n,) [m], `material` an index or (n,) indices;
+    /// `vel`, `angVel` (n,3); `mass` (n,) [kg] and `inertia` (n,3) [kg·m²] default to the
+    /// material density (m = 4/3·π·r³·ρ, I = 2/5·m·r²); `blocked` a YADE blockedDOFs string for
+    /// all, or (n,) bit masks; `ids` (n,) unique body ids (default: after the largest id so far).
+    /// Returns the ids.
+    #[pyo3(signature = (pos, radius, material = None, *, vel = None, angVel = None, mass = None, inertia = None, blocked = None, ids = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn add_spheres<'py>(
+        &mut self,
+        py: Python<'py>,
+        pos: &Bound<'py, PyAny>,
+        radius: &Bound<'py, PyAny>,
+        material: Option<&Bound<'py, PyAny>>,
+        vel: Option<&Bound<'py, PyAny>>,
+        angVel: Option<&Bound<'py, PyAny>>,
+        mass: Option<&Bound<'py, PyAny>>,
+        inertia: Option<&Bound<'py, PyAny>>,
+        blocked: Option<&Bound<'py, PyAny>>,
+        ids: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<u64>>> {
+        let p = v3_array(pos, "pos", None)?;
+        let n = p.len();
+        let (r, _) = f64_array(radius, "radius", None, Some(n))?;
+        let nmat = self.inner.materials.len() as u64;
+        if nmat == 0 {
+            return Err(scene_err("material", "none defined", "add_material() before add_spheres()"));
+        }
+        let mats: Vec<u64> = match material {
+            None => vec![0; n],
+            Some(m) => match m.extract::<i64>() {
+                Ok(v) if v >= 0 && (v as u64) < nmat => vec![v as u64; n],
+                Ok(v) => return Err(scene_err("material", v, &format!("an index in [0, {}]", nmat - 1))),
+                Err(_) => int_array(m, "material", n, nmat - 1)?,
+            },
+        };
+        let v = vel.map(|a| v3_array(a, "vel", Some(n))).transpose()?.unwrap_or(vec![[0.0; 3]; n]);
+        let w = angVel.map(|a| v3_array(a, "angVel", Some(n))).transpose()?.unwrap_or(vec![[0.0; 3]; n]);
+        let bl: Vec<u8> = match blocked {
+            None => vec![0; n],
+            Some(b) => match b.extract::<String>() {
+                Ok(s) => vec![dofs_from_str(&s)?; n],
+                Err(_) => int_array(b, "blocked", n, DOF_ALL as u64)?.into_iter().map(|x| x as u8).collect(),
+            },
+        };
+        let next = self
+            .inner
+            .spheres
+            .id
+            .iter()
+            .chain(self.inner.walls.iter().map(|w| &w.id))
+            .max()
+            .map_or(0, |m| m + 1);
+        let id: Vec<u64> = match ids {
+            None => (next..next + n as u64).collect(),
+            Some(a) => int_array(a, "ids", n, u64::MAX)?,
+        };
+        let m: Option<Vec<f64>> = mass.map(|a| f64_array(a, "mass", None, Some(n)).map(|x| x.0)).transpose()?;
+        let inert = inertia.map(|a| v3_array(a, "inertia", Some(n))).transpose()?;
+        let start = self.inner.spheres.len();
+        for i in 0..n {
+            let row = self.inner.add_sphere(id[i], p[i], r[i], mats[i] as u32);
+            let s = &mut self.inner.spheres;
+            s.vel[row] = v[i];
+            s.ang_vel[row] = w[i];
+            s.blocked[row] = bl[i];
+            if let Some(m) = &m {
+                s.mass[row] = m[i];
+            }
+            if let Some(iv) = &inert {
+                s.inertia[row] = iv[i];
+            }
+        }
+        // report the first bad value now, naming the body id
+        if let Err(e) = self.inner.validate() {
+            let s = &mut self.inner.spheres;
+            for v in [
+                &mut s.id as &mut dyn Truncate,
+                &mut s.pos,
+                &mut s.vel,
+                &mut s.ang_vel,
+                &mut s.radius,
+                &mut s.mass,
+                &mut s.inertia,
+                &mut s.material,
+                &mut s.blocked,
+            ] {
+                v.truncate_to(start);
+            }
+            return Err(to_py(e));
+        }
+        Ok(PyArray1::from_vec(py, id))
+    }
+
+    /// Adds a YADE `utils.wall`: plane normal to `axis` (0, 1, 2) at coordinate `position` [m],
+    /// `sense` ±1 or 0 (both sides), imposed `velocity` along the axis [m/s]. Returns its id.
+    #[pyo3(signature = (position, axis, sense = 0, material = 0, velocity = 0.0, id = None))]
+    fn add_wall(&mut self, position: f64, axis: i64, sense: i64, material: i64, velocity: f64, id: Option<u64>) -> PyResult<u64> {
+        let next = self.inner.spheres.id.iter().chain(self.inner.walls.iter().map(|w| &w.id)).max().map_or(0, |m| m + 1);
+        let id = id.unwrap_or(next);
+        let check = |field: &str, v: i64, lo: i64, hi: i64, what: &str| {
+            if v < lo || v > hi {
+                Err(to_py(RErr::scene(field, Some(id), v, what)))
+            } else {
+                Ok(())
+            }
+        };
+        check("wall.axis", axis, 0, 2, "0, 1 or 2 (x, y, z)")?;
+        check("wall.sense", sense, -1, 1, "-1, 0 or 1")?;
+        check("wall.material", material, 0, self.inner.materials.len() as i64 - 1, "an existing material index")?;
+        self.inner.walls.push(Wall { id, axis: axis as u8, sense: sense as i8, position, velocity, material: material as u32 });
+        if let Err(e) = self.inner.validate() {
+            self.inner.walls.pop();
+            return Err(to_py(e));
+        }
+        Ok(id)
+    }
+
+    /// Gravity [m/s²].
+    #[getter]
+    fn gravity(&self) -> (f64, f64, f64) {
+        let g = self.inner.settings.gravity;
+        (g[0], g[1], g[2])
+    }
+    #[setter]
+    fn set_gravity(&mut self, g: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (v, _) = f64_array(g, "gravity", None, Some(3))?;
+        self.inner.settings.gravity = [v[0], v[1], v[2]];
+        Ok(())
+    }
+    /// YADE NewtonIntegrator damping λ in [0, 1).
+    #[getter]
+    fn damping(&self) -> f64 {
+        self.inner.settings.damping
+    }
+    #[setter]
+    fn set_damping(&mut self, d: f64) {
+        self.inner.settings.damping = d;
+    }
+    /// Time step [s], or None to take 0.5·dt_crit.
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        self.inner.settings.dt
+    }
+    #[setter]
+    fn set_dt(&mut self, dt: Option<f64>) {
+        self.inner.settings.dt = dt;
+    }
+    /// Verlet skin [m], or None for 0.25 × the mean radius.
+    #[getter]
+    fn verlet_skin(&self) -> Option<f64> {
+        self.inner.settings.verlet_skin
+    }
+    #[setter]
+    fn set_verlet_skin(&mut self, s: Option<f64>) {
+        self.inner.settings.verlet_skin = s;
+    }
+    /// Number of spheres.
+    #[getter]
+    fn num_spheres(&self) -> usize {
+        self.inner.spheres.len()
+    }
+    /// Number of walls.
+    #[getter]
+    fn num_walls(&self) -> usize {
+        self.inner.walls.len()
+    }
+    /// Sphere positions (n,3) [m] (a copy).
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.pos)
+    }
+    /// Sphere radii (n,) [m].
+    #[getter]
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.radius)
+    }
+    /// Sphere masses (n,) [kg].
+    #[getter]
+    fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.mass)
+    }
+    /// Sphere body ids (n,).
+    #[getter]
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.id)
+    }
+    /// Materials as dicts (YADE names).
+    #[getter]
+    fn materials<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for m in &self.inner.materials {
+            let d = PyDict::new(py);
+            d.set_item("name", &m.name)?;
+            d.set_item("young", m.young)?;
+            d.set_item("poisson", m.poisson)?;
+            d.set_item("frictionAngle", m.friction_angle)?;
+            d.set_item("density", m.density)?;
+            l.append(d)?;
+        }
+        Ok(l)
+    }
+    /// Walls as dicts.
+    #[getter]
+    fn walls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for w in &self.inner.walls {
+            let d = PyDict::new(py);
+            d.set_item("id", w.id)?;
+            d.set_item("axis", w.axis)?;
+            d.set_item("sense", w.sense)?;
+            d.set_item("position", w.position)?;
+            d.set_item("velocity", w.velocity)?;
+            d.set_item("material", w.material)?;
+            l.append(d)?;
+        }
+        Ok(l)
+    }
+    /// Checks the whole scene; raises SceneError naming the field, id and value.
+    fn validate(&self) -> PyResult<()> {
+        self.inner.validate().map_err(to_py)
+    }
+    /// Writes the scene file (validated first).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| scene_file::save_scene(&self.inner, &path)).map_err(to_py)
+    }
+    /// Reads a scene file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
+        py.detach(|| scene_file::load_scene(&path)).map(|inner| Scene { inner }).map_err(to_py)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<fracas.Scene: {} spheres, {} walls, {} materials>",
+            self.inner.spheres.len(),
+            self.inner.walls.len(),
+            self.inner.materials.len()
+        )
+    }
+}
+
+fn relabel(e: RErr, id: usize) -> RErr {
+    match e {
+        RErr::Scene { field, value, expected, .. } => RErr::Scene { field, id: Some(id as u64), value, expected },
+        e => e,
+    }
+}
+
+trait Truncate {
+    fn truncate_to(&mut self, n: usize);
+}
+impl<T> Truncate for Vec<T> {
+    fn truncate_to(&mut self, n: usize) {
+        self.truncate(n)
+    }
+}
+
+/// A simulation built from a Scene.
+#[pyclass(name = "Simulation", module = "fracas._core")]
+pub struct Simulation {
+    inner: RSim,
+    series: Option<(PathBuf, Series)>,
+}
+
+#[pymethods]
+impl Simulation {
+    /// Validates `scene`, builds the pipeline and estimates dt_crit. `dt` [s] overrides the
+    /// scene's (default dt_safety·dt_crit); dt > dt_crit raises TimeStepError unless
+    /// `allow_unstable`. `threads`: size of the simulation's own thread pool (default: rayon's
+    /// global pool, RAYON_NUM_THREADS).
+    #[new]
+    #[pyo3(signature = (scene, dt = None, *, allow_unstable = false, track_energy = true, threads = None, dt_safety = 0.5))]
+    fn new(
+        py: Python<'_>,
+        scene: &Scene,
+        dt: Option<f64>,
+        allow_unstable: bool,
+        track_energy: bool,
+        threads: Option<usize>,
+        dt_safety: f64,
+    ) -> PyResult<Self> {
+        let sc = scene.inner.clone();
+        let opts = SimOptions { dt, dt_safety, allow_unstable, track_energy, threads };
+        let inner = py.detach(|| RSim::new(sc, opts)).map_err(to_py)?;
+        Ok(Simulation { inner, series: None })
+    }
+
+    /// Runs `steps` steps without holding the GIL. On a non-finite value raises NumericError
+    /// (the state stays readable, at the failing step).
+    fn run(&mut self, py: Python<'_>, steps: u64) -> PyResult<()> {
+        let sim = &mut self.inner;
+        py.detach(|| sim.run(steps)).map_err(to_py)
+    }
+
+    /// Positions (n,3) [m], rows in scene order (YADE body-id order for scenes from YADE).
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.pos)
+    }
+    /// Velocities (n,3) [m/s] (half a step behind the positions, as in YADE).
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.vel)
+    }
+    /// Angular velocities (n,3) [rad/s].
+    #[getter]
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.ang_vel)
+    }
+    /// Forces of the last step (n,3) [N].
+    #[getter]
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.force)
+    }
+    /// Torques of the last step (n,3) [N·m].
+    #[getter]
+    fn torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.torque)
+    }
+    /// Forces of the DEs on each wall (n_walls,3) [N].
+    #[getter]
+    fn wall_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.wall_force)
+    }
+    /// Current wall positions along their axes (n_walls,) [m].
+    #[getter]
+    fn wall_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.walls.iter().map(|w| w.position).collect())
+    }
+    /// Radii (n,) [m].
+    #[getter]
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.radius)
+    }
+    /// Body ids (n,).
+    #[getter]
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.id)
+    }
+    /// Wall body ids (n_walls,).
+    #[getter]
+    fn wall_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_vec(py, self.inner.walls.iter().map(|w| w.id).collect())
+    }
+    /// Number of spheres.
+    #[getter]
+    fn num_spheres(&self) -> usize {
+        self.inner.spheres.len()
+    }
+    /// Time step [s].
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    /// Critical time step estimated at start [s].
+    #[getter]
+    fn dt_crit(&self) -> f64 {
+        self.inner.dt_crit()
+    }
+    /// Simulated time [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    /// Steps done.
+    #[getter]
+    fn step(&self) -> u64 {
+        self.inner.step_count()
+    }
+    /// Contacts in force: (sphere–sphere, sphere–wall).
+    #[getter]
+    fn num_contacts(&self) -> (usize, usize) {
+        self.inner.contact_count()
+    }
+    /// Neighbour-list builds so far.
+    #[getter]
+    fn neighbour_builds(&self) -> u64 {
+        self.inner.neighbour_builds()
+    }
+
+    /// Energy terms [J] at the last force evaluation: kinetic (trans, rot), elastic, and
+    /// accumulated friction, damping, gravity_work, imposed_work; `total` = kinetic + elastic,
+    /// `balance_error` relative (see the docs of fracas::simulation::Energy).
+    fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        if !self.inner.tracks_energy() {
+            return Err(scene_err("energy", "not tracked", "Simulation(..., track_energy=True)"));
+        }
+        let e = self.inner.energy();
+        let d = PyDict::new(py);
+        d.set_item("kinetic", e.kinetic_trans + e.kinetic_rot)?;
+        d.set_item("kinetic_trans", e.kinetic_trans)?;
+        d.set_item("kinetic_rot", e.kinetic_rot)?;
+        d.set_item("elastic", e.elastic)?;
+        d.set_item("friction", e.friction)?;
+        d.set_item("damping", e.damping)?;
+        d.set_item("gravity_work", e.gravity_work)?;
+        d.set_item("imposed_work", e.imposed_work)?;
+        d.set_item("total", e.kinetic_trans + e.kinetic_rot + e.elastic)?;
+        d.set_item("balance_error", e.balance_error())?;
+        Ok(d)
+    }
+
+    /// The pipeline: one dict per stage {stage, calls, items, seconds}, in execution order.
+    fn pipeline<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for c in &self.inner.pipeline().stages {
+            let d = PyDict::new(py);
+            d.set_item("stage", c.stage.name())?;
+            d.set_item("calls", c.calls)?;
+            d.set_item("items", c.items)?;
+            d.set_item("seconds", c.seconds)?;
+            l.append(d)?;
+        }
+        Ok(l)
+    }
+    /// The pipeline report as printed by the CLI.
+    fn pipeline_report(&self) -> String {
+        let de_steps = self.inner.spheres.len() as f64 * self.inner.pipeline().stages.first().map_or(0, |c| c.calls) as f64;
+        self.inner.pipeline().report(de_steps)
+    }
+    /// Writes a checkpoint; `Simulation.load_checkpoint` continues bit-identically.
+    fn save_checkpoint(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let sim = &self.inner;
+        py.detach(|| checkpoint::write_checkpoint(sim, &path)).map_err(to_py)
+    }
+    /// Reads a checkpoint.
+    #[staticmethod]
+    #[pyo3(signature = (path, threads = None))]
+    fn load_checkpoint(py: Python<'_>, path: PathBuf, threads: Option<usize>) -> PyResult<Simulation> {
+        let inner = py.detach(|| checkpoint::read_checkpoint(&path, threads)).map_err(to_py)?;
+        Ok(Simulation { inner, series: None })
+    }
+    /// Appends a VTK frame to the series in `directory` (des.pvd, contacts.pvd).
+    fn write_vtk(&mut self, py: Python<'_>, directory: PathBuf) -> PyResult<()> {
+        if self.series.as_ref().is_none_or(|(d, _)| *d != directory) {
+            self.series = Some((directory.clone(), Series::new(&directory).map_err(to_py)?));
+        }
+        let (_, series) = self.series.as_mut().expect("set above");
+        let sim = &self.inner;
+        py.detach(|| series.write(sim)).map_err(to_py)
+    }
+    /// The current state as a Scene.
+    fn to_scene(&self) -> Scene {
+        Scene { inner: self.inner.to_scene() }
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<fracas.Simulation: {} spheres, step {}, t = {:e} s, dt/dt_crit = {:.3}>",
+            self.inner.spheres.len(),
+            self.inner.step_count(),
+            self.inner.time(),
+            self.inner.dt() / self.inner.dt_crit()
+        )
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let errs = ERRORS.get_or_try_init(py, || make_errors(py))?;
+    for (name, cls) in ERROR_NAMES.iter().zip(errs) {
+        m.add(*name, cls.bind(py))?;
+    }
+    m.add_class::<Scene>()?;
+    m.add_class::<Simulation>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,270 @@
+//! Scene description: plain data a user (Python, YADE, a scene file) fills in, validated once
+//! by [`Scene::validate`] before a [`crate::Simulation`] is built from it.
+//!
+//! Conventions follow YADE: spheres carry their own mass and principal inertia (YADE's
+//! `utils.sphere` gives m = 4/3·π·r³·ρ and I = 2/5·m·r²), walls are YADE `utils.wall`
+//! (infinite axis-aligned planes), blocked degrees of freedom keep their velocity (which is how
+//! YADE imposes motion), materials are YADE `FrictMat`.
+
+use crate::error::{FracasError, Result};
+use crate::vec3::V3;
+
+/// Bit of a blocked translational DOF along x (YADE `blockedDOFs='x'`); y, z, rx, ry, rz follow.
+pub const DOF_X: u8 = 1;
+/// All six DOFs blocked (YADE `dynamic=False`).
+pub const DOF_ALL: u8 = 0b11_1111;
+
+/// YADE `FrictMat`: elastic-frictional material of the Cundall–Strack contact law.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrictMat {
+    /// Name, for messages and the YADE bridge.
+    pub name: String,
+    /// Young's modulus giving kn = 2·Ea·Ra·Eb·Rb/(Ea·Ra + Eb·Rb) [Pa].
+    pub young: f64,
+    /// Ratio ks/kn of the contact (YADE's `poisson`, not the Poisson ratio of the solid) [-].
+    pub poisson: f64,
+    /// Friction angle; a contact uses the smaller of its two materials' [rad].
+    pub friction_angle: f64,
+    /// Density, used when masses are derived from radii [kg/m³].
+    pub density: f64,
+}
+
+/// YADE `utils.wall`: an infinite plane normal to `axis` at coordinate `position`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Wall {
+    /// Global body id (YADE body id for scenes from YADE).
+    pub id: u64,
+    /// Normal axis: 0 = x, 1 = y, 2 = z.
+    pub axis: u8,
+    /// Side that is in contact: +1 the positive side, −1 the negative, 0 both (YADE `sense`).
+    pub sense: i8,
+    /// Coordinate of the plane along `axis` [m].
+    pub position: f64,
+    /// Imposed velocity along `axis` [m/s].
+    pub velocity: f64,
+    /// Index into [`Scene::materials`].
+    pub material: u32,
+}
+
+/// Spheres, one entry per DE in every array (field-per-array).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Spheres {
+    /// Global body id (YADE body id for scenes from YADE); unique.
+    pub id: Vec<u64>,
+    /// Centre position [m].
+    pub pos: Vec<V3>,
+    /// Velocity [m/s]; for the leapfrog it is the velocity half a step before t = 0 (as in YADE).
+    pub vel: Vec<V3>,
+    /// Angular velocity [rad/s].
+    pub ang_vel: Vec<V3>,
+    /// Radius [m].
+    pub radius: Vec<f64>,
+    /// Mass [kg].
+    pub mass: Vec<f64>,
+    /// Principal moments of inertia [kg·m²].
+    pub inertia: Vec<V3>,
+    /// Index into [`Scene::materials`].
+    pub material: Vec<u32>,
+    /// Blocked DOFs, bit k for x, y, z, rx, ry, rz ([`DOF_X`] << k); a blocked DOF keeps its velocity.
+    pub blocked: Vec<u8>,
+}
+
+impl Spheres {
+    /// Number of spheres.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    /// No sphere at all.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
+
+/// Scene-wide settings.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    /// Gravity acceleration [m/s²].
+    pub gravity: V3,
+    /// YADE non-viscous (Cundall) damping coefficient λ of NewtonIntegrator, in [0, 1) [-].
+    pub damping: f64,
+    /// Time step; None lets the simulation choose `dt_safety · dt_crit` [s].
+    pub dt: Option<f64>,
+    /// Verlet skin of the neighbour list; None takes 0.25 × the mean radius [m].
+    pub verlet_skin: Option<f64>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings { gravity: [0.0; 3], damping: 0.0, dt: None, verlet_skin: None }
+    }
+}
+
+/// A whole scene: materials, spheres, walls and settings.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Scene {
+    /// Materials, referenced by index.
+    pub materials: Vec<FrictMat>,
+    /// The DEs.
+    pub spheres: Spheres,
+    /// Infinite walls.
+    pub walls: Vec<Wall>,
+    /// Gravity, damping, time step, skin.
+    pub settings: Settings,
+}
+
+impl Scene {
+    /// Adds a material and returns its index.
+    pub fn add_material(&mut self, mat: FrictMat) -> u32 {
+        self.materials.push(mat);
+        (self.materials.len() - 1) as u32
+    }
+
+    /// Adds a sphere whose mass and inertia follow from its material's density (YADE
+    /// `utils.sphere`); returns its row. Values are checked by [`Scene::validate`].
+    pub fn add_sphere(&mut self, id: u64, pos: V3, radius: f64, material: u32) -> usize {
+        let rho = self.materials.get(material as usize).map_or(f64::NAN, |m| m.density);
+        let mass = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) * rho;
+        let i = 0.4 * mass * radius * radius;
+        let s = &mut self.spheres;
+        s.id.push(id);
+        s.pos.push(pos);
+        s.vel.push([0.0; 3]);
+        s.ang_vel.push([0.0; 3]);
+        s.radius.push(radius);
+        s.mass.push(mass);
+        s.inertia.push([i; 3]);
+        s.material.push(material);
+        s.blocked.push(0);
+        s.len() - 1
+    }
+
+    /// Checks everything a run relies on; the error names the field, the id and the value.
+    pub fn validate(&self) -> Result<()> {
+        let nmat = self.materials.len();
+        for (k, m) in self.materials.iter().enumerate() {
+            let id = Some(k as u64);
+            positive("material.young", id, m.young)?;
+            finite_in("material.poisson", id, m.poisson, 0.0, f64::MAX, "a finite value >= 0")?;
+            finite_in(
+                "material.friction_angle",
+                id,
+                m.friction_angle,
+                0.0,
+                std::f64::consts::FRAC_PI_2 - 1e-12,
+                "an angle in [0, pi/2) rad",
+            )?;
+            positive("material.density", id, m.density)?;
+        }
+        let s = &self.spheres;
+        let n = s.pos.len();
+        for (name, len) in [
+            ("sphere.id", s.id.len()),
+            ("sphere.vel", s.vel.len()),
+            ("sphere.ang_vel", s.ang_vel.len()),
+            ("sphere.radius", s.radius.len()),
+            ("sphere.mass", s.mass.len()),
+            ("sphere.inertia", s.inertia.len()),
+            ("sphere.material", s.material.len()),
+            ("sphere.blocked", s.blocked.len()),
+        ] {
+            if len != n {
+                return Err(FracasError::scene(
+                    format!("{name} length"),
+                    None,
+                    len,
+                    format!("{n} entries, one per sphere"),
+                ));
+            }
+        }
+        let mut ids: Vec<u64> = s.id.iter().copied().chain(self.walls.iter().map(|w| w.id)).collect();
+        ids.sort_unstable();
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(FracasError::scene("body id", Some(w[0]), "used twice", "unique ids"));
+        }
+        for i in 0..n {
+            let id = Some(s.id[i]);
+            finite3("sphere.pos", id, s.pos[i])?;
+            finite3("sphere.vel", id, s.vel[i])?;
+            finite3("sphere.ang_vel", id, s.ang_vel[i])?;
+            positive("sphere.radius", id, s.radius[i])?;
+            if s.material[i] as usize >= nmat {
+                return Err(FracasError::scene(
+                    "sphere.material",
+                    id,
+                    s.material[i],
+                    format!("a material index below {nmat} (the number of materials)"),
+                ));
+            }
+            if s.blocked[i] & !DOF_ALL != 0 {
+                return Err(FracasError::scene("sphere.blocked", id, s.blocked[i], "bits 0..5 only"));
+            }
+            let free_trans = s.blocked[i] & 0b111 != 0b111;
+            if free_trans {
+                positive("sphere.mass", id, s.mass[i])?;
+            } else if !(s.mass[i].is_finite() && s.mass[i] >= 0.0) {
+                return Err(FracasError::scene("sphere.mass", id, s.mass[i], "a finite value >= 0"));
+            }
+            for k in 0..3 {
+                let v = s.inertia[i][k];
+                if s.blocked[i] & (DOF_X << (3 + k)) == 0 {
+                    positive("sphere.inertia", id, v)?;
+                } else if !(v.is_finite() && v >= 0.0) {
+                    return Err(FracasError::scene("sphere.inertia", id, v, "a finite value >= 0"));
+                }
+            }
+        }
+        for w in &self.walls {
+            let id = Some(w.id);
+            if w.axis > 2 {
+                return Err(FracasError::scene("wall.axis", id, w.axis, "0, 1 or 2 (x, y, z)"));
+            }
+            if !(-1..=1).contains(&w.sense) {
+                return Err(FracasError::scene("wall.sense", id, w.sense, "-1, 0 or 1"));
+            }
+            finite_in("wall.position", id, w.position, f64::MIN, f64::MAX, "a finite value")?;
+            finite_in("wall.velocity", id, w.velocity, f64::MIN, f64::MAX, "a finite value")?;
+            if w.material as usize >= nmat {
+                return Err(FracasError::scene(
+                    "wall.material",
+                    id,
+                    w.material,
+                    format!("a material index below {nmat} (the number of materials)"),
+                ));
+            }
+        }
+        let st = &self.settings;
+        finite3("gravity", None, st.gravity)?;
+        finite_in("damping", None, st.damping, 0.0, 1.0 - 1e-15, "a value in [0, 1)")?;
+        if let Some(dt) = st.dt {
+            positive("dt", None, dt)?;
+        }
+        if let Some(skin) = st.verlet_skin {
+            positive("verlet_skin", None, skin)?;
+        }
+        Ok(())
+    }
+}
+
+fn positive(field: &str, id: Option<u64>, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(FracasError::scene(field, id, v, "a finite value > 0"))
+    }
+}
+
+fn finite_in(field: &str, id: Option<u64>, v: f64, lo: f64, hi: f64, expected: &str) -> Result<()> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(FracasError::scene(field, id, v, expected))
+    }
+}
+
+fn finite3(field: &str, id: Option<u64>, v: V3) -> Result<()> {
+    if crate::vec3::is_finite(v) {
+        Ok(())
+    } else {
+        Err(FracasError::scene(field, id, format!("{v:?}"), "finite components"))
+    }
+}

@@ -1,0 +1,664 @@
+//! A running simulation: the validated scene's state, the pipeline built from it, and `step()`.
+//!
+//! Determinism: pair forces are computed in parallel into per-pair slots, then every DE sums
+//! its pairs in a fixed order (partners by increasing row, then walls), and every reduction is
+//! made over fixed chunks of [`CHUNK`] items summed in chunk order. The bits therefore do not
+//! depend on the number of threads, nor on when the Verlet lists were rebuilt (a pair out of
+//! contact adds an exact zero), which also makes a restart from a checkpoint bit-identical.
+
+use crate::error::{FracasError, Result};
+use crate::integrate::{critical::critical_dt, ChunkReport, Leapfrog};
+use crate::laws::contact::{cundall_strack, frict_phys, Bodies, ContactEnergy, ContactHistory, PairForce};
+use crate::neighbour::{NeighbourList, CHUNK};
+use crate::pipeline::{Pipeline, SceneFacts, Stage};
+use crate::scene::{FrictMat, Scene, Settings, Spheres, Wall};
+use crate::vec3::{add, norm2, scale, sub, V3};
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// How a simulation is set up beyond its scene.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    /// Time step; overrides the scene's. None: the scene's, else `dt_safety`·dt_crit [s].
+    pub dt: Option<f64>,
+    /// Fraction of dt_crit taken when no time step is given [-].
+    pub dt_safety: f64,
+    /// Run even if dt > dt_crit.
+    pub allow_unstable: bool,
+    /// Accumulate the energy terms (a few flops per DE and contact).
+    pub track_energy: bool,
+    /// Threads of the simulation's own pool; None uses the ambient rayon pool.
+    pub threads: Option<usize>,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions { dt: None, dt_safety: 0.5, allow_unstable: false, track_energy: true, threads: None }
+    }
+}
+
+/// Energy bookkeeping [J]. Kinetic and elastic energies are those at the time of the last force
+/// evaluation t_n (the kinetic energy in the leapfrog's conserved form ½·m·v_{n−½}·v_{n+½});
+/// the others are accumulated from the start. The balance reads
+/// kinetic + elastic + friction + damping − gravity_work − imposed_work = constant.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energy {
+    /// Translational kinetic energy.
+    pub kinetic_trans: f64,
+    /// Rotational kinetic energy.
+    pub kinetic_rot: f64,
+    /// Elastic energy stored in contacts.
+    pub elastic: f64,
+    /// Dissipated by Coulomb slip.
+    pub friction: f64,
+    /// Dissipated by non-viscous damping.
+    pub damping: f64,
+    /// Work done by gravity.
+    pub gravity_work: f64,
+    /// Work done by supports imposing velocities (blocked DOFs, moving walls).
+    pub imposed_work: f64,
+    /// kinetic + elastic + friction + damping − works at the first evaluation.
+    pub initial: f64,
+    /// Whether `initial` is set (a step has run).
+    pub started: bool,
+}
+
+impl Energy {
+    /// kinetic + elastic + dissipated − external work: constant in an exact integration.
+    pub fn invariant(&self) -> f64 {
+        self.kinetic_trans + self.kinetic_rot + self.elastic + self.friction + self.damping
+            - self.gravity_work
+            - self.imposed_work
+    }
+
+    /// |invariant − initial| relative to the largest energy term, kinetic + elastic included.
+    pub fn balance_error(&self) -> f64 {
+        if !self.started {
+            return 0.0;
+        }
+        let scale = [
+            self.kinetic_trans + self.kinetic_rot + self.elastic,
+            self.initial.abs(),
+            self.friction,
+            self.damping,
+            self.gravity_work.abs(),
+            self.imposed_work.abs(),
+        ]
+        .into_iter()
+        .fold(f64::MIN_POSITIVE, f64::max);
+        (self.invariant() - self.initial).abs() / scale
+    }
+}
+
+/// Pair lists' history and per-step outputs, parallel to the neighbour lists.
+#[derive(Debug, Default)]
+struct Contacts {
+    hist: Vec<ContactHistory>,
+    out: Vec<PairForce>,
+    wall_hist: Vec<ContactHistory>,
+    wall_out: Vec<PairForce>,
+    /// Per-DE entries (pair index << 2 | kind), kind 0: body 1 of a sphere pair, 1: body 2,
+    /// 2: sphere of a wall pair.
+    csr_start: Vec<u32>,
+    csr: Vec<u32>,
+    chunk_energy: Vec<(ContactEnergy, u64)>,
+    spare_pairs: Vec<[u32; 2]>,
+    spare_hist: Vec<ContactHistory>,
+}
+
+/// Carries the history of pairs present in both sorted lists.
+fn carry_history(old: &[[u32; 2]], old_h: &[ContactHistory], new: &[[u32; 2]], new_h: &mut Vec<ContactHistory>) {
+    new_h.clear();
+    new_h.resize(new.len(), ContactHistory::default());
+    let mut a = 0;
+    for (k, p) in new.iter().enumerate() {
+        while a < old.len() && old[a] < *p {
+            debug_assert!(!old_h[a].active, "contact {:?} lost by the neighbour search", old[a]);
+            a += 1;
+        }
+        if a < old.len() && old[a] == *p {
+            new_h[k] = old_h[a];
+            a += 1;
+        }
+    }
+}
+
+/// A running simulation.
+pub struct Simulation {
+    materials: Vec<FrictMat>,
+    settings: Settings,
+    /// DE state (positions, velocities, … in scene row order).
+    pub spheres: Spheres,
+    /// Walls with their current positions.
+    pub walls: Vec<Wall>,
+    /// Force on each DE at the last evaluation [N].
+    pub force: Vec<V3>,
+    /// Torque on each DE at the last evaluation [N·m].
+    pub torque: Vec<V3>,
+    /// Force of the DEs on each wall at the last evaluation [N].
+    pub wall_force: Vec<V3>,
+    nl: NeighbourList,
+    contacts: Contacts,
+    pipeline: Pipeline,
+    reports: Vec<ChunkReport>,
+    max_disp2: f64,
+    energy: Energy,
+    step: u64,
+    time: f64,
+    dt: f64,
+    dt_crit: f64,
+    track_energy: bool,
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// Saved history of the contacts in force, for checkpoints: (pair, history).
+pub type SavedContacts = Vec<([u32; 2], ContactHistory)>;
+
+impl Simulation {
+    /// Validates the scene, builds the pipeline, estimates dt_crit and checks dt against it.
+    pub fn new(scene: Scene, opts: SimOptions) -> Result<Simulation> {
+        scene.validate()?;
+        if let Some(dt) = opts.dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(FracasError::scene("dt", None, dt, "a finite value > 0"));
+            }
+        }
+        if !(opts.dt_safety > 0.0 && opts.dt_safety <= 1.0) {
+            return Err(FracasError::scene("dt_safety", None, opts.dt_safety, "a value in (0, 1]"));
+        }
+        let pool = match opts.threads {
+            None => None,
+            Some(0) => return Err(FracasError::scene("threads", None, 0, "at least 1")),
+            Some(n) => Some(Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .thread_name(|i| format!("fracas-{i}"))
+                    .build()
+                    .map_err(|e| FracasError::scene("threads", None, n, format!("a pool that can start ({e})")))?,
+            )),
+        };
+        let Scene { materials, spheres, walls, settings } = scene;
+        let n = spheres.len();
+        let mean_r = if n > 0 { spheres.radius.iter().sum::<f64>() / n as f64 } else { 1.0 };
+        let skin = settings.verlet_skin.unwrap_or(0.25 * mean_r);
+        let pipeline = Pipeline::build(SceneFacts {
+            spheres: n,
+            walls: walls.len(),
+            moving_walls: walls.iter().any(|w| w.velocity != 0.0),
+        });
+        let mut sim = Simulation {
+            materials,
+            force: vec![[0.0; 3]; n],
+            torque: vec![[0.0; 3]; n],
+            wall_force: vec![[0.0; 3]; walls.len()],
+            spheres,
+            walls,
+            nl: NeighbourList::new(skin, 1.0),
+            contacts: Contacts::default(),
+            pipeline,
+            reports: Vec::new(),
+            max_disp2: 0.0,
+            energy: Energy::default(),
+            step: 0,
+            time: 0.0,
+            dt: 0.0,
+            dt_crit: f64::INFINITY,
+            track_energy: opts.track_energy,
+            pool,
+            settings,
+        };
+        sim.install(|s| s.rebuild_neighbours());
+        sim.dt_crit = critical_dt(&sim.spheres, &sim.walls, &sim.materials, &sim.nl.pairs);
+        let dt = match opts.dt.or(sim.settings.dt) {
+            Some(dt) => dt,
+            None if sim.dt_crit.is_finite() => opts.dt_safety * sim.dt_crit,
+            None => {
+                return Err(FracasError::scene(
+                    "dt",
+                    None,
+                    "unset",
+                    "a time step: nothing in the scene bounds it (no stiffness)",
+                ))
+            }
+        };
+        if dt > sim.dt_crit && !opts.allow_unstable {
+            return Err(FracasError::TimeStep { dt, dt_crit: sim.dt_crit });
+        }
+        sim.dt = dt;
+        sim.settings.dt = Some(dt);
+        Ok(sim)
+    }
+
+    fn install<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        match self.pool.clone() {
+            Some(p) => p.install(|| f(self)),
+            None => f(self),
+        }
+    }
+
+    /// Runs `steps` steps; stops at the first non-finite value with an error saying where.
+    pub fn run(&mut self, steps: u64) -> Result<()> {
+        self.install(|s| {
+            for _ in 0..steps {
+                s.step()?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Runs `steps` steps calling `each(sim)` after every `every` steps (outputs, progress).
+    pub fn run_with(&mut self, steps: u64, every: u64, mut each: impl FnMut(&Simulation) -> Result<()> + Send) -> Result<()> {
+        self.install(|s| {
+            for k in 1..=steps {
+                s.step()?;
+                if every > 0 && k % every == 0 {
+                    each(s)?;
+                }
+            }
+            Ok(())
+        })
+    }
+
+    /// One step of the pipeline.
+    pub fn step(&mut self) -> Result<()> {
+        let mut step_energy = Energy::default();
+        for si in 0..self.pipeline.stages.len() {
+            let t0 = Instant::now();
+            let items = match self.pipeline.stages[si].stage {
+                Stage::NeighbourSearch => {
+                    if self.nl.needs_rebuild(self.max_disp2, &self.walls) {
+                        self.rebuild_neighbours();
+                        self.max_disp2 = 0.0;
+                        1
+                    } else {
+                        0
+                    }
+                }
+                Stage::SphereContacts => self.sphere_contacts(&mut step_energy),
+                Stage::WallContacts => self.wall_contacts(&mut step_energy),
+                Stage::GatherForces => self.gather_forces(),
+                Stage::Integrate => self.integrate(&mut step_energy)?,
+                Stage::MoveWalls => {
+                    for w in &mut self.walls {
+                        w.position += w.velocity * self.dt;
+                    }
+                    self.walls.len() as u64
+                }
+            };
+            let c = &mut self.pipeline.stages[si];
+            c.calls += 1;
+            c.items += items;
+            c.seconds += t0.elapsed().as_secs_f64();
+        }
+        if self.track_energy {
+            self.account_energy(&step_energy);
+        }
+        self.step += 1;
+        self.time += self.dt;
+        Ok(())
+    }
+
+    fn account_energy(&mut self, e: &Energy) {
+        let en = &mut self.energy;
+        en.kinetic_trans = e.kinetic_trans;
+        en.kinetic_rot = e.kinetic_rot;
+        en.elastic = e.elastic;
+        en.friction += e.friction;
+        if !en.started {
+            en.initial = en.invariant();
+            en.started = true;
+        }
+        // works over the step t_n → t_{n+1} belong to the balance at t_{n+1}
+        en.damping += e.damping;
+        en.gravity_work += e.gravity_work;
+        en.imposed_work += e.imposed_work;
+        for (w, f) in self.walls.iter().zip(&self.wall_force) {
+            en.imposed_work -= f[w.axis as usize] * w.velocity * self.dt;
+        }
+    }
+
+    fn rebuild_neighbours(&mut self) {
+        let c = &mut self.contacts;
+        std::mem::swap(&mut self.nl.pairs, &mut c.spare_pairs);
+        let old_walls = std::mem::take(&mut self.nl.wall_pairs);
+        self.nl.build(&self.spheres.pos, &self.spheres.radius, &self.walls);
+        carry_history(&c.spare_pairs, &c.hist, &self.nl.pairs, &mut c.spare_hist);
+        std::mem::swap(&mut c.hist, &mut c.spare_hist);
+        carry_history(&old_walls, &c.wall_hist, &self.nl.wall_pairs, &mut c.spare_hist);
+        std::mem::swap(&mut c.wall_hist, &mut c.spare_hist);
+        c.out.clear();
+        c.out.resize(self.nl.pairs.len(), PairForce::default());
+        c.wall_out.clear();
+        c.wall_out.resize(self.nl.wall_pairs.len(), PairForce::default());
+        // per-DE entry lists in canonical order
+        let n = self.spheres.len();
+        c.csr_start.clear();
+        c.csr_start.resize(n + 1, 0);
+        for &[i, j] in &self.nl.pairs {
+            c.csr_start[i as usize + 1] += 1;
+            c.csr_start[j as usize + 1] += 1;
+        }
+        for &[_, i] in &self.nl.wall_pairs {
+            c.csr_start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            c.csr_start[i + 1] += c.csr_start[i];
+        }
+        c.csr.clear();
+        c.csr.resize(c.csr_start[n] as usize, 0);
+        let mut fill = std::mem::take(&mut c.spare_pairs);
+        fill.clear();
+        fill.extend(c.csr_start[..n].iter().map(|&s| [s, 0]));
+        for (k, &[i, j]) in self.nl.pairs.iter().enumerate() {
+            for (b, kind) in [(i, 0u32), (j, 1)] {
+                let slot = &mut fill[b as usize][0];
+                c.csr[*slot as usize] = (k as u32) << 2 | kind;
+                *slot += 1;
+            }
+        }
+        for (k, &[_, i]) in self.nl.wall_pairs.iter().enumerate() {
+            let slot = &mut fill[i as usize][0];
+            c.csr[*slot as usize] = (k as u32) << 2 | 2;
+            *slot += 1;
+        }
+        c.spare_pairs = fill;
+        let _ = old_walls;
+    }
+
+    fn sphere_contacts(&mut self, e: &mut Energy) -> u64 {
+        let s = &self.spheres;
+        let mats = &self.materials;
+        let dt = self.dt;
+        let c = &mut self.contacts;
+        let np = self.nl.pairs.len();
+        c.chunk_energy.clear();
+        c.chunk_energy.resize(np.div_ceil(CHUNK), Default::default());
+        self.nl
+            .pairs
+            .par_chunks(CHUNK)
+            .zip(c.hist.par_chunks_mut(CHUNK))
+            .zip(c.out.par_chunks_mut(CHUNK))
+            .zip(c.chunk_energy.par_iter_mut())
+            .for_each(|(((pairs, hist), out), (energy, active))| {
+                for k in 0..pairs.len() {
+                    let [i, j] = pairs[k];
+                    let (i, j) = (i as usize, j as usize);
+                    let d = sub(s.pos[j], s.pos[i]);
+                    let d2 = norm2(d);
+                    let rs = s.radius[i] + s.radius[j];
+                    let h = &mut hist[k];
+                    let is_new = !h.active;
+                    if is_new {
+                        if d2 > rs * rs {
+                            out[k] = PairForce::default();
+                            continue;
+                        }
+                        let (kn, ks, tan_phi) = frict_phys(
+                            &mats[s.material[i] as usize],
+                            s.radius[i],
+                            &mats[s.material[j] as usize],
+                            s.radius[j],
+                        );
+                        *h = ContactHistory { active: true, kn, ks, tan_phi, ..Default::default() };
+                    }
+                    let dist = d2.sqrt();
+                    let un = rs - dist;
+                    if un < 0.0 {
+                        *h = ContactHistory::default();
+                        out[k] = PairForce::default();
+                        continue;
+                    }
+                    let n = [d[0] / dist, d[1] / dist, d[2] / dist];
+                    let b = Bodies { v1: s.vel[i], w1: s.ang_vel[i], v2: s.vel[j], w2: s.ang_vel[j] };
+                    let (pf, ce) = cundall_strack(n, un, s.radius[i], s.radius[j], &b, h, is_new, dt);
+                    out[k] = pf;
+                    *energy += ce;
+                    *active += 1;
+                }
+            });
+        let mut active = 0;
+        for (ce, a) in &c.chunk_energy {
+            e.elastic += ce.elastic;
+            e.friction += ce.friction;
+            active += a;
+        }
+        active
+    }
+
+    fn wall_contacts(&mut self, e: &mut Energy) -> u64 {
+        let s = &self.spheres;
+        let mats = &self.materials;
+        let walls = &self.walls;
+        let dt = self.dt;
+        let c = &mut self.contacts;
+        let mut active = 0;
+        for f in &mut self.wall_force {
+            *f = [0.0; 3];
+        }
+        for (k, &[w, i]) in self.nl.wall_pairs.iter().enumerate() {
+            let (w, i) = (w as usize, i as usize);
+            let wall = &walls[w];
+            let ax = wall.axis as usize;
+            let r = s.radius[i];
+            let dist = s.pos[i][ax] - wall.position;
+            let h = &mut c.wall_hist[k];
+            let is_new = !h.active;
+            if is_new {
+                if dist.abs() > r {
+                    c.wall_out[k] = PairForce::default();
+                    continue;
+                }
+                let (kn, ks, tan_phi) = frict_phys(&mats[wall.material as usize], r, &mats[s.material[i] as usize], r);
+                *h = ContactHistory { active: true, kn, ks, tan_phi, ..Default::default() };
+            }
+            let un = -(dist.abs() - r);
+            if un < 0.0 {
+                *h = ContactHistory::default();
+                c.wall_out[k] = PairForce::default();
+                continue;
+            }
+            let mut n = [0.0; 3];
+            n[ax] = match wall.sense {
+                0 if dist > 0.0 => 1.0,
+                0 => -1.0,
+                1 => 1.0,
+                _ => -1.0,
+            };
+            let mut wv = [0.0; 3];
+            wv[ax] = wall.velocity;
+            let b = Bodies { v1: wv, w1: [0.0; 3], v2: s.vel[i], w2: s.ang_vel[i] };
+            let (pf, ce) = cundall_strack(n, un, r, r, &b, h, is_new, dt);
+            c.wall_out[k] = pf;
+            self.wall_force[w] = add(self.wall_force[w], pf.f);
+            e.elastic += ce.elastic;
+            e.friction += ce.friction;
+            active += 1;
+        }
+        active
+    }
+
+    fn gather_forces(&mut self) -> u64 {
+        let c = &self.contacts;
+        let n = self.spheres.len();
+        self.force
+            .par_chunks_mut(CHUNK)
+            .zip(self.torque.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ch, (force, torque))| {
+                for k in 0..force.len() {
+                    let i = ch * CHUNK + k;
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    for &e in &c.csr[c.csr_start[i] as usize..c.csr_start[i + 1] as usize] {
+                        let idx = (e >> 2) as usize;
+                        match e & 3 {
+                            0 => {
+                                let p = &c.out[idx];
+                                f = add(f, p.f);
+                                t = add(t, scale(p.c, p.a1));
+                            }
+                            1 => {
+                                let p = &c.out[idx];
+                                f = sub(f, p.f);
+                                t = add(t, scale(p.c, p.a2));
+                            }
+                            _ => {
+                                let p = &c.wall_out[idx];
+                                f = sub(f, p.f);
+                                t = add(t, scale(p.c, p.a2));
+                            }
+                        }
+                    }
+                    force[k] = f;
+                    torque[k] = t;
+                }
+            });
+        n as u64
+    }
+
+    fn integrate(&mut self, e: &mut Energy) -> Result<u64> {
+        let lf = Leapfrog {
+            dt: self.dt,
+            gravity: self.settings.gravity,
+            damping: self.settings.damping,
+            track_energy: self.track_energy,
+        };
+        lf.step(&mut self.spheres, &self.force, &self.torque, self.nl.reference_positions(), &mut self.reports);
+        let mut max_disp2: f64 = 0.0;
+        for r in &self.reports {
+            if let Some((i, field, value)) = r.bad {
+                return Err(FracasError::Numeric {
+                    step: self.step,
+                    time: self.time,
+                    field: field.to_string(),
+                    id: self.spheres.id[i],
+                    value,
+                });
+            }
+            e.kinetic_trans += r.kinetic_trans;
+            e.kinetic_rot += r.kinetic_rot;
+            e.gravity_work += r.gravity_work;
+            e.damping += r.damping;
+            e.imposed_work += r.imposed_work;
+            max_disp2 = max_disp2.max(r.max_disp2);
+        }
+        self.max_disp2 = max_disp2;
+        Ok(self.spheres.len() as u64)
+    }
+
+    // ---- accessors ----
+
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Critical time step estimated at start [s].
+    pub fn dt_crit(&self) -> f64 {
+        self.dt_crit
+    }
+    /// Steps done.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Energy terms (see [`Energy`]); all zero until a step has run or when tracking is off.
+    pub fn energy(&self) -> Energy {
+        self.energy
+    }
+    /// Whether energies are tracked.
+    pub fn tracks_energy(&self) -> bool {
+        self.track_energy
+    }
+    /// The pipeline and its counters.
+    pub fn pipeline(&self) -> &Pipeline {
+        &self.pipeline
+    }
+    /// Number of neighbour-list builds.
+    pub fn neighbour_builds(&self) -> u64 {
+        self.nl.builds
+    }
+    /// Materials.
+    pub fn materials(&self) -> &[FrictMat] {
+        &self.materials
+    }
+    /// Settings (dt filled in).
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    /// Number of contacts in force (sphere–sphere, sphere–wall).
+    pub fn contact_count(&self) -> (usize, usize) {
+        (
+            self.contacts.hist.iter().filter(|h| h.active).count(),
+            self.contacts.wall_hist.iter().filter(|h| h.active).count(),
+        )
+    }
+
+    /// The current state as a scene (for checkpoints and export).
+    pub fn to_scene(&self) -> Scene {
+        Scene {
+            materials: self.materials.clone(),
+            spheres: self.spheres.clone(),
+            walls: self.walls.clone(),
+            settings: self.settings.clone(),
+        }
+    }
+
+    /// Contacts in force with their history: (sphere pairs, (wall, sphere) pairs).
+    pub fn saved_contacts(&self) -> (SavedContacts, SavedContacts) {
+        let take = |p: &[[u32; 2]], h: &[ContactHistory]| {
+            p.iter().zip(h).filter(|(_, h)| h.active).map(|(p, h)| (*p, *h)).collect::<Vec<_>>()
+        };
+        (take(&self.nl.pairs, &self.contacts.hist), take(&self.nl.wall_pairs, &self.contacts.wall_hist))
+    }
+
+    /// Restores counters and contact history saved by a checkpoint into a simulation freshly
+    /// built from the checkpoint's scene.
+    pub fn restore(
+        &mut self,
+        step: u64,
+        time: f64,
+        dt_crit: f64,
+        energy: Energy,
+        contacts: (SavedContacts, SavedContacts),
+    ) -> Result<()> {
+        let n = self.spheres.len() as u32;
+        let nw = self.walls.len() as u32;
+        let (sp, wp) = contacts;
+        for (p, _) in &sp {
+            if p[0] >= p[1] || p[1] >= n {
+                return Err(FracasError::scene("checkpoint contact", None, format!("{p:?}"), "a pair i < j of sphere rows"));
+            }
+        }
+        for (p, _) in &wp {
+            if p[0] >= nw || p[1] >= n {
+                return Err(FracasError::scene("checkpoint wall contact", None, format!("{p:?}"), "a (wall, sphere) pair"));
+            }
+        }
+        let (pairs, hist): (Vec<_>, Vec<_>) = sp.into_iter().unzip();
+        let (wpairs, whist): (Vec<_>, Vec<_>) = wp.into_iter().unzip();
+        if pairs.windows(2).any(|w| w[0] >= w[1]) || wpairs.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(FracasError::scene("checkpoint contacts", None, "unsorted", "pairs sorted by (i, j)"));
+        }
+        let c = &mut self.contacts;
+        carry_history(&pairs, &hist, &self.nl.pairs, &mut c.hist);
+        carry_history(&wpairs, &whist, &self.nl.wall_pairs, &mut c.wall_hist);
+        let kept = c.hist.iter().filter(|h| h.active).count() + c.wall_hist.iter().filter(|h| h.active).count();
+        if kept != pairs.len() + wpairs.len() {
+            return Err(FracasError::scene(
+                "checkpoint contacts",
+                None,
+                format!("{} saved, {} between bodies within reach", pairs.len() + wpairs.len(), kept),
+                "contacts only between touching bodies",
+            ));
+        }
+        self.step = step;
+        self.time = time;
+        self.dt_crit = dt_crit;
+        self.energy = energy;
+        Ok(())
+    }
+}
