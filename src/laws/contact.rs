@@ -112,9 +112,13 @@ pub fn cundall_strack(
         (orth, scale(h.normal, angle))
     };
     h.normal = n;
-    let c1x = scale(n, r1 - 0.5 * un);
-    let c2x = scale(n, -(r2 - 0.5 * un));
-    let mut relv = sub(add(sub(b.v2, b.v1), cross(b.w2, c2x)), cross(b.w1, c1x));
+    // ScGeom::getIncidentVel with avoidGranularRatcheting: translations scaled by
+    // α = (R1 + R2)/(R1 + R2 − u_N), rotations with the full radii as lever arms
+    let alpha = (r1 + r2) / (r1 + r2 - un);
+    let mut relv = sub(
+        add(scale(sub(b.v2, b.v1), alpha), cross(b.w2, scale(n, -r2))),
+        cross(b.w1, scale(n, r1)),
+    );
     relv = sub(relv, scale(n, dot(n, relv)));
     let shear_inc = scale(relv, dt);
     // Law2_ScGeom_FrictPhys_CundallStrack
@@ -122,7 +126,6 @@ pub fn cundall_strack(
     let mut fs = h.shear;
     fs = sub(fs, cross(fs, orth));
     fs = sub(fs, cross(fs, twist));
-    fs = sub(fs, scale(n, dot(n, fs)));
     fs = sub(fs, scale(shear_inc, h.ks));
     let max_fs = norm2(fnv) * (h.tan_phi * h.tan_phi);
     let mut friction = 0.0;
