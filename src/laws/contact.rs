@@ -10,8 +10,10 @@
 //!   tan φ = tan(min(φ1, φ2)) — fixed when the contact is created;
 //! - F_N = kn·max(u_N, 0)·n [N];
 //! - the shear force is carried along with the contact plane (rotation by n_old × n and by the
-//!   mean spin about n over the step), then decremented by ks·Δu_s with Δu_s the tangential
-//!   relative velocity at the contact point times dt (lever arms R − u_N/2, "no ratcheting");
+//!   mean spin about n over the step; like YADE, not re-projected on the plane), then
+//!   decremented by ks·Δu_s, Δu_s = dt × the tangential part of
+//!   α·(v2 − v1) − R2·ω2 × n − R1·ω1 × n with α = (R1 + R2)/(R1 + R2 − u_N) (YADE's
+//!   "avoidGranularRatcheting" incident velocity, McNamara et al. 2008);
 //! - Coulomb cap |F_S| ≤ tan φ·|F_N|, the slip dissipating ((F_trial − F_S)/ks)·F_S [J];
 //! - body 1 receives f = −F_N − F_S and torque (R1 − u_N/2)·n × f, body 2 receives −f and
 //!   torque (R2 − u_N/2)·n × f.
