@@ -82,9 +82,10 @@ fn f64_array(obj: &Bound<'_, PyAny>, field: &str, cols: Option<usize>, rows: Opt
     let size: usize = dtype.getattr("itemsize")?.extract()?;
     let name: String = dtype.getattr("name")?.extract()?;
     let is_list = !obj.is_instance(&np.getattr("ndarray")?)?;
+    // float64 as is; integers (exact) and lists of numbers converted; float32 and others refused
     let arr = if kind == "f" && size == 8 {
         arr
-    } else if is_list && (kind == "i" || kind == "u" || kind == "f") {
+    } else if kind == "i" || kind == "u" || (is_list && kind == "f") {
         np.call_method1("asarray", (obj, "float64"))?
     } else {
         return Err(scene_err(&format!("{field} dtype"), name, "float64 (convert with numpy.asarray(x, dtype=numpy.float64))"));

@@ -8,7 +8,7 @@
 - :class:`Driver` hands the stepping to fracas in two lines of a YADE script::
 
       drv = fracas_yade.Driver(O, steps=100)           # built from the current O
-      O.engines = [PyRunner(command='drv()', iterPeriod=1)]
+      O.engines = [PyRunner(command='drv()', iterPeriod=1, initRun=True)]
       O.run(50, True)                                   # 5000 fracas steps, synced back
 
 Conventions are YADE's (body ids, ``young``, ``poisson``, ``frictionAngle``, ``density``);

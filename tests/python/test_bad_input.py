@@ -1,0 +1,142 @@
+"""Bad input gives a FracasError naming the field, the id and the value; never a crash."""
+
+import numpy as np
+import pytest
+
+import fracas
+from conftest import run_cli, small_scene
+
+
+def base():
+    sc = fracas.Scene()
+    sc.add_material(young=1e7, poisson=0.3, frictionAngle=0.5, density=2600)
+    return sc
+
+
+def test_hierarchy():
+    assert issubclass(fracas.SceneError, fracas.FracasError) and issubclass(fracas.SceneError, ValueError)
+    assert issubclass(fracas.TimeStepError, fracas.SceneError)
+    assert issubclass(fracas.FormatError, fracas.FracasError)
+    assert issubclass(fracas.NumericError, fracas.FracasError)
+
+
+@pytest.mark.parametrize("radius, value", [(np.nan, "NaN"), (-0.01, "-0.01"), (0.0, "0")])
+def test_bad_radius_names_field_id_value(radius, value):
+    sc = base()
+    with pytest.raises(fracas.SceneError) as e:
+        sc.add_spheres(np.zeros((2, 3)) + [[0, 0, 0], [1, 0, 0]], np.array([0.01, radius]), ids=np.array([7, 8]))
+    msg = str(e.value)
+    assert "radius" in msg and "id 8" in msg and value in msg
+    assert sc.num_spheres == 0, "a rejected call adds nothing"
+
+
+def test_zero_mass_of_free_sphere():
+    sc = base()
+    with pytest.raises(fracas.SceneError, match=r"sphere.mass of id 0 is 0"):
+        sc.add_spheres(np.zeros((1, 3)), np.array([0.01]), mass=np.array([0.0]))
+    # a fully blocked sphere may have zero mass (YADE fixed bodies)
+    sc.add_spheres(np.zeros((1, 3)), np.array([0.01]), mass=np.array([0.0]), blocked="xyzXYZ")
+
+
+def test_unknown_material():
+    sc = base()
+    with pytest.raises(fracas.SceneError, match=r"material.*3"):
+        sc.add_spheres(np.zeros((1, 3)), np.array([0.01]), 3)
+    with pytest.raises(fracas.SceneError, match=r"wall.material"):
+        sc.add_wall(0.0, axis=2, material=5)
+
+
+def test_bad_material_values():
+    sc = fracas.Scene()
+    with pytest.raises(fracas.SceneError, match=r"material.young of id 0 is -1"):
+        sc.add_material(young=-1.0, poisson=0.3, frictionAngle=0.5, density=2600)
+    with pytest.raises(fracas.SceneError, match=r"friction_angle"):
+        sc.add_material(young=1e7, poisson=0.3, frictionAngle=2.0, density=2600)
+
+
+@pytest.mark.parametrize(
+    "pos, radius, field",
+    [
+        (np.zeros((3, 2)), np.ones(3), "pos shape"),
+        (np.zeros((3, 3), np.float32), np.ones(3), "pos dtype"),
+        (np.zeros((3, 3)), np.ones(4), "radius shape"),
+        (np.zeros((3, 3)), np.ones(3, np.complex128), "radius dtype"),
+        (np.array([["a", "b", "c"]]), np.ones(1), "pos dtype"),
+    ],
+)
+def test_wrong_shapes_and_dtypes(pos, radius, field):
+    sc = base()
+    with pytest.raises(fracas.SceneError, match=field):
+        sc.add_spheres(pos, radius)
+
+
+def test_wrong_shape_of_optional_arrays():
+    sc = base()
+    with pytest.raises(fracas.SceneError, match="vel shape"):
+        sc.add_spheres(np.zeros((2, 3)) + [[0, 0, 0], [1, 0, 0]], np.full(2, 0.01), vel=np.zeros((3, 3)))
+    with pytest.raises(fracas.SceneError, match="blocked"):
+        sc.add_spheres(np.zeros((1, 3)), np.full(1, 0.01), blocked="xq")
+    with pytest.raises(fracas.SceneError, match="ids"):
+        sc.add_spheres(np.zeros((1, 3)), np.full(1, 0.01), ids=np.array([-1]))
+
+
+def test_duplicate_ids():
+    sc = base()
+    sc.add_spheres(np.zeros((1, 3)), np.full(1, 0.01), ids=np.array([4]))
+    with pytest.raises(fracas.SceneError, match="body id of id 4"):
+        sc.add_spheres(np.ones((1, 3)), np.full(1, 0.01), ids=np.array([4]))
+
+
+def test_dt_above_critical_is_refused_unless_allowed(scene):
+    dt_crit = fracas.Simulation(scene).dt_crit
+    with pytest.raises(fracas.TimeStepError, match="dt/dt_crit = 2.000"):
+        fracas.Simulation(scene, dt=2 * dt_crit)
+    sim = fracas.Simulation(scene, dt=2 * dt_crit, allow_unstable=True)
+    assert sim.dt == 2 * dt_crit
+    with pytest.raises(fracas.SceneError, match="dt"):
+        fracas.Simulation(scene, dt=-1.0)
+
+
+def coincident_spheres():
+    """Two spheres with the same centre: the contact normal is 0/0, the forces NaN."""
+    sc = base()
+    sc.add_spheres(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), np.array([0.005, 0.004]), ids=np.array([41, 42]))
+    sc.dt = 1e-5
+    return sc
+
+
+def test_non_finite_values_stop_the_run_with_where_and_when():
+    sim2 = fracas.Simulation(coincident_spheres())
+    with pytest.raises(fracas.NumericError) as e:
+        sim2.run(10)
+    msg = str(e.value)
+    assert "numerical blow-up at step 0" in msg and "DE id 41" in msg and "NaN" in msg, msg
+    assert sim2.step == 0 and sim2.positions.shape == (2, 3)  # state stays readable
+
+
+def test_corrupt_and_truncated_files(tmp_path, scene):
+    good = tmp_path / "good.fracas"
+    scene.save(str(good))
+    data = good.read_bytes()
+    cases = {
+        "truncated": data[: len(data) - 100],
+        "short": data[:10],
+        "magic": b"XXXXXXXX" + data[8:],
+        "flipped": data[:-50] + bytes([data[-50] ^ 0xFF]) + data[-49:],
+        "version": data[:8] + (7).to_bytes(4, "little") + data[12:],
+    }
+    expect = {"truncated": "truncated", "short": "truncated", "magic": "magic", "flipped": "checksum",
+              "version": "version 7"}
+    for name, blob in cases.items():
+        p = tmp_path / f"{name}.fracas"
+        p.write_bytes(blob)
+        with pytest.raises(fracas.FormatError, match=expect[name]):
+            fracas.Scene.load(str(p))
+        r = run_cli("check", p)
+        assert r.returncode == 1, name
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("fracas: error:") and expect[name] in lines[0], r.stderr
+    with pytest.raises(fracas.FracasIOError):
+        fracas.Scene.load(str(tmp_path / "missing.fracas"))
+    with pytest.raises(fracas.FormatError, match="not a checkpoint"):
+        fracas.Simulation.load_checkpoint(str(good))

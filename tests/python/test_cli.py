@@ -1,0 +1,79 @@
+"""The fracas binary: check and run on scene files written from Python."""
+
+import numpy as np
+
+import fracas
+from conftest import run_cli, small_scene
+
+
+def test_check_prints_pipeline_and_dt_ratio(tmp_path):
+    p = tmp_path / "s.fracas"
+    small_scene(n=30).save(str(p))
+    r = run_cli("check", p)
+    assert r.returncode == 0, r.stderr
+    assert "dt/dt_crit = 0.5000" in r.stdout
+    assert "pipeline: neighbour search -> sphere contacts -> wall contacts -> gather forces -> integrate" in r.stdout
+
+
+def test_check_of_contactless_scene_has_no_contact_stage(tmp_path):
+    sc = fracas.Scene()
+    m = sc.add_material(young=1e7, poisson=0.3, frictionAngle=0.5, density=2600)
+    sc.add_spheres(np.zeros((1, 3)), np.array([0.01]), m)
+    sc.dt = 1e-4
+    p = tmp_path / "one.fracas"
+    sc.save(str(p))
+    r = run_cli("check", p)
+    assert r.returncode == 0, r.stderr
+    assert "pipeline: integrate" in r.stdout and "contacts" not in r.stdout.split("pipeline:")[1]
+
+
+def test_run_writes_vtk_energy_and_checkpoint_and_matches_python(tmp_path):
+    sc = small_scene(n=64, seed=2)
+    p = tmp_path / "s.fracas"
+    sc.save(str(p))
+    out = tmp_path / "out"
+    r = run_cli("run", p, "--steps", 400, "--vtk-every", 100, "--out", out, "--threads", 2)
+    assert r.returncode == 0, r.stderr
+    assert "us per DE-step" in r.stdout and "integrate" in r.stdout
+    assert "\r" not in r.stderr, "no progress bar when stderr is not a terminal"
+    assert (out / "des.pvd").read_text().count("<DataSet") == 5
+    assert len((out / "energy.csv").read_text().splitlines()) == 1 + 4
+    final = fracas.Simulation.load_checkpoint(str(out / "final.fracas"))
+    py = fracas.Simulation(fracas.Scene.load(str(p)))
+    py.run(400)
+    assert final.step == 400
+    assert final.positions.tobytes() == py.positions.tobytes()
+
+
+def test_restart_continues_bit_identically(tmp_path):
+    p = tmp_path / "s.fracas"
+    small_scene(n=64, seed=4).save(str(p))
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert run_cli("run", p, "--steps", 600, "--out", a).returncode == 0
+    assert run_cli("run", p, "--steps", 300, "--out", b, "--checkpoint-every", 300).returncode == 0
+    ck = b / "checkpoint_000000300.fracas"
+    r = run_cli("run", "--restart", ck, "--steps", 300, "--out", tmp_path / "c")
+    assert r.returncode == 0, r.stderr
+    x = fracas.Simulation.load_checkpoint(str(a / "final.fracas")).positions
+    y = fracas.Simulation.load_checkpoint(str(tmp_path / "c" / "final.fracas")).positions
+    assert x.tobytes() == y.tobytes()
+
+
+def test_usage_and_run_errors_are_one_line(tmp_path):
+    r = run_cli("run")
+    assert r.returncode == 2 and r.stderr.startswith("fracas: error:")
+    r = run_cli("bogus")
+    assert r.returncode == 2
+    sc = small_scene(n=30)
+    p = tmp_path / "s.fracas"
+    sc.save(str(p))
+    r = run_cli("check", p, "--dt", 1.0)
+    assert r.returncode == 1
+    assert r.stderr.count("\n") == 1 and "exceeds the critical time step" in r.stderr
+    from test_bad_input import coincident_spheres
+
+    q = tmp_path / "nan.fracas"
+    coincident_spheres().save(str(q))
+    r = run_cli("run", q, "--steps", 100, "--out", tmp_path / "o")
+    assert r.returncode == 1 and "numerical blow-up" in r.stderr.splitlines()[-1]
+    assert (tmp_path / "o" / "des.pvd").exists(), "output written before the failure stays"

@@ -1,0 +1,104 @@
+"""The YADE bridge: from_yade/to_yade round trip, the two-line Driver, fixed and moving bodies,
+and the errors for what fracas cannot represent.
+
+Run with:  .venv/bin/yade -n -x yade_plugin/crosscheck/bridge.py      (prints PASS, exit 0)
+"""
+
+import sys
+
+import numpy as np
+from yade import (O, Box, CohFrictMat, FrictMat, ForceResetter, InsertionSortCollider, InteractionLoop,
+                  Bo1_Sphere_Aabb, Bo1_Wall_Aabb, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
+                  Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator,
+                  PyRunner, Vector3, utils)
+
+import fracas
+import fracas_yade
+
+failures = []
+
+
+def expect(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def build():
+    O.reset()
+    mat = O.materials.append(FrictMat(young=1e7, poisson=0.3, frictionAngle=0.4, density=2600))
+    for i in range(20):
+        O.bodies.append(utils.sphere((0.011 * (i % 5), 0.011 * (i // 5), 0.02 + 0.001 * i), 0.005, material=mat))
+    O.bodies.append(utils.sphere((0.1, 0.1, 0.005), 0.005, material=mat, fixed=True))
+    O.bodies[3].state.blockedDOFs = "xyZ"
+    O.bodies.append(utils.wall(0.0, axis=2, sense=1, material=mat))
+    piston = O.bodies.append(utils.wall(0.2, axis=2, sense=-1, material=mat))
+    O.bodies[piston].state.vel = Vector3(0, 0, -0.5)
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+                        [Ip2_FrictMat_FrictMat_FrictPhys()], [Law2_ScGeom_FrictPhys_CundallStrack()]),
+        NewtonIntegrator(damping=0.1, gravity=(0, 0, -9.81)),
+    ]
+    O.dt = 0.3 * utils.PWaveTimeStep()
+    return piston
+
+
+piston = build()
+scene = fracas_yade.from_yade(O)
+expect(scene.num_spheres == 21 and scene.num_walls == 2, "from_yade: 21 spheres, 2 walls")
+expect(scene.gravity == (0.0, 0.0, -9.81) and scene.damping == 0.1 and scene.dt == O.dt,
+       "from_yade: gravity, damping and dt from O")
+expect([w["velocity"] for w in scene.walls] == [0.0, -0.5], "from_yade: wall velocity along its axis")
+
+# same trajectories step for step (fixed sphere, partially blocked DOFs, moving wall)
+sim = fracas.Simulation(scene)
+O.run(3000, True)
+sim.run(3000)
+ids = [int(i) for i in sim.ids]
+yp = np.array([tuple(O.bodies[i].state.pos) for i in ids])
+dx = np.abs(yp - sim.positions).max() / 0.005
+expect(dx < 1e-9, f"3000 steps with fixed/blocked/moving bodies agree (max |dx|/R = {dx:.2e})")
+expect(abs(sim.wall_positions[1] - O.bodies[piston].state.pos[2]) < 1e-12, "moving wall at the same place")
+expect(sim.positions[20].tobytes() == np.array([0.1, 0.1, 0.005]).tobytes(), "fixed sphere did not move")
+expect(sim.velocities[3, 0] == 0.0 and sim.velocities[3, 1] == 0.0 and sim.angular_velocities[3, 2] == 0.0,
+       "blocked x, y, Z DOFs kept their velocity (0)")
+
+# to_yade writes state back
+build()
+sim = fracas.Simulation(fracas_yade.from_yade(O))
+sim.run(500)
+fracas_yade.to_yade(sim, O)
+back = np.array([tuple(O.bodies[int(i)].state.pos) for i in sim.ids])
+expect(np.array_equal(back, sim.positions), "to_yade: positions written into O.bodies")
+expect(abs(O.bodies[piston].state.pos[2] - sim.wall_positions[1]) == 0, "to_yade: wall positions written")
+
+# the two-line driver
+build()
+drv = fracas_yade.Driver(O, steps=100)
+O.engines = [PyRunner(command="drv()", iterPeriod=1, initRun=True)]
+O.run(10, True)
+expect(drv.sim.step == 1000, "Driver: 10 YADE iterations = 1000 fracas steps")
+expect(abs(O.time - drv.sim.time) < 1e-12, "Driver: O.time follows the simulated time")
+expect(np.array_equal(np.array([tuple(O.bodies[int(i)].state.pos) for i in drv.sim.ids]), drv.sim.positions),
+       "Driver: O.bodies synced")
+
+# what fracas cannot represent is a named error
+build()
+O.bodies.append(utils.box((0, 0, 1), (0.1, 0.1, 0.1)))
+try:
+    fracas_yade.from_yade(O)
+    expect(False, "Box body rejected")
+except fracas.SceneError as e:
+    expect("shape Box" in str(e) and "body 23" in str(e), f"Box body rejected: {e}")
+build()
+O.bodies.append(utils.sphere((1, 1, 1), 0.01, material=CohFrictMat()))
+try:
+    fracas_yade.from_yade(O)
+    expect(False, "CohFrictMat rejected")
+except fracas.SceneError as e:
+    expect("CohFrictMat" in str(e) and "body 23" in str(e), f"CohFrictMat rejected: {e}")
+
+print("PASS" if not failures else f"FAIL: {failures}")
+sys.exit(1 if failures else 0)
