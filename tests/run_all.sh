@@ -10,3 +10,12 @@ echo "== Rust tests"
 cargo test --release
 echo "== Python tests (incl. YADE cross-checks)"
 .venv/bin/python -m pytest tests/python -q
+echo "== the same wheel in a plain CPython (not Debian's)"
+plain=$(command -v python3.11 || command -v python3)
+if [[ "$(readlink -f "$plain")" != /usr/bin/python3* ]]; then
+  "$plain" -m venv --clear target/venv-plain
+  target/venv-plain/bin/python -m pip install -q numpy target/wheels/fracas-*.whl
+  target/venv-plain/bin/python tests/python/plain_cpython_smoke.py
+else
+  echo "no CPython besides Debian's on PATH; skipped"
+fi
