@@ -104,6 +104,7 @@ struct Contacts {
     csr: Vec<u32>,
     chunk_energy: Vec<(ContactEnergy, u64)>,
     spare_pairs: Vec<[u32; 2]>,
+    spare_wall_pairs: Vec<[u32; 2]>,
     spare_hist: Vec<ContactHistory>,
 }
 
@@ -321,11 +322,11 @@ impl Simulation {
     fn rebuild_neighbours(&mut self) {
         let c = &mut self.contacts;
         std::mem::swap(&mut self.nl.pairs, &mut c.spare_pairs);
-        let old_walls = std::mem::take(&mut self.nl.wall_pairs);
+        std::mem::swap(&mut self.nl.wall_pairs, &mut c.spare_wall_pairs);
         self.nl.build(&self.spheres.pos, &self.spheres.radius, &self.walls);
         carry_history(&c.spare_pairs, &c.hist, &self.nl.pairs, &mut c.spare_hist);
         std::mem::swap(&mut c.hist, &mut c.spare_hist);
-        carry_history(&old_walls, &c.wall_hist, &self.nl.wall_pairs, &mut c.spare_hist);
+        carry_history(&c.spare_wall_pairs, &c.wall_hist, &self.nl.wall_pairs, &mut c.spare_hist);
         std::mem::swap(&mut c.wall_hist, &mut c.spare_hist);
         c.out.clear();
         c.out.resize(self.nl.pairs.len(), PairForce::default());
@@ -363,7 +364,6 @@ impl Simulation {
             *slot += 1;
         }
         c.spare_pairs = fill;
-        let _ = old_walls;
     }
 
     fn sphere_contacts(&mut self, e: &mut Energy) -> u64 {

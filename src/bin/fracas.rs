@@ -98,16 +98,12 @@ fn build(a: &Args) -> Result<Simulation, Failure> {
         if a.scene.is_some() {
             return Err(Failure::Usage("give either SCENE or --restart CHECKPOINT, not both".into()));
         }
-        let mut sim = checkpoint::read_checkpoint(ckpt, a.threads)?;
-        if a.dt.is_some() {
-            return Err(Failure::Usage("--dt cannot change the time step of a restart".into()));
+        if a.dt.is_some() || a.no_energy || a.allow_unstable {
+            return Err(Failure::Usage(
+                "--dt, --no-energy and --allow-unstable cannot change a restart: it continues the same run".into(),
+            ));
         }
-        if a.no_energy && sim.tracks_energy() {
-            // keep the checkpoint's own setting: a restart continues the same run
-            eprintln!("fracas: note: --no-energy ignored on restart (the checkpoint tracks energy)");
-        }
-        let _ = &mut sim;
-        return Ok(sim);
+        return Ok(checkpoint::read_checkpoint(ckpt, a.threads)?);
     }
     let path = a.scene.as_ref().ok_or_else(|| Failure::Usage("no SCENE given".into()))?;
     let scene = scene_file::load_scene(path)?;

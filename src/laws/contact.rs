@@ -190,13 +190,15 @@ mod tests {
         let dt = 1e-4;
         let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [1.0, 0.0, 0.0], w2: [0.0; 3] };
         let (pf, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, true, dt);
-        // Δu_s = 1e-4 m → |F_S| = 4 N < 5 N, pointing against the motion of body 2 (on body 2: −x)
-        assert!((h.shear[0] + 4.0).abs() < 1e-12);
-        assert!((pf.f[0] - 4.0).abs() < 1e-12 && e.friction == 0.0);
+        // Δu_s = α·1e-4 m with α = 0.02/(0.02 − 1e-4) → |F_S| = 4α N < 5 N, against the motion
+        // of body 2 (on body 2: −x)
+        let alpha = 0.02 / (0.02 - un);
+        assert!((h.shear[0] + 4.0 * alpha).abs() < 1e-12);
+        assert!((pf.f[0] - 4.0 * alpha).abs() < 1e-12 && e.friction == 0.0);
         let (_, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, false, dt);
         assert!((h.shear[0] + 5.0).abs() < 1e-12, "capped at mu F_N");
-        // trial 8 N, slip (8 − 5)/ks, dissipation (3/ks)·5
-        assert!((e.friction - 3.0 / ks * 5.0).abs() < 1e-15);
+        // trial 8α N, slip (8α − 5)/ks, dissipation slip·5
+        assert!((e.friction - (8.0 * alpha - 5.0) / ks * 5.0).abs() < 1e-15);
     }
 
     #[test]
@@ -214,8 +216,10 @@ mod tests {
         let th: f64 = 1e-3;
         let n = [th.cos(), th.sin(), 0.0];
         let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
-        cundall_strack(n, 0.0, 0.01, 0.01, &b, &mut h, false, 1e-5);
-        assert!(dot(h.shear, n).abs() < 1e-14);
-        assert!((norm2(h.shear).sqrt() - 2.0).abs() < 1e-5);
+        cundall_strack(n, 1e-4, 0.01, 0.01, &b, &mut h, false, 1e-5);
+        // first-order rotation (YADE's): stays in the new plane and keeps its norm to O(θ²)
+        assert!(dot(h.shear, n).abs() < 1e-8);
+        assert!((norm2(h.shear).sqrt() - 2.0).abs() < 2.0 * th * th);
+        assert!((h.shear[0] + 2.0 * th).abs() < 1e-8, "turned with the normal");
     }
 }

@@ -31,6 +31,7 @@ pub struct NeighbourList {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
+    cell_fill: Vec<u32>,
     chunk_pairs: Vec<Vec<[u32; 2]>>,
 }
 
@@ -132,12 +133,11 @@ impl NeighbourList {
         }
         self.cell_items.clear();
         self.cell_items.resize(n, 0);
-        {
-            let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
-            for (i, &c) in self.cell_of.iter().enumerate() {
-                self.cell_items[fill[c as usize] as usize] = i as u32;
-                fill[c as usize] += 1;
-            }
+        self.cell_fill.clear();
+        self.cell_fill.extend_from_slice(&self.cell_start[..ncell]);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.cell_items[self.cell_fill[c as usize] as usize] = i as u32;
+            self.cell_fill[c as usize] += 1;
         }
         let nchunks = n.div_ceil(CHUNK);
         self.chunk_pairs.resize_with(nchunks, Vec::new);
@@ -205,5 +205,46 @@ mod tests {
         }
         assert!(!brute.is_empty());
         assert_eq!(nl.pairs, brute);
+    }
+
+    #[test]
+    fn interaction_range_and_walls() {
+        let mut seed = 11;
+        let n = 2000;
+        let pos: Vec<V3> = (0..n).map(|_| [lcg(&mut seed), 0.5 * lcg(&mut seed), 0.5 * lcg(&mut seed)]).collect();
+        let radius: Vec<f64> = (0..n).map(|_| 0.004 + 0.01 * lcg(&mut seed)).collect();
+        let walls = [
+            Wall { id: 0, axis: 2, sense: 1, position: 0.0, velocity: 0.0, material: 0 },
+            Wall { id: 1, axis: 0, sense: -1, position: 1.0, velocity: 0.0, material: 0 },
+        ];
+        let (range, skin) = (1.5, 0.002);
+        let mut nl = NeighbourList::new(skin, range);
+        nl.build(&pos, &radius, &walls);
+        let mut brute = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                let cut = range * (radius[i] + radius[j]) + skin;
+                if norm2(sub(pos[j], pos[i])) < cut * cut {
+                    brute.push([i as u32, j as u32]);
+                }
+            }
+        }
+        assert_eq!(nl.pairs, brute);
+        let mut bw = Vec::new();
+        for (w, wall) in walls.iter().enumerate() {
+            for i in 0..n {
+                if (pos[i][wall.axis as usize] - wall.position).abs() < range * radius[i] + skin {
+                    bw.push([w as u32, i as u32]);
+                }
+            }
+        }
+        assert!(!bw.is_empty());
+        assert_eq!(nl.wall_pairs, bw);
+        // rebuild criterion: half a skin of sphere motion, or a skin shared with a wall
+        assert!(!nl.needs_rebuild((0.49 * skin).powi(2), &walls));
+        assert!(nl.needs_rebuild((0.5 * skin).powi(2), &walls));
+        let mut moved = walls.clone();
+        moved[0].position += 0.7 * skin;
+        assert!(nl.needs_rebuild((0.3 * skin).powi(2), &moved));
     }
 }
