@@ -62,6 +62,9 @@ pub struct Energy {
     pub initial: f64,
     /// Whether `initial` is set (a step has run).
     pub started: bool,
+    /// Forward halves (gravity, damping, imposed) of the last step's works, which belong to
+    /// the next balance (trapezoidal work, see `Simulation::account_energy`).
+    pub carried: [f64; 3],
 }
 
 impl Energy {
@@ -151,6 +154,8 @@ pub struct Simulation {
     dt_crit: f64,
     track_energy: bool,
     pool: Option<Arc<rayon::ThreadPool>>,
+    /// Forward halves of this step's works, filled by the integration stage [J].
+    step_fwd: [f64; 3],
 }
 
 /// Saved history of the contacts in force, for checkpoints: (pair, history).
@@ -207,6 +212,7 @@ impl Simulation {
             dt_crit: f64::INFINITY,
             track_energy: opts.track_energy,
             pool,
+            step_fwd: [0.0; 3],
             settings,
         };
         sim.install(|s| s.rebuild_neighbours());
@@ -293,30 +299,38 @@ impl Simulation {
             c.seconds += t0.elapsed().as_secs_f64();
         }
         if self.track_energy {
-            self.account_energy(&step_energy);
+            let fwd = self.step_fwd;
+            self.account_energy(&step_energy, fwd);
         }
         self.step += 1;
         self.time += self.dt;
         Ok(())
     }
 
-    fn account_energy(&mut self, e: &Energy) {
+    fn account_energy(&mut self, e: &Energy, fwd: [f64; 3]) {
+        // The balance of t_n (kinetic ½·m·v_{n−½}·v_{n+½}, elastic at x_n) takes the trapezoidal
+        // work ½·(F_{n−1} + F_n)·(x_n − x_{n−1}): the back half of this step's forces (`e`) and
+        // the forward half of the last step's (`carried`); this step's forward half waits.
         let en = &mut self.energy;
         en.kinetic_trans = e.kinetic_trans;
         en.kinetic_rot = e.kinetic_rot;
         en.elastic = e.elastic;
         en.friction += e.friction;
+        en.gravity_work += e.gravity_work + en.carried[0];
+        en.damping += e.damping + en.carried[1];
+        en.imposed_work += e.imposed_work + en.carried[2];
+        let mut next = fwd;
+        for (w, f) in self.walls.iter().zip(&self.wall_force) {
+            let half = 0.5 * f[w.axis as usize] * w.velocity * self.dt;
+            en.imposed_work -= half;
+            next[2] -= half;
+        }
+        // the back halves of the first step (x_{−1} → x_0) are part of the initial state
         if !en.started {
             en.initial = en.invariant();
             en.started = true;
         }
-        // works over the step t_n → t_{n+1} belong to the balance at t_{n+1}
-        en.damping += e.damping;
-        en.gravity_work += e.gravity_work;
-        en.imposed_work += e.imposed_work;
-        for (w, f) in self.walls.iter().zip(&self.wall_force) {
-            en.imposed_work -= f[w.axis as usize] * w.velocity * self.dt;
-        }
+        en.carried = next;
     }
 
     fn rebuild_neighbours(&mut self) {
@@ -526,6 +540,7 @@ impl Simulation {
         };
         lf.step(&mut self.spheres, &self.force, &self.torque, self.nl.reference_positions(), &mut self.reports);
         let mut max_disp2: f64 = 0.0;
+        self.step_fwd = [0.0; 3];
         for r in &self.reports {
             if let Some((i, field, value)) = r.bad {
                 return Err(FracasError::Numeric {
@@ -541,6 +556,9 @@ impl Simulation {
             e.gravity_work += r.gravity_work;
             e.damping += r.damping;
             e.imposed_work += r.imposed_work;
+            self.step_fwd[0] += r.gravity_fwd;
+            self.step_fwd[1] += r.damping_fwd;
+            self.step_fwd[2] += r.imposed_fwd;
             max_disp2 = max_disp2.max(r.max_disp2);
         }
         self.max_disp2 = max_disp2;

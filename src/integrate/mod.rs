@@ -26,6 +26,13 @@ pub struct ChunkReport {
     pub damping: f64,
     /// Work of the supports imposing velocities on blocked DOFs [J].
     pub imposed_work: f64,
+    /// Forward half of the gravity work: force at t_n times half the displacement t_n → t_{n+1},
+    /// which belongs to the balance of t_{n+1} [J].
+    pub gravity_fwd: f64,
+    /// Forward half of the damping work [J].
+    pub damping_fwd: f64,
+    /// Forward half of the imposed work [J].
+    pub imposed_fwd: f64,
     /// Largest squared displacement since the last neighbour build [m²].
     pub max_disp2: f64,
     /// First DE of the chunk with a non-finite position or velocity (row, field, value).
@@ -127,12 +134,14 @@ impl Leapfrog {
                     };
                     v[k] += dt * a;
                     if self.track_energy {
-                        let mid = 0.5 * (v_old[k] + v[k]) * dt;
-                        rep.damping -= m * (a - a0) * mid;
-                        rep.gravity_work += m * self.gravity[k] * v[k] * dt;
+                        rep.damping -= m * (a - a0) * 0.5 * v_old[k] * dt;
+                        rep.damping_fwd -= m * (a - a0) * 0.5 * v[k] * dt;
+                        rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * dt;
+                        rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
                     }
                 } else if self.track_energy && v[k] != 0.0 {
-                    rep.imposed_work -= f[k] * v[k] * dt;
+                    rep.imposed_work -= 0.5 * f[k] * v[k] * dt;
+                    rep.imposed_fwd -= 0.5 * f[k] * v[k] * dt;
                 }
                 if blocked & (DOF_X << (3 + k)) == 0 {
                     let a0 = t[k] / inertia[k];
@@ -143,15 +152,18 @@ impl Leapfrog {
                     };
                     w[k] += dt * a;
                     if self.track_energy {
-                        rep.damping -= inertia[k] * (a - a0) * 0.5 * (w_old[k] + w[k]) * dt;
+                        rep.damping -= inertia[k] * (a - a0) * 0.5 * w_old[k] * dt;
+                        rep.damping_fwd -= inertia[k] * (a - a0) * 0.5 * w[k] * dt;
                     }
                 } else if self.track_energy && w[k] != 0.0 {
-                    rep.imposed_work -= t[k] * w[k] * dt;
+                    rep.imposed_work -= 0.5 * t[k] * w[k] * dt;
+                    rep.imposed_fwd -= 0.5 * t[k] * w[k] * dt;
                 }
             }
         } else if self.track_energy {
             for k in 0..3 {
-                rep.imposed_work -= f[k] * v[k] * dt + t[k] * w[k] * dt;
+                rep.imposed_work -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
+                rep.imposed_fwd -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
             }
         }
         x[0] += v[0] * dt;

@@ -20,6 +20,7 @@ struct RunMeta {
     dt_crit: f64,
     track_energy: bool,
     energy: [f64; 8],
+    energy_carried: [f64; 3],
     energy_started: bool,
 }
 
@@ -80,6 +81,7 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
             e.imposed_work,
             e.initial,
         ],
+        energy_carried: e.carried,
         energy_started: e.started,
     };
     let mut meta = scene_meta(&scene);
@@ -115,6 +117,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
         imposed_work: e[6],
         initial: e[7],
         started: run.energy_started,
+        carried: run.energy_carried,
     };
     sim.restore(run.step, run.time, run.dt_crit, energy, contacts)?;
     Ok(sim)
