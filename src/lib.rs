@@ -9,6 +9,7 @@ pub mod error;
 pub mod integrate;
 pub mod io;
 pub mod laws;
+pub mod links;
 pub mod neighbour;
 pub mod pipeline;
 pub mod scene;

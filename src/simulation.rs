@@ -8,10 +8,12 @@
 
 use crate::error::{FracasError, Result};
 use crate::integrate::{critical::critical_dt, ChunkReport, Leapfrog};
-use crate::laws::contact::{cundall_strack, frict_phys, Bodies, ContactEnergy, ContactHistory, PairForce};
+use crate::laws::contact::{cundall_strack, Bodies, ContactEnergy, ContactHistory, PairForce};
+use crate::laws::pair_contact;
+use crate::links::{Crack, Links};
 use crate::neighbour::{NeighbourList, CHUNK};
 use crate::pipeline::{Pipeline, SceneFacts, Stage};
-use crate::scene::{FrictMat, Scene, Settings, Spheres, Wall};
+use crate::scene::{Material, Scene, Settings, Spheres, Wall};
 use crate::vec3::{add, norm2, scale, sub, V3};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -30,18 +32,20 @@ pub struct SimOptions {
     pub track_energy: bool,
     /// Threads of the simulation's own pool; None uses the ambient rayon pool.
     pub threads: Option<usize>,
+    /// Make the cohesive links of concrete DEs at t = 0 (false: concrete is never bonded).
+    pub create_links: bool,
 }
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { dt: None, dt_safety: 0.5, allow_unstable: false, track_energy: true, threads: None }
+        SimOptions { dt: None, dt_safety: 0.5, allow_unstable: false, track_energy: true, threads: None, create_links: true }
     }
 }
 
 /// Energy bookkeeping [J]. Kinetic and elastic energies are those at the time of the last force
 /// evaluation t_n (the kinetic energy in the leapfrog's conserved form ½·m·v_{n−½}·v_{n+½});
 /// the others are accumulated from the start. The balance reads
-/// kinetic + elastic + friction + damping − gravity_work − imposed_work = constant.
+/// kinetic + elastic + friction + fracture + damping − gravity_work − imposed_work = constant.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Energy {
     /// Translational kinetic energy.
@@ -50,8 +54,10 @@ pub struct Energy {
     pub kinetic_rot: f64,
     /// Elastic energy stored in contacts.
     pub elastic: f64,
-    /// Dissipated by Coulomb slip.
+    /// Dissipated by Coulomb slip (contacts) and Mohr–Coulomb sliding (links).
     pub friction: f64,
+    /// Dissipated by link softening and rupture.
+    pub fracture: f64,
     /// Dissipated by non-viscous damping.
     pub damping: f64,
     /// Work done by gravity.
@@ -70,7 +76,7 @@ pub struct Energy {
 impl Energy {
     /// kinetic + elastic + dissipated − external work: constant in an exact integration.
     pub fn invariant(&self) -> f64 {
-        self.kinetic_trans + self.kinetic_rot + self.elastic + self.friction + self.damping
+        self.kinetic_trans + self.kinetic_rot + self.elastic + self.friction + self.fracture + self.damping
             - self.gravity_work
             - self.imposed_work
     }
@@ -84,6 +90,7 @@ impl Energy {
             self.kinetic_trans + self.kinetic_rot + self.elastic,
             self.initial.abs(),
             self.friction,
+            self.fracture,
             self.damping,
             self.gravity_work.abs(),
             self.imposed_work.abs(),
@@ -101,6 +108,8 @@ struct Contacts {
     out: Vec<PairForce>,
     wall_hist: Vec<ContactHistory>,
     wall_out: Vec<PairForce>,
+    /// Pairs of the sphere list held by an intact link (no contact law for them).
+    bonded: Vec<bool>,
     /// Per-DE entries (pair index << 2 | kind), kind 0: body 1 of a sphere pair, 1: body 2,
     /// 2: sphere of a wall pair.
     csr_start: Vec<u32>,
@@ -130,7 +139,7 @@ fn carry_history(old: &[[u32; 2]], old_h: &[ContactHistory], new: &[[u32; 2]], n
 
 /// A running simulation.
 pub struct Simulation {
-    materials: Vec<FrictMat>,
+    materials: Vec<Material>,
     settings: Settings,
     /// DE state (positions, velocities, … in scene row order).
     pub spheres: Spheres,
@@ -144,6 +153,8 @@ pub struct Simulation {
     pub wall_force: Vec<V3>,
     nl: NeighbourList,
     contacts: Contacts,
+    links: Links,
+    broken_now: Vec<[u32; 2]>,
     pipeline: Pipeline,
     reports: Vec<ChunkReport>,
     max_disp2: f64,
@@ -188,10 +199,12 @@ impl Simulation {
         let n = spheres.len();
         let mean_r = if n > 0 { spheres.radius.iter().sum::<f64>() / n as f64 } else { 1.0 };
         let skin = settings.verlet_skin.unwrap_or(0.25 * mean_r);
+        let links = if opts.create_links { Links::create(&spheres, &materials) } else { Links::create(&spheres, &[]) };
         let pipeline = Pipeline::build(SceneFacts {
             spheres: n,
             walls: walls.len(),
             moving_walls: walls.iter().any(|w| w.velocity != 0.0),
+            links: links.len(),
         });
         let mut sim = Simulation {
             materials,
@@ -202,6 +215,8 @@ impl Simulation {
             walls,
             nl: NeighbourList::new(skin, 1.0),
             contacts: Contacts::default(),
+            links,
+            broken_now: Vec::new(),
             pipeline,
             reports: Vec::new(),
             max_disp2: 0.0,
@@ -216,7 +231,7 @@ impl Simulation {
             settings,
         };
         sim.install(|s| s.rebuild_neighbours());
-        sim.dt_crit = critical_dt(&sim.spheres, &sim.walls, &sim.materials, &sim.nl.pairs);
+        sim.dt_crit = sim.estimate_dt_crit();
         let dt = match opts.dt.or(sim.settings.dt) {
             Some(dt) => dt,
             None if sim.dt_crit.is_finite() => opts.dt_safety * sim.dt_crit,
@@ -284,6 +299,7 @@ impl Simulation {
                 }
                 Stage::SphereContacts => self.sphere_contacts(&mut step_energy),
                 Stage::WallContacts => self.wall_contacts(&mut step_energy),
+                Stage::CohesiveLinks => self.cohesive_links(&mut step_energy),
                 Stage::GatherForces => self.gather_forces(),
                 Stage::Integrate => self.integrate(&mut step_energy)?,
                 Stage::MoveWalls => {
@@ -316,6 +332,7 @@ impl Simulation {
         en.kinetic_rot = e.kinetic_rot;
         en.elastic = e.elastic;
         en.friction += e.friction;
+        en.fracture += e.fracture;
         en.gravity_work += e.gravity_work + en.carried[0];
         en.damping += e.damping + en.carried[1];
         en.imposed_work += e.imposed_work + en.carried[2];
@@ -344,6 +361,19 @@ impl Simulation {
         std::mem::swap(&mut c.wall_hist, &mut c.spare_hist);
         c.out.clear();
         c.out.resize(self.nl.pairs.len(), PairForce::default());
+        // pairs held by an intact link (both lists sorted: merge)
+        c.bonded.clear();
+        c.bonded.resize(self.nl.pairs.len(), false);
+        if !self.links.is_empty() {
+            let mut a = 0;
+            let (lp, ls) = (&self.links.pairs, &self.links.state);
+            for (k, p) in self.nl.pairs.iter().enumerate() {
+                while a < lp.len() && lp[a] < *p {
+                    a += 1;
+                }
+                c.bonded[k] = a < lp.len() && lp[a] == *p && !ls[a].broken;
+            }
+        }
         c.wall_out.clear();
         c.wall_out.resize(self.nl.wall_pairs.len(), PairForce::default());
         // per-DE entry lists in canonical order
@@ -391,11 +421,17 @@ impl Simulation {
         self.nl
             .pairs
             .par_chunks(CHUNK)
+            .zip(c.bonded.par_chunks(CHUNK))
             .zip(c.hist.par_chunks_mut(CHUNK))
             .zip(c.out.par_chunks_mut(CHUNK))
             .zip(c.chunk_energy.par_iter_mut())
-            .for_each(|(((pairs, hist), out), (energy, active))| {
+            .for_each(|((((pairs, bonded), hist), out), (energy, active))| {
+                *energy = ContactEnergy::default();
+                *active = 0;
                 for k in 0..pairs.len() {
+                    if bonded[k] {
+                        continue; // the link carries this pair (its slot stays zero)
+                    }
                     let [i, j] = pairs[k];
                     let (i, j) = (i as usize, j as usize);
                     let d = sub(s.pos[j], s.pos[i]);
@@ -408,7 +444,7 @@ impl Simulation {
                             out[k] = PairForce::default();
                             continue;
                         }
-                        let (kn, ks, tan_phi) = frict_phys(
+                        let (kn, ks, tan_phi) = pair_contact(
                             &mats[s.material[i] as usize],
                             s.radius[i],
                             &mats[s.material[j] as usize],
@@ -463,7 +499,7 @@ impl Simulation {
                     c.wall_out[k] = PairForce::default();
                     continue;
                 }
-                let (kn, ks, tan_phi) = frict_phys(&mats[wall.material as usize], r, &mats[s.material[i] as usize], r);
+                let (kn, ks, tan_phi) = pair_contact(&mats[wall.material as usize], r, &mats[s.material[i] as usize], r);
                 *h = ContactHistory { active: true, kn, ks, tan_phi, ..Default::default() };
             }
             let un = -(dist.abs() - r);
@@ -492,8 +528,24 @@ impl Simulation {
         active
     }
 
+    fn cohesive_links(&mut self, e: &mut Energy) -> u64 {
+        let (le, active) = self.links.evaluate(&self.spheres, self.dt);
+        e.elastic += le.elastic;
+        e.fracture += le.fracture;
+        e.friction += le.friction;
+        self.links.ruptures(&self.spheres, self.step, self.time, &mut self.broken_now);
+        for p in &self.broken_now {
+            // from now on the pair is a frictional contact
+            if let Ok(k) = self.nl.pairs.binary_search(p) {
+                self.contacts.bonded[k] = false;
+            }
+        }
+        active
+    }
+
     fn gather_forces(&mut self) -> u64 {
         let c = &self.contacts;
+        let l = &self.links;
         let n = self.spheres.len();
         self.force
             .par_chunks_mut(CHUNK)
@@ -522,6 +574,16 @@ impl Simulation {
                                 f = sub(f, p.f);
                                 t = add(t, scale(p.c, p.a2));
                             }
+                        }
+                    }
+                    for &e in &l.csr[l.csr_start[i] as usize..l.csr_start[i + 1] as usize] {
+                        let p = &l.out[(e >> 1) as usize];
+                        if e & 1 == 0 {
+                            f = add(f, p.f);
+                            t = add(t, scale(p.c, p.a1));
+                        } else {
+                            f = sub(f, p.f);
+                            t = add(t, scale(p.c, p.a2));
                         }
                     }
                     force[k] = f;
@@ -565,6 +627,49 @@ impl Simulation {
         Ok(self.spheres.len() as u64)
     }
 
+    fn estimate_dt_crit(&self) -> f64 {
+        let l = &self.links;
+        let links: Vec<([u32; 2], f64, f64)> = (0..l.len())
+            .filter(|&k| !l.state[k].broken)
+            .map(|k| (l.pairs[k], l.params[k].kn, l.params[k].ks))
+            .collect();
+        critical_dt(&self.spheres, &self.walls, &self.materials, &self.nl.pairs, &links)
+    }
+
+    /// The cohesive links (read-only).
+    pub fn links(&self) -> &Links {
+        &self.links
+    }
+
+    /// Breaks the links `indices` (into [`Links::pairs`]) before or during a run, e.g. to cut a
+    /// notch; a broken pair then follows the contact law. Returns how many were intact.
+    pub fn break_links(&mut self, indices: &[usize]) -> Result<usize> {
+        let n = self.links.len();
+        if let Some(&bad) = indices.iter().find(|&&k| k >= n) {
+            return Err(FracasError::scene("link index", Some(bad as u64), bad, format!("an index below {n} (the number of links)")));
+        }
+        let mut count = 0;
+        for &k in indices {
+            if self.links.break_link(k) {
+                count += 1;
+                if let Ok(p) = self.nl.pairs.binary_search(&self.links.pairs[k]) {
+                    self.contacts.bonded[p] = false;
+                }
+            }
+        }
+        Ok(count)
+    }
+
+    /// Damage per DE: broken / initial links.
+    pub fn damage(&self) -> Vec<f64> {
+        self.links.damage()
+    }
+
+    /// Ruptures so far.
+    pub fn cracks(&self) -> &[Crack] {
+        &self.links.cracks
+    }
+
     // ---- accessors ----
 
     /// Time step [s].
@@ -600,7 +705,7 @@ impl Simulation {
         self.nl.builds
     }
     /// Materials.
-    pub fn materials(&self) -> &[FrictMat] {
+    pub fn materials(&self) -> &[Material] {
         &self.materials
     }
     /// Settings (dt filled in).
@@ -642,6 +747,7 @@ impl Simulation {
         dt_crit: f64,
         energy: Energy,
         contacts: (SavedContacts, SavedContacts),
+        links: Links,
     ) -> Result<()> {
         let n = self.spheres.len() as u32;
         let nw = self.walls.len() as u32;
@@ -661,6 +767,19 @@ impl Simulation {
         if pairs.windows(2).any(|w| w[0] >= w[1]) || wpairs.windows(2).any(|w| w[0] >= w[1]) {
             return Err(FracasError::scene("checkpoint contacts", None, "unsorted", "pairs sorted by (i, j)"));
         }
+        if links.initial.len() != self.spheres.len() {
+            return Err(FracasError::scene("checkpoint links", None, links.initial.len(), "links indexed for every sphere"));
+        }
+        if !links.is_empty() && !self.pipeline.has(Stage::CohesiveLinks) {
+            self.pipeline = Pipeline::build(SceneFacts {
+                spheres: self.spheres.len(),
+                walls: self.walls.len(),
+                moving_walls: self.walls.iter().any(|w| w.velocity != 0.0),
+                links: links.len(),
+            });
+        }
+        self.links = links;
+        self.rebuild_neighbours();
         let c = &mut self.contacts;
         carry_history(&pairs, &hist, &self.nl.pairs, &mut c.hist);
         carry_history(&wpairs, &whist, &self.nl.wall_pairs, &mut c.wall_hist);

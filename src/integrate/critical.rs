@@ -9,8 +9,8 @@
 //! are covered by a floor: every DE is also given its stiffest single contact (with its own
 //! twin, and with each wall), so a loose packing does not get an unbounded estimate.
 
-use crate::laws::contact::frict_phys;
-use crate::scene::{FrictMat, Spheres, Wall, DOF_X};
+use crate::laws::pair_contact;
+use crate::scene::{Material, Spheres, Wall, DOF_X};
 use crate::vec3::{norm2, sub, V3};
 
 /// Mass, principal inertia and blocked-DOF bits of one body.
@@ -92,21 +92,30 @@ fn max6(r: &[f64; 6]) -> f64 {
 }
 
 /// Critical time step [s] of spheres `s` with the current contacts `pairs` (sphere rows whose
-/// centres are within the sum of radii count), walls and materials. Infinity if nothing can move.
-pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[FrictMat], pairs: &[[u32; 2]]) -> f64 {
+/// centres are within the sum of radii count), the cohesive `links` (rows, kn, ks), walls and
+/// materials. Infinity if nothing can move.
+pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[Material], pairs: &[[u32; 2]], links: &[([u32; 2], f64, f64)]) -> f64 {
     use rayon::prelude::*;
     let n = s.len();
     let body = |i: usize| -> Body { (s.mass[i], s.inertia[i], s.blocked[i]) };
     let mut rows = vec![[0.0f64; 6]; n];
-    for &[i, j] in pairs {
+    let touching = pairs.iter().filter_map(|&[i, j]| {
+        let (iu, ju) = (i as usize, j as usize);
+        let dist = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
+        let (ri, rj) = (s.radius[iu], s.radius[ju]);
+        (dist <= ri + rj).then(|| {
+            let (kn, ks, _) = pair_contact(&mats[s.material[iu] as usize], ri, &mats[s.material[ju] as usize], rj);
+            ([i, j], kn, ks)
+        })
+    });
+    for ([i, j], kn, ks) in touching.chain(links.iter().copied()) {
         let (i, j) = (i as usize, j as usize);
         let d = sub(s.pos[j], s.pos[i]);
         let dist = norm2(d).sqrt();
         let (ri, rj) = (s.radius[i], s.radius[j]);
-        if dist > ri + rj || dist == 0.0 {
+        if dist == 0.0 {
             continue;
         }
-        let (kn, ks, _) = frict_phys(&mats[s.material[i] as usize], ri, &mats[s.material[j] as usize], rj);
         let un = ri + rj - dist;
         let nrm = crate::vec3::scale(d, 1.0 / dist);
         let sp = Spring { b1: body(i), b2: Some(body(j)), n: nrm, a1: ri - 0.5 * un, a2: rj - 0.5 * un, kn, ks };
@@ -121,11 +130,11 @@ pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[FrictMat], pairs: &[[u32
         .map(|i| {
             let mi = &mats[s.material[i] as usize];
             let r = s.radius[i];
-            let (kn, ks, _) = frict_phys(mi, r, mi, r);
+            let (kn, ks, _) = pair_contact(mi, r, mi, r);
             let twin = Spring { b1: body(i), b2: Some(body(i)), n: [1.0, 0.0, 0.0], a1: r, a2: r, kn, ks };
             let mut floor = max6(&rows_of(&twin)[0]);
             for w in walls {
-                let (kn, ks, _) = frict_phys(&mats[w.material as usize], r, mi, r);
+                let (kn, ks, _) = pair_contact(&mats[w.material as usize], r, mi, r);
                 let mut nrm = [0.0; 3];
                 nrm[w.axis as usize] = 1.0;
                 let sp = Spring { b1: body(i), b2: None, n: nrm, a1: r, a2: r, kn, ks };
@@ -144,7 +153,7 @@ pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[FrictMat], pairs: &[[u32
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Scene;
+    use crate::scene::{FrictMat, Scene};
 
     #[test]
     fn two_spheres_head_on_matches_the_exact_limit_without_rotation() {
@@ -161,7 +170,7 @@ mod tests {
         sc.add_sphere(0, [0.0; 3], 0.01, m);
         sc.add_sphere(1, [0.0199, 0.0, 0.0], 0.01, m);
         sc.spheres.blocked = vec![0b111_000; 2];
-        let dt = critical_dt(&sc.spheres, &[], &sc.materials, &[[0, 1]]);
+        let dt = critical_dt(&sc.spheres, &[], &sc.materials, &[[0, 1]], &[]);
         let kn = 1e7 * 0.01;
         let exact = 2.0 / (2.0 * kn / sc.spheres.mass[0]).sqrt();
         assert!((dt - exact).abs() < 1e-12 * exact, "{dt} vs {exact}");

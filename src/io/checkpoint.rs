@@ -1,14 +1,22 @@
 //! Checkpoints: a [`container`](super::container) of kind 2 holding the scene in its current
-//! state (positions, half-step velocities), the time step, counters, energy accumulators and
-//! the history of every contact in force (`contact_pairs` u32 n×2, `contact_normal`,
-//! `contact_shear` f64 n×3, `contact_k` f64 n×3 = kn, ks, tan φ; the same with `wall_` for
-//! (wall, sphere) contacts). Restarting rebuilds the neighbour lists and re-attaches the
-//! history, and continues bit-identically (see [`crate::simulation`]).
+//! state (positions, half-step velocities), the time step, counters, the energy accounts
+//! (`energy`, f64 1×13: kinetic trans, rot, elastic, friction, fracture, damping, gravity work,
+//! imposed work, initial, started, carried ×3), the history of every contact in force
+//! (`contact_pairs` u32 n×2, `contact_normal`, `contact_shear` f64 n×3, `contact_k` f64 n×3 =
+//! kn, ks, tan φ; the same with `wall_` for (wall, sphere) contacts), the cohesive links
+//! (`link_pairs` u32 n×2, `link_params` f64 n×7 = kn, ks, D_init, S·T, S·C0, tan Φi, ζ,
+//! `link_state` f64 n×8 = D0, Fn, shear ×3, normal ×3, `link_flags` u8 = sliding | broken << 1 |
+//! started << 2) and the crack log (`crack_step` u64, `crack_ids` f64 n×2 as exact integers,
+//! `crack_mode` u8 (0 tension, 1 shear), `crack_time_position` f64 n×4). Restarting rebuilds the
+//! neighbour lists and re-attaches the history, and continues bit-identically (see
+//! [`crate::simulation`]).
 
 use super::container::{Kind, Reader, Writer};
 use super::scene_file::{read_scene_parts, scene_meta, write_spheres};
 use crate::error::Result;
+use crate::laws::concrete::{LinkLaw, LinkParams, LinkState, Rupture};
 use crate::laws::contact::ContactHistory;
+use crate::links::{Crack, Links};
 use crate::simulation::{Energy, SavedContacts, SimOptions, Simulation};
 use std::path::Path;
 
@@ -19,9 +27,6 @@ struct RunMeta {
     dt: f64,
     dt_crit: f64,
     track_energy: bool,
-    energy: [f64; 8],
-    energy_carried: [f64; 3],
-    energy_started: bool,
 }
 
 fn write_contacts(w: &mut Writer, prefix: &str, c: &SavedContacts) {
@@ -56,6 +61,80 @@ fn read_contacts(r: &Reader, prefix: &str) -> Result<SavedContacts> {
         .collect())
 }
 
+fn write_links(w: &mut Writer, l: &Links) {
+    w.u32s("link_pairs", &l.pairs);
+    let params: Vec<[f64; 7]> = (0..l.len())
+        .map(|k| {
+            let (p, law) = (&l.params[k], &l.law[k]);
+            [p.kn, p.ks, p.d_init, p.tension, p.cohesion, law.tan_phi_i, law.zeta]
+        })
+        .collect();
+    w.f64_rows("link_params", &params);
+    let state: Vec<[f64; 8]> = l
+        .state
+        .iter()
+        .map(|s| [s.d0, s.fn_last, s.shear[0], s.shear[1], s.shear[2], s.normal[0], s.normal[1], s.normal[2]])
+        .collect();
+    w.f64_rows("link_state", &state);
+    let flags: Vec<u8> = l.state.iter().map(|s| s.sliding as u8 | (s.broken as u8) << 1 | (s.started as u8) << 2).collect();
+    w.u8s("link_flags", &flags);
+    let c = &l.cracks;
+    w.u64s("crack_step", &c.iter().map(|c| c.step).collect::<Vec<_>>());
+    w.f64_rows("crack_ids", &c.iter().map(|c| [c.ids[0] as f64, c.ids[1] as f64]).collect::<Vec<_>>());
+    w.u8s("crack_mode", &c.iter().map(|c| (c.mode == Rupture::Shear) as u8).collect::<Vec<_>>());
+    w.f64_rows(
+        "crack_time_position",
+        &c.iter().map(|c| [c.time, c.position[0], c.position[1], c.position[2]]).collect::<Vec<_>>(),
+    );
+}
+
+fn read_links(r: &Reader, n_spheres: usize) -> Result<Links> {
+    let pairs = r.u32s::<2>("link_pairs", None)?;
+    let n = Some(pairs.len());
+    let params = r.f64_rows::<7>("link_params", n)?;
+    let state = r.f64_rows::<8>("link_state", n)?;
+    let flags = r.u8s("link_flags", n)?;
+    let mut l = Links::default();
+    for k in 0..pairs.len() {
+        let [i, j] = pairs[k];
+        if i >= j || j as usize >= n_spheres || (k > 0 && pairs[k - 1] >= pairs[k]) {
+            return Err(r.error(format!("link_pairs row {k} is {:?}: expected sorted rows i < j < {n_spheres}", pairs[k])));
+        }
+        let p = &params[k];
+        let s = &state[k];
+        l.push(
+            pairs[k],
+            LinkParams { kn: p[0], ks: p[1], d_init: p[2], tension: p[3], cohesion: p[4] },
+            LinkLaw { tan_phi_i: p[5], zeta: p[6] },
+            LinkState {
+                d0: s[0],
+                fn_last: s[1],
+                shear: [s[2], s[3], s[4]],
+                normal: [s[5], s[6], s[7]],
+                sliding: flags[k] & 1 != 0,
+                broken: flags[k] & 2 != 0,
+                started: flags[k] & 4 != 0,
+            },
+        );
+    }
+    let step = r.u64s("crack_step", None)?;
+    let m = Some(step.len());
+    let ids = r.f64_rows::<2>("crack_ids", m)?;
+    let mode = r.u8s("crack_mode", m)?;
+    let tp = r.f64_rows::<4>("crack_time_position", m)?;
+    l.cracks = (0..step.len())
+        .map(|k| Crack {
+            step: step[k],
+            time: tp[k][0],
+            ids: [ids[k][0] as u64, ids[k][1] as u64],
+            mode: if mode[k] == 1 { Rupture::Shear } else { Rupture::Tension },
+            position: [tp[k][1], tp[k][2], tp[k][3]],
+        })
+        .collect();
+    l.index(n_spheres);
+    Ok(l)
+}
+
 /// Writes the state of `sim` to `path`.
 pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
     let scene = sim.to_scene();
@@ -64,25 +143,33 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
     let (sp, wp) = sim.saved_contacts();
     write_contacts(&mut w, "contact_", &sp);
     write_contacts(&mut w, "wall_contact_", &wp);
+    write_links(&mut w, sim.links());
     let e = sim.energy();
+    let c = e.carried;
+    w.f64_rows(
+        "energy",
+        &[[
+            e.kinetic_trans,
+            e.kinetic_rot,
+            e.elastic,
+            e.friction,
+            e.fracture,
+            e.damping,
+            e.gravity_work,
+            e.imposed_work,
+            e.initial,
+            e.started as u8 as f64,
+            c[0],
+            c[1],
+            c[2],
+        ]],
+    );
     let run = RunMeta {
         step: sim.step_count(),
         time: sim.time(),
         dt: sim.dt(),
         dt_crit: sim.dt_crit(),
         track_energy: sim.tracks_energy(),
-        energy: [
-            e.kinetic_trans,
-            e.kinetic_rot,
-            e.elastic,
-            e.friction,
-            e.damping,
-            e.gravity_work,
-            e.imposed_work,
-            e.initial,
-        ],
-        energy_carried: e.carried,
-        energy_started: e.started,
     };
     let mut meta = scene_meta(&scene);
     meta["run"] = serde_json::to_value(&run).expect("run metadata serialises");
@@ -98,27 +185,30 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
     let scene = read_scene_parts(&r)?;
     let run: RunMeta = r.field("run")?;
     let contacts = (read_contacts(&r, "contact_")?, read_contacts(&r, "wall_contact_")?);
-    let opts = SimOptions {
-        dt: Some(run.dt),
-        allow_unstable: true, // the run that wrote it already accepted its dt
-        track_energy: run.track_energy,
-        threads,
-        ..Default::default()
-    };
-    let mut sim = Simulation::new(scene, opts)?;
-    let e = run.energy;
+    let links = read_links(&r, scene.spheres.len())?;
+    let [e] = r.f64_rows::<13>("energy", Some(1))?[..] else { unreachable!("one row checked") };
     let energy = Energy {
         kinetic_trans: e[0],
         kinetic_rot: e[1],
         elastic: e[2],
         friction: e[3],
-        damping: e[4],
-        gravity_work: e[5],
-        imposed_work: e[6],
-        initial: e[7],
-        started: run.energy_started,
-        carried: run.energy_carried,
+        fracture: e[4],
+        damping: e[5],
+        gravity_work: e[6],
+        imposed_work: e[7],
+        initial: e[8],
+        started: e[9] != 0.0,
+        carried: [e[10], e[11], e[12]],
     };
-    sim.restore(run.step, run.time, run.dt_crit, energy, contacts)?;
+    let opts = SimOptions {
+        dt: Some(run.dt),
+        allow_unstable: true, // the run that wrote it already accepted its dt
+        track_energy: run.track_energy,
+        threads,
+        create_links: false, // the saved links replace those of t = 0
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(scene, opts)?;
+    sim.restore(run.step, run.time, run.dt_crit, energy, contacts, links)?;
     Ok(sim)
 }

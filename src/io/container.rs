@@ -113,7 +113,11 @@ impl Writer {
     }
     /// Adds an (n, 3) f64 array.
     pub fn v3(&mut self, name: &str, a: &[[f64; 3]]) {
-        self.push(name, Dtype::F64, a.len(), 3, a.iter().flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes())));
+        self.f64_rows(name, a);
+    }
+    /// Adds an (n, K) f64 array from rows.
+    pub fn f64_rows<const K: usize>(&mut self, name: &str, a: &[[f64; K]]) {
+        self.push(name, Dtype::F64, a.len(), K, a.iter().flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes())));
     }
     /// Adds an (n, 1) f64 array.
     pub fn f64s(&mut self, name: &str, a: &[f64]) {
@@ -250,12 +254,13 @@ impl Reader {
 
     /// An (n, 3) f64 array; `rows` is the expected n, when known.
     pub fn v3(&self, name: &str, rows: Option<usize>) -> Result<Vec<[f64; 3]>> {
-        let (b, _) = self.raw(name, Dtype::F64, rows, 3)?;
-        Ok(b.chunks_exact(24)
-            .map(|c| {
-                let f = |k: usize| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-                [f(0), f(1), f(2)]
-            })
+        self.f64_rows::<3>(name, rows)
+    }
+    /// An (n, K) f64 array.
+    pub fn f64_rows<const K: usize>(&self, name: &str, rows: Option<usize>) -> Result<Vec<[f64; K]>> {
+        let (b, _) = self.raw(name, Dtype::F64, rows, K)?;
+        Ok(b.chunks_exact(8 * K)
+            .map(|c| std::array::from_fn(|k| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"))))
             .collect())
     }
     /// An (n, 1) f64 array.

@@ -5,7 +5,7 @@
 
 use super::container::{Kind, Reader, Writer};
 use crate::error::Result;
-use crate::scene::{FrictMat, Scene, Settings, Spheres, Wall};
+use crate::scene::{Material, Scene, Settings, Spheres, Wall};
 use std::path::Path;
 
 pub(crate) fn scene_meta(scene: &Scene) -> serde_json::Value {
@@ -31,7 +31,7 @@ pub(crate) fn write_spheres(w: &mut Writer, s: &Spheres) {
 }
 
 pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
-    let materials: Vec<FrictMat> = r.field("materials")?;
+    let materials: Vec<Material> = r.field("materials")?;
     let walls: Vec<Wall> = r.field("walls")?;
     let settings: Settings = r.field("settings")?;
     let id = r.u64s("id", None)?;

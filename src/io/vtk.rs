@@ -1,6 +1,7 @@
 //! VTK output for ParaView: one `.vtu` (XML UnstructuredGrid, raw appended binary) per frame
 //! for the DEs — points at the centres, one vertex cell each, point data `radius` [m],
-//! `velocity` [m/s], `angular_velocity` [rad/s], `force` [N], `id` — and one for the contact
+//! `velocity` [m/s], `angular_velocity` [rad/s], `force` [N], `id`, `damage` (when links
+//! exist) — and one for the contact
 //! network — lines between the centres of bodies in contact, cell data `normal_force` [N] —
 //! indexed by `des.pvd` and `contacts.pvd`. The `.pvd` files are rewritten (atomically) after
 //! every frame, so a run stopped at any point leaves a readable series.
@@ -121,6 +122,9 @@ impl Series {
         pd.array("Float64", "angular_velocity", 3, v3_bytes(&s.ang_vel));
         pd.array("Float64", "force", 3, v3_bytes(&sim.force));
         pd.array("UInt64", "id", 1, s.id.iter().flat_map(|x| x.to_le_bytes()).collect());
+        if !sim.links().is_empty() {
+            pd.array("Float64", "damage", 1, f64_bytes(sim.damage().into_iter()));
+        }
         let conn: Vec<i64> = (0..s.len() as i64).collect();
         write_vtu(&self.dir.join(&des), &s.pos, &conn, 1, 1, pd, Appended::new())?;
         // contact network: sphere pairs in force, as lines

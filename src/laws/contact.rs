@@ -92,8 +92,51 @@ pub struct Bodies {
     pub w2: V3,
 }
 
+/// YADE's ScGeom shear kinematics (`ScGeom::precompute`, `getIncidentVel`, `rotate`): carries
+/// the shear force `shear` of the previous step along with the contact plane (by n_old × n and
+/// the mean spin about n_old) and decrements it by ks·Δu_s; updates `normal` to `n`. Shared by
+/// every law on sphere pairs so that all follow the same kinematics.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn shear_trial(n: V3, un: f64, r1: f64, r2: f64, b: &Bodies, normal: &mut V3, shear: V3, ks: f64, is_new: bool, dt: f64) -> V3 {
+    let (orth, twist) = if is_new {
+        ([0.0; 3], [0.0; 3])
+    } else {
+        let orth = cross(*normal, n);
+        let angle = dt * 0.5 * dot(*normal, add(b.w1, b.w2));
+        (orth, scale(*normal, angle))
+    };
+    *normal = n;
+    // getIncidentVel with avoidGranularRatcheting: translations scaled by
+    // α = (R1 + R2)/(R1 + R2 − u_N), rotations with the full radii as lever arms
+    let alpha = (r1 + r2) / (r1 + r2 - un);
+    let mut relv = sub(add(scale(sub(b.v2, b.v1), alpha), cross(b.w2, scale(n, -r2))), cross(b.w1, scale(n, r1)));
+    relv = sub(relv, scale(n, dot(n, relv)));
+    let shear_inc = scale(relv, dt);
+    let mut fs = shear;
+    fs = sub(fs, cross(fs, orth));
+    fs = sub(fs, cross(fs, twist));
+    sub(fs, scale(shear_inc, ks))
+}
+
+/// Caps the shear force at `max_fs2` = |F_S|max² (YADE's order of operations); returns the
+/// capped force and the energy dissipated by the slip, ((F_trial − F_S)/ks)·F_S [J].
+#[inline(always)]
+pub fn cap_shear(fs: V3, max_fs2: f64, ks: f64) -> (V3, f64, bool) {
+    let fs2 = norm2(fs);
+    if fs2 > max_fs2 {
+        let ratio = max_fs2.sqrt() / fs2.sqrt();
+        let capped = scale(fs, ratio);
+        let d = if ks > 0.0 { dot(scale(sub(fs, capped), 1.0 / ks), capped) } else { 0.0 };
+        (capped, d.max(0.0), true)
+    } else {
+        (fs, 0.0, false)
+    }
+}
+
 /// Cundall–Strack law on a contact of normal `n` (unit, from 1 to 2), penetration `un`, radii
 /// `r1`, `r2`; `is_new` marks the first evaluation. Updates `h` and returns the pair force.
+#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn cundall_strack(
     n: V3,
@@ -105,44 +148,10 @@ pub fn cundall_strack(
     is_new: bool,
     dt: f64,
 ) -> (PairForce, ContactEnergy) {
-    // ScGeom::precompute
-    let (orth, twist) = if is_new {
-        ([0.0; 3], [0.0; 3])
-    } else {
-        let orth = cross(h.normal, n);
-        let angle = dt * 0.5 * dot(h.normal, add(b.w1, b.w2));
-        (orth, scale(h.normal, angle))
-    };
-    h.normal = n;
-    // ScGeom::getIncidentVel with avoidGranularRatcheting: translations scaled by
-    // α = (R1 + R2)/(R1 + R2 − u_N), rotations with the full radii as lever arms
-    let alpha = (r1 + r2) / (r1 + r2 - un);
-    let mut relv = sub(
-        add(scale(sub(b.v2, b.v1), alpha), cross(b.w2, scale(n, -r2))),
-        cross(b.w1, scale(n, r1)),
-    );
-    relv = sub(relv, scale(n, dot(n, relv)));
-    let shear_inc = scale(relv, dt);
+    let fs = shear_trial(n, un, r1, r2, b, &mut h.normal, h.shear, h.ks, is_new, dt);
     // Law2_ScGeom_FrictPhys_CundallStrack
     let fnv = scale(n, h.kn * un.max(0.0));
-    let mut fs = h.shear;
-    fs = sub(fs, cross(fs, orth));
-    fs = sub(fs, cross(fs, twist));
-    fs = sub(fs, scale(shear_inc, h.ks));
-    let max_fs = norm2(fnv) * (h.tan_phi * h.tan_phi);
-    let mut friction = 0.0;
-    let fs2 = norm2(fs);
-    if fs2 > max_fs {
-        let ratio = max_fs.sqrt() / fs2.sqrt();
-        let trial = fs;
-        fs = scale(fs, ratio);
-        if h.ks > 0.0 {
-            let d = dot(scale(sub(trial, fs), 1.0 / h.ks), fs);
-            if d > 0.0 {
-                friction = d;
-            }
-        }
-    }
+    let (fs, friction, _) = cap_shear(fs, norm2(fnv) * (h.tan_phi * h.tan_phi), h.ks);
     h.shear = fs;
     let elastic = 0.5
         * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 } + if h.ks > 0.0 { norm2(fs) / h.ks } else { 0.0 });

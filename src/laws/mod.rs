@@ -1,4 +1,33 @@
 //! Interaction laws, each a pure kernel evaluated on one pair: geometry in, forces and updated
 //! history out, unit-tested on hand-built pairs with analytic answers.
 
+pub mod concrete;
 pub mod contact;
+
+use crate::scene::Material;
+
+/// Contact stiffnesses and friction (kn [N/m], ks [N/m], tan φ) of two bodies of radii r1, r2 [m]
+/// (a wall takes the sphere's radius), by material pair:
+/// - FrictMat–FrictMat: YADE's `Ip2_FrictMat_FrictMat_FrictPhys`;
+/// - concrete–concrete: the micro–macro stiffnesses of a link of length r1 + r2 and section
+///   π·min(r1, r2)² (the harmonic mean of each material's if they differ), friction angle Φc;
+/// - concrete–FrictMat: YADE's formula with the concrete's FrictMat equivalent
+///   ([`crate::scene::ConcreteMat::as_frict`]).
+pub fn pair_contact(m1: &Material, r1: f64, m2: &Material, r2: f64) -> (f64, f64, f64) {
+    match (m1, m2) {
+        (Material::FrictMat(a), Material::FrictMat(b)) => contact::frict_phys(a, r1, b, r2),
+        (Material::Concrete(a), Material::Concrete(b)) => {
+            let s = std::f64::consts::PI * r1.min(r2).powi(2);
+            let (kna, ksa) = a.stiffness(s, r1 + r2);
+            if a == b {
+                (kna, ksa, a.residual_friction_angle.tan())
+            } else {
+                let (knb, ksb) = b.stiffness(s, r1 + r2);
+                let h = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
+                (h(kna, knb), h(ksa, ksb), a.residual_friction_angle.min(b.residual_friction_angle).tan())
+            }
+        }
+        (Material::Concrete(a), Material::FrictMat(b)) => contact::frict_phys(&a.as_frict(), r1, b, r2),
+        (Material::FrictMat(a), Material::Concrete(b)) => contact::frict_phys(a, r1, &b.as_frict(), r2),
+    }
+}

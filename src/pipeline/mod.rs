@@ -13,6 +13,8 @@ pub enum Stage {
     SphereContacts,
     /// Sphere–wall frictional contacts (items: contacts in force).
     WallContacts,
+    /// Cohesive concrete links (items: intact links).
+    CohesiveLinks,
     /// Per-DE sum of the pair forces in a fixed order (items: DEs).
     GatherForces,
     /// Leapfrog of translations and rotations (items: DEs).
@@ -28,6 +30,7 @@ impl Stage {
             Stage::NeighbourSearch => "neighbour search",
             Stage::SphereContacts => "sphere contacts",
             Stage::WallContacts => "wall contacts",
+            Stage::CohesiveLinks => "cohesive links",
             Stage::GatherForces => "gather forces",
             Stage::Integrate => "integrate",
             Stage::MoveWalls => "move walls",
@@ -57,6 +60,8 @@ pub struct SceneFacts {
     pub walls: usize,
     /// Some wall has a non-zero imposed velocity.
     pub moving_walls: bool,
+    /// Number of cohesive links made at t = 0.
+    pub links: usize,
 }
 
 /// The ordered stages of a step with their counters.
@@ -67,8 +72,9 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    /// Assembles the stages the scene needs. Every FrictMat pair has the Cundall–Strack law,
-    /// so contacts exist as soon as two bodies can touch.
+    /// Assembles the stages the scene needs. Every material pair has a contact law
+    /// (crate::laws::pair_contact), so contacts exist as soon as two bodies can touch; the link
+    /// stage exists only if links were made at t = 0.
     pub fn build(f: SceneFacts) -> Pipeline {
         let mut stages = Vec::new();
         let sphere_contacts = f.spheres >= 2;
@@ -82,7 +88,10 @@ impl Pipeline {
         if wall_contacts {
             stages.push(Stage::WallContacts);
         }
-        if sphere_contacts || wall_contacts {
+        if f.links > 0 {
+            stages.push(Stage::CohesiveLinks);
+        }
+        if sphere_contacts || wall_contacts || f.links > 0 {
             stages.push(Stage::GatherForces);
         }
         if f.spheres >= 1 {
@@ -140,10 +149,13 @@ mod tests {
 
     #[test]
     fn a_scene_without_possible_contacts_has_no_contact_stage() {
-        let p = Pipeline::build(SceneFacts { spheres: 1, walls: 0, moving_walls: false });
+        let p = Pipeline::build(SceneFacts { spheres: 1, walls: 0, moving_walls: false, links: 0 });
         let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
         assert_eq!(names, vec![Stage::Integrate]);
-        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 1, moving_walls: true });
+        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 1, moving_walls: true, links: 0 });
         assert!(p.has(Stage::SphereContacts) && p.has(Stage::WallContacts) && p.has(Stage::MoveWalls));
+        assert!(!p.has(Stage::CohesiveLinks), "no links, no link stage");
+        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 0, moving_walls: false, links: 20 });
+        assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::GatherForces));
     }
 }

@@ -6,7 +6,7 @@
 
 use crate::error::FracasError as RErr;
 use crate::io::{checkpoint, scene_file, vtk::Series};
-use crate::scene::{FrictMat, Scene as RScene, Wall, DOF_ALL};
+use crate::scene::{ConcreteMat, FrictMat, Material, Scene as RScene, Wall, DOF_ALL};
 use crate::simulation::{SimOptions, Simulation as RSim};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
@@ -185,10 +185,51 @@ impl Scene {
     fn add_material(&mut self, young: f64, poisson: f64, frictionAngle: f64, density: f64, name: Option<String>) -> PyResult<u32> {
         let k = self.inner.materials.len();
         let m = FrictMat { name: name.unwrap_or_else(|| format!("mat{k}")), young, poisson, friction_angle: frictionAngle, density };
-        let mut probe = RScene { materials: vec![m.clone()], ..Default::default() };
-        probe.validate().map_err(|e| to_py(relabel(e, k)))?;
-        probe.materials.clear();
-        Ok(self.inner.add_material(m))
+        self.push_material(m.into())
+    }
+
+    /// Adds a cohesive concrete material (Hentz et al. 2004); returns its index. young [Pa] and
+    /// poisson [-] are macroscopic, alpha, beta, gamma the packing's micro–macro coefficients
+    /// (poisson < 1/alpha), tensileStrength T [Pa], cohesion C0 [Pa], frictionAngle Φi [rad]
+    /// (Mohr–Coulomb), softening ζ [-] (0: brittle), residualFrictionAngle Φc [rad] (contacts
+    /// after rupture), interactionRange γ_int >= 1 [-] (links made at t = 0 up to
+    /// γ_int·(Ra + Rb)), density [kg/m³].
+    #[pyo3(signature = (*, young, poisson, density, alpha, beta, gamma, tensileStrength, cohesion,
+                        frictionAngle, softening, residualFrictionAngle, interactionRange, name = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn add_concrete_material(
+        &mut self,
+        young: f64,
+        poisson: f64,
+        density: f64,
+        alpha: f64,
+        beta: f64,
+        gamma: f64,
+        tensileStrength: f64,
+        cohesion: f64,
+        frictionAngle: f64,
+        softening: f64,
+        residualFrictionAngle: f64,
+        interactionRange: f64,
+        name: Option<String>,
+    ) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let m = ConcreteMat {
+            name: name.unwrap_or_else(|| format!("concrete{k}")),
+            young,
+            poisson,
+            density,
+            alpha,
+            beta,
+            gamma,
+            tensile_strength: tensileStrength,
+            cohesion,
+            friction_angle: frictionAngle,
+            softening,
+            residual_friction_angle: residualFrictionAngle,
+            interaction_range: interactionRange,
+        };
+        self.push_material(m.into())
     }
 
     /// Adds n spheres. `pos` (n,3) [m], `radius` (n,) [m], `material` an index or (n,) indices;
@@ -377,17 +418,40 @@ impl Scene {
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
         PyArray1::from_slice(py, &self.inner.spheres.id)
     }
-    /// Materials as dicts (YADE names).
+    /// Materials as dicts (YADE names; "kind" is FrictMat or Concrete).
     #[getter]
     fn materials<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let l = PyList::empty(py);
-        for m in &self.inner.materials {
+        for mat in &self.inner.materials {
             let d = PyDict::new(py);
-            d.set_item("name", &m.name)?;
-            d.set_item("young", m.young)?;
-            d.set_item("poisson", m.poisson)?;
-            d.set_item("frictionAngle", m.friction_angle)?;
-            d.set_item("density", m.density)?;
+            d.set_item("name", mat.name())?;
+            d.set_item("density", mat.density())?;
+            match mat {
+                Material::FrictMat(m) => {
+                    d.set_item("kind", "FrictMat")?;
+                    d.set_item("young", m.young)?;
+                    d.set_item("poisson", m.poisson)?;
+                    d.set_item("frictionAngle", m.friction_angle)?;
+                }
+                Material::Concrete(m) => {
+                    d.set_item("kind", "Concrete")?;
+                    for (k, v) in [
+                        ("young", m.young),
+                        ("poisson", m.poisson),
+                        ("alpha", m.alpha),
+                        ("beta", m.beta),
+                        ("gamma", m.gamma),
+                        ("tensileStrength", m.tensile_strength),
+                        ("cohesion", m.cohesion),
+                        ("frictionAngle", m.friction_angle),
+                        ("softening", m.softening),
+                        ("residualFrictionAngle", m.residual_friction_angle),
+                        ("interactionRange", m.interaction_range),
+                    ] {
+                        d.set_item(k, v)?;
+                    }
+                }
+            }
             l.append(d)?;
         }
         Ok(l)
@@ -431,6 +495,15 @@ impl Scene {
     }
 }
 
+impl Scene {
+    fn push_material(&mut self, m: Material) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let probe = RScene { materials: vec![m.clone()], ..Default::default() };
+        probe.validate().map_err(|e| to_py(relabel(e, k)))?;
+        Ok(self.inner.add_material(m))
+    }
+}
+
 fn relabel(e: RErr, id: usize) -> RErr {
     match e {
         RErr::Scene { field, value, expected, .. } => RErr::Scene { field, id: Some(id as u64), value, expected },
@@ -461,7 +534,8 @@ impl Simulation {
     /// `allow_unstable`. `threads`: size of the simulation's own thread pool (default: rayon's
     /// global pool, RAYON_NUM_THREADS).
     #[new]
-    #[pyo3(signature = (scene, dt = None, *, allow_unstable = false, track_energy = true, threads = None, dt_safety = 0.5))]
+    #[pyo3(signature = (scene, dt = None, *, allow_unstable = false, track_energy = true, threads = None, dt_safety = 0.5, create_links = true))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scene: &Scene,
@@ -470,9 +544,10 @@ impl Simulation {
         track_energy: bool,
         threads: Option<usize>,
         dt_safety: f64,
+        create_links: bool,
     ) -> PyResult<Self> {
         let sc = scene.inner.clone();
-        let opts = SimOptions { dt, dt_safety, allow_unstable, track_energy, threads };
+        let opts = SimOptions { dt, dt_safety, allow_unstable, track_energy, threads, create_links };
         let inner = py.detach(|| RSim::new(sc, opts)).map_err(to_py)?;
         Ok(Simulation { inner, series: None })
     }
@@ -584,11 +659,65 @@ impl Simulation {
         d.set_item("kinetic_rot", e.kinetic_rot)?;
         d.set_item("elastic", e.elastic)?;
         d.set_item("friction", e.friction)?;
+        d.set_item("fracture", e.fracture)?;
         d.set_item("damping", e.damping)?;
         d.set_item("gravity_work", e.gravity_work)?;
         d.set_item("imposed_work", e.imposed_work)?;
         d.set_item("total", e.kinetic_trans + e.kinetic_rot + e.elastic)?;
         d.set_item("balance_error", e.balance_error())?;
+        Ok(d)
+    }
+
+    /// Damage per DE (n,): broken / initial cohesive links (0 for DEs that had none).
+    #[getter]
+    fn damage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.damage())
+    }
+    /// Cohesive links: (intact, made at t = 0).
+    #[getter]
+    fn num_links(&self) -> (usize, usize) {
+        let l = self.inner.links();
+        (l.intact, l.len())
+    }
+    /// The cohesive links as arrays: ids (m,2) body ids, rows (m,2) sphere rows, d_init (m,) [m],
+    /// kn, ks (m,) [N/m], broken (m,) bool, d0 (m,) current elastic reference distance [m].
+    fn links<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let l = self.inner.links();
+        let id = &self.inner.spheres.id;
+        let m = l.len();
+        let d = PyDict::new(py);
+        let rows: Vec<u64> = l.pairs.iter().flat_map(|p| [p[0] as u64, p[1] as u64]).collect();
+        let ids: Vec<u64> = l.pairs.iter().flat_map(|p| [id[p[0] as usize], id[p[1] as usize]]).collect();
+        d.set_item("rows", Array2::from_shape_vec((m, 2), rows).expect("m×2").into_pyarray(py))?;
+        d.set_item("ids", Array2::from_shape_vec((m, 2), ids).expect("m×2").into_pyarray(py))?;
+        d.set_item("d_init", PyArray1::from_vec(py, l.params.iter().map(|p| p.d_init).collect()))?;
+        d.set_item("kn", PyArray1::from_vec(py, l.params.iter().map(|p| p.kn).collect()))?;
+        d.set_item("ks", PyArray1::from_vec(py, l.params.iter().map(|p| p.ks).collect()))?;
+        d.set_item("d0", PyArray1::from_vec(py, l.state.iter().map(|s| s.d0).collect()))?;
+        d.set_item("broken", PyArray1::from_vec(py, l.state.iter().map(|s| s.broken).collect()))?;
+        Ok(d)
+    }
+    /// Breaks the links of the given indices (into links()), e.g. to cut a notch; returns how
+    /// many were intact. The pairs then follow the contact law.
+    fn break_links(&mut self, indices: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let n = indices.call_method0("__len__").and_then(|v| v.extract::<usize>()).unwrap_or(0);
+        let idx = int_array(indices, "indices", n, u64::MAX)?;
+        let idx: Vec<usize> = idx.into_iter().map(|k| k as usize).collect();
+        self.inner.break_links(&idx).map_err(to_py)
+    }
+    /// The crack log: step (k,), time (k,) [s], ids (k,2), mode (k,) 0 tension / 1 shear,
+    /// position (k,3) [m].
+    fn cracks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.cracks();
+        let k = c.len();
+        let d = PyDict::new(py);
+        d.set_item("step", PyArray1::from_vec(py, c.iter().map(|c| c.step).collect()))?;
+        d.set_item("time", PyArray1::from_vec(py, c.iter().map(|c| c.time).collect()))?;
+        let ids: Vec<u64> = c.iter().flat_map(|c| c.ids).collect();
+        d.set_item("ids", Array2::from_shape_vec((k, 2), ids).expect("k×2").into_pyarray(py))?;
+        let mode: Vec<u8> = c.iter().map(|c| (c.mode == crate::laws::concrete::Rupture::Shear) as u8).collect();
+        d.set_item("mode", PyArray1::from_vec(py, mode))?;
+        d.set_item("position", v3_out(py, &c.iter().map(|c| c.position).collect::<Vec<_>>()))?;
         Ok(d)
     }
 

@@ -4,7 +4,8 @@
 //! Conventions follow YADE: spheres carry their own mass and principal inertia (YADE's
 //! `utils.sphere` gives m = 4/3·π·r³·ρ and I = 2/5·m·r²), walls are YADE `utils.wall`
 //! (infinite axis-aligned planes), blocked degrees of freedom keep their velocity (which is how
-//! YADE imposes motion), materials are YADE `FrictMat`.
+//! YADE imposes motion), materials are YADE `FrictMat` or the cohesive concrete of
+//! [`crate::laws::concrete`] ([`ConcreteMat`]).
 
 use crate::error::{FracasError, Result};
 use crate::vec3::V3;
@@ -27,6 +28,100 @@ pub struct FrictMat {
     pub friction_angle: f64,
     /// Density, used when masses are derived from radii [kg/m³].
     pub density: f64,
+}
+
+/// Cohesive concrete (Hentz et al. 2004, see [`crate::laws::concrete`]): DEs of this material
+/// within `interaction_range`·(Ra + Rb) of each other at t = 0 are joined by cohesive links.
+/// Names follow YADE's JCFpmMat where it has one.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConcreteMat {
+    /// Name, for messages.
+    pub name: String,
+    /// Macroscopic Young's modulus E [Pa].
+    pub young: f64,
+    /// Macroscopic Poisson ratio ν; must stay below 1/α [-].
+    pub poisson: f64,
+    /// Density [kg/m³].
+    pub density: f64,
+    /// Micro–macro coefficient α of the packing [-].
+    pub alpha: f64,
+    /// Micro–macro coefficient β of the packing [-].
+    pub beta: f64,
+    /// Micro–macro coefficient γ of the packing [-].
+    pub gamma: f64,
+    /// Local tensile strength T [Pa].
+    pub tensile_strength: f64,
+    /// Local cohesion C0 [Pa].
+    pub cohesion: f64,
+    /// Internal friction angle Φi of the Mohr–Coulomb criterion [rad].
+    pub friction_angle: f64,
+    /// Softening factor ζ ≥ 0 (0: brittle) [-].
+    pub softening: f64,
+    /// Friction angle Φc of contacts after rupture and of new contacts [rad].
+    pub residual_friction_angle: f64,
+    /// Interaction-range factor γ_int ≥ 1 for the links made at t = 0 [-].
+    pub interaction_range: f64,
+}
+
+impl ConcreteMat {
+    /// Micro–macro stiffnesses (Kn, Ks) [N/m] of a link of section `s_int` [m²] and length
+    /// `d_init` [m]: Kn = E·S/D·(1 + α)/(β(1 + ν) + γ(1 − αν)), Ks = Kn·(1 − αν)/(1 + ν).
+    pub fn stiffness(&self, s_int: f64, d_init: f64) -> (f64, f64) {
+        let (a, nu) = (self.alpha, self.poisson);
+        let kn = self.young * s_int / d_init * (1.0 + a) / (self.beta * (1.0 + nu) + self.gamma * (1.0 - a * nu));
+        (kn, kn * (1.0 - a * nu) / (1.0 + nu))
+    }
+
+    /// The FrictMat this concrete behaves as against non-concrete bodies: young E,
+    /// ks/kn = (1 − αν)/(1 + ν), friction angle Φc.
+    pub fn as_frict(&self) -> FrictMat {
+        FrictMat {
+            name: self.name.clone(),
+            young: self.young,
+            poisson: (1.0 - self.alpha * self.poisson) / (1.0 + self.poisson),
+            friction_angle: self.residual_friction_angle,
+            density: self.density,
+        }
+    }
+}
+
+/// A material: YADE's FrictMat or cohesive concrete.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind")]
+pub enum Material {
+    /// Elastic-frictional (Cundall–Strack contacts).
+    FrictMat(FrictMat),
+    /// Cohesive concrete (links at t = 0, frictional contacts after).
+    Concrete(ConcreteMat),
+}
+
+impl Material {
+    /// Name of the material.
+    pub fn name(&self) -> &str {
+        match self {
+            Material::FrictMat(m) => &m.name,
+            Material::Concrete(m) => &m.name,
+        }
+    }
+    /// Density [kg/m³].
+    pub fn density(&self) -> f64 {
+        match self {
+            Material::FrictMat(m) => m.density,
+            Material::Concrete(m) => m.density,
+        }
+    }
+}
+
+impl From<FrictMat> for Material {
+    fn from(m: FrictMat) -> Self {
+        Material::FrictMat(m)
+    }
+}
+
+impl From<ConcreteMat> for Material {
+    fn from(m: ConcreteMat) -> Self {
+        Material::Concrete(m)
+    }
 }
 
 /// YADE `utils.wall`: an infinite plane normal to `axis` at coordinate `position`.
@@ -103,7 +198,7 @@ impl Default for Settings {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scene {
     /// Materials, referenced by index.
-    pub materials: Vec<FrictMat>,
+    pub materials: Vec<Material>,
     /// The DEs.
     pub spheres: Spheres,
     /// Infinite walls.
@@ -114,15 +209,15 @@ pub struct Scene {
 
 impl Scene {
     /// Adds a material and returns its index.
-    pub fn add_material(&mut self, mat: FrictMat) -> u32 {
-        self.materials.push(mat);
+    pub fn add_material(&mut self, mat: impl Into<Material>) -> u32 {
+        self.materials.push(mat.into());
         (self.materials.len() - 1) as u32
     }
 
     /// Adds a sphere whose mass and inertia follow from its material's density (YADE
     /// `utils.sphere`); returns its row. Values are checked by [`Scene::validate`].
     pub fn add_sphere(&mut self, id: u64, pos: V3, radius: f64, material: u32) -> usize {
-        let rho = self.materials.get(material as usize).map_or(f64::NAN, |m| m.density);
+        let rho = self.materials.get(material as usize).map_or(f64::NAN, |m| m.density());
         let mass = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) * rho;
         let i = 0.4 * mass * radius * radius;
         let s = &mut self.spheres;
@@ -141,19 +236,48 @@ impl Scene {
     /// Checks everything a run relies on; the error names the field, the id and the value.
     pub fn validate(&self) -> Result<()> {
         let nmat = self.materials.len();
-        for (k, m) in self.materials.iter().enumerate() {
+        let angle = "an angle in [0, pi/2) rad";
+        let right = std::f64::consts::FRAC_PI_2 - 1e-12;
+        for (k, mat) in self.materials.iter().enumerate() {
             let id = Some(k as u64);
-            positive("material.young", id, m.young)?;
-            finite_in("material.poisson", id, m.poisson, 0.0, f64::MAX, "a finite value >= 0")?;
-            finite_in(
-                "material.friction_angle",
-                id,
-                m.friction_angle,
-                0.0,
-                std::f64::consts::FRAC_PI_2 - 1e-12,
-                "an angle in [0, pi/2) rad",
-            )?;
-            positive("material.density", id, m.density)?;
+            match mat {
+                Material::FrictMat(m) => {
+                    positive("material.young", id, m.young)?;
+                    finite_in("material.poisson", id, m.poisson, 0.0, f64::MAX, "a finite value >= 0")?;
+                    finite_in("material.friction_angle", id, m.friction_angle, 0.0, right, angle)?;
+                    positive("material.density", id, m.density)?;
+                }
+                Material::Concrete(m) => {
+                    positive("concrete.young", id, m.young)?;
+                    positive("concrete.density", id, m.density)?;
+                    positive("concrete.alpha", id, m.alpha)?;
+                    finite_in("concrete.beta", id, m.beta, f64::MIN, f64::MAX, "a finite value")?;
+                    finite_in("concrete.gamma", id, m.gamma, f64::MIN, f64::MAX, "a finite value")?;
+                    finite_in(
+                        "concrete.poisson",
+                        id,
+                        m.poisson,
+                        0.0,
+                        1.0 / m.alpha,
+                        &format!("a value in [0, 1/alpha] = [0, {}] (Ks = Kn(1 - alpha nu)/(1 + nu) >= 0)", 1.0 / m.alpha),
+                    )?;
+                    let den = m.beta * (1.0 + m.poisson) + m.gamma * (1.0 - m.alpha * m.poisson);
+                    if !(den > 0.0) {
+                        return Err(FracasError::scene(
+                            "concrete.beta, gamma",
+                            id,
+                            format!("beta(1+nu) + gamma(1-alpha nu) = {den}"),
+                            "a positive denominator of the micro-macro relation (Kn > 0)",
+                        ));
+                    }
+                    finite_in("concrete.tensile_strength", id, m.tensile_strength, 0.0, f64::MAX, "a finite value >= 0 [Pa]")?;
+                    finite_in("concrete.cohesion", id, m.cohesion, 0.0, f64::MAX, "a finite value >= 0 [Pa]")?;
+                    finite_in("concrete.friction_angle", id, m.friction_angle, 0.0, right, angle)?;
+                    finite_in("concrete.softening", id, m.softening, 0.0, f64::MAX, "a finite value >= 0 (zeta)")?;
+                    finite_in("concrete.residual_friction_angle", id, m.residual_friction_angle, 0.0, right, angle)?;
+                    finite_in("concrete.interaction_range", id, m.interaction_range, 1.0, f64::MAX, "a finite value >= 1 (gamma_int)")?;
+                }
+            }
         }
         let s = &self.spheres;
         let n = s.pos.len();

@@ -1,0 +1,293 @@
+//! Cohesive concrete links of Hentz, Daudeville & Donzé (J. Eng. Mech. 130(6), 2004) as used in
+//! EUROPLEXUS (../shared/seed/, eqs. 1–2; DESIGN.md §3). Compression positive for Fn [N].
+//!
+//! A link joins DEs a, b whose centres were at D_init ≤ γ_int·(Ra + Rb) at t = 0; S_int =
+//! π·min(Ra, Rb)² [m²] (the choice of YADE's CPM and JCFpm: the cross-section of the smaller
+//! sphere, so that a link is never stiffer than the smaller DE can carry).
+//! - Stiffnesses (micro–macro, eq. 1): Kn = E·S_int/D_init·(1 + α)/(β·(1 + ν) + γ·(1 − α·ν)),
+//!   Ks = Kn·(1 − α·ν)/(1 + ν) [N/m]; Ks ≥ 0 needs ν < 1/α.
+//! - Normal force: Fn = Kn·(D0 − D), D0 = D_init until softening. In tension the force is
+//!   bounded by the softening branch Fn_soft = (Kn/ζ)·(D − Dmax), Dmax = D_init + (1 + ζ)·S_int·T/Kn
+//!   (it starts at f2 = S_int·T + Fn = 0, Fn = −S_int·T): Fn = max(Kn·(D0 − D), Fn_soft). On the
+//!   branch D0 moves to D + Fn/Kn, so unloading and reloading follow slope Kn and leave the
+//!   permanent deformation D0 − D_init. D ≥ Dmax breaks the link; ζ = 0 breaks it at the peak.
+//!   Compression is linear elastic (the compressive strength comes from the shear criterion).
+//! - Shear: YADE's incremental shear kinematics ([`super::contact::shear_trial`]), capped by
+//!   Mohr–Coulomb f1 = |Fs| − tan Φi·Fn − S_int·C0 ≤ 0 (cap 0 when S_int·C0 + tan Φi·Fn < 0).
+//!   Reaching it makes the link slide without breaking (non-associated flow), dissipating the
+//!   slip work.
+//! - Energy: elastic ½Fn²/Kn + ½|Fs|²/Ks; fracture: the plastic work |Fn|·ΔD0 along the
+//!   softening branch (trapezoidal) plus what the link still stores when it breaks. Breaking one
+//!   link in pure tension thus dissipates the area under its law, ½·S_int·T·(Dmax − D_init).
+//! - After rupture, and for pairs that were never linked, the pair is a frictional contact
+//!   (Cundall–Strack, friction angle Φc) while D < Ra + Rb.
+//!
+//! What the paper leaves open and the choices made here: S_int (above); whether Mohr–Coulomb
+//! breaks a link (no: it slides, as the paper says); the rupture mode logged (shear if the link
+//! was sliding when it broke, else tension); the contact stiffness after rupture (the same
+//! micro–macro Kn, Ks with D_init = Ra + Rb); torques (forces act at the point between the DEs
+//! that ScGeom uses, no rolling resistance, as in the original model).
+
+use super::contact::{cap_shear, shear_trial, Bodies, PairForce};
+use crate::vec3::{add, cross, norm2, scale, V3};
+
+/// Constants of one link.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkParams {
+    /// Normal stiffness Kn [N/m].
+    pub kn: f64,
+    /// Shear stiffness Ks [N/m].
+    pub ks: f64,
+    /// Centre distance at creation D_init [m].
+    pub d_init: f64,
+    /// Tensile force limit S_int·T [N].
+    pub tension: f64,
+    /// Cohesive shear force S_int·C0 [N].
+    pub cohesion: f64,
+}
+
+/// Constants of the material pair: tan Φi and ζ.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkLaw {
+    /// tan of the internal friction angle Φi [-].
+    pub tan_phi_i: f64,
+    /// Softening factor ζ ≥ 0 [-].
+    pub zeta: f64,
+}
+
+/// History of one link.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkState {
+    /// Elastic reference distance D0 (D_init plus the permanent deformation) [m].
+    pub d0: f64,
+    /// Normal force at the last evaluation (compression positive) [N].
+    pub fn_last: f64,
+    /// Shear force [N].
+    pub shear: V3,
+    /// Normal at the previous evaluation [-].
+    pub normal: V3,
+    /// On the Mohr–Coulomb cap at the last evaluation.
+    pub sliding: bool,
+    /// Broken (the pair is then a frictional contact).
+    pub broken: bool,
+    /// Evaluated at least once (the shear kinematics needs the previous normal).
+    pub started: bool,
+}
+
+impl LinkState {
+    /// A fresh link of the given constants.
+    pub fn new(p: &LinkParams) -> Self {
+        LinkState { d0: p.d_init, ..Default::default() }
+    }
+
+    /// Energy the link stores (as of its last evaluation) [J].
+    pub fn stored(&self, p: &LinkParams) -> f64 {
+        0.5 * self.fn_last * self.fn_last / p.kn + if p.ks > 0.0 { 0.5 * norm2(self.shear) / p.ks } else { 0.0 }
+    }
+}
+
+/// How a link broke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rupture {
+    /// Past Dmax without sliding.
+    Tension,
+    /// Past Dmax while sliding on the Mohr–Coulomb cap.
+    Shear,
+}
+
+/// Energy terms of one link evaluation [J].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LinkEnergy {
+    /// Stored: ½Fn²/Kn + ½|Fs|²/Ks.
+    pub elastic: f64,
+    /// Dissipated by softening and rupture during this step.
+    pub fracture: f64,
+    /// Dissipated by Mohr–Coulomb sliding during this step.
+    pub friction: f64,
+}
+
+impl std::ops::AddAssign for LinkEnergy {
+    fn add_assign(&mut self, o: Self) {
+        self.elastic += o.elastic;
+        self.fracture += o.fracture;
+        self.friction += o.friction;
+    }
+}
+
+/// Tension limit of the link: the largest distance Dmax = D_init + (1 + ζ)·S_int·T/Kn [m].
+#[inline(always)]
+pub fn d_max(p: &LinkParams, law: &LinkLaw) -> f64 {
+    p.d_init + (1.0 + law.zeta) * p.tension / p.kn
+}
+
+/// Evaluates an intact link of normal `n` (unit, from 1 to 2) at centre distance `d`; radii
+/// `r1`, `r2`. Returns the pair force, the energy terms and the rupture if it broke now (the
+/// force is then zero and what the link stored is counted as fracture energy).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn cohesive_link(
+    n: V3,
+    d: f64,
+    r1: f64,
+    r2: f64,
+    b: &Bodies,
+    p: &LinkParams,
+    law: &LinkLaw,
+    s: &mut LinkState,
+    dt: f64,
+) -> (PairForce, LinkEnergy, Option<Rupture>) {
+    let mut e = LinkEnergy::default();
+    let dmax = d_max(p, law);
+    let mut fnorm = p.kn * (s.d0 - d);
+    if fnorm < 0.0 {
+        let broken_now = if law.zeta > 0.0 { d >= dmax } else { -fnorm > p.tension };
+        if broken_now {
+            e.fracture = s.stored(p);
+            s.broken = true;
+            s.fn_last = 0.0;
+            s.shear = [0.0; 3];
+            let mode = if s.sliding { Rupture::Shear } else { Rupture::Tension };
+            return (PairForce::default(), e, Some(mode));
+        }
+        if law.zeta > 0.0 {
+            let soft = p.kn / law.zeta * (d - dmax);
+            if soft > fnorm {
+                // On the softening branch, where Fn = Kn·(D0 − Dmax)/(1 + ζ) is linear in D0:
+                // the plastic work −∫Fn·dD0 is exactly the trapezoid.
+                let d0_new = d + soft / p.kn;
+                let f_old = p.kn * (s.d0 - dmax) / (1.0 + law.zeta);
+                e.fracture = -0.5 * (f_old + soft) * (d0_new - s.d0);
+                s.d0 = d0_new;
+                fnorm = soft;
+            }
+        }
+    }
+    let un = r1 + r2 - d;
+    let fs = shear_trial(n, un, r1, r2, b, &mut s.normal, s.shear, p.ks, !s.started, dt);
+    s.started = true;
+    let cap = (p.cohesion + law.tan_phi_i * fnorm).max(0.0);
+    let (fs, slip, sliding) = cap_shear(fs, cap * cap, p.ks);
+    s.shear = fs;
+    s.sliding = sliding;
+    s.fn_last = fnorm;
+    e.friction = slip;
+    e.elastic = s.stored(p);
+    let f = scale(add(scale(n, fnorm), fs), -1.0);
+    (PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un }, e, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const R: f64 = 0.01;
+    const STILL: Bodies = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
+
+    fn link() -> (LinkParams, LinkLaw) {
+        let p = LinkParams { kn: 1e6, ks: 3e5, d_init: 2.0 * R, tension: 100.0, cohesion: 300.0 };
+        (p, LinkLaw { tan_phi_i: 0.5, zeta: 2.0 })
+    }
+
+    /// Normal force (compression positive) at distance d, advancing the state.
+    fn fn_at(d: f64, p: &LinkParams, law: &LinkLaw, s: &mut LinkState) -> (f64, LinkEnergy, Option<Rupture>) {
+        let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &STILL, p, law, s, 1e-6);
+        (-pf.f[0], e, r)
+    }
+
+    #[test]
+    fn elastic_in_compression_and_tension() {
+        let (p, law) = link();
+        let mut s = LinkState::new(&p);
+        for du in [-5e-5, -1e-5, 0.0, 1e-5, 1e-4] {
+            let (f, e, r) = fn_at(p.d_init + du, &p, &law, &mut s);
+            assert!(r.is_none());
+            assert!((f + p.kn * du).abs() < 1e-9, "Fn = −Kn·(D − D_init)");
+            assert!((e.elastic - 0.5 * f * f / p.kn).abs() < 1e-15 && e.fracture == 0.0);
+        }
+        assert_eq!(s.d0, p.d_init, "no permanent deformation below the peak");
+    }
+
+    #[test]
+    fn softening_unloading_reloading_rupture_and_dissipation() {
+        let (p, law) = link();
+        let dmax = d_max(&p, &law);
+        let d_peak = p.d_init + p.tension / p.kn;
+        assert!((dmax - (p.d_init + 3.0 * p.tension / p.kn)).abs() < 1e-15);
+        let mut s = LinkState::new(&p);
+        let mut dissipated = 0.0;
+        // load to halfway down the softening branch
+        let n = 2000;
+        let d_mid = d_peak + 0.5 * (dmax - d_peak);
+        for k in 0..=n {
+            let d = p.d_init + (d_mid - p.d_init) * k as f64 / n as f64;
+            let (f, e, r) = fn_at(d, &p, &law, &mut s);
+            dissipated += e.fracture;
+            assert!(r.is_none());
+            let env = if d <= d_peak { -p.kn * (d - p.d_init) } else { p.kn / law.zeta * (d - dmax) };
+            assert!((f - env).abs() < 1e-9 * p.tension, "on the envelope at D = {d}: {f} vs {env}");
+        }
+        let f_mid = -0.5 * p.tension;
+        assert!((s.fn_last - f_mid).abs() < 1e-9);
+        // unloading with slope Kn leaves the permanent deformation D0 − D_init
+        let d0 = d_mid + f_mid / p.kn;
+        assert!((s.d0 - d0).abs() < 1e-15 && d0 > p.d_init);
+        let (f, e, _) = fn_at(d0 - 1e-5, &p, &law, &mut s);
+        assert!((f - p.kn * 1e-5).abs() < 1e-9, "compression on the unloading line");
+        assert_eq!(e.fracture, 0.0);
+        // reloading follows the same line back to the branch, then softens on to Dmax
+        let (f, _, _) = fn_at(d_mid - 0.1 * (d_mid - d0), &p, &law, &mut s);
+        assert!((f - 0.9 * f_mid).abs() < 1e-9);
+        for k in 0..=n {
+            let d = d_mid + (dmax - d_mid) * k as f64 / n as f64 * (1.0 - 1e-12);
+            let (_, e, r) = fn_at(d, &p, &law, &mut s);
+            dissipated += e.fracture;
+            assert!(r.is_none());
+        }
+        let (f, e, r) = fn_at(dmax + 1e-9, &p, &law, &mut s);
+        dissipated += e.fracture;
+        assert_eq!((f, r), (0.0, Some(Rupture::Tension)));
+        assert!(s.broken);
+        // the energy dissipated is the area under the law: ½·S_int·T·(Dmax − D_init)
+        let area = 0.5 * p.tension * (dmax - p.d_init);
+        assert!((dissipated - area).abs() < 1e-9 * area, "{dissipated} vs {area}");
+    }
+
+    #[test]
+    fn brittle_link_breaks_at_the_peak_releasing_its_energy() {
+        let (p, mut law) = link();
+        law.zeta = 0.0;
+        let mut s = LinkState::new(&p);
+        let d_peak = p.d_init + p.tension / p.kn;
+        let (f, _, r) = fn_at(d_peak * (1.0 - 1e-12), &p, &law, &mut s);
+        assert!(r.is_none() && (f + p.tension).abs() < 1e-6);
+        let (f, e, r) = fn_at(d_peak * (1.0 + 1e-9), &p, &law, &mut s);
+        assert_eq!((f, r), (0.0, Some(Rupture::Tension)));
+        let area = 0.5 * p.tension * p.tension / p.kn;
+        assert!((e.fracture - area).abs() < 1e-6 * area);
+    }
+
+    #[test]
+    fn mohr_coulomb_sliding_keeps_the_link() {
+        let (p, law) = link();
+        let mut s = LinkState::new(&p);
+        // compressed by Fn = 200 N: cap = S·C0 + tan Φi·Fn = 300 + 100 = 400 N
+        let d = p.d_init - 200.0 / p.kn;
+        let b = Bodies { v2: [0.0, 1.0, 0.0], ..STILL };
+        let dt = 1e-4; // Ks·Δu = 3e5·1e-4·α per step
+        let mut slid = 0.0;
+        for _ in 0..40 {
+            let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &b, &p, &law, &mut s, dt);
+            assert!(r.is_none() && !s.broken);
+            assert!(pf.f[1].abs() <= 400.0 + 1e-9);
+            slid += e.friction;
+        }
+        assert!(s.sliding && (s.shear[1].abs() - 400.0).abs() < 1e-9, "{:?}", s.shear);
+        assert!(slid > 0.0);
+        // in tension the cap shrinks: Fn = −50 N → 300 − 25 = 275 N
+        let (pf, _, r) = cohesive_link([1.0, 0.0, 0.0], p.d_init + 50.0 / p.kn, R, R, &b, &p, &law, &mut s, dt);
+        assert!(r.is_none() && (pf.f[1].abs() - 275.0).abs() < 1e-9);
+        // a sliding link that is pulled apart breaks in shear mode
+        let (_, _, r) = cohesive_link([1.0, 0.0, 0.0], d_max(&p, &law) + 1e-9, R, R, &b, &p, &law, &mut s, dt);
+        assert_eq!(r, Some(Rupture::Shear));
+    }
+}

@@ -1,0 +1,258 @@
+//! The cohesive links of a scene: created once at t = 0 between concrete DEs within the
+//! interaction range, evaluated every step by [`crate::laws::concrete::cohesive_link`], never
+//! created again. A broken link stays in the list, marked (its slot then contributes an exact
+//! zero), so the per-DE sums keep their order and bits; damage per DE is broken / initial links,
+//! and every rupture is logged as a [`Crack`].
+
+use crate::laws::concrete::{cohesive_link, LinkEnergy, LinkLaw, LinkParams, LinkState, Rupture};
+use crate::laws::contact::{Bodies, PairForce};
+use crate::neighbour::{NeighbourList, CHUNK};
+use crate::scene::{ConcreteMat, Material, Spheres};
+use crate::vec3::{add, norm2, scale, sub, V3};
+use rayon::prelude::*;
+
+/// One rupture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crack {
+    /// Step at which the link broke.
+    pub step: u64,
+    /// Time [s].
+    pub time: f64,
+    /// Body ids of the two DEs.
+    pub ids: [u64; 2],
+    /// Tension or shear (sliding when it broke).
+    pub mode: Rupture,
+    /// Midpoint of the two centres [m].
+    pub position: V3,
+}
+
+/// The link store (field-per-array, parallel to `pairs`) and its per-DE views.
+#[derive(Debug, Default)]
+pub struct Links {
+    /// Sphere rows (i < j), sorted.
+    pub pairs: Vec<[u32; 2]>,
+    /// Constants per link.
+    pub params: Vec<LinkParams>,
+    /// Material-pair constants per link.
+    pub law: Vec<LinkLaw>,
+    /// History per link.
+    pub state: Vec<LinkState>,
+    /// Per-step force slots.
+    pub out: Vec<PairForce>,
+    /// Per-DE entries (link << 1 | side), side 0: body 1.
+    pub csr_start: Vec<u32>,
+    /// See `csr_start`.
+    pub csr: Vec<u32>,
+    /// Links per DE at t = 0.
+    pub initial: Vec<u32>,
+    /// Broken links per DE.
+    pub broken: Vec<u32>,
+    /// Rupture log, in order.
+    pub cracks: Vec<Crack>,
+    /// Intact links.
+    pub intact: usize,
+    chunk: Vec<(LinkEnergy, u64, Vec<(u32, Rupture)>)>,
+}
+
+/// Mean of two concrete materials, field by field (the same material gives itself).
+fn blend(a: &ConcreteMat, b: &ConcreteMat) -> ConcreteMat {
+    if a == b {
+        return a.clone();
+    }
+    let m = |x: f64, y: f64| 0.5 * (x + y);
+    ConcreteMat {
+        name: format!("{}+{}", a.name, b.name),
+        young: m(a.young, b.young),
+        poisson: m(a.poisson, b.poisson),
+        density: m(a.density, b.density),
+        alpha: m(a.alpha, b.alpha),
+        beta: m(a.beta, b.beta),
+        gamma: m(a.gamma, b.gamma),
+        tensile_strength: m(a.tensile_strength, b.tensile_strength),
+        cohesion: m(a.cohesion, b.cohesion),
+        friction_angle: m(a.friction_angle, b.friction_angle),
+        softening: m(a.softening, b.softening),
+        residual_friction_angle: m(a.residual_friction_angle, b.residual_friction_angle),
+        interaction_range: a.interaction_range.min(b.interaction_range),
+    }
+}
+
+/// Constants of a link between materials `a`, `b` (radii ra, rb) at distance `d` [m].
+pub fn link_constants(a: &ConcreteMat, ra: f64, b: &ConcreteMat, rb: f64, d: f64) -> (LinkParams, LinkLaw) {
+    let c = blend(a, b);
+    let s_int = std::f64::consts::PI * ra.min(rb).powi(2);
+    let (kn, ks) = c.stiffness(s_int, d);
+    (
+        LinkParams { kn, ks, d_init: d, tension: s_int * c.tensile_strength, cohesion: s_int * c.cohesion },
+        LinkLaw { tan_phi_i: c.friction_angle.tan(), zeta: c.softening },
+    )
+}
+
+impl Links {
+    /// Links of a scene at t = 0: concrete pairs with D ≤ γ_int·(Ra + Rb) (γ_int the smaller of
+    /// the two materials').
+    pub fn create(s: &Spheres, mats: &[Material]) -> Links {
+        let concrete = |i: usize| match &mats[s.material[i] as usize] {
+            Material::Concrete(c) => Some(c),
+            _ => None,
+        };
+        let range = mats
+            .iter()
+            .filter_map(|m| if let Material::Concrete(c) = m { Some(c.interaction_range) } else { None })
+            .fold(0.0, f64::max);
+        let mut links = Links::default();
+        if range > 0.0 {
+            let mut nl = NeighbourList::new(0.0, range);
+            nl.build(&s.pos, &s.radius, &[]);
+            for &[i, j] in &nl.pairs {
+                let (iu, ju) = (i as usize, j as usize);
+                let (Some(a), Some(b)) = (concrete(iu), concrete(ju)) else { continue };
+                let d = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
+                if d == 0.0 || d > a.interaction_range.min(b.interaction_range) * (s.radius[iu] + s.radius[ju]) {
+                    continue;
+                }
+                let (p, law) = link_constants(a, s.radius[iu], b, s.radius[ju], d);
+                links.push([i, j], p, law, LinkState::new(&p));
+            }
+        }
+        links.index(s.len());
+        links
+    }
+
+    /// Appends a link (call [`Links::index`] after the last).
+    pub fn push(&mut self, pair: [u32; 2], p: LinkParams, law: LinkLaw, state: LinkState) {
+        self.pairs.push(pair);
+        self.params.push(p);
+        self.law.push(law);
+        self.state.push(state);
+    }
+
+    /// Builds the per-DE views and counts for `n` DEs.
+    pub fn index(&mut self, n: usize) {
+        self.out = vec![PairForce::default(); self.pairs.len()];
+        self.initial = vec![0; n];
+        self.broken = vec![0; n];
+        self.csr_start = vec![0; n + 1];
+        for (&[i, j], st) in self.pairs.iter().zip(&self.state) {
+            for b in [i, j] {
+                self.initial[b as usize] += 1;
+                self.csr_start[b as usize + 1] += 1;
+                if st.broken {
+                    self.broken[b as usize] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            self.csr_start[i + 1] += self.csr_start[i];
+        }
+        self.csr = vec![0; self.csr_start[n] as usize];
+        let mut fill: Vec<u32> = self.csr_start[..n].to_vec();
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            for (b, side) in [(i, 0u32), (j, 1)] {
+                self.csr[fill[b as usize] as usize] = (k as u32) << 1 | side;
+                fill[b as usize] += 1;
+            }
+        }
+        self.intact = self.state.iter().filter(|s| !s.broken).count();
+    }
+
+    /// Number of links (intact or broken).
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// No link at all.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// Damage of each DE: broken / initial links (0 for a DE that had none).
+    pub fn damage(&self) -> Vec<f64> {
+        self.initial
+            .iter()
+            .zip(&self.broken)
+            .map(|(&i, &b)| if i > 0 { b as f64 / i as f64 } else { 0.0 })
+            .collect()
+    }
+
+    /// Marks link `k` broken by the user (e.g. a notch); no crack is logged, no energy counted.
+    /// Returns whether it was intact.
+    pub fn break_link(&mut self, k: usize) -> bool {
+        let st = &mut self.state[k];
+        if st.broken {
+            return false;
+        }
+        st.broken = true;
+        st.fn_last = 0.0;
+        st.shear = [0.0; 3];
+        for b in self.pairs[k] {
+            self.broken[b as usize] += 1;
+        }
+        self.out[k] = PairForce::default();
+        self.intact -= 1;
+        true
+    }
+
+    /// Evaluates every intact link; returns the energy terms and the links in force, and leaves
+    /// the ruptures of this step in order for [`Links::ruptures`].
+    pub fn evaluate(&mut self, s: &Spheres, dt: f64) -> (LinkEnergy, u64) {
+        let nchunks = self.pairs.len().div_ceil(CHUNK);
+        self.chunk.resize_with(nchunks, Default::default);
+        self.pairs
+            .par_chunks(CHUNK)
+            .zip(self.params.par_chunks(CHUNK))
+            .zip(self.law.par_chunks(CHUNK))
+            .zip(self.state.par_chunks_mut(CHUNK))
+            .zip(self.out.par_chunks_mut(CHUNK))
+            .zip(self.chunk.par_iter_mut())
+            .enumerate()
+            .for_each(|(ch, (((((pairs, params), law), state), out), (energy, active, breaks)))| {
+                *energy = LinkEnergy::default();
+                *active = 0;
+                breaks.clear();
+                for k in 0..pairs.len() {
+                    let st = &mut state[k];
+                    if st.broken {
+                        continue;
+                    }
+                    let [i, j] = pairs[k];
+                    let (i, j) = (i as usize, j as usize);
+                    let dv = sub(s.pos[j], s.pos[i]);
+                    let d = norm2(dv).sqrt();
+                    let n = [dv[0] / d, dv[1] / d, dv[2] / d];
+                    let b = Bodies { v1: s.vel[i], w1: s.ang_vel[i], v2: s.vel[j], w2: s.ang_vel[j] };
+                    let (pf, e, rupture) = cohesive_link(n, d, s.radius[i], s.radius[j], &b, &params[k], &law[k], st, dt);
+                    out[k] = pf;
+                    *energy += e;
+                    match rupture {
+                        Some(mode) => breaks.push(((ch * CHUNK + k) as u32, mode)),
+                        None => *active += 1,
+                    }
+                }
+            });
+        let mut total = LinkEnergy::default();
+        let mut active = 0;
+        for (e, a, _) in &self.chunk {
+            total += *e;
+            active += a;
+        }
+        (total, active)
+    }
+
+    /// Records the ruptures of the last [`Links::evaluate`] (counts, crack log); returns the
+    /// pairs that broken, in link order.
+    pub fn ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
+        out.clear();
+        for (_, _, breaks) in &self.chunk {
+            for &(k, mode) in breaks {
+                let [i, j] = self.pairs[k as usize];
+                self.broken[i as usize] += 1;
+                self.broken[j as usize] += 1;
+                self.intact -= 1;
+                let position = scale(add(s.pos[i as usize], s.pos[j as usize]), 0.5);
+                self.cracks.push(Crack { step, time, ids: [s.id[i as usize], s.id[j as usize]], mode, position });
+                out.push([i, j]);
+            }
+        }
+    }
+}
