@@ -195,7 +195,7 @@ impl Links {
 
     /// Evaluates every intact link; returns the energy terms and the links in force, and leaves
     /// the ruptures of this step in order for [`Links::ruptures`].
-    pub fn evaluate(&mut self, s: &Spheres, dt: f64) -> (LinkEnergy, u64) {
+    pub fn evaluate(&mut self, s: &Spheres, dt: f64, track_energy: bool) -> (LinkEnergy, u64) {
         let nchunks = self.pairs.len().div_ceil(CHUNK);
         self.chunk.resize_with(nchunks, Default::default);
         self.pairs
@@ -219,9 +219,10 @@ impl Links {
                     let (i, j) = (i as usize, j as usize);
                     let dv = sub(s.pos[j], s.pos[i]);
                     let d = norm2(dv).sqrt();
-                    let n = [dv[0] / d, dv[1] / d, dv[2] / d];
+                    let n = scale(dv, 1.0 / d);
                     let b = Bodies { v1: s.vel[i], w1: s.ang_vel[i], v2: s.vel[j], w2: s.ang_vel[j] };
-                    let (pf, e, rupture) = cohesive_link(n, d, s.radius[i], s.radius[j], &b, &params[k], &law[k], st, dt);
+                    let (pf, e, rupture) =
+                        cohesive_link(n, d, s.radius[i], s.radius[j], &b, &params[k], &law[k], st, dt, track_energy);
                     out[k] = pf;
                     *energy += e;
                     match rupture {

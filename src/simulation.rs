@@ -205,6 +205,7 @@ impl Simulation {
             walls: walls.len(),
             moving_walls: walls.iter().any(|w| w.velocity != 0.0),
             links: links.len(),
+            contacts: settings.contacts,
         });
         let mut sim = Simulation {
             materials,
@@ -529,7 +530,7 @@ impl Simulation {
     }
 
     fn cohesive_links(&mut self, e: &mut Energy) -> u64 {
-        let (le, active) = self.links.evaluate(&self.spheres, self.dt);
+        let (le, active) = self.links.evaluate(&self.spheres, self.dt, self.track_energy);
         e.elastic += le.elastic;
         e.fracture += le.fracture;
         e.friction += le.friction;
@@ -776,6 +777,7 @@ impl Simulation {
                 walls: self.walls.len(),
                 moving_walls: self.walls.iter().any(|w| w.velocity != 0.0),
                 links: links.len(),
+                contacts: self.settings.contacts,
             });
         }
         self.links = links;

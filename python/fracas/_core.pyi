@@ -49,6 +49,24 @@ class Scene:
     damping: float
     dt: Optional[float]
     verlet_skin: Optional[float]
+    contacts: bool
+    def add_concrete_material(
+        self,
+        *,
+        young: float,
+        poisson: float,
+        density: float,
+        alpha: float,
+        beta: float,
+        gamma: float,
+        tensileStrength: float,
+        cohesion: float,
+        frictionAngle: float,
+        softening: float,
+        residualFrictionAngle: float,
+        interactionRange: float,
+        name: Optional[str] = None,
+    ) -> int: ...
     @property
     def num_spheres(self) -> int: ...
     @property
@@ -80,6 +98,7 @@ class Simulation:
         track_energy: bool = True,
         threads: Optional[int] = None,
         dt_safety: float = 0.5,
+        create_links: bool = True,
     ) -> None: ...
     def run(self, steps: int) -> None: ...
     @property
@@ -116,6 +135,13 @@ class Simulation:
     def num_contacts(self) -> tuple[int, int]: ...
     @property
     def neighbour_builds(self) -> int: ...
+    @property
+    def damage(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def num_links(self) -> tuple[int, int]: ...
+    def links(self) -> dict[str, npt.NDArray[Any]]: ...
+    def break_links(self, indices: ArrayLike) -> int: ...
+    def cracks(self) -> dict[str, npt.NDArray[Any]]: ...
     def energy(self) -> dict[str, float]: ...
     def pipeline(self) -> list[dict[str, Any]]: ...
     def pipeline_report(self) -> str: ...

@@ -74,8 +74,9 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, Failure> {
 fn summary(sim: &Simulation) -> String {
     let (c, w) = sim.contact_count();
     let stages: Vec<&str> = sim.pipeline().stages.iter().map(|s| s.stage.name()).collect();
+    let l = sim.links();
     format!(
-        "DEs: {}  walls: {}  materials: {}  contacts: {} + {} with walls\n\
+        "DEs: {}  walls: {}  materials: {}  contacts: {} + {} with walls  cohesive links: {} intact of {} ({:.2} per DE)\n\
          gravity: {:?} m/s2  damping: {}\n\
          dt = {:.6e} s  dt_crit = {:.6e} s  dt/dt_crit = {:.4}\n\
          pipeline: {}",
@@ -84,6 +85,9 @@ fn summary(sim: &Simulation) -> String {
         sim.materials().len(),
         c,
         w,
+        l.intact,
+        l.len(),
+        2.0 * l.len() as f64 / sim.spheres.len().max(1) as f64,
         sim.settings().gravity,
         sim.settings().damping,
         sim.dt(),

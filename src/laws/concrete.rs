@@ -121,8 +121,9 @@ pub fn d_max(p: &LinkParams, law: &LinkLaw) -> f64 {
 }
 
 /// Evaluates an intact link of normal `n` (unit, from 1 to 2) at centre distance `d`; radii
-/// `r1`, `r2`. Returns the pair force, the energy terms and the rupture if it broke now (the
-/// force is then zero and what the link stored is counted as fracture energy).
+/// `r1`, `r2`. Returns the pair force, the energy terms (the elastic one only if `energy`) and
+/// the rupture if it broke now (the force is then zero and what the link stored is counted as
+/// fracture energy).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn cohesive_link(
@@ -135,6 +136,7 @@ pub fn cohesive_link(
     law: &LinkLaw,
     s: &mut LinkState,
     dt: f64,
+    energy: bool,
 ) -> (PairForce, LinkEnergy, Option<Rupture>) {
     let mut e = LinkEnergy::default();
     let dmax = d_max(p, law);
@@ -171,7 +173,9 @@ pub fn cohesive_link(
     s.sliding = sliding;
     s.fn_last = fnorm;
     e.friction = slip;
-    e.elastic = s.stored(p);
+    if energy {
+        e.elastic = s.stored(p);
+    }
     let f = scale(add(scale(n, fnorm), fs), -1.0);
     (PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un }, e, None)
 }
@@ -190,7 +194,7 @@ mod tests {
 
     /// Normal force (compression positive) at distance d, advancing the state.
     fn fn_at(d: f64, p: &LinkParams, law: &LinkLaw, s: &mut LinkState) -> (f64, LinkEnergy, Option<Rupture>) {
-        let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &STILL, p, law, s, 1e-6);
+        let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &STILL, p, law, s, 1e-6, true);
         (-pf.f[0], e, r)
     }
 
@@ -276,7 +280,7 @@ mod tests {
         let dt = 1e-4; // Ks·Δu = 3e5·1e-4·α per step
         let mut slid = 0.0;
         for _ in 0..40 {
-            let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &b, &p, &law, &mut s, dt);
+            let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &b, &p, &law, &mut s, dt, true);
             assert!(r.is_none() && !s.broken);
             assert!(pf.f[1].abs() <= 400.0 + 1e-9);
             slid += e.friction;
@@ -284,10 +288,10 @@ mod tests {
         assert!(s.sliding && (s.shear[1].abs() - 400.0).abs() < 1e-9, "{:?}", s.shear);
         assert!(slid > 0.0);
         // in tension the cap shrinks: Fn = −50 N → 300 − 25 = 275 N
-        let (pf, _, r) = cohesive_link([1.0, 0.0, 0.0], p.d_init + 50.0 / p.kn, R, R, &b, &p, &law, &mut s, dt);
+        let (pf, _, r) = cohesive_link([1.0, 0.0, 0.0], p.d_init + 50.0 / p.kn, R, R, &b, &p, &law, &mut s, dt, true);
         assert!(r.is_none() && (pf.f[1].abs() - 275.0).abs() < 1e-9);
         // a sliding link that is pulled apart breaks in shear mode
-        let (_, _, r) = cohesive_link([1.0, 0.0, 0.0], d_max(&p, &law) + 1e-9, R, R, &b, &p, &law, &mut s, dt);
+        let (_, _, r) = cohesive_link([1.0, 0.0, 0.0], d_max(&p, &law) + 1e-9, R, R, &b, &p, &law, &mut s, dt, true);
         assert_eq!(r, Some(Rupture::Shear));
     }
 }

@@ -62,6 +62,8 @@ pub struct SceneFacts {
     pub moving_walls: bool,
     /// Number of cohesive links made at t = 0.
     pub links: usize,
+    /// Contacts enabled (`Settings::contacts`).
+    pub contacts: bool,
 }
 
 /// The ordered stages of a step with their counters.
@@ -77,8 +79,8 @@ impl Pipeline {
     /// stage exists only if links were made at t = 0.
     pub fn build(f: SceneFacts) -> Pipeline {
         let mut stages = Vec::new();
-        let sphere_contacts = f.spheres >= 2;
-        let wall_contacts = f.spheres >= 1 && f.walls >= 1;
+        let sphere_contacts = f.contacts && f.spheres >= 2;
+        let wall_contacts = f.contacts && f.spheres >= 1 && f.walls >= 1;
         if sphere_contacts || wall_contacts {
             stages.push(Stage::NeighbourSearch);
         }
@@ -149,13 +151,16 @@ mod tests {
 
     #[test]
     fn a_scene_without_possible_contacts_has_no_contact_stage() {
-        let p = Pipeline::build(SceneFacts { spheres: 1, walls: 0, moving_walls: false, links: 0 });
+        let p = Pipeline::build(SceneFacts { spheres: 1, walls: 0, moving_walls: false, links: 0, contacts: true });
         let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
         assert_eq!(names, vec![Stage::Integrate]);
-        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 1, moving_walls: true, links: 0 });
+        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 1, moving_walls: true, links: 0, contacts: true });
         assert!(p.has(Stage::SphereContacts) && p.has(Stage::WallContacts) && p.has(Stage::MoveWalls));
         assert!(!p.has(Stage::CohesiveLinks), "no links, no link stage");
-        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 0, moving_walls: false, links: 20 });
+        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 0, moving_walls: false, links: 20, contacts: true });
         assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::GatherForces));
+        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 2, moving_walls: false, links: 20, contacts: false });
+        let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
+        assert_eq!(names, vec![Stage::CohesiveLinks, Stage::GatherForces, Stage::Integrate]);
     }
 }

@@ -388,6 +388,15 @@ impl Scene {
     fn set_verlet_skin(&mut self, s: Option<f64>) {
         self.inner.settings.verlet_skin = s;
     }
+    /// Whether bodies interact by contact (False: only cohesive links act; no neighbour search).
+    #[getter]
+    fn contacts(&self) -> bool {
+        self.inner.settings.contacts
+    }
+    #[setter]
+    fn set_contacts(&mut self, on: bool) {
+        self.inner.settings.contacts = on;
+    }
     /// Number of spheres.
     #[getter]
     fn num_spheres(&self) -> usize {

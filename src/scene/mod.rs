@@ -186,11 +186,19 @@ pub struct Settings {
     pub dt: Option<f64>,
     /// Verlet skin of the neighbour list; None takes 0.25 × the mean radius [m].
     pub verlet_skin: Option<f64>,
+    /// Whether bodies interact by contact at all (false: only cohesive links act, as in a
+    /// lattice model or an elastic identification test; no neighbour search is done).
+    #[serde(default = "yes")]
+    pub contacts: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { gravity: [0.0; 3], damping: 0.0, dt: None, verlet_skin: None }
+        Settings { gravity: [0.0; 3], damping: 0.0, dt: None, verlet_skin: None, contacts: true }
     }
 }
 
