@@ -16,8 +16,10 @@
 //!   Mohr–Coulomb f1 = |Fs| − tan Φi·Fn − S_int·C0 ≤ 0 (cap 0 when S_int·C0 + tan Φi·Fn < 0).
 //!   Reaching it makes the link slide without breaking (non-associated flow), dissipating the
 //!   slip work.
-//! - Energy: elastic ½Fn²/Kn + ½|Fs|²/Ks; fracture: the plastic work |Fn|·ΔD0 along the
-//!   softening branch (trapezoidal) plus what the link still stores when it breaks. Breaking one
+//! - Energy: elastic ½Fn²/Kn + ½|Fs|²/(α·Ks), α = (Ra + Rb)/D (the shear kinematics scales the
+//!   relative displacement by α, so the DEs feel a shear spring α·Ks, and the slip work is
+//!   counted with α·Ks too); fracture: the plastic work |Fn|·ΔD0 along the softening branch
+//!   (trapezoidal) plus what the link still stores when it breaks. Breaking one
 //!   link in pure tension thus dissipates the area under its law, ½·S_int·T·(Dmax − D_init).
 //! - After rupture, and for pairs that were never linked, the pair is a frictional contact
 //!   (Cundall–Strack, friction angle Φc) while D < Ra + Rb.
@@ -80,9 +82,14 @@ impl LinkState {
         LinkState { d0: p.d_init, ..Default::default() }
     }
 
-    /// Energy the link stores (as of its last evaluation) [J].
-    pub fn stored(&self, p: &LinkParams) -> f64 {
-        0.5 * self.fn_last * self.fn_last / p.kn + if p.ks > 0.0 { 0.5 * norm2(self.shear) / p.ks } else { 0.0 }
+    /// Energy the link stores (as of its last evaluation) [J]: ½Fn²/Kn + ½|Fs|²/(α·Ks). The
+    /// shear kinematics ([`super::contact::shear_trial`], YADE's avoidGranularRatcheting)
+    /// increments Fs by Ks·α per unit of the relative displacement the force works on, with
+    /// α = (Ra + Rb)/D (exactly so for translations, and for rotations of equal spheres), so
+    /// the shear spring the DEs feel has stiffness α·Ks; `alpha` is that factor.
+    pub fn stored(&self, p: &LinkParams, alpha: f64) -> f64 {
+        let ks = alpha * p.ks;
+        0.5 * self.fn_last * self.fn_last / p.kn + if ks > 0.0 { 0.5 * norm2(self.shear) / ks } else { 0.0 }
     }
 }
 
@@ -139,12 +146,14 @@ pub fn cohesive_link(
     energy: bool,
 ) -> (PairForce, LinkEnergy, Option<Rupture>) {
     let mut e = LinkEnergy::default();
+    // the shear spring the DEs feel is α·Ks (see LinkState::stored)
+    let alpha = (r1 + r2) / d;
     let dmax = d_max(p, law);
     let mut fnorm = p.kn * (s.d0 - d);
     if fnorm < 0.0 {
         let broken_now = if law.zeta > 0.0 { d >= dmax } else { -fnorm > p.tension };
         if broken_now {
-            e.fracture = s.stored(p);
+            e.fracture = s.stored(p, alpha); // α of now, within (D − D_last)/D of the last evaluation's
             s.broken = true;
             s.fn_last = 0.0;
             s.shear = [0.0; 3];
@@ -168,13 +177,13 @@ pub fn cohesive_link(
     let fs = shear_trial(n, un, r1, r2, b, &mut s.normal, s.shear, p.ks, !s.started, dt);
     s.started = true;
     let cap = (p.cohesion + law.tan_phi_i * fnorm).max(0.0);
-    let (fs, slip, sliding) = cap_shear(fs, cap * cap, p.ks);
+    let (fs, slip, sliding) = cap_shear(fs, cap * cap, alpha * p.ks);
     s.shear = fs;
     s.sliding = sliding;
     s.fn_last = fnorm;
     e.friction = slip;
     if energy {
-        e.elastic = s.stored(p);
+        e.elastic = s.stored(p, alpha);
     }
     let f = scale(add(scale(n, fnorm), fs), -1.0);
     (PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un }, e, None)

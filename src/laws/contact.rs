@@ -151,10 +151,13 @@ pub fn cundall_strack(
     let fs = shear_trial(n, un, r1, r2, b, &mut h.normal, h.shear, h.ks, is_new, dt);
     // Law2_ScGeom_FrictPhys_CundallStrack
     let fnv = scale(n, h.kn * un.max(0.0));
-    let (fs, friction, _) = cap_shear(fs, norm2(fnv) * (h.tan_phi * h.tan_phi), h.ks);
+    // the shear spring the bodies feel: shear_trial scales the relative displacement by
+    // α = (R1 + R2)/(R1 + R2 − u_N)
+    let ks_felt = h.ks * (r1 + r2) / (r1 + r2 - un);
+    let (fs, friction, _) = cap_shear(fs, norm2(fnv) * (h.tan_phi * h.tan_phi), ks_felt);
     h.shear = fs;
     let elastic = 0.5
-        * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 } + if h.ks > 0.0 { norm2(fs) / h.ks } else { 0.0 });
+        * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 } + if ks_felt > 0.0 { norm2(fs) / ks_felt } else { 0.0 });
     let f = scale(add(fnv, fs), -1.0);
     (
         PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un },
@@ -206,8 +209,9 @@ mod tests {
         assert!((pf.f[0] - 4.0 * alpha).abs() < 1e-12 && e.friction == 0.0);
         let (_, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, false, dt);
         assert!((h.shear[0] + 5.0).abs() < 1e-12, "capped at mu F_N");
-        // trial 8α N, slip (8α − 5)/ks, dissipation slip·5
-        assert!((e.friction - (8.0 * alpha - 5.0) / ks * 5.0).abs() < 1e-15);
+        // trial 8α N, slip (8α − 5)/(α·ks) (the displacement the force works on: the shear
+        // kinematics counts it α times), dissipation slip·5
+        assert!((e.friction - (8.0 * alpha - 5.0) / (alpha * ks) * 5.0).abs() < 1e-15);
     }
 
     #[test]

@@ -261,14 +261,15 @@ impl Scene {
                     positive("concrete.alpha", id, m.alpha)?;
                     finite_in("concrete.beta", id, m.beta, f64::MIN, f64::MAX, "a finite value")?;
                     finite_in("concrete.gamma", id, m.gamma, f64::MIN, f64::MAX, "a finite value")?;
-                    finite_in(
-                        "concrete.poisson",
-                        id,
-                        m.poisson,
-                        0.0,
-                        1.0 / m.alpha,
-                        &format!("a value in [0, 1/alpha] = [0, {}] (Ks = Kn(1 - alpha nu)/(1 + nu) >= 0)", 1.0 / m.alpha),
-                    )?;
+                    // strictly below 1/alpha (as documented): 1 - alpha nu > 0 in floating point, Ks > 0
+                    if !(m.poisson.is_finite() && m.poisson >= 0.0 && m.alpha * m.poisson < 1.0) {
+                        return Err(FracasError::scene(
+                            "concrete.poisson",
+                            id,
+                            m.poisson,
+                            format!("a value in [0, 1/alpha) = [0, {}) (Ks = Kn(1 - alpha nu)/(1 + nu) > 0)", 1.0 / m.alpha),
+                        ));
+                    }
                     let den = m.beta * (1.0 + m.poisson) + m.gamma * (1.0 - m.alpha * m.poisson);
                     if !(den > 0.0) {
                         return Err(FracasError::scene(
