@@ -800,3 +800,31 @@ fn bad_concrete_parameters_name_the_field_and_the_material() {
 fn poisson_equal_to_one_over_alpha_is_refused() {
     expect_concrete_error(|c| (c.alpha, c.poisson) = (4.0, 0.25), "concrete.poisson", "0.25");
 }
+
+/// A checkpoint written mid-fracture restarts bit-identically: positions, velocities, links
+/// (broken set, softening state), crack log, damage and energy accounts.
+#[test]
+fn checkpoint_mid_fracture_restarts_bit_identically() {
+    let (scene, _) = impact_scene(200.0, 0.2);
+    let opts = || SimOptions { threads: Some(2), ..Default::default() };
+    let mut full = Simulation::new(scene.clone(), opts()).unwrap();
+    full.run(600).unwrap();
+    let mut first = Simulation::new(scene, opts()).unwrap();
+    first.run(300).unwrap();
+    assert!(!first.cracks().is_empty(), "links are breaking when the checkpoint is written");
+    let path = std::env::temp_dir().join(format!("fracas_ck_{}.fracas", std::process::id()));
+    fracas::io::checkpoint::write_checkpoint(&first, &path).unwrap();
+    let mut resumed = fracas::io::checkpoint::read_checkpoint(&path, Some(1)).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(resumed.links().intact, first.links().intact);
+    resumed.run(300).unwrap();
+    let bits = |v: &[V3]| v.iter().flat_map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&full.spheres.pos), bits(&resumed.spheres.pos));
+    assert_eq!(bits(&full.spheres.vel), bits(&resumed.spheres.vel));
+    assert_eq!(bits(&full.spheres.ang_vel), bits(&resumed.spheres.ang_vel));
+    assert_eq!(full.cracks(), resumed.cracks());
+    assert_eq!(full.damage(), resumed.damage());
+    assert_eq!(full.links().state, resumed.links().state);
+    assert_eq!(energy_bits(&full.energy()), energy_bits(&resumed.energy()));
+    assert!(full.cracks().len() > first.cracks().len());
+}
