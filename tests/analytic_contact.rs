@@ -197,23 +197,22 @@ fn block_sliding_decelerates_at_mu_g() {
     assert!(zmax < 1e-15, "static overlap kept: |dz| = {zmax:e}");
     assert_eq!(sim.spheres.ang_vel[0], [0.0; 3]);
     assert_eq!(sim.spheres.vel[0][1], 0.0);
-    // Energy: each capped step dissipates (F_trial − F_S)/ks·F_S = α·v·dt·μ·m·g, the slip being
-    // measured with YADE's anti-ratcheting factor α = (R1 + R2)/(R1 + R2 − u_N) (wall radius =
-    // sphere radius), while the kinetic energy drops by the work μ·m·g·v·dt. The balance is
-    // therefore off by exactly (α − 1)/α of the dissipation after the first evaluation (which
-    // is part of the initial state).
+    // Energy: each capped step dissipates (F_trial − F_S)/(α·ks)·F_S = v·dt·μ·m·g (YADE's
+    // anti-ratcheting factor α = (R1 + R2)/(R1 + R2 − u_N) scales the slip increment, and the
+    // dissipation divides it out), exactly the work μ·m·g·v·dt the kinetic energy loses: the
+    // balance holds to round-off.
     let e = sim.energy();
     let un = R - z0;
     let alpha = 2.0 * R / (2.0 * R - un);
     let resid = e.invariant() - e.initial;
-    let expected = (alpha - 1.0) / alpha * (e.friction - friction_0);
     println!(
-        "sliding: friction {:.6e} J, invariant - initial {resid:.6e} J vs (alpha-1)/alpha*friction {expected:.6e} J (alpha - 1 = {:.4e}), balance error {:.3e}",
+        "sliding: friction {:.6e} J (from step 1: {:.6e} J), invariant - initial {resid:.6e} J (alpha - 1 = {:.4e}), balance error {:.3e}",
         e.friction,
+        e.friction - friction_0,
         alpha - 1.0,
         e.balance_error()
     );
-    assert!((resid - expected).abs() < 1e-6 * expected, "energy residual {resid:e} vs {expected:e}");
+    assert!(resid.abs() < 1e-9 * e.friction, "energy residual {resid:e} J of {:e} J dissipated", e.friction);
 }
 
 #[test]
