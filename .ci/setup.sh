@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs everything fracas needs on Debian bookworm, idempotently:
-#   Debian packages (YADE, its Python 3.11 and numpy; the venv module), a venv in .venv that
+#   Debian packages (YADE, its Python 3.11, numpy and matplotlib; the venv module), a venv in .venv that
 #   sees YADE's system packages, maturin and pytest in it, the fracas wheel (abi3: the same
 #   wheel also installs into any CPython >= 3.9), the fracas_yade package, a `yade` wrapper in
 #   .venv/bin running YADE with that venv, and the release `fracas` binary in target/release.
@@ -10,7 +10,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
 need_apt=()
-for p in yade python3-venv python3-pip; do
+for p in yade python3-venv python3-pip python3-matplotlib; do
   dpkg -s "$p" >/dev/null 2>&1 || need_apt+=("$p")
 done
 if ((${#need_apt[@]})); then

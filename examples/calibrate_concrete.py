@@ -1,0 +1,245 @@
+"""Calibrates the cohesive concrete model on a 10 000-DE packing for an ordinary concrete.
+
+    python examples/calibrate_concrete.py                 # 10 000 DEs, r_mean 5 mm (~20 min, 2 cores)
+    python examples/calibrate_concrete.py --n 2000 --out /tmp/cal   # a quick look (~2 min)
+
+Steps: a dense packing (fracas.pack.dense_box), the identification (fracas.calibrate.identify:
+α, β, γ from elastic tests, then T, C0, ζ from tension and compression tests with Φi = Φc =
+30°), a quasi-static check (the compression test of the identified material at the
+calibration's strain rate and ten times slower), plots and a results page:
+``<out>/tension.png``, ``compression.png``, ``elastic_fit.png``, ``rate_check.png``,
+``RESULTS.md`` (default out: docs/calibration/).
+
+Target: E = 30 GPa, ν = 0.2, σc = 40 MPa, σt = 3.5 MPa, Gf = 100 N/m; E, ν within 3 % and σt,
+σc within 5 % are the acceptance thresholds printed at the end.
+"""
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+import fracas
+from fracas import calibrate, pack
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=10000, help="number of DEs (default 10000)")
+    ap.add_argument("--r-mean", type=float, default=0.005, help="mean DE radius [m] (default 0.005)")
+    ap.add_argument("--r-fuzz", type=float, default=0.2, help="radii in r_mean*(1 +- r_fuzz) (default 0.2)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "calibration"))
+    ap.add_argument("--slow-factor", type=float, default=10.0, help="rate ratio of the quasi-static check")
+    ap.add_argument("--threads", type=int, default=None)
+    args = ap.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    target = dict(young=30e9, poisson=0.2, sigma_c=40e6, sigma_t=3.5e6, Gf=100.0)
+    t_all = time.perf_counter()
+
+    # 1. packing
+    t0 = time.perf_counter()
+    pos, radius, info = pack.dense_box(1.0, args.r_mean, args.r_fuzz, seed=args.seed, n=args.n, info=True,
+                                       threads=args.threads)
+    t_pack = time.perf_counter() - t0
+    st, raw = info.stats, info.stats_compressed
+    size = info.hi - info.lo
+    print(f"packing: {len(pos)} DEs in {t_pack:.1f} s ({sum(info.steps.values())} steps), box {size[0]:.4f} m; "
+          f"solid fraction {raw['solid_fraction']:.4f} (inner {raw['solid_fraction_inner']:.4f}), "
+          f"coordination at gamma_int = 1: {raw['links_per_de'][1.0]:.2f} (inner {raw['links_per_de_inner'][1.0]:.2f}), "
+          f"after overlap removal: solid fraction {st['solid_fraction']:.4f} (inner {st['solid_fraction_inner']:.4f})")
+    for g in (1.1, 1.2, 1.3, 1.4, 1.5):
+        print(f"  links per DE at gamma_int = {g}: {st['links_per_de'][g]:.2f} (inner {st['links_per_de_inner'][g]:.2f})")
+
+    # 2. identification
+    t0 = time.perf_counter()
+    cal = calibrate.identify(pos, radius, target, verbose=True, threads=args.threads)
+    t_id = time.perf_counter() - t0
+    print(cal.report())
+    print(f"identification: {t_id:.1f} s")
+
+    # 3. quasi-static check: compression at the calibration's rate and slow_factor times slower
+    rc = cal.curves["compression"]
+    t0 = time.perf_counter()
+    slow = calibrate.uniaxial(pos, radius, cal.params, "compression", strain_rate=rc.strain_rate / args.slow_factor,
+                              threads=args.threads)
+    t_slow = time.perf_counter() - t0
+    rate_diff = slow.peak_stress / rc.peak_stress - 1.0
+    print(f"quasi-static check: compression peak {rc.peak_stress / 1e6:.3f} MPa at {rc.strain_rate:.3g} 1/s, "
+          f"{slow.peak_stress / 1e6:.3f} MPa at {slow.strain_rate:.3g} 1/s: {100 * rate_diff:+.2f} % ({t_slow:.1f} s)")
+
+    plots(cal, slow, args.out)
+    t_total = time.perf_counter() - t_all
+    ok = (abs(cal.residuals["young"]) <= 0.03 and abs(cal.residuals["poisson"]) <= 0.03
+          and abs(cal.residuals["sigma_t"]) <= 0.05 and abs(cal.residuals["sigma_c"]) <= 0.05)
+    write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok)
+    print(f"total {t_total:.1f} s; targets {'met' if ok else 'NOT met'} (E, nu within 3 %, sigma_t, sigma_c within 5 %); "
+          f"quasi-static check {'passed' if abs(rate_diff) <= 0.02 else 'FAILED'} (2 %)")
+    return 0 if ok else 1
+
+
+def plots(cal, slow, out):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rt, rc = cal.curves["tension"], cal.curves["compression"]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].plot(rt.strain * 1e3, rt.stress / 1e6, "C0", label="stress vs grip strain")
+    ax[0].plot(rt.strain_axial * 1e3, rt.stress / 1e6, "C1--", lw=1, label="vs extensometer strain")
+    ax[0].axhline(cal.target["sigma_t"] / 1e6, color="k", lw=0.5, ls=":", label="target $\\sigma_t$")
+    ax[0].set_xlabel("axial strain [‰]")
+    ax[0].set_ylabel("stress [MPa]")
+    ax[0].set_title(f"tension: $\\sigma_t$ = {rt.peak_stress / 1e6:.2f} MPa, E = {rt.E / 1e9:.1f} GPa")
+    ax[0].legend(fontsize=8)
+    w = rt.length * (rt.strain - rt.stress / rt.E_grip) * 1e3
+    ax[1].plot(w, rt.stress / 1e6, "C0")
+    ax[1].set_xlabel("crack opening w = L0 (ε − σ/E) [mm]")
+    ax[1].set_ylabel("stress [MPa]")
+    ax[1].set_title(f"σ–w: Gf = {rt.Gf:.0f} N/m (links: {rt.Gf_fracture:.0f} N/m)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "tension.png"), dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot(rc.strain * 1e3, rc.stress / 1e6, "C3", label="axial (grip strain)")
+    ax.plot(-rc.strain_lateral * 1e3, rc.stress / 1e6, "C2", label="lateral (extensometer)")
+    ax.axhline(cal.target["sigma_c"] / 1e6, color="k", lw=0.5, ls=":", label="target $\\sigma_c$")
+    ax.set_xlabel("strain [‰] (lateral: expansion to the left)")
+    ax.set_ylabel("stress [MPa]")
+    ax.set_title(f"compression: $\\sigma_c$ = {rc.peak_stress / 1e6:.2f} MPa")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "compression.png"), dpi=110)
+    plt.close(fig)
+
+    fit = cal.fit
+    r = np.array(fit["r"])
+    rr = np.linspace(0.0, max(r) * 1.05, 100)
+    a, b, g = fit["checks"][0]["alpha"], fit["checks"][0]["beta"], fit["checks"][0]["gamma"]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].plot(r, fit["nu"], "o", label="elastic tests")
+    ax[0].plot(rr, (1 - rr) / (a + rr), "-", label=f"(1 − r)/(α + r), α = {a:.3f}")
+    ax[0].set_xlabel("r = Ks/Kn")
+    ax[0].set_ylabel("ν")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(r, fit["e_over_k"], "o", label="elastic tests")
+    ax[1].plot(rr, (b + g * rr) / (a + rr), "-", label=f"(β + γr)/(α + r), β = {b:.3f}, γ = {g:.3f}")
+    ax[1].set_xlabel("r = Ks/Kn")
+    ax[1].set_ylabel("E·S/(Kn·D)")
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "elastic_fit.png"), dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.plot(rc.strain * 1e3, rc.stress / 1e6, label=f"ε̇ = {rc.strain_rate:.3g} 1/s (calibration)")
+    ax.plot(slow.strain * 1e3, slow.stress / 1e6, "--", label=f"ε̇ = {slow.strain_rate:.3g} 1/s")
+    ax.set_xlabel("axial strain [‰]")
+    ax.set_ylabel("stress [MPa]")
+    ax.set_title(f"compression at two rates: peaks {100 * (slow.peak_stress / rc.peak_stress - 1):+.2f} %")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "rate_check.png"), dpi=110)
+    plt.close(fig)
+
+
+def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok):
+    st, raw = info.stats, info.stats_compressed
+    p = cal.params
+    rt = cal.curves["tension"]
+    cmd = "python examples/calibrate_concrete.py" + "".join(f" {a}" for a in sys.argv[1:])
+    L = []
+    L.append("# Calibration of the cohesive concrete model (ordinary concrete)\n")
+    L.append(f"Command: `{cmd}` (fracas {fracas.__version__}, {platform.machine()} {platform.system()}, "
+             f"{os.cpu_count()} cores, numpy {np.__version__}); total {t_total:.0f} s.\n")
+    L.append("Produced by `examples/calibrate_concrete.py`; methods and definitions in the docstrings of "
+             "`fracas.pack` and `fracas.calibrate`.\n")
+    L.append("## Packing (`fracas.pack.dense_box`)\n")
+    L.append(f"{info.n} DEs, r_mean = {args.r_mean} m, radii uniform in r_mean·(1 ± {args.r_fuzz}), "
+             f"seed {args.seed}; cube of side {info.hi[0] - info.lo[0]:.4f} m; {t_pack:.1f} s, steps per phase "
+             f"{info.steps}.\n")
+    L.append("| quantity | compressed (with overlaps) | returned (overlaps removed) |")
+    L.append("|---|---|---|")
+    L.append(f"| solid fraction (box) | {raw['solid_fraction']:.4f} | {st['solid_fraction']:.4f} |")
+    L.append(f"| solid fraction (inner, 2 r_mean from the walls) | {raw['solid_fraction_inner']:.4f} | {st['solid_fraction_inner']:.4f} |")
+    L.append(f"| mean overlap / r_mean | {raw['mean_overlap']:.2e} | {st['mean_overlap']:.2e} |")
+    L.append(f"| coordination at γ_int = 1 (all / inner) | {raw['links_per_de'][1.0]:.2f} / {raw['links_per_de_inner'][1.0]:.2f} | {st['links_per_de'][1.0]:.2f} / {st['links_per_de_inner'][1.0]:.2f} |")
+    L.append(f"| rattlers (< 4 contacts) | {raw['rattlers']:.3f} | – |")
+    L.append(f"| contact fabric anisotropy max abs(λ − 1/3) | {raw['fabric_anisotropy']:.4f} | – |")
+    for g in (1.1, 1.2, 1.3, 1.4, 1.5):
+        L.append(f"| links per DE at γ_int = {g} (all / inner) | {raw['links_per_de'][g]:.2f} / {raw['links_per_de_inner'][g]:.2f} | "
+                 f"{st['links_per_de'][g]:.2f} / {st['links_per_de_inner'][g]:.2f} |")
+    L.append("")
+    L.append("## Identified parameters (`fracas.calibrate.identify`)\n")
+    L.append("| parameter | value |")
+    L.append("|---|---|")
+    for k in ("young", "poisson", "density", "alpha", "beta", "gamma", "tensileStrength", "cohesion", "frictionAngle",
+              "softening", "residualFrictionAngle", "interactionRange"):
+        v = p[k]
+        extra = f" ({math.degrees(v):.1f}°)" if "Angle" in k else ""
+        L.append(f"| {k} | {v:.6g}{extra} |")
+    L.append("")
+    L.append("| target | value | measured | residual |")
+    L.append("|---|---|---|---|")
+    names = dict(young="E [Pa]", poisson="ν [-]", sigma_t="σt [Pa]", sigma_c="σc [Pa]", Gf="Gf [N/m]")
+    for k in ("young", "poisson", "sigma_t", "sigma_c", "Gf"):
+        L.append(f"| {names[k]} | {cal.target[k]:.6g} | {cal.measured[k]:.6g} | {100 * cal.residuals[k]:+.2f} % |")
+    L.append("")
+    L.append(f"Acceptance (E, ν within 3 %, σt, σc within 5 %): **{'met' if ok else 'not met'}**. "
+             f"E and ν come from the elastic check test (laterally free grips); the rigid-grip tension test of the "
+             f"final parameters gives E = {rt.E / 1e9:.2f} GPa, ν = {rt.nu:.3f} (a cube whose ends cannot contract). "
+             f"Gf is the area under the σ–w curve of the tension test; the links' fracture energy per ligament area "
+             f"is {rt.Gf_fracture:.1f} N/m. Identification {t_id:.0f} s.\n")
+    fit = cal.fit
+    L.append("### Elastic tests (α, β, γ)\n")
+    L.append("| r = Ks/Kn | ν | E·S/(Kn·D) | ν fit residual | E fit residual |")
+    L.append("|---|---|---|---|---|")
+    for k in range(len(fit["r"])):
+        L.append(f"| {fit['r'][k]:g} | {fit['nu'][k]:.4f} | {fit['e_over_k'][k]:.4f} | {100 * fit['nu_res'][k]:+.2f} % | {100 * fit['e_res'][k]:+.2f} % |")
+    c0 = fit["checks"][0]
+    L.append(f"\nLeast squares: α = {c0['alpha']:.4f}, β = {c0['beta']:.4f}, γ = {c0['gamma']:.4f}. Check tests with the "
+             "target E, ν:\n")
+    L.append("| check | α | β | γ | E [GPa] | ν | residual E | residual ν |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for k, c in enumerate(fit["checks"]):
+        L.append(f"| {k} | {c['alpha']:.4f} | {c['beta']:.4f} | {c['gamma']:.4f} | {c['E'] / 1e9:.4f} | {c['nu']:.4f} | "
+                 f"{100 * c['res_E']:+.2f} % | {100 * c['res_nu']:+.2f} % |")
+    L.append("\n### Strength iterations (T, C0, ζ; Φi = Φc = 30° fixed)\n")
+    L.append("| iter | T [MPa] | C0 [MPa] | ζ | σt [MPa] | σc [MPa] | Gf [N/m] | K/W tension | K/W compression | s |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    for h in cal.history:
+        L.append(f"| {h['iter']} | {h['T'] / 1e6:.4f} | {h['C0'] / 1e6:.4f} | {h['zeta']:.3f} | {h['sigma_t'] / 1e6:.4f} | "
+                 f"{h['sigma_c'] / 1e6:.4f} | {h['Gf']:.1f} | {h['qs_t']:.1e} | {h['qs_c']:.1e} | {h['seconds']:.0f} |")
+    L.append("\n## Quasi-static control\n")
+    L.append(f"Compression of the identified material at ε̇ = {rc.strain_rate:.4g} 1/s (the calibration's) gives "
+             f"σc = {rc.peak_stress / 1e6:.3f} MPa, and at ε̇ = {slow.strain_rate:.4g} 1/s ({args.slow_factor:g}× slower) "
+             f"σc = {slow.peak_stress / 1e6:.3f} MPa: {100 * rate_diff:+.2f} % "
+             f"({'within' if abs(rate_diff) <= 0.02 else 'NOT within'} 2 %; {t_slow:.0f} s). Kinetic/elastic energy before "
+             f"the peak: tension {rt.quasi_static:.1e}, compression {rc.quasi_static:.1e} (slow: {slow.quasi_static:.1e}).\n")
+    L.append("## Curves\n")
+    L.append("![tension](tension.png)\n\n![compression](compression.png)\n\n![elastic fit](elastic_fit.png)\n\n"
+             "![rate check](rate_check.png)\n")
+    L.append("## Test conditions\n")
+    L.append(f"- Grips: DEs within 1.5 diameters of each end; elastic tests block their axial translation only (laterally "
+             f"free), strength tests block all 6 DOFs (rigid glued platens). Gauge length L0 = {rt.length:.4f} m, "
+             f"cross-section {rt.area:.5f} m².\n"
+             f"- Damping: YADE non-viscous, λ = 0.1. Time step 0.8·dt_crit = {rt.dt:.3e} s.\n"
+             f"- Strain rates: tension {rt.strain_rate:.3g} 1/s ({rt.steps} steps, {rt.seconds:.0f} s), compression "
+             f"{rc.strain_rate:.3g} 1/s ({rc.steps} steps, {rc.seconds:.0f} s).\n"
+             f"- Energy balance error at the end of the final tests (fracas' own): tension {rt.energy_balance_error:.2e}, "
+             f"compression {rc.energy_balance_error:.2e}.\n")
+    with open(os.path.join(args.out, "RESULTS.md"), "w") as f:
+        f.write("\n".join(L))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,720 @@
+"""Calibration of the cohesive concrete model (Hentz, Daudeville & Donzé 2004) on a packing.
+
+The local parameters of ``Scene.add_concrete_material`` are not the concrete's: α, β, γ belong
+to the packing (its algorithm, size ratio and interaction range) and T, C0, Φi, ζ to the links.
+This module finds them from simulated quasi-static uniaxial tests on the packing itself
+(state-of-the-art §3.1, DESIGN.md §3): :func:`uniaxial` runs one test, :func:`identify` runs the
+whole chain and returns a :class:`Calibration`. SI units throughout: Pa, m, s, J, N/m.
+
+Uniaxial test (:func:`uniaxial`)
+--------------------------------
+* **Specimen**: the DEs ``pos``, ``radius`` (e.g. :func:`fracas.pack.dense_box`), all of one
+  concrete material, along ``axis``. Cross-section A = product of the two lateral extents of
+  the bounding box of the spheres [m²].
+* **Grips**: the DEs whose centres are within ``grip``·2·r_mean of either end (1.5 DE
+  diameters by default) are blocked and move at ±v along the axis (blocked DOFs keep their
+  velocity, as in YADE). ``grip_dofs='all'`` (default) blocks all six DOFs: rigid glued
+  platens, whose ends cannot contract (like a cube test with full platen friction);
+  ``grip_dofs='axial'`` blocks the axial translation only: glued but laterally free platens,
+  the specimen is then in uniaxial stress and E, ν are the material's. On a cube the
+  difference is large for ν (0.177 with 'all' against 0.198 with 'axial' at the same
+  parameters, 1500–2000 DEs; E +1.3 %) and decisive in compression (below).
+  Gauge length L0 = the distance between the two planes that cut off the grips; grip strain
+  ε = 2·v·t/L0 (tension positive in tension, shortening positive in compression).
+* **Loading**: strain rate ε̇ (v = ε̇·L0/2). The free DEs start with the affine velocity
+  field of that rate, u̇_axis = ±ε̇·(x_axis − centre) (and −ν·ε̇ laterally), so the test starts
+  quasi-static instead of sending a wave from the grips. Default rate: the time to reach the
+  expected strain ε_ref (tension: T/E, compression: (C0 + T)/E, elastic tests: the
+  ``max_strain``) takes ``transits`` times the longitudinal transit time L0/√(E/ρ) (default
+  20 in tension, 30 in compression, 5 in elastic tests). YADE non-viscous damping λ =
+  ``damping``, 0.1 by default: a larger λ acts as an apparent rate effect in compression (on
+  2000 DEs, the peak at 60 and 600 transits differs by 1.7 % with λ = 0.1, 2.2 % with 0.2,
+  2.7 % with 0.3 (60/500), and λ = 0.6–0.8 is worse still), while tension hardly cares
+  (20 against 200 transits: 0.5 % with λ = 0.1 or 0.3). The time step is ``dt_safety`` (0.8)
+  × fracas' dt_crit (a Gershgorin bound, below the true limit).
+* **Packing**: it should have no overlaps (``fracas.pack.dense_box`` removes them): a broken
+  link becomes a frictional contact that pushes as soon as D < Ra + Rb, so a pair that was
+  linked at D_init < Ra + Rb would start pushing with Kn·(Ra + Rb − D) when its link breaks
+  (measured: a compression test on a packing with mean overlap 0.2 % of r_mean took 12 J of
+  imposed work and dissipated 150 J in damping). :func:`uniaxial` warns when contacts are on
+  and the packing overlaps.
+* **Stress**: σ = ±(F_bottom − F_top)/(2·A), F the axial force of the specimen on each grip
+  (the sum of ``Simulation.forces`` over the grip DEs; the grips' internal forces cancel),
+  the mean of the two ends to cancel most of the inertia.
+* **Extensometer**: the DEs (free) whose centres lie within ``gauge``·L0/2 of mid-height give
+  the axial and lateral strains by least squares of their displacements on their initial
+  coordinates, ε_k = Σ(u_k − ū_k)(x_k − x̄_k)/Σ(x_k − x̄_k)² per axis; lateral strain =
+  mean of the two lateral axes. This is a homogeneous-field fit over the central DEs (those on
+  the lateral surface included), less noisy than the surface DEs alone.
+* **E, ν**: least-squares slope of σ against the extensometer axial strain, and of −lateral
+  against axial strain, over the points before the peak with σ in ``elastic_range`` × the
+  peak stress (default 10 %–40 %; elastic tests: 20 %–100 % of the final stress). ``E_grip``
+  is the same slope on the grip strain (apparent modulus, with the grip interface compliance).
+* **Peak**: max σ and its grip strain. The test stops at ``max_strain`` or once σ has fallen
+  below ``stop_drop`` × peak after the peak (tension 0.05, compression 0.6).
+* **Fracture energy**: ``Gf`` [N/m] = ∫σ dw over the whole test, w = L0·(ε − σ/E_grip) the
+  inelastic (crack) opening, i.e. the area under the σ–w curve (RILEM work-of-fracture
+  definition; it includes what damping takes from the post-peak dynamics, and stops at
+  ``stop_drop``, so the tail below 5 % of the peak is missing). ``Gf_fracture`` =
+  ``energy()['fracture']``/A, the energy the links dissipated in softening and rupture per
+  unit ligament area (any micro-cracking away from the main crack counts too).
+* **Quasi-static indicator**: ``quasi_static`` = max of K/W_el over the records before the
+  peak whose stress is above 10 % of the peak (i.e. after the first few % of the loading), K
+  the kinetic energy of the free DEs (translations and rotations, the affine motion
+  included, so it is conservative), W_el the elastic energy of the links and contacts
+  (``energy()['elastic']``); ``quasi_static_post`` is the same max over the whole test (the
+  post-peak release makes it larger). The affine part alone is about
+  (100/12)·(t_transit/t_load)² at 10 % of the load, so short elastic tests (5 transits) read
+  about 0.1 while their E and ν are those of 20 transits to 0.01 %.
+
+Identification (:func:`identify`)
+---------------------------------
+1. **Elastic, α β γ.** With r = Ks/Kn and k = Kn·D_init/S_int the same for every link, the
+   micro–macro form (DESIGN.md §3) reads ν = (1 − r)/(α + r) and E/k = (β + γ·r)/(α + r). The
+   material parameters (young = E*, poisson = (1 − r)/(1 + r), α = β = γ = 1) give exactly
+   k = E* and the chosen r (fracas: Kn = E·S/D·(1 + α)/(β(1 + ν) + γ(1 − αν)),
+   Ks/Kn = (1 − αν)/(1 + ν)). For each r in ``ratios`` an elastic tension test (strengths
+   10⁶ × E*, nothing breaks) gives (E_r, ν_r); then α minimises Σ(ν_r(α + r) − (1 − r))²
+   (linear least squares, α = Σν_r(1 − r − r·ν_r)/Σν_r²), and β, γ minimise
+   Σ(E_r(α + r)/k − β − γ·r)². A check test with the target young, poisson and the fitted
+   α, β, γ follows; while it misses E or ν by more than ``tol_elastic``, α is replaced by the
+   value that the check point itself gives, α' = (1 − r)/ν_m − r, and β by the value that
+   makes the fitted curve pass through the measured E at the new r (γ kept), and the check
+   is rerun (at most ``max_elastic_iter`` times). ν* < 1/α is required (Ks ≥ 0).
+   The elastic tests use laterally free grips (``grip_dofs='axial'``) so that α, β, γ relate
+   the links to the material's E and ν, not to those of a cube with restrained ends.
+2. **Strengths and softening.** Φi (``frictionAngle``) and Φc (``residualFrictionAngle``) are
+   fixed (30° by default) and T, C0, ζ are found, with rigid grips (``grip_dofs='all'``).
+   Why rigid grips: with laterally free ends the compression test of this link law fails by
+   lateral extension, at σc ≈ σt/ν (σc/σt = 5.0–5.6 for ζ ≤ 3, whatever C0 ≥ T, Φi in
+   5°–60° and γ_int in 1.2–1.7; only ζ raises it, to 8.3 at ζ = 12 and 9.6 at ζ = 25, with Gf
+   growing 20-fold), because Mohr–Coulomb sliding never breaks a link and caps nothing in
+   uniaxial stress; ordinary concrete's σc/σt ≈ 11 is then out of reach at a realistic Gf.
+   With the ends restrained, the core is confined, the links slide on the Mohr–Coulomb cap
+   and C0 controls σc (σc/σt = 8.7 at C0 = T, 20 at C0 = 4·T, ζ = 3, 2000 DEs).
+   The link law is homogeneous: scaling T and C0 by s (ζ, Φi fixed) scales the quasi-static
+   σ(ε) curve to s·σ(ε/s), so σt and σc scale by s and Gf by s². The dimensionless targets R_c = σc/σt and G' = Gf·E/(σt²·r_mean)
+   therefore depend on (ρ = C0/T, ζ) only: a 2-D secant (Broyden) iteration on
+   (ln ρ, ln(1 + ζ)) drives ln R_c and ln G' to the targets (a step is at most 3 × the
+   largest residual and 0.7 long, in the max norm; the best iterate is kept), each
+   iteration running one tension and one compression test and ending with
+   T ← T·(σt*/σt)·((1 + ζ)/(1 + ζ'))^0.3 (the scaling, and σt growing about as (1 + ζ)^0.3)
+   and C0 = ρ·T. The first Jacobian, measured on a 2000-DE packing: ∂ln R_c/∂ln ρ = 0.6,
+   ∂ln R_c/∂ln(1 + ζ) = −0.2, ∂ln G'/∂ln ρ = 0, ∂ln G'/∂ln(1 + ζ) = 1. Start: ρ = 2.5 and
+   ζ from Gf ≈ 7·r_mean·T²·(1 + ζ)/E. It stops when σt and σc are within ``tol_strength``
+   (2 %) and Gf within ``tol_gf`` (5 %), or after ``max_iter`` iterations.
+3. The returned parameters are those of the best iteration (the last one when it converged,
+   else the one with the smallest largest residual relative to its tolerance); its tension
+   and compression tests give the reported residuals and curves (residual = measured/target
+   − 1).
+
+The strain rate of every strength test follows the parameters (the default ε̇ ∝ T/E), so the
+scaling above holds for the dynamics too; :func:`uniaxial`'s ``strain_rate`` overrides it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["uniaxial", "identify", "Uniaxial", "Calibration", "default_params", "range_for_links", "micro_macro_fit"]
+
+TARGET = dict(young=30e9, poisson=0.2, sigma_c=40e6, sigma_t=3.5e6, Gf=100.0)
+
+
+def default_params(**over):
+    """A complete parameter dict for ``Scene.add_concrete_material`` (ordinary-concrete start
+    values; α, β, γ must come from :func:`identify` for a given packing)."""
+    p = dict(
+        young=30e9,
+        poisson=0.2,
+        density=2400.0,
+        alpha=2.0,
+        beta=1.0,
+        gamma=1.0,
+        tensileStrength=3.5e6,
+        cohesion=15e6,
+        frictionAngle=math.radians(30.0),
+        softening=5.0,
+        residualFrictionAngle=math.radians(30.0),
+        interactionRange=1.4,
+    )
+    p.update(over)
+    return p
+
+
+def range_for_links(pos, radius, links=12.0, inner=True, margin=2.0):
+    """The interaction range γ_int [-] that gives ``links`` cohesive links per DE on average
+    (over the DEs farther than ``margin``·r_mean from the bounding box if ``inner``)."""
+    from .pack import pairs_within
+
+    pos = np.asarray(pos, float)
+    radius = np.asarray(radius, float)
+    i, j, d = pairs_within(pos, radius, 2.0)
+    ratio = d / (radius[i] + radius[j])
+    n = len(pos)
+    if inner:
+        lo = (pos - radius[:, None]).min(0) + margin * radius.mean()
+        hi = (pos + radius[:, None]).max(0) - margin * radius.mean()
+        sel = np.all((pos >= lo) & (pos <= hi), axis=1)
+    else:
+        sel = np.ones(n, bool)
+    # links of a DE in the selection, as a function of γ: sort its pairs' ratios
+    w = sel[i].astype(float) + sel[j].astype(float)
+    o = np.argsort(ratio)
+    cum = np.cumsum(w[o]) / sel.sum()
+    k = int(np.searchsorted(cum, links))
+    return float(ratio[o][min(k, len(o) - 1)])
+
+
+@dataclass
+class Uniaxial:
+    """Result of :func:`uniaxial` (see the module doc for every definition)."""
+
+    mode: str
+    axis: int
+    strain_rate: float  #: [1/s]
+    params: dict
+    area: float  #: cross-section A [m²]
+    length: float  #: gauge length L0 [m]
+    dt: float  #: time step [s]
+    steps: int
+    seconds: float  #: wall time [s]
+    time: np.ndarray  #: [s]
+    strain: np.ndarray  #: grip strain, positive in the loading sense [-]
+    stress: np.ndarray  #: [Pa], positive in the loading sense
+    strain_axial: np.ndarray  #: extensometer axial strain, loading sense [-]
+    strain_lateral: np.ndarray  #: extensometer lateral strain (expansion positive) [-]
+    kinetic: np.ndarray  #: kinetic energy of the free DEs [J]
+    elastic: np.ndarray  #: elastic energy of links and contacts [J]
+    fracture: np.ndarray  #: accumulated fracture energy [J]
+    damping: np.ndarray  #: accumulated damping dissipation [J]
+    broken: np.ndarray  #: broken links
+    E: float = float("nan")  #: [Pa]
+    E_grip: float = float("nan")  #: [Pa]
+    nu: float = float("nan")  #: [-]
+    peak_stress: float = float("nan")  #: [Pa]
+    peak_strain: float = float("nan")  #: grip strain at the peak [-]
+    Gf: float = float("nan")  #: area under σ–w [N/m]
+    Gf_fracture: float = float("nan")  #: link fracture energy / A [N/m]
+    quasi_static: float = float("nan")  #: max K/W_el before the peak [-]
+    quasi_static_post: float = float("nan")  #: max K/W_el over the test [-]
+    stopped: str = ""  #: why the test ended
+    links: int = 0  #: cohesive links at t = 0
+    energy_balance_error: float = float("nan")  #: fracas' relative energy balance error at the end
+
+    def summary(self):
+        return (
+            f"{self.mode}: E = {self.E / 1e9:.3f} GPa, nu = {self.nu:.4f}, peak = {self.peak_stress / 1e6:.3f} MPa "
+            f"at {self.peak_strain:.3e}, Gf = {self.Gf:.1f} N/m (links {self.Gf_fracture:.1f}), "
+            f"K/W = {self.quasi_static:.2e} ({self.steps} steps, {self.seconds:.1f} s, {self.stopped})"
+        )
+
+
+def _eps_ref(params, mode):
+    """Expected peak strain used to set the default strain rate: T/E in tension; in
+    compression (C0 + T)/E (a Mohr–Coulomb-like mix; σc/σt ≈ 10 when C0 ≈ 10·T)."""
+    E = params["young"]
+    if mode == "tension":
+        return params["tensileStrength"] / E
+    return (params["cohesion"] + params["tensileStrength"]) / E
+
+
+def _slope(x, y):
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if len(x) < 2 or np.ptp(x) == 0:
+        return float("nan")
+    xm, ym = x.mean(), y.mean()
+    return float(((x - xm) * (y - ym)).sum() / ((x - xm) ** 2).sum())
+
+
+def uniaxial(
+    pos,
+    radius,
+    params,
+    mode="tension",
+    axis=2,
+    *,
+    strain_rate=None,
+    transits=None,
+    max_strain=None,
+    stop_drop=None,
+    damping=0.1,
+    grip=1.5,
+    grip_dofs="all",
+    gauge=0.5,
+    elastic=False,
+    elastic_range=None,
+    contacts=None,
+    records=300,
+    max_steps=2_000_000,
+    dt_safety=0.8,
+    threads=None,
+    verbose=False,
+):
+    """Quasi-static uniaxial tension or compression test (see the module doc).
+
+    pos (n,3) [m], radius (n,) [m]; params: keyword arguments of
+    ``Scene.add_concrete_material``; mode 'tension' or 'compression'; axis 0, 1, 2;
+    strain_rate [1/s] (default from ``transits``); max_strain: grip strain at which to stop
+    (default 40·ε_ref, elastic tests 2e-5); stop_drop: stop once σ < stop_drop·peak after
+    the peak (tension 0.05, compression 0.6); damping: YADE non-viscous λ; grip: grip
+    thickness in DE diameters; grip_dofs 'all' or 'axial'; gauge: extensometer length / L0;
+    elastic: strengths set to 10⁶·E (no rupture), elastic_range default (0.2, 1.0);
+    contacts: frictional contacts of the broken
+    links and new pairs (default: only in compression); records: about how many records up to
+    ε_ref. Returns a :class:`Uniaxial`.
+    """
+    import fracas
+
+    t0 = time.perf_counter()
+    if mode not in ("tension", "compression"):
+        raise ValueError(f"uniaxial: mode {mode!r}: expected 'tension' or 'compression'")
+    if grip_dofs not in ("axial", "all"):
+        raise ValueError(f"uniaxial: grip_dofs {grip_dofs!r}: expected 'axial' or 'all'")
+    pos = np.ascontiguousarray(pos, dtype=np.float64)
+    radius = np.ascontiguousarray(radius, dtype=np.float64)
+    p = dict(params)
+    if elastic:
+        p["tensileStrength"] = p["cohesion"] = 1e6 * p["young"]
+    sgn = 1.0 if mode == "tension" else -1.0
+    n = len(pos)
+    rm = float(radius.mean())
+    x = pos[:, axis]
+    lat = [k for k in range(3) if k != axis]
+    lo = (pos - radius[:, None]).min(0)
+    hi = (pos + radius[:, None]).max(0)
+    area = float((hi[lat[0]] - lo[lat[0]]) * (hi[lat[1]] - lo[lat[1]]))
+    cut_lo = x.min() + grip * 2.0 * rm
+    cut_hi = x.max() - grip * 2.0 * rm
+    bot = x <= cut_lo
+    top = x >= cut_hi
+    free = ~(bot | top)
+    L0 = float(cut_hi - cut_lo)
+    if L0 <= 0 or free.sum() < 10:
+        raise ValueError(f"uniaxial: specimen too short along axis {axis} for grips of {grip} diameters")
+    xc = 0.5 * (cut_lo + cut_hi)
+    E = p["young"]
+    rho = p["density"]
+    if elastic:
+        eps_ref = max_strain if max_strain is not None else 2e-5
+    else:
+        eps_ref = _eps_ref(p, mode)
+    if transits is None:
+        transits = 5.0 if elastic else (20.0 if mode == "tension" else 30.0)
+    if strain_rate is None:
+        t_tr = L0 / math.sqrt(E / rho)
+        strain_rate = eps_ref / (transits * t_tr)
+    if max_strain is None:
+        max_strain = eps_ref if elastic else 40.0 * eps_ref
+    if stop_drop is None:
+        stop_drop = 0.05 if mode == "tension" else 0.6
+    if contacts is None:
+        contacts = mode == "compression"
+    if contacts:
+        from .pack import pairs_within
+
+        i, j, d = pairs_within(pos, radius, 1.0)
+        ov = float((radius[i] + radius[j] - d).max()) if len(d) else 0.0
+        if ov > 1e-6 * rm:
+            warnings.warn(
+                f"uniaxial: the packing has overlaps (largest {ov / rm:.2e} r_mean): a link that breaks turns into a "
+                "contact pushing with Kn·(Ra + Rb − D) at once, energy from nowhere; use fracas.pack.remove_overlaps",
+                stacklevel=2,
+            )
+    v = sgn * strain_rate * L0 / 2.0
+    c = 0.5 * (lo + hi)
+    vel = np.zeros((n, 3))
+    nu0 = p["poisson"]
+    vel[:, axis] = sgn * strain_rate * (x - xc)
+    for k in lat:
+        vel[:, k] = -sgn * nu0 * strain_rate * (pos[:, k] - c[k])
+    vel[top, axis] = v
+    vel[bot, axis] = -v
+    if grip_dofs == "all":
+        vel[~free] = 0.0
+        vel[top, axis] = v
+        vel[bot, axis] = -v
+    bit = {"axial": 1 << axis, "all": 63}[grip_dofs]
+    blocked = np.where(free, 0, bit).astype(np.int64)
+
+    sc = fracas.Scene()
+    m = sc.add_concrete_material(**p)
+    sc.add_spheres(pos, radius, m, vel=vel, blocked=blocked)
+    sc.damping = damping
+    sc.contacts = bool(contacts)
+    sim = fracas.Simulation(sc, threads=threads, track_energy=True, dt_safety=dt_safety)
+    dt = sim.dt
+    links = sim.num_links[1]
+    mass = 4.0 / 3.0 * np.pi * radius**3 * rho
+    inertia = 0.4 * mass * radius**2
+    mid = free & (np.abs(x - xc) <= gauge * L0 / 2.0)
+    if mid.sum() < 10:
+        mid = free
+    X0 = pos[mid]
+    Xc = X0 - X0.mean(0)
+    den = (Xc**2).sum(0)
+
+    steps_ref = eps_ref / (strain_rate * dt)
+    every = max(5, int(steps_ref / records))
+    rec = {k: [] for k in ("time", "strain", "stress", "ax", "lat", "kin", "el", "frac", "damp", "broken")}
+    peak, peak_i, stopped = -np.inf, 0, "max_strain"
+    step = 0
+    while True:
+        sim.run(every)
+        step += every
+        f = sim.forces[:, axis]
+        stress = sgn * (f[bot].sum() - f[top].sum()) / (2.0 * area)
+        u = sim.positions[mid] - X0
+        uc = u - u.mean(0)
+        eps = (uc * Xc).sum(0) / den
+        vv = sim.velocities
+        ww = sim.angular_velocities
+        kin = 0.5 * float((mass[free] * (vv[free] ** 2).sum(1)).sum() + (inertia[free] * (ww[free] ** 2).sum(1)).sum())
+        e = sim.energy()
+        strain = 2.0 * abs(v) * sim.time / L0
+        rec["time"].append(sim.time)
+        rec["strain"].append(strain)
+        rec["stress"].append(stress)
+        rec["ax"].append(sgn * eps[axis])
+        rec["lat"].append(0.5 * (eps[lat[0]] + eps[lat[1]]))
+        rec["kin"].append(kin)
+        rec["el"].append(e["elastic"])
+        rec["frac"].append(e["fracture"])
+        rec["damp"].append(e["damping"])
+        nl = sim.num_links
+        rec["broken"].append(nl[1] - nl[0])
+        if stress > peak:
+            peak, peak_i = stress, len(rec["stress"]) - 1
+        if verbose and len(rec["stress"]) % 20 == 0:
+            print(f"  {mode} step {step} strain {strain:.3e} stress {stress / 1e6:.3f} MPa broken {nl[1] - nl[0]}")
+        if strain >= max_strain:
+            break
+        if not elastic and stress < stop_drop * peak and peak > 0 and len(rec["stress"]) - 1 > peak_i:
+            stopped = "post-peak drop"
+            break
+        if step >= max_steps:
+            stopped = "max_steps"
+            break
+    arr = {k: np.asarray(vl, float) for k, vl in rec.items()}
+    res = Uniaxial(
+        mode=mode,
+        axis=axis,
+        strain_rate=float(strain_rate),
+        params=p,
+        area=area,
+        length=L0,
+        dt=dt,
+        steps=step,
+        seconds=0.0,
+        time=arr["time"],
+        strain=arr["strain"],
+        stress=arr["stress"],
+        strain_axial=arr["ax"],
+        strain_lateral=arr["lat"],
+        kinetic=arr["kin"],
+        elastic=arr["el"],
+        fracture=arr["frac"],
+        damping=arr["damp"],
+        broken=arr["broken"].astype(np.int64),
+        stopped=stopped,
+        links=links,
+        energy_balance_error=float(sim.energy()["balance_error"]),
+    )
+    _analyse(res, elastic, elastic_range)
+    res.seconds = time.perf_counter() - t0
+    return res
+
+
+def _analyse(res, elastic, elastic_range):
+    s = res.stress
+    i_peak = int(np.argmax(s))
+    res.peak_stress = float(s[i_peak])
+    res.peak_strain = float(res.strain[i_peak])
+    if elastic_range is None:
+        elastic_range = (0.2, 1.0) if elastic else (0.1, 0.4)
+    pre = np.arange(len(s)) <= i_peak
+    sel = pre & (s >= elastic_range[0] * res.peak_stress) & (s <= elastic_range[1] * res.peak_stress)
+    if sel.sum() < 3:
+        sel = pre & (s > 0)
+    res.E = _slope(res.strain_axial[sel], s[sel])
+    res.E_grip = _slope(res.strain[sel], s[sel])
+    # lateral against the signed axial strain (sgn·strain_axial): ν = −dε_lat/dε_axis
+    sgn = 1.0 if res.mode == "tension" else -1.0
+    res.nu = -sgn * _slope(res.strain_axial[sel], res.strain_lateral[sel])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(res.elastic > 0, res.kinetic / res.elastic, np.inf)
+    after = s >= 0.1 * res.peak_stress
+    first = int(np.argmax(after)) if after.any() else 0
+    qs = ratio[first : i_peak + 1]
+    res.quasi_static = float(qs.max()) if len(qs) else float("nan")
+    post = ratio[first:]
+    res.quasi_static_post = float(post.max()) if len(post) else float("nan")
+    if not elastic:
+        res.Gf_fracture = float(res.fracture[-1] / res.area)
+    if not elastic and res.mode == "tension" and np.isfinite(res.E_grip) and res.E_grip > 0:
+        w = res.length * (res.strain - s / res.E_grip)
+        w = np.concatenate(([0.0], w))
+        ss = np.concatenate(([0.0], s))
+        res.Gf = float(np.sum(0.5 * (ss[1:] + ss[:-1]) * np.diff(w)))
+
+
+# ---------------------------------------------------------------------------------------------
+# identification
+
+
+@dataclass
+class Calibration:
+    """Result of :func:`identify`.
+
+    params: the identified ``add_concrete_material`` keyword arguments; measured: E, ν, σt,
+    σc, Gf of the final tests; residuals: measured/target − 1 per target key; curves: the
+    :class:`Uniaxial` results by name ('elastic r=…', 'check …', 'tension', 'compression',
+    iterations 'tension k', 'compression k'); fit: the α, β, γ fit (points, residuals);
+    history: one dict per strength iteration; seconds: wall time.
+    """
+
+    params: dict
+    target: dict
+    measured: dict
+    residuals: dict
+    curves: dict = field(default_factory=dict)
+    fit: dict = field(default_factory=dict)
+    history: list = field(default_factory=list)
+    seconds: float = 0.0
+
+    def report(self):
+        p = self.params
+        lines = ["identified parameters:"]
+        for k in ("young", "poisson", "alpha", "beta", "gamma", "tensileStrength", "cohesion", "frictionAngle",
+                  "softening", "residualFrictionAngle", "interactionRange", "density"):
+            if k in p:
+                v = p[k]
+                extra = f" ({math.degrees(v):.1f} deg)" if "Angle" in k else ""
+                lines.append(f"  {k:22s} {v:.6g}{extra}")
+        lines.append("measured / target / residual:")
+        for k in self.target:
+            if k in self.measured:
+                lines.append(f"  {k:8s} {self.measured[k]:.6g} / {self.target[k]:.6g} / {100 * self.residuals[k]:+.2f} %")
+        return "\n".join(lines)
+
+
+def micro_macro_fit(r, nu, e_over_k):
+    """Least-squares α, β, γ of ν = (1 − r)/(α + r), E/k = (β + γ·r)/(α + r) from the points
+    (r, ν, E/k) (see the module doc). Returns dict(alpha, beta, gamma, nu_fit, e_fit,
+    nu_res, e_res) with relative residuals of the fitted curves at the points."""
+    r = np.asarray(r, float)
+    nu = np.asarray(nu, float)
+    q = np.asarray(e_over_k, float)
+    alpha = float((nu * (1.0 - r - r * nu)).sum() / (nu * nu).sum())
+    a = np.column_stack([np.ones_like(r), r])
+    (beta, gamma), *_ = np.linalg.lstsq(a, q * (alpha + r), rcond=None)
+    nu_fit = (1.0 - r) / (alpha + r)
+    e_fit = (beta + gamma * r) / (alpha + r)
+    return dict(
+        alpha=alpha,
+        beta=float(beta),
+        gamma=float(gamma),
+        r=r.tolist(),
+        nu=nu.tolist(),
+        e_over_k=q.tolist(),
+        nu_fit=nu_fit.tolist(),
+        e_fit=e_fit.tolist(),
+        nu_res=(nu_fit / nu - 1.0).tolist(),
+        e_res=(e_fit / q - 1.0).tolist(),
+    )
+
+
+def _log(verbose, msg):
+    if verbose:
+        print(msg, flush=True)
+
+
+def identify(
+    pos,
+    radius,
+    target=None,
+    *,
+    base=None,
+    ratios=(0.05, 0.1, 0.2, 0.3, 0.5),
+    strength=True,
+    tol_elastic=0.005,
+    max_elastic_iter=3,
+    tol_strength=0.02,
+    tol_gf=0.05,
+    max_iter=8,
+    start=None,
+    elastic_kw=None,
+    tension_kw=None,
+    compression_kw=None,
+    verbose=False,
+    **test_kw,
+):
+    """Identifies the concrete parameters of the packing (pos, radius) for ``target``
+    (keys young [Pa], poisson [-], sigma_t, sigma_c [Pa], Gf [N/m]; default ordinary concrete
+    30 GPa, 0.2, 3.5 MPa, 40 MPa, 100 N/m). See the module doc for the method.
+
+    base: fixed parameters (density, frictionAngle Φi, residualFrictionAngle Φc,
+    interactionRange; defaults 2400 kg/m³, 30°, 30°, and the γ_int giving 12 links per DE
+    away from the faces, :func:`range_for_links`, rounded to 0.001);
+    ratios: the Ks/Kn values of the elastic tests; strength: False stops after the elastic
+    part; start: initial dict with tensileStrength, cohesion, softening; *_kw and test_kw:
+    keyword arguments of :func:`uniaxial`. Returns a :class:`Calibration`.
+    """
+    t0 = time.perf_counter()
+    tgt = dict(TARGET)
+    if target:
+        tgt.update(target)
+    if not strength:
+        tgt = {k: tgt[k] for k in ("young", "poisson")}
+    pos = np.asarray(pos, float)
+    radius = np.asarray(radius, float)
+    rm = float(radius.mean())
+    b = dict(density=2400.0, frictionAngle=math.radians(30.0), residualFrictionAngle=math.radians(30.0))
+    if base:
+        b.update(base)
+    if "interactionRange" not in b:
+        b["interactionRange"] = round(range_for_links(pos, radius, 12.0), 3)
+        _log(verbose, f"identify: interactionRange {b['interactionRange']} (12 links per DE)")
+    E_t, nu_t = tgt["young"], tgt["poisson"]
+    curves = {}
+    ekw = dict(grip_dofs="axial")
+    ekw.update(test_kw)
+    ekw.update(elastic_kw or {})
+
+    # 1. elastic tests at k = E_t, r in ratios
+    pts = []
+    for r in ratios:
+        p = default_params(**b)
+        p.update(young=E_t, poisson=(1.0 - r) / (1.0 + r), alpha=1.0, beta=1.0, gamma=1.0)
+        res = uniaxial(pos, radius, p, "tension", elastic=True, **ekw)
+        curves[f"elastic r={r:g}"] = res
+        pts.append((r, res.nu, res.E / E_t))
+        _log(verbose, f"identify: elastic r = {r:g}: E/k = {res.E / E_t:.4f}, nu = {res.nu:.4f} ({res.seconds:.1f} s)")
+    r_a, nu_a, q_a = map(np.array, zip(*pts))
+    fit = micro_macro_fit(r_a, nu_a, q_a)
+    alpha, beta, gamma = fit["alpha"], fit["beta"], fit["gamma"]
+    _log(verbose, f"identify: fit alpha {alpha:.4f} beta {beta:.4f} gamma {gamma:.4f}; "
+                  f"nu residuals {np.round(fit['nu_res'], 4)}, E residuals {np.round(fit['e_res'], 4)}")
+    if not nu_t < 1.0 / alpha:
+        raise ValueError(f"identify: target poisson {nu_t} >= 1/alpha = {1.0 / alpha:.4f}: not reachable with this packing (Ks < 0)")
+    fit["checks"] = []
+    p_el = default_params(**b)
+    for it in range(max_elastic_iter + 1):
+        p_el.update(young=E_t, poisson=nu_t, alpha=alpha, beta=beta, gamma=gamma)
+        res = uniaxial(pos, radius, p_el, "tension", elastic=True, **ekw)
+        curves[f"check {it}"] = res
+        rE, rnu = res.E / E_t - 1.0, res.nu / nu_t - 1.0
+        fit["checks"].append(dict(alpha=alpha, beta=beta, gamma=gamma, E=res.E, nu=res.nu, res_E=rE, res_nu=rnu))
+        _log(verbose, f"identify: check {it}: E {res.E / 1e9:.4f} GPa ({100 * rE:+.2f} %), nu {res.nu:.4f} ({100 * rnu:+.2f} %)")
+        if (abs(rE) <= tol_elastic and abs(rnu) <= tol_elastic) or it == max_elastic_iter:
+            break
+        # correct α, β from the check point itself (γ kept)
+        r_c = (1.0 - alpha * nu_t) / (1.0 + nu_t)
+        k_c = E_t * (1.0 + alpha) / (beta * (1.0 + nu_t) + gamma * (1.0 - alpha * nu_t))
+        q_c = res.E / k_c
+        a_new = (1.0 - r_c) / res.nu - r_c
+        r_new = (1.0 - a_new * nu_t) / (1.0 + nu_t)
+        shape = lambda rr: (beta + gamma * rr) / (alpha + rr)  # noqa: E731
+        # the packing's E/k near r_c, with the fitted shape: q(r) ≈ q_c·shape(r)/shape(r_c);
+        # E_t/k' = (β' + γ·r')/(α' + r') must equal q(r')
+        q_new = q_c * shape(r_new) / shape(r_c)
+        beta = q_new * (a_new + r_new) - gamma * r_new
+        alpha = a_new
+        if not nu_t < 1.0 / alpha:
+            raise ValueError(f"identify: corrected alpha {alpha:.4f} makes poisson {nu_t} unreachable")
+    fit.update(alpha=alpha, beta=beta, gamma=gamma)
+    params = dict(p_el)
+    measured = {"young": res.E, "poisson": res.nu}
+    if not strength:
+        resid = {k: measured[k] / tgt[k] - 1.0 for k in tgt}
+        return Calibration(params, tgt, measured, resid, curves, fit, [], time.perf_counter() - t0)
+
+    # 2. strengths: (ln ρ, ln(1+ζ)) by Broyden on (ln R_c, ln G'), then T by scaling
+    st, sc_, gf = tgt["sigma_t"], tgt["sigma_c"], tgt["Gf"]
+    Rc_t = sc_ / st
+    G_t = gf * E_t / (st * st * rm)
+    s0 = dict(tensileStrength=st, cohesion=2.5 * st, softening=None)
+    if start:
+        s0.update(start)
+    T = s0["tensileStrength"]
+    rho = s0["cohesion"] / T
+    zeta = s0["softening"]
+    if zeta is None:
+        # Gf ≈ 7·r_mean·T²(1 + ζ)/E (measured on a dense_box packing, 12 links per DE)
+        zeta = max(0.5, G_t / 7.0 - 1.0)
+    tkw = dict(grip_dofs="all")
+    tkw.update(test_kw)
+    tkw.update(tension_kw or {})
+    ckw = dict(grip_dofs="all")
+    ckw.update(test_kw)
+    ckw.update(compression_kw or {})
+    history = []
+    x = np.array([math.log(rho), math.log1p(zeta)])
+    J = np.array([[0.6, -0.2], [0.0, 1.0]])
+    f_prev = x_prev = None
+    for it in range(max_iter):
+        p = dict(params)
+        p.update(tensileStrength=T, cohesion=rho * T, softening=zeta)
+        rt = uniaxial(pos, radius, p, "tension", **tkw)
+        rc = uniaxial(pos, radius, p, "compression", **ckw)
+        curves[f"tension {it}"] = rt
+        curves[f"compression {it}"] = rc
+        Rc = rc.peak_stress / rt.peak_stress
+        G = rt.Gf * E_t / (rt.peak_stress**2 * rm)
+        h = dict(iter=it, T=T, C0=rho * T, zeta=zeta, sigma_t=rt.peak_stress, sigma_c=rc.peak_stress, Gf=rt.Gf,
+                 Gf_fracture=rt.Gf_fracture, qs_t=rt.quasi_static, qs_c=rc.quasi_static,
+                 seconds=rt.seconds + rc.seconds)
+        history.append(h)
+        _log(verbose, f"identify: iter {it}: T {T / 1e6:.4f} MPa C0 {rho * T / 1e6:.4f} MPa zeta {zeta:.4f} -> "
+                      f"sigma_t {rt.peak_stress / 1e6:.4f} sigma_c {rc.peak_stress / 1e6:.4f} MPa Gf {rt.Gf:.2f} N/m "
+                      f"({h['seconds']:.1f} s)")
+        ok = (abs(rt.peak_stress / st - 1) <= tol_strength and abs(rc.peak_stress / sc_ - 1) <= tol_strength
+              and abs(rt.Gf / gf - 1) <= tol_gf)
+        h["score"] = max(abs(rt.peak_stress / st - 1) / tol_strength, abs(rc.peak_stress / sc_ - 1) / tol_strength,
+                         abs(rt.Gf / gf - 1) / tol_gf)
+        if ok:
+            break
+        f = np.array([math.log(Rc / Rc_t), math.log(G / G_t)])
+        if f_prev is not None:
+            dx, df = x - x_prev, f - f_prev
+            if dx @ dx > 0:
+                J = J + np.outer(df - J @ dx, dx) / (dx @ dx)
+        try:
+            step = -np.linalg.solve(J, f)
+        except np.linalg.LinAlgError:
+            step = -f / np.diag(J)
+        # trust region: a step no longer than 3 × the largest residual (and 0.7), so that
+        # a Jacobian estimated from nearby, slightly noisy points cannot throw the
+        # iteration far from a nearly converged state
+        limit = min(0.7, max(0.05, 3.0 * float(np.abs(f).max())))
+        big = float(np.abs(step).max())
+        if big > limit:
+            step *= limit / big
+        x_prev, f_prev = x.copy(), f
+        x = x + step
+        rho = math.exp(x[0])
+        zeta_new = max(0.0, math.expm1(x[1]))
+        x[1] = math.log1p(zeta_new)
+        # scaling: σt ∝ T at fixed (ρ, ζ); σt also grows with ζ, about as (1 + ζ)^0.3
+        T = T * st / rt.peak_stress * ((1.0 + zeta) / (1.0 + zeta_new)) ** 0.3
+        zeta = zeta_new
+    # 3. the best iterate (the last one when converged): its tests are the final ones
+    if history:
+        best = min(history, key=lambda h: h["score"])
+        params.update(tensileStrength=best["T"], cohesion=best["C0"], softening=best["zeta"])
+        rt, rc = curves[f"tension {best['iter']}"], curves[f"compression {best['iter']}"]
+    else:
+        params.update(tensileStrength=T, cohesion=rho * T, softening=zeta)
+        rt = uniaxial(pos, radius, params, "tension", **tkw)
+        rc = uniaxial(pos, radius, params, "compression", **ckw)
+    curves["tension"], curves["compression"] = rt, rc
+    measured.update(sigma_t=rt.peak_stress, sigma_c=rc.peak_stress, Gf=rt.Gf,
+                    young_tension=rt.E, poisson_tension=rt.nu, Gf_fracture=rt.Gf_fracture)
+    resid = {k: measured[k] / tgt[k] - 1.0 for k in tgt}
+    return Calibration(params, tgt, measured, resid, curves, fit, history, time.perf_counter() - t0)

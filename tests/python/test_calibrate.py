@@ -1,0 +1,131 @@
+"""fracas.pack and fracas.calibrate on small packings (the whole file runs in well under a
+minute on 2 cores; the strength identification is slower and runs only with
+FRACAS_SLOW_TESTS=1)."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from fracas import calibrate, pack
+
+R = 0.005  # mean radius [m]
+
+
+@pytest.fixture(scope="module")
+def specimen():
+    """A 1500-DE dense cube and its packing info."""
+    pos, radius, info = pack.dense_box(1.0, R, seed=3, n=1500, info=True)
+    return pos, radius, info
+
+
+@pytest.fixture(scope="module")
+def elastic_params(specimen):
+    """α, β, γ identified on the specimen (elastic part of identify)."""
+    pos, radius, _ = specimen
+    cal = calibrate.identify(pos, radius, strength=False)
+    return cal
+
+
+def test_pack_is_dense_isotropic_and_overlap_free(specimen):
+    pos, radius, info = specimen
+    st = info.stats
+    assert len(pos) == len(radius) == 1500 and pos.dtype == np.float64
+    assert st["solid_fraction_inner"] > 0.62, st
+    assert info.stats_compressed["links_per_de_inner"][1.0] > 5.0, "jammed: about 6 contacts per DE"
+    assert info.stats_compressed["fabric_anisotropy"] < 0.03
+    assert 10.0 < st["links_per_de_inner"][1.4] < 15.0
+    assert np.all(radius > 0.79 * R) and np.all(radius < 1.21 * R)
+    i, j, d = pack.pairs_within(pos, radius, 1.0)
+    assert np.all(d >= radius[i] + radius[j]), "no overlap left ('shrink')"
+    lo, hi = info.lo, info.hi
+    assert np.all(pos - radius[:, None] >= lo - 0.05 * R) and np.all(pos + radius[:, None] <= hi + 0.05 * R)
+
+
+def test_pack_is_deterministic():
+    a = pack.dense_box(1.0, R, seed=7, n=300)
+    b = pack.dense_box(1.0, R, seed=7, n=300)
+    c = pack.dense_box(1.0, R, seed=8, n=300)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_pairs_within_matches_brute_force():
+    rng = np.random.default_rng(0)
+    pos = rng.random((200, 3))
+    radius = rng.uniform(0.02, 0.05, 200)
+    i, j, d = pack.pairs_within(pos, radius, 1.3)
+    dd = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+    ii, jj = np.nonzero(np.triu(dd <= 1.3 * (radius[:, None] + radius[None]), 1))
+    assert np.array_equal(i, ii) and np.array_equal(j, jj)
+    assert np.allclose(d, dd[ii, jj])
+
+
+def test_elastic_tension_scales_with_young(specimen):
+    pos, radius, _ = specimen
+    p = calibrate.default_params(alpha=1.0, beta=1.0, gamma=1.0, interactionRange=1.35)
+    a = calibrate.uniaxial(pos, radius, p, "tension", elastic=True)
+    b = calibrate.uniaxial(pos, radius, dict(p, young=2 * p["young"]), "tension", elastic=True)
+    assert abs(b.E / a.E - 2.0) < 0.02, (a.E, b.E)
+    assert abs(b.nu - a.nu) < 0.01
+    assert 0.0 < a.nu < 0.3
+    # stiffer shear springs (larger Ks/Kn = (1 - alpha nu)/(1 + nu)) lower the macroscopic nu
+    c = calibrate.uniaxial(pos, radius, dict(p, poisson=0.05), "tension", elastic=True)
+    assert c.nu < a.nu
+
+
+def test_tension_peak_scales_with_strength(specimen, elastic_params):
+    pos, radius, _ = specimen
+    p = dict(elastic_params.params, tensileStrength=3e6, cohesion=7.5e6, softening=3.0)
+    kw = dict(transits=10.0, stop_drop=0.5)
+    a = calibrate.uniaxial(pos, radius, p, "tension", **kw)
+    b = calibrate.uniaxial(pos, radius, dict(p, tensileStrength=6e6, cohesion=15e6), "tension", **kw)
+    # the link law is homogeneous: thresholds × 2 (and the default rate, ∝ T/E) → peak × 2
+    assert abs(b.peak_stress / a.peak_stress - 2.0) < 0.04, (a.peak_stress, b.peak_stress)
+    assert a.peak_stress > 0.5 * p["tensileStrength"]
+    assert a.quasi_static < 0.05, a.quasi_static
+    assert a.broken[-1] > 0 and a.stress[-1] < 0.5 * a.peak_stress
+    assert abs(a.E / p["young"] - 1.0) < 0.05  # rigid grips: a cube with restrained ends
+    assert a.Gf > 0 and a.Gf_fracture > 0
+
+
+def test_identify_elastic_part(elastic_params):
+    cal = elastic_params
+    assert abs(cal.residuals["young"]) < 0.03 and abs(cal.residuals["poisson"]) < 0.03, cal.residuals
+    fit = cal.fit
+    assert len(fit["r"]) == 5 and max(abs(x) for x in fit["e_res"]) < 0.03
+    assert cal.params["poisson"] < 1.0 / cal.params["alpha"]
+    # the identified parameters, in a fresh test, give the target
+    pos_res = cal.curves[f"check {len(fit['checks']) - 1}"]
+    assert abs(pos_res.E / 30e9 - 1.0) < 0.03 and abs(pos_res.nu / 0.2 - 1.0) < 0.03
+
+
+def test_micro_macro_fit_recovers_exact_form():
+    r = np.array([0.05, 0.1, 0.2, 0.3, 0.5])
+    a, b, g = 3.2, 2.5, 4.0
+    fit = calibrate.micro_macro_fit(r, (1 - r) / (a + r), (b + g * r) / (a + r))
+    assert abs(fit["alpha"] - a) < 1e-12 and abs(fit["beta"] - b) < 1e-12 and abs(fit["gamma"] - g) < 1e-12
+
+
+def test_bad_arguments(specimen):
+    pos, radius, _ = specimen
+    p = calibrate.default_params()
+    with pytest.raises(ValueError, match="mode"):
+        calibrate.uniaxial(pos, radius, p, "shear")
+    with pytest.raises(ValueError, match="grip_dofs"):
+        calibrate.uniaxial(pos, radius, p, grip_dofs="some")
+    with pytest.raises(ValueError, match="r_fuzz"):
+        pack.dense_box(1.0, R, r_fuzz=1.5)
+
+
+@pytest.mark.skipif(not os.environ.get("FRACAS_SLOW_TESTS"), reason="strength identification takes ~1 min; FRACAS_SLOW_TESTS=1")
+def test_identify_strengths(specimen):
+    pos, radius, _ = specimen
+    cal = calibrate.identify(pos, radius)
+    for k in ("young", "poisson"):
+        assert abs(cal.residuals[k]) < 0.03, cal.report()
+    for k in ("sigma_t", "sigma_c"):
+        assert abs(cal.residuals[k]) < 0.05, cal.report()
+    assert abs(cal.residuals["Gf"]) < 0.10, cal.report()
+    assert cal.params["frictionAngle"] == pytest.approx(math.radians(30.0))
