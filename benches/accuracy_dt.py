@@ -23,7 +23,8 @@ fracas.Simulation(scene, dt=ratio·dt_crit, threads=T, track_energy=False) for a
 simulated time (1.3·t_c + dt_crit, the same for every ratio, long enough for every pair to
 separate), timed by repeating sim.run(steps) on fresh simulations (>= --reps times and >= 0.5 s
 in all): median wall time per run and µs per DE-step = wall / (2P · steps). "foreign load": the
-CPUs kept busy on average by other processes during the timing (a noisy-machine check).
+CPUs kept busy on average by other processes during the timing (a noisy-machine check: each
+timing waits for a quiet machine first and is retried while that load exceeds --max-foreign).
 """
 
 import argparse
@@ -41,6 +42,22 @@ R = 0.01
 YOUNG = 1e7
 DENSITY = 2600.0
 V_REL = 1.0
+SCRIPT_PATH = __file__
+
+
+def build_info():
+    """Which fracas is measured: the loaded module's file time and the repository's HEAD."""
+    import datetime
+    import subprocess as sp
+
+    core = fracas._core.__file__
+    mtime = datetime.datetime.fromtimestamp(os.path.getmtime(core), datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    try:
+        head = sp.run(["git", "-C", os.path.dirname(os.path.abspath(SCRIPT_PATH)), "log", "-1", "--format=%h %cd",
+                       "--date=format:%Y-%m-%d %H:%M"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        head = "?"
+    return f"fracas {fracas.__version__} ({core}, built {mtime}); repository HEAD {head or '?'}"
 
 
 def build(pairs, dt_for_phases):
@@ -112,6 +129,15 @@ def measured(fn):
     return r, max(0.0, ((b1 - b0) - (o1 - o0)) / (w1 - w0))
 
 
+def wait_quiet(limit, max_wait):
+    """Waits (1 s windows, at most max_wait s) until other processes keep <= limit CPUs busy."""
+    t0 = time.time()
+    while time.time() - t0 < max_wait:
+        _, foreign = measured(lambda: time.sleep(1.0))
+        if foreign <= limit:
+            break
+
+
 def timed(scene, dt, steps, threads, reps, min_total):
     walls = []
     while len(walls) < reps or sum(walls) < min_total:
@@ -131,6 +157,10 @@ def main():
     ap.add_argument("--ratios", default="0.05,0.1,0.2,0.3,0.5,0.7,0.9")
     ap.add_argument("--reps", type=int, default=5, help="timed repetitions per ratio, at least (default 5)")
     ap.add_argument("--min-time", type=float, default=0.5, help="least total timed wall per ratio [s] (default 0.5)")
+    ap.add_argument("--max-foreign", type=float, default=0.25,
+                    help="wait before, and retry, a timing while other processes keep more CPUs busy (default 0.25)")
+    ap.add_argument("--max-wait", type=float, default=120, help="longest wait for a quiet machine [s] (default 120)")
+    ap.add_argument("--tries", type=int, default=3, help="tries per timing (default 3)")
     ap.add_argument("--json", default="/tmp/accuracy_dt.json")
     args = ap.parse_args()
     ratios = [float(x) for x in args.ratios.split(",")]
@@ -144,7 +174,8 @@ def main():
     tc = math.pi / omega
     t_run = 1.3 * tc + dt_crit
     n_de = 2 * args.pairs
-    print(f"machine: {cpu}, {os.cpu_count()} logical CPUs; fracas {fracas.__version__}; threads={args.threads}")
+    print(f"machine: {cpu}, {os.cpu_count()} logical CPUs; threads={args.threads}")
+    print(build_info())
     print(f"{args.pairs} pairs ({n_de} DEs), R = {R} m, m = {m:.6e} kg, kn = E*R = {kn:.3e} N/m, "
           f"v_rel = {V_REL} m/s, max overlap ~ {V_REL / omega / R:.2%} of R")
     print(f"exact duration t_c = pi*sqrt(m*/kn) = {tc:.6e} s; dt_crit = {dt_crit:.6e} s "
@@ -169,7 +200,11 @@ def main():
         err_naive = in_contact * dt / tc - 1
         w = omega * dt
         lf = (math.pi / (2 / dt * math.asin(w / 2))) / tc - 1 if w < 2 else float("nan")
-        walls, foreign = measured(lambda: timed(scene, dt, steps, args.threads, args.reps, args.min_time))
+        for _ in range(args.tries):
+            wait_quiet(args.max_foreign, args.max_wait)
+            walls, foreign = measured(lambda: timed(scene, dt, steps, args.threads, args.reps, args.min_time))
+            if foreign <= args.max_foreign:
+                break
         wm = statistics.median(walls)
         us = 1e6 * wm / (n_de * steps)
         row = dict(ratio=ratio, dt=dt, omega_dt=w, steps=steps,
@@ -190,7 +225,7 @@ def main():
     print("\nerrors are relative: (measured - exact)/exact for the duration, e - 1 for the restitution; "
           "mean over the P phases, max = max |error| over them")
     with open(args.json, "w") as f:
-        json.dump(dict(cpu=cpu, pairs=args.pairs, threads=args.threads, dt_crit=dt_crit, tc=tc, omega=omega,
+        json.dump(dict(cpu=cpu, build=build_info(), pairs=args.pairs, threads=args.threads, dt_crit=dt_crit, tc=tc, omega=omega,
                        mass=m, kn=kn, t_run=t_run, rows=rows), f, indent=1)
     print(f"results written to {args.json}")
 

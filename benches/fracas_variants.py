@@ -22,6 +22,23 @@ import numpy as np
 
 import fracas
 
+SCRIPT_PATH = __file__
+
+
+def build_info():
+    """Which fracas is measured: the loaded module's file time and the repository's HEAD."""
+    import datetime
+    import subprocess as sp
+
+    core = fracas._core.__file__
+    mtime = datetime.datetime.fromtimestamp(os.path.getmtime(core), datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    try:
+        head = sp.run(["git", "-C", os.path.dirname(os.path.abspath(SCRIPT_PATH)), "log", "-1", "--format=%h %cd",
+                       "--date=format:%Y-%m-%d %H:%M"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        head = "?"
+    return f"fracas {fracas.__version__} ({core}, built {mtime}); repository HEAD {head or '?'}"
+
 
 def busy_seconds():
     with open("/proc/stat") as f:
@@ -105,7 +122,8 @@ def main():
         variants[f"sorted, skin {x}R"] = rebuilt(base, order, x * rmean)
     n = len(r)
     threads = [int(t) for t in args.threads.split(",")]
-    print(f"machine: {cpu}, {os.cpu_count()} logical CPUs; fracas {fracas.__version__}; scene {args.scene}: {n} spheres")
+    print(f"machine: {cpu}, {os.cpu_count()} logical CPUs; scene {args.scene}: {n} spheres")
+    print(build_info())
     samples, info = {}, {}
     for rep in range(args.reps):
         for t in threads:

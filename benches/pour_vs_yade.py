@@ -56,6 +56,22 @@ import fracas_yade
 
 RMEAN = 0.004
 SCRIPT = os.path.abspath(sys.argv[0])  # __file__ is /usr/bin/yade under execfile
+SCRIPT_PATH = SCRIPT
+
+
+def build_info():
+    """Which fracas is measured: the loaded module's file time and the repository's HEAD."""
+    import datetime
+    import subprocess as sp
+
+    core = fracas._core.__file__
+    mtime = datetime.datetime.fromtimestamp(os.path.getmtime(core), datetime.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    try:
+        head = sp.run(["git", "-C", os.path.dirname(os.path.abspath(SCRIPT_PATH)), "log", "-1", "--format=%h %cd",
+                       "--date=format:%Y-%m-%d %H:%M"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        head = "?"
+    return f"fracas {fracas.__version__} ({core}, built {mtime}); repository HEAD {head or '?'}"
 
 
 def parse():
@@ -261,7 +277,8 @@ def main():
         args.json = f"/tmp/pour_vs_yade_{args.N}{'_rest' if args.rest else ''}.json"
     threads = [int(t) for t in args.threads.split(",")]
     cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "?")
-    print(f"machine: {cpu}, {os.cpu_count()} logical CPUs; fracas {fracas.__version__}")
+    print(f"machine: {cpu}, {os.cpu_count()} logical CPUs")
+    print(build_info())
     side, ids = build(args.N)
     n = len(ids)
     print(f"{n} spheres (asked {args.N}), box {side:.3f} x {side:.3f} m, dt = {O.dt:.4e} s")
@@ -367,7 +384,7 @@ def main():
                 print(f"\nYADE per-engine time, -j{j}, O.timingEnabled (warm-up + K steps, one extra run):")
                 print("\n".join(lines))
     with open(args.json, "w") as f:
-        json.dump(dict(cpu=cpu, n=n, K=args.K, reps=args.REPS, warmup=args.warmup, settle_steps=settled,
+        json.dump(dict(cpu=cpu, build=build_info(), n=n, K=args.K, reps=args.REPS, warmup=args.warmup, settle_steps=settled,
                        contacts=nc, touching=touching, mean_speed=speed, dt=O.dt,
                        samples={f"{c[0]} j{c[1]} e{int(c[2])}": v for c, v in samples.items()},
                        extra={f"{c[0]} j{c[1]} e{int(c[2])}": v for c, v in extra.items()},
