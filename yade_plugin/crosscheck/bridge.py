@@ -84,6 +84,24 @@ expect(abs(O.time - drv.sim.time) < 1e-12, "Driver: O.time follows the simulated
 expect(np.array_equal(np.array([tuple(O.bodies[int(i)].state.pos) for i in drv.sim.ids]), drv.sim.positions),
        "Driver: O.bodies synced")
 
+# damage of a concrete simulation is synced to YADE (shape colour, normDmg where it exists)
+build()
+ids = [b.id for b in O.bodies if type(b.shape).__name__ == "Sphere"]
+sc = fracas.Scene()
+cm = sc.add_concrete_material(young=30e9, poisson=0.2, density=2400, alpha=3.0, beta=1.0, gamma=1.0,
+                              tensileStrength=3e6, cohesion=10e6, frictionAngle=0.5, softening=1.0,
+                              residualFrictionAngle=0.5, interactionRange=1.5)
+sc.add_spheres(np.array([tuple(O.bodies[i].state.pos) for i in ids]), np.full(len(ids), 0.005), cm,
+               ids=np.array(ids, dtype=np.uint64))
+csim = fracas.Simulation(sc)
+nlinks = csim.num_links[1]
+csim.break_links(np.arange(0, nlinks, 2))
+fracas_yade.to_yade(csim, O)
+dmg = csim.damage
+colors = np.array([tuple(O.bodies[i].shape.color) for i in ids])
+expect(nlinks > 0 and dmg.max() > 0 and np.allclose(colors[:, 0], dmg) and np.allclose(colors[:, 2], 1 - dmg),
+       f"to_yade: damage of {nlinks} links (half broken) shown as colours")
+
 # what fracas cannot represent is a named error
 build()
 O.bodies.append(utils.box((0, 0, 1), (0.1, 0.1, 0.1)))

@@ -162,14 +162,18 @@ def from_yade(O=None, *, check_engines=True):
     return scene
 
 
-def to_yade(sim, O=None):
+def to_yade(sim, O=None, *, damage_colors=True):
     """Writes positions, velocities and angular velocities of ``sim`` (built by
-    :func:`from_yade`) into the bodies of ``O`` with the same ids, and wall positions."""
+    :func:`from_yade`) into the bodies of ``O`` with the same ids, and wall positions. When the
+    simulation has cohesive links, the damage of each DE (broken / initial links) goes to
+    ``state.normDmg`` where the state has it (YADE's CpmState) and, with ``damage_colors``, to
+    ``shape.color`` (blue intact → red fully damaged) so YADE's views and VTKRecorder show it."""
     O = _omega(O)
     from yade import Vector3
 
     ids = sim.ids
     pos, vel, ang = sim.positions, sim.velocities, sim.angular_velocities
+    damage = sim.damage if sim.num_links[1] else None
     nb = len(O.bodies)
     for k, i in enumerate(ids):
         i = int(i)
@@ -179,6 +183,12 @@ def to_yade(sim, O=None):
         b.state.pos = Vector3(*pos[k])
         b.state.vel = Vector3(*vel[k])
         b.state.angVel = Vector3(*ang[k])
+        if damage is not None:
+            d = float(damage[k])
+            if hasattr(b.state, "normDmg"):
+                b.state.normDmg = d
+            if damage_colors:
+                b.shape.color = Vector3(d, 0.0, 1.0 - d)
     for i, x in zip(sim.wall_ids, sim.wall_positions):
         b = O.bodies[int(i)]
         p = b.state.pos
