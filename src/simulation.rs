@@ -1,7 +1,8 @@
 //! A running simulation: the validated scene's state, the pipeline built from it, and `step()`.
 //!
 //! Determinism: pair forces are computed in parallel into per-pair slots, then every DE sums
-//! its pairs in a fixed order (partners by increasing row, then walls), and every reduction is
+//! its pairs in a fixed order (contact partners by increasing row, then walls, then cohesive
+//! links by link index), and every reduction is
 //! made over fixed chunks of [`CHUNK`] items summed in chunk order. The bits therefore do not
 //! depend on the number of threads, nor on when the Verlet lists were rebuilt (a pair out of
 //! contact adds an exact zero), which also makes a restart from a checkpoint bit-identical.
