@@ -37,12 +37,17 @@ pub struct Links {
     pub law: Vec<LinkLaw>,
     /// History per link.
     pub state: Vec<LinkState>,
-    /// Per-step force slots.
+    /// Per-step force slots (what body 2 receives: −f, torque a2·c).
     pub out: Vec<PairForce>,
-    /// Per-DE entries (link << 1 | side), side 0: body 1.
-    pub csr_start: Vec<u32>,
-    /// See `csr_start`.
-    pub csr: Vec<u32>,
+    /// Links of DE i as body 1 (pairs sorted by first row): own_start[i]..own_start[i + 1].
+    pub own_start: Vec<u32>,
+    /// Force and torque DE i receives from its links as body 1 at the last evaluation, summed
+    /// in link order.
+    pub own_sum: Vec<[V3; 2]>,
+    /// Links of DE i as body 2, in link order: incoming[incoming_start[i]..incoming_start[i + 1]].
+    pub incoming_start: Vec<u32>,
+    /// See `incoming_start`.
+    pub incoming: Vec<u32>,
     /// Links per DE at t = 0.
     pub initial: Vec<u32>,
     /// Broken links per DE.
@@ -78,13 +83,28 @@ fn blend(a: &ConcreteMat, b: &ConcreteMat) -> ConcreteMat {
 }
 
 /// Constants of a link between materials `a`, `b` (radii ra, rb) at distance `d` [m].
-pub fn link_constants(a: &ConcreteMat, ra: f64, b: &ConcreteMat, rb: f64, d: f64) -> (LinkParams, LinkLaw) {
+pub fn link_constants(
+    a: &ConcreteMat,
+    ra: f64,
+    b: &ConcreteMat,
+    rb: f64,
+    d: f64,
+) -> (LinkParams, LinkLaw) {
     let c = blend(a, b);
     let s_int = std::f64::consts::PI * ra.min(rb).powi(2);
     let (kn, ks) = c.stiffness(s_int, d);
     (
-        LinkParams { kn, ks, d_init: d, tension: s_int * c.tensile_strength, cohesion: s_int * c.cohesion },
-        LinkLaw { tan_phi_i: c.friction_angle.tan(), zeta: c.softening },
+        LinkParams {
+            kn,
+            ks,
+            d_init: d,
+            tension: s_int * c.tensile_strength,
+            cohesion: s_int * c.cohesion,
+        },
+        LinkLaw {
+            tan_phi_i: c.friction_angle.tan(),
+            zeta: c.softening,
+        },
     )
 }
 
@@ -98,7 +118,13 @@ impl Links {
         };
         let range = mats
             .iter()
-            .filter_map(|m| if let Material::Concrete(c) = m { Some(c.interaction_range) } else { None })
+            .filter_map(|m| {
+                if let Material::Concrete(c) = m {
+                    Some(c.interaction_range)
+                } else {
+                    None
+                }
+            })
             .fold(0.0, f64::max);
         let mut links = Links::default();
         if range > 0.0 {
@@ -106,9 +132,14 @@ impl Links {
             nl.build(&s.pos, &s.radius, &[]);
             for &[i, j] in &nl.pairs {
                 let (iu, ju) = (i as usize, j as usize);
-                let (Some(a), Some(b)) = (concrete(iu), concrete(ju)) else { continue };
+                let (Some(a), Some(b)) = (concrete(iu), concrete(ju)) else {
+                    continue;
+                };
                 let d = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
-                if d == 0.0 || d > a.interaction_range.min(b.interaction_range) * (s.radius[iu] + s.radius[ju]) {
+                if d == 0.0
+                    || d > a.interaction_range.min(b.interaction_range)
+                        * (s.radius[iu] + s.radius[ju])
+                {
                     continue;
                 }
                 let (p, law) = link_constants(a, s.radius[iu], b, s.radius[ju], d);
@@ -129,29 +160,35 @@ impl Links {
 
     /// Builds the per-DE views and counts for `n` DEs.
     pub fn index(&mut self, n: usize) {
+        debug_assert!(
+            self.pairs.windows(2).all(|w| w[0] < w[1]),
+            "links sorted by rows"
+        );
         self.out = vec![PairForce::default(); self.pairs.len()];
+        self.own_sum = vec![[[0.0; 3]; 2]; n];
         self.initial = vec![0; n];
         self.broken = vec![0; n];
-        self.csr_start = vec![0; n + 1];
+        self.own_start = vec![0; n + 1];
+        self.incoming_start = vec![0; n + 1];
         for (&[i, j], st) in self.pairs.iter().zip(&self.state) {
+            self.own_start[i as usize + 1] += 1;
+            self.incoming_start[j as usize + 1] += 1;
             for b in [i, j] {
                 self.initial[b as usize] += 1;
-                self.csr_start[b as usize + 1] += 1;
                 if st.broken {
                     self.broken[b as usize] += 1;
                 }
             }
         }
         for i in 0..n {
-            self.csr_start[i + 1] += self.csr_start[i];
+            self.own_start[i + 1] += self.own_start[i];
+            self.incoming_start[i + 1] += self.incoming_start[i];
         }
-        self.csr = vec![0; self.csr_start[n] as usize];
-        let mut fill: Vec<u32> = self.csr_start[..n].to_vec();
-        for (k, &[i, j]) in self.pairs.iter().enumerate() {
-            for (b, side) in [(i, 0u32), (j, 1)] {
-                self.csr[fill[b as usize] as usize] = (k as u32) << 1 | side;
-                fill[b as usize] += 1;
-            }
+        self.incoming = vec![0; self.pairs.len()];
+        let mut fill: Vec<u32> = self.incoming_start[..n].to_vec();
+        for (k, &[_, j]) in self.pairs.iter().enumerate() {
+            self.incoming[fill[j as usize] as usize] = k as u32;
+            fill[j as usize] += 1;
         }
         self.intact = self.state.iter().filter(|s| !s.broken).count();
     }
@@ -194,43 +231,85 @@ impl Links {
     }
 
     /// Evaluates every intact link; returns the energy terms and the links in force, and leaves
-    /// the ruptures of this step in order for [`Links::ruptures`].
+    /// the ruptures of this step in order for [`Links::ruptures`]. Work is split by DE: DE i
+    /// evaluates its links as body 1 (contiguous: pairs are sorted by rows) and sums what it
+    /// receives from them (`own_sum`); what body 2 receives goes to `out`, for
+    /// [`Links::add_forces`]. Energies and ruptures are kept per chunk of CHUNK DEs, so that
+    /// nothing depends on the thread count.
     pub fn evaluate(&mut self, s: &Spheres, dt: f64, track_energy: bool) -> (LinkEnergy, u64) {
-        let nchunks = self.pairs.len().div_ceil(CHUNK);
+        let nchunks = self.own_sum.len().div_ceil(CHUNK);
         self.chunk.resize_with(nchunks, Default::default);
-        self.pairs
-            .par_chunks(CHUNK)
-            .zip(self.params.par_chunks(CHUNK))
-            .zip(self.law.par_chunks(CHUNK))
-            .zip(self.state.par_chunks_mut(CHUNK))
-            .zip(self.out.par_chunks_mut(CHUNK))
+        // the links of each chunk of CHUNK DEs
+        let (mut params, mut law, mut state, mut out) = (
+            &self.params[..],
+            &self.law[..],
+            &mut self.state[..],
+            &mut self.out[..],
+        );
+        let mut work = Vec::with_capacity(nchunks);
+        for (ch, own) in self.own_sum.chunks_mut(CHUNK).enumerate() {
+            let i0 = ch * CHUNK;
+            let m = (self.own_start[i0 + own.len()] - self.own_start[i0]) as usize;
+            let (p, rest_p) = params.split_at(m);
+            let (l, rest_l) = law.split_at(m);
+            let (st, rest_s) = std::mem::take(&mut state).split_at_mut(m);
+            let (o, rest_o) = std::mem::take(&mut out).split_at_mut(m);
+            (params, law, state, out) = (rest_p, rest_l, rest_s, rest_o);
+            work.push((i0, own, p, l, st, o));
+        }
+        let (pairs, own_start) = (&self.pairs[..], &self.own_start[..]);
+        work.into_par_iter()
             .zip(self.chunk.par_iter_mut())
-            .enumerate()
-            .for_each(|(ch, (((((pairs, params), law), state), out), (energy, active, breaks)))| {
-                *energy = LinkEnergy::default();
-                *active = 0;
-                breaks.clear();
-                for k in 0..pairs.len() {
-                    let st = &mut state[k];
-                    if st.broken {
-                        continue;
+            .for_each(
+                |((i0, own, params, law, state, out), (energy, active, breaks))| {
+                    *energy = LinkEnergy::default();
+                    *active = 0;
+                    breaks.clear();
+                    let k0 = own_start[i0] as usize;
+                    for (r, sum) in own.iter_mut().enumerate() {
+                        let i = i0 + r;
+                        let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+                        for k in own_start[i] as usize..own_start[i + 1] as usize {
+                            let kl = k - k0;
+                            let st = &mut state[kl];
+                            if st.broken {
+                                continue;
+                            }
+                            let j = pairs[k][1] as usize;
+                            let dv = sub(s.pos[j], s.pos[i]);
+                            let d = norm2(dv).sqrt();
+                            let nrm = scale(dv, 1.0 / d);
+                            let b = Bodies {
+                                v1: s.vel[i],
+                                w1: s.ang_vel[i],
+                                v2: s.vel[j],
+                                w2: s.ang_vel[j],
+                            };
+                            let (pf, e, rupture) = cohesive_link(
+                                nrm,
+                                d,
+                                s.radius[i],
+                                s.radius[j],
+                                &b,
+                                &params[kl],
+                                &law[kl],
+                                st,
+                                dt,
+                                track_energy,
+                            );
+                            f = add(f, pf.f);
+                            t = add(t, scale(pf.c, pf.a1));
+                            out[kl] = pf;
+                            *energy += e;
+                            match rupture {
+                                Some(mode) => breaks.push((k as u32, mode)),
+                                None => *active += 1,
+                            }
+                        }
+                        *sum = [f, t];
                     }
-                    let [i, j] = pairs[k];
-                    let (i, j) = (i as usize, j as usize);
-                    let dv = sub(s.pos[j], s.pos[i]);
-                    let d = norm2(dv).sqrt();
-                    let n = scale(dv, 1.0 / d);
-                    let b = Bodies { v1: s.vel[i], w1: s.ang_vel[i], v2: s.vel[j], w2: s.ang_vel[j] };
-                    let (pf, e, rupture) =
-                        cohesive_link(n, d, s.radius[i], s.radius[j], &b, &params[k], &law[k], st, dt, track_energy);
-                    out[k] = pf;
-                    *energy += e;
-                    match rupture {
-                        Some(mode) => breaks.push(((ch * CHUNK + k) as u32, mode)),
-                        None => *active += 1,
-                    }
-                }
-            });
+                },
+            );
         let mut total = LinkEnergy::default();
         let mut active = 0;
         for (e, a, _) in &self.chunk {
@@ -238,6 +317,23 @@ impl Links {
             active += a;
         }
         (total, active)
+    }
+
+    /// Adds what DE `i` received from its links at the last evaluation to `f`, `t`: as body 2
+    /// (Σ −f, Σ a2·c in link order), then as body 1 (`own_sum`).
+    #[inline(always)]
+    pub fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+        let (mut fl, mut tl) = ([0.0; 3], [0.0; 3]);
+        for &k in
+            &self.incoming[self.incoming_start[i] as usize..self.incoming_start[i + 1] as usize]
+        {
+            let p = &self.out[k as usize];
+            fl = sub(fl, p.f);
+            tl = add(tl, scale(p.c, p.a2));
+        }
+        let [fo, to] = self.own_sum[i];
+        *f = add(*f, add(fl, fo));
+        *t = add(*t, add(tl, to));
     }
 
     /// Records the ruptures of the last [`Links::evaluate`] (counts, crack log); returns the
@@ -251,7 +347,13 @@ impl Links {
                 self.broken[j as usize] += 1;
                 self.intact -= 1;
                 let position = scale(add(s.pos[i as usize], s.pos[j as usize]), 0.5);
-                self.cracks.push(Crack { step, time, ids: [s.id[i as usize], s.id[j as usize]], mode, position });
+                self.cracks.push(Crack {
+                    step,
+                    time,
+                    ids: [s.id[i as usize], s.id[j as usize]],
+                    mode,
+                    position,
+                });
                 out.push([i, j]);
             }
         }
