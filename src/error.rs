@@ -21,6 +21,8 @@ pub enum FracasError {
     Format { path: String, reason: String },
     /// Operating-system I/O error.
     Io { path: String, reason: String },
+    /// Another rank failed (distributed runs: every rank reports the first failure).
+    Rank { message: String },
     /// A non-finite value appeared during a run.
     Numeric {
         step: u64,
@@ -85,6 +87,7 @@ impl fmt::Display for FracasError {
             ),
             FracasError::Format { path, reason } => write!(f, "cannot read {path}: {reason}"),
             FracasError::Io { path, reason } => write!(f, "I/O error on {path}: {reason}"),
+            FracasError::Rank { message } => write!(f, "{message}"),
             FracasError::Numeric { step, time, field, id, value } => write!(
                 f,
                 "numerical blow-up at step {step} (t = {time:e} s): {field} of DE id {id} is {value}"

@@ -11,6 +11,7 @@ pub mod io;
 pub mod laws;
 pub mod links;
 pub mod neighbour;
+pub mod parallel;
 pub mod pipeline;
 pub mod scene;
 pub mod simulation;

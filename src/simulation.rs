@@ -835,6 +835,17 @@ impl Simulation {
     pub fn settings(&self) -> &Settings {
         &self.settings
     }
+    /// Verlet skin in use [m].
+    pub fn verlet_skin(&self) -> f64 {
+        self.nl.skin()
+    }
+
+    /// Whether the Verlet lists are due for a rebuild at the next step.
+    pub fn wants_rebuild(&self) -> bool {
+        self.pipeline.has(Stage::NeighbourSearch)
+            && self.nl.needs_rebuild(self.max_disp2, &self.walls)
+    }
+
     /// Number of contacts in force (sphere–sphere, sphere–wall).
     pub fn contact_count(&self) -> (usize, usize) {
         (

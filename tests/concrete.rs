@@ -18,48 +18,15 @@
 //! ν = 0.2, ρ = 2400 kg/m³, T = 3 MPa, C0 = 10 MPa, Φi = Φc = 0.5 rad, ζ = 1; the micro–macro
 //! coefficients α = 3, β = γ = 1 are placeholders (not calibrated on a packing).
 
+mod common;
+use common::{concrete, impact_scene, lcg, steel, R0};
 use fracas::laws::concrete::Rupture;
-use fracas::scene::{ConcreteMat, FrictMat, Material, Scene, Wall, DOF_ALL};
+use fracas::scene::{ConcreteMat, Material, Scene, Wall, DOF_ALL};
 use fracas::{Energy, FracasError, SimOptions, Simulation};
 use std::f64::consts::PI;
 use std::time::Instant;
 
 type V3 = [f64; 3];
-
-fn concrete(interaction_range: f64) -> ConcreteMat {
-    ConcreteMat {
-        name: "concrete".into(),
-        young: 30e9,
-        poisson: 0.2,
-        density: 2400.0,
-        alpha: 3.0,
-        beta: 1.0,
-        gamma: 1.0,
-        tensile_strength: 3e6,
-        cohesion: 10e6,
-        friction_angle: 0.5,
-        softening: 1.0,
-        residual_friction_angle: 0.5,
-        interaction_range,
-    }
-}
-
-fn steel() -> FrictMat {
-    FrictMat {
-        name: "steel".into(),
-        young: 200e9,
-        poisson: 0.25,
-        friction_angle: 0.5,
-        density: 7800.0,
-    }
-}
-
-fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
-}
 
 fn sub(a: V3, b: V3) -> V3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -702,57 +669,12 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
 // 3. Projectile impact
 // ---------------------------------------------------------------------------------------------
 
-const R0: f64 = 0.005;
-
 /// A cube of 4·10³ = 4000 concrete DEs on an FCC lattice of nearest-neighbour distance
 /// s = 2.42·R0, radii uniform in (1 ± spread)·R0 (the tests: ±20 %), jittered by ±0.005·R0
 /// per component (centres stay ≥ 2.403·R0 > 2·r_max apart: nothing overlaps, so no pair starts
 /// in contact and a link that breaks leaves a gap). γ_int = 1.3 links the nearest neighbours
 /// whose radii add up to ≥ (s + jitter)/1.3 ≈ 1.87·R0 (about 80 % of them at ±20 %). Above the centre of the top face, a
 /// steel sphere of radius 3·R0, 0.5·R0 away, at 200 m/s downwards. No gravity, damping, walls.
-fn impact_scene(v_impact: f64, spread: f64) -> (Scene, usize) {
-    let mut sc = Scene::default();
-    let m = sc.add_material(concrete(1.3));
-    let p = sc.add_material(steel());
-    let s = 2.42 * R0;
-    let a = s * 2f64.sqrt();
-    let n = 10;
-    let basis = [
-        [0.0, 0.0, 0.0],
-        [0.5, 0.5, 0.0],
-        [0.5, 0.0, 0.5],
-        [0.0, 0.5, 0.5],
-    ];
-    let mut seed = 4242u64;
-    let mut id = 0;
-    let mut top: f64 = 0.0;
-    for i in 0..n {
-        for j in 0..n {
-            for k in 0..n {
-                for b in &basis {
-                    let mut x = [
-                        (i as f64 + b[0]) * a,
-                        (j as f64 + b[1]) * a,
-                        (k as f64 + b[2]) * a,
-                    ];
-                    for c in &mut x {
-                        *c += 0.005 * R0 * (2.0 * lcg(&mut seed) - 1.0);
-                    }
-                    let r = R0 * (1.0 - spread + 2.0 * spread * lcg(&mut seed));
-                    sc.add_sphere(id, x, r, m);
-                    top = top.max(x[2] + r);
-                    id += 1;
-                }
-            }
-        }
-    }
-    let rp = 3.0 * R0;
-    let c = 0.5 * (n as f64 - 0.5) * a;
-    let row = sc.add_sphere(id, [c, c, top + 0.5 * R0 + rp], rp, p);
-    sc.spheres.vel[row] = [0.0, 0.0, -v_impact];
-    (sc, row)
-}
-
 /// Σ m·v, compensated (Neumaier) so that the sum adds no round-off of its own.
 fn momentum(sim: &Simulation) -> V3 {
     let mut out = [0.0; 3];

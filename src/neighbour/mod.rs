@@ -45,6 +45,11 @@ impl NeighbourList {
         }
     }
 
+    /// Verlet skin [m].
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
     /// Whether the lists must be rebuilt, from the largest squared sphere displacement since
     /// the last build (computed by the integrator) and the current wall positions.
     pub fn needs_rebuild(&self, max_disp2: f64, walls: &[Wall]) -> bool {

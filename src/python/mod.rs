@@ -85,6 +85,7 @@ fn to_py(e: RErr) -> PyErr {
             RErr::Format { .. } => 3,
             RErr::Io { .. } => 4,
             RErr::Numeric { .. } => 5,
+            RErr::Rank { .. } => 0,
         };
         PyErr::from_type(err_class(py, k), e.to_string())
     })

@@ -1,0 +1,793 @@
+//! A simulation split over ranks, with results identical to the serial run bit for bit.
+//!
+//! Each rank holds a local [`Simulation`] over its own DEs and the ghosts (remote DEs within
+//! `halo` of its box, [`Partition::distance`]), in **global row order**, so that local pair
+//! lists and per-DE sums run in the serial order. Every pair (contact or link) with one DE on
+//! the rank is evaluated there from bit-identical copies, so a pair across a border is
+//! evaluated by both ranks with the same history and the same breakage decision (the approach
+//! of YADE's mpy; ../shared/reference/state-of-the-art.md §3.9). Ghosts are fully blocked
+//! locally and overwritten after every step by their owners' values (position, velocity,
+//! angular velocity).
+//!
+//! Whenever some rank needs its Verlet lists rebuilt, or an owned DE moved by half the skin
+//! since the last decomposition, every rank **re-decomposes** at the same step: each sends
+//! its DEs to their (new) owners and as ghosts to every rank whose box is within the halo,
+//! with the authoritative history of the pairs whose first DE (lower global row) it owns;
+//! the local simulations are rebuilt from that. The halo is recomputed then as
+//! max(2·R_max + skin, longest intact link) + skin, so that every partner of an owned DE is
+//! local until the next decomposition; a rebuild of the Verlet lists does not change the bits
+//! (a pair out of contact adds an exact zero), so neither do the decompositions.
+//!
+//! Limits of this version: the partition is made once (weighted RCB at the start) and DEs
+//! migrate between its fixed boxes; energies are not accounted across ranks; wall forces
+//! are per rank.
+
+use super::codec::{In, Out};
+use super::rcb::Partition;
+use super::Comm;
+use crate::error::{FracasError, Result};
+use crate::laws::concrete::{LinkLaw, LinkParams, LinkState};
+use crate::laws::contact::ContactHistory;
+use crate::links::{Crack, Links};
+use crate::scene::{Material, Scene, Settings, Spheres, Wall};
+use crate::simulation::{Energy, SavedContacts, SimOptions, Simulation};
+use crate::vec3::{norm2, sub, V3};
+use std::collections::HashMap;
+
+/// All six DOFs blocked (ghosts move only by their owners' updates).
+const ALL_DOFS: u8 = 0b11_1111;
+
+/// Counters of a distributed run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Stats {
+    /// Re-decompositions (migration and new ghost sets), the initial one included.
+    pub decompositions: u64,
+    /// DEs this rank owns now.
+    pub owned: usize,
+    /// Ghosts this rank holds now.
+    pub ghosts: usize,
+    /// DEs that arrived from another owner, summed over the run.
+    pub migrated_in: u64,
+    /// Bytes sent by this rank for ghost updates, summed over the steps.
+    pub ghost_bytes: u64,
+    /// Bytes sent by this rank at decompositions.
+    pub decomposition_bytes: u64,
+    /// Current halo width [m].
+    pub halo: f64,
+}
+
+/// One DE as sent between ranks.
+#[derive(Debug, Clone, Copy)]
+struct DeRec {
+    global: u32,
+    /// The receiver owns it (else it is a ghost there).
+    owned: bool,
+    /// Its owner (after the decomposition).
+    owner: u32,
+    id: u64,
+    pos: V3,
+    vel: V3,
+    ang_vel: V3,
+    inertia: V3,
+    radius: f64,
+    mass: f64,
+    material: u32,
+    blocked: u8,
+    initial_links: u32,
+    broken_links: u32,
+}
+
+impl DeRec {
+    fn put(&self, o: &mut Out) {
+        o.u32(self.global);
+        o.u8(self.owned as u8);
+        o.u32(self.owner);
+        o.u64(self.id);
+        for v in [self.pos, self.vel, self.ang_vel, self.inertia] {
+            o.v3(v);
+        }
+        o.f64(self.radius);
+        o.f64(self.mass);
+        o.u32(self.material);
+        o.u8(self.blocked);
+        o.u32(self.initial_links);
+        o.u32(self.broken_links);
+    }
+    fn get(i: &mut In) -> Result<DeRec> {
+        Ok(DeRec {
+            global: i.u32()?,
+            owned: i.u8()? != 0,
+            owner: i.u32()?,
+            id: i.u64()?,
+            pos: i.v3()?,
+            vel: i.v3()?,
+            ang_vel: i.v3()?,
+            inertia: i.v3()?,
+            radius: i.f64()?,
+            mass: i.f64()?,
+            material: i.u32()?,
+            blocked: i.u8()?,
+            initial_links: i.u32()?,
+            broken_links: i.u32()?,
+        })
+    }
+}
+
+fn put_contact(o: &mut Out, a: u32, b: u32, h: &ContactHistory) {
+    o.u32(a);
+    o.u32(b);
+    o.u8(h.active as u8);
+    o.v3(h.normal);
+    o.v3(h.shear);
+    o.f64(h.kn);
+    o.f64(h.ks);
+    o.f64(h.tan_phi);
+}
+
+fn get_contact(i: &mut In) -> Result<([u32; 2], ContactHistory)> {
+    Ok((
+        [i.u32()?, i.u32()?],
+        ContactHistory {
+            active: i.u8()? != 0,
+            normal: i.v3()?,
+            shear: i.v3()?,
+            kn: i.f64()?,
+            ks: i.f64()?,
+            tan_phi: i.f64()?,
+        },
+    ))
+}
+
+type LinkRec = ([u32; 2], LinkParams, LinkLaw, LinkState);
+
+fn put_link(o: &mut Out, a: u32, b: u32, p: &LinkParams, l: &LinkLaw, s: &LinkState) {
+    o.u32(a);
+    o.u32(b);
+    for x in [
+        p.kn,
+        p.ks,
+        p.d_init,
+        p.tension,
+        p.cohesion,
+        l.tan_phi_i,
+        l.zeta,
+        s.d0,
+        s.fn_last,
+    ] {
+        o.f64(x);
+    }
+    o.v3(s.shear);
+    o.v3(s.normal);
+    o.u8(s.sliding as u8 | (s.broken as u8) << 1 | (s.started as u8) << 2);
+}
+
+fn get_link(i: &mut In) -> Result<LinkRec> {
+    let pair = [i.u32()?, i.u32()?];
+    let mut x = [0.0; 9];
+    for v in &mut x {
+        *v = i.f64()?;
+    }
+    let (shear, normal, flags) = (i.v3()?, i.v3()?, i.u8()?);
+    Ok((
+        pair,
+        LinkParams {
+            kn: x[0],
+            ks: x[1],
+            d_init: x[2],
+            tension: x[3],
+            cohesion: x[4],
+        },
+        LinkLaw {
+            tan_phi_i: x[5],
+            zeta: x[6],
+        },
+        LinkState {
+            d0: x[7],
+            fn_last: x[8],
+            shear,
+            normal,
+            sliding: flags & 1 != 0,
+            broken: flags & 2 != 0,
+            started: flags & 4 != 0,
+        },
+    ))
+}
+
+/// What one rank receives at a decomposition.
+#[derive(Default)]
+struct Received {
+    des: Vec<DeRec>,
+    contacts: SavedContacts,
+    wall_contacts: SavedContacts,
+    links: Vec<LinkRec>,
+}
+
+impl Received {
+    fn read(&mut self, bytes: &[u8]) -> Result<()> {
+        let mut i = In::new(bytes);
+        for _ in 0..i.u32()? {
+            self.des.push(DeRec::get(&mut i)?);
+        }
+        for _ in 0..i.u32()? {
+            self.contacts.push(get_contact(&mut i)?);
+        }
+        for _ in 0..i.u32()? {
+            self.wall_contacts.push(get_contact(&mut i)?);
+        }
+        for _ in 0..i.u32()? {
+            self.links.push(get_link(&mut i)?);
+        }
+        if !i.done() {
+            return Err(FracasError::format("rank message", "trailing bytes"));
+        }
+        Ok(())
+    }
+}
+
+/// Messages being written to every rank at a decomposition.
+struct Outbox {
+    des: Vec<(u32, Out)>,
+    contacts: Vec<(u32, Out)>,
+    wall_contacts: Vec<(u32, Out)>,
+    links: Vec<(u32, Out)>,
+}
+
+impl Outbox {
+    fn new(n: usize) -> Self {
+        let e = || vec![(0, Out::default()); n];
+        Outbox {
+            des: e(),
+            contacts: e(),
+            wall_contacts: e(),
+            links: e(),
+        }
+    }
+    fn finish(self) -> Vec<Vec<u8>> {
+        let mut msgs = Vec::new();
+        for (((d, c), w), l) in self
+            .des
+            .into_iter()
+            .zip(self.contacts)
+            .zip(self.wall_contacts)
+            .zip(self.links)
+        {
+            let mut m = Out::default();
+            for (count, body) in [d, c, w, l] {
+                m.u32(count);
+                m.0.extend_from_slice(&body.0);
+            }
+            msgs.push(m.0);
+        }
+        msgs
+    }
+}
+
+/// A simulation distributed over the ranks of `C`.
+pub struct Distributed<C: Comm> {
+    comm: C,
+    sim: Simulation,
+    /// Global row of each local row (increasing).
+    global: Vec<u32>,
+    /// Owner rank of each local row.
+    owner: Vec<u32>,
+    /// Blocked DOFs of each local row as the scene says (ghosts are fully blocked locally).
+    blocked: Vec<u8>,
+    /// Positions of the owned DEs at the last decomposition (migration criterion).
+    ref_pos: Vec<V3>,
+    /// Per rank: local rows of owned DEs that are ghosts there, and the ghosts owned there.
+    send: Vec<Vec<u32>>,
+    recv: Vec<Vec<u32>>,
+    partition: Partition,
+    materials: Vec<Material>,
+    settings: Settings,
+    opts: SimOptions,
+    dt: f64,
+    dt_crit: f64,
+    skin: f64,
+    r_max: f64,
+    cracks: Vec<Crack>,
+    cracks_seen: usize,
+    id_row: HashMap<u64, u32>,
+    stats: Stats,
+}
+
+impl<C: Comm> Distributed<C> {
+    /// Splits `global` (the same simulation on every rank: built from the scene or read from a
+    /// checkpoint) over the ranks: weighted RCB of the DEs (weight 1 + links per DE), then
+    /// each rank keeps its DEs and ghosts. `opts.threads` is the thread count within a rank.
+    pub fn new(global: &Simulation, comm: C, opts: SimOptions) -> Result<Self> {
+        let s = &global.spheres;
+        let n = s.len();
+        let l = global.links();
+        let weights: Vec<f64> = (0..n)
+            .map(|i| 1.0 + l.initial.get(i).copied().unwrap_or(0) as f64)
+            .collect();
+        let partition = Partition::rcb(&s.pos, &weights, comm.size());
+        let settings = global.settings().clone();
+        let skin = global.verlet_skin();
+        let r_max = s.radius.iter().copied().fold(0.0, f64::max);
+        let mut d = Distributed {
+            sim: Simulation::new(
+                Scene {
+                    materials: vec![],
+                    spheres: Spheres::default(),
+                    walls: vec![],
+                    settings: settings.clone(),
+                },
+                SimOptions {
+                    dt: Some(global.dt()),
+                    allow_unstable: true,
+                    ..opts.clone()
+                },
+            )?,
+            comm,
+            global: vec![],
+            owner: vec![],
+            blocked: vec![],
+            ref_pos: vec![],
+            send: vec![],
+            recv: vec![],
+            partition,
+            materials: global.to_scene().materials,
+            settings,
+            opts,
+            dt: global.dt(),
+            dt_crit: global.dt_crit(),
+            skin,
+            r_max,
+            cracks: vec![],
+            cracks_seen: 0,
+            id_row: HashMap::new(),
+            stats: Stats::default(),
+        };
+        let halo = d.halo_for(longest_link(s, l));
+        // every rank knows everything: read its part directly
+        let me = d.comm.rank();
+        let take: Vec<bool> = (0..n)
+            .map(|i| {
+                d.partition.owner(s.pos[i]) == me || d.partition.distance(me, s.pos[i]) <= halo
+            })
+            .collect();
+        let mut got = Received::default();
+        for i in (0..n).filter(|&i| take[i]) {
+            let owner = d.partition.owner(s.pos[i]) as u32;
+            got.des
+                .push(de_rec(s, l, i, i as u32, owner as usize == me, owner));
+        }
+        let (sp, wp) = global.saved_contacts();
+        got.contacts = sp
+            .into_iter()
+            .filter(|(p, _)| take[p[0] as usize] && take[p[1] as usize])
+            .collect();
+        got.wall_contacts = wp
+            .into_iter()
+            .filter(|(p, _)| take[p[1] as usize])
+            .collect();
+        for k in 0..l.len() {
+            let [a, b] = l.pairs[k];
+            if take[a as usize] && take[b as usize] {
+                got.links.push(([a, b], l.params[k], l.law[k], l.state[k]));
+            }
+        }
+        d.cracks = l.cracks.clone();
+        d.stats.halo = halo;
+        d.assemble(
+            got,
+            global.walls.clone(),
+            global.step_count(),
+            global.time(),
+        )?;
+        Ok(d)
+    }
+
+    fn halo_for(&self, longest_link: f64) -> f64 {
+        (2.0 * self.r_max + self.skin).max(longest_link) + self.skin
+    }
+
+    /// Builds the local simulation from what this rank received.
+    fn assemble(
+        &mut self,
+        mut got: Received,
+        walls: Vec<Wall>,
+        step: u64,
+        time: f64,
+    ) -> Result<()> {
+        got.des.sort_by_key(|r| r.global);
+        if let Some(w) = got.des.windows(2).find(|w| w[0].global == w[1].global) {
+            return Err(FracasError::format(
+                "decomposition",
+                format!("DE row {} received twice", w[0].global),
+            ));
+        }
+        let n = got.des.len();
+        let mut sp = Spheres::default();
+        self.global.clear();
+        self.owner.clear();
+        self.blocked.clear();
+        self.id_row.clear();
+        let me = self.comm.rank() as u32;
+        for (k, r) in got.des.iter().enumerate() {
+            sp.id.push(r.id);
+            sp.pos.push(r.pos);
+            sp.vel.push(r.vel);
+            sp.ang_vel.push(r.ang_vel);
+            sp.radius.push(r.radius);
+            sp.mass.push(r.mass);
+            sp.inertia.push(r.inertia);
+            sp.material.push(r.material);
+            sp.blocked.push(if r.owned { r.blocked } else { ALL_DOFS });
+            self.global.push(r.global);
+            debug_assert_eq!(r.owned, r.owner == me);
+            self.owner.push(r.owner);
+            self.blocked.push(r.blocked);
+            self.id_row.insert(r.id, k as u32);
+        }
+        let row = |g: u32| self.global.binary_search(&g).ok().map(|x| x as u32);
+        let map_pairs = |v: SavedContacts, wall: bool| -> SavedContacts {
+            let mut out: SavedContacts = v
+                .into_iter()
+                .filter_map(|([a, b], h)| {
+                    let a = if wall { Some(a) } else { row(a) };
+                    Some(([a?, row(b)?], h))
+                })
+                .collect();
+            out.sort_by_key(|(p, _)| *p);
+            out
+        };
+        let contacts = map_pairs(std::mem::take(&mut got.contacts), false);
+        let wall_contacts = map_pairs(std::mem::take(&mut got.wall_contacts), true);
+        let mut recs: Vec<LinkRec> = got
+            .links
+            .into_iter()
+            .filter_map(|(p, a, b, c)| Some(([row(p[0])?, row(p[1])?], a, b, c)))
+            .collect();
+        recs.sort_by_key(|r| r.0);
+        let mut links = Links::default();
+        for (p, a, b, c) in recs {
+            links.push(p, a, b, c);
+        }
+        links.index(n);
+        for (k, r) in got.des.iter().enumerate() {
+            // counts of the whole DE (broken links whose partner is far away are not held here)
+            links.initial[k] = r.initial_links;
+            links.broken[k] = r.broken_links;
+        }
+        let mut settings = self.settings.clone();
+        settings.verlet_skin = Some(self.skin);
+        settings.dt = Some(self.dt);
+        let scene = Scene {
+            materials: self.materials.clone(),
+            spheres: sp,
+            walls,
+            settings,
+        };
+        let opts = SimOptions {
+            dt: Some(self.dt),
+            allow_unstable: true,
+            track_energy: false,
+            create_links: false,
+            ..self.opts.clone()
+        };
+        let mut sim = Simulation::new(scene, opts)?;
+        sim.restore(
+            step,
+            time,
+            self.dt_crit,
+            Energy::default(),
+            (contacts, wall_contacts),
+            links,
+        )?;
+        self.sim = sim;
+        // ghost lists: per rank, in global row order
+        let size = self.comm.size();
+        self.send = vec![vec![]; size];
+        self.recv = vec![vec![]; size];
+        self.ref_pos.clear();
+        let halo = self.stats.halo;
+        for k in 0..n {
+            let p = self.sim.spheres.pos[k];
+            if self.owner[k] == me {
+                for s in (0..size).filter(|&s| s != me as usize) {
+                    if self.partition.distance(s, p) <= halo && self.partition.owner(p) != s {
+                        self.send[s].push(k as u32);
+                    }
+                }
+            } else {
+                self.recv[self.owner[k] as usize].push(k as u32);
+            }
+            self.ref_pos.push(p);
+        }
+        self.cracks_seen = 0;
+        self.stats.decompositions += 1;
+        self.stats.owned = self.owner.iter().filter(|&&o| o == me).count();
+        self.stats.ghosts = n - self.stats.owned;
+        Ok(())
+    }
+
+    /// One step on every rank; a failure on any rank fails every rank with the same error.
+    pub fn step(&mut self) -> Result<()> {
+        let local = self.sim.run(1).err();
+        let msg = match &local {
+            Some(e) => format!("rank {}: {e}", self.comm.rank()).into_bytes(),
+            None => vec![],
+        };
+        if let Some(first) = self
+            .comm
+            .all_gather(msg)
+            .into_iter()
+            .find(|m| !m.is_empty())
+        {
+            return Err(FracasError::Rank {
+                message: String::from_utf8_lossy(&first).into_owned(),
+            });
+        }
+        self.update_ghosts()?;
+        self.harvest_cracks();
+        let me = self.comm.rank() as u32;
+        let half_skin2 = 0.25 * self.skin * self.skin;
+        let moved = (0..self.global.len()).any(|k| {
+            self.owner[k] == me
+                && norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) >= half_skin2
+        });
+        if self.comm.any(moved || self.sim.wants_rebuild()) {
+            self.redecompose()?;
+        }
+        Ok(())
+    }
+
+    /// Runs `steps` steps.
+    pub fn run(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn update_ghosts(&mut self) -> Result<()> {
+        let s = &self.sim.spheres;
+        let msgs: Vec<Vec<u8>> = self
+            .send
+            .iter()
+            .map(|rows| {
+                let mut o = Out(Vec::with_capacity(rows.len() * 72));
+                for &k in rows {
+                    let k = k as usize;
+                    o.v3(s.pos[k]);
+                    o.v3(s.vel[k]);
+                    o.v3(s.ang_vel[k]);
+                }
+                o.0
+            })
+            .collect();
+        self.stats.ghost_bytes += msgs.iter().map(|m| m.len() as u64).sum::<u64>();
+        let got = self.comm.all_to_all(msgs);
+        let s = &mut self.sim.spheres;
+        for (rows, bytes) in self.recv.iter().zip(&got) {
+            let mut i = In::new(bytes);
+            for &k in rows {
+                let k = k as usize;
+                s.pos[k] = i.v3()?;
+                s.vel[k] = i.v3()?;
+                s.ang_vel[k] = i.v3()?;
+            }
+            if !i.done() {
+                return Err(FracasError::format("ghost update", "size mismatch"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Cracks of links whose first DE this rank owns (each rupture logged once over the ranks).
+    fn harvest_cracks(&mut self) {
+        let me = self.comm.rank() as u32;
+        let log = &self.sim.links().cracks;
+        for c in &log[self.cracks_seen..] {
+            if self
+                .id_row
+                .get(&c.ids[0])
+                .is_some_and(|&k| self.owner[k as usize] == me)
+            {
+                self.cracks.push(*c);
+            }
+        }
+        self.cracks_seen = log.len();
+    }
+
+    fn redecompose(&mut self) -> Result<()> {
+        let me = self.comm.rank() as u32;
+        let size = self.comm.size();
+        let s = &self.sim.spheres;
+        let l = self.sim.links();
+        let halo = self.comm.max_f64(self.halo_for(longest_link(s, l)));
+        self.stats.halo = halo;
+        let mut ob = Outbox::new(size);
+        let mut dests: Vec<Vec<u32>> = vec![vec![]; s.len()];
+        for k in (0..s.len()).filter(|&k| self.owner[k] == me) {
+            let p = s.pos[k];
+            let o = self.partition.owner(p);
+            for d in 0..size {
+                if d == o || self.partition.distance(d, p) <= halo {
+                    let mut r = de_rec(s, l, k, self.global[k], d == o, o as u32);
+                    r.blocked = self.blocked[k];
+                    r.put(&mut ob.des[d].1);
+                    ob.des[d].0 += 1;
+                    dests[k].push(d as u32);
+                }
+            }
+        }
+        let (sp, wp) = self.sim.saved_contacts();
+        for ([a, b], h) in &sp {
+            for &d in &dests[*a as usize] {
+                put_contact(
+                    &mut ob.contacts[d as usize].1,
+                    self.global[*a as usize],
+                    self.global[*b as usize],
+                    h,
+                );
+                ob.contacts[d as usize].0 += 1;
+            }
+        }
+        for ([w, b], h) in &wp {
+            for &d in &dests[*b as usize] {
+                put_contact(
+                    &mut ob.wall_contacts[d as usize].1,
+                    *w,
+                    self.global[*b as usize],
+                    h,
+                );
+                ob.wall_contacts[d as usize].0 += 1;
+            }
+        }
+        for k in 0..l.len() {
+            let [a, b] = l.pairs[k];
+            for &d in &dests[a as usize] {
+                let (ga, gb) = (self.global[a as usize], self.global[b as usize]);
+                put_link(
+                    &mut ob.links[d as usize].1,
+                    ga,
+                    gb,
+                    &l.params[k],
+                    &l.law[k],
+                    &l.state[k],
+                );
+                ob.links[d as usize].0 += 1;
+            }
+        }
+        let msgs = ob.finish();
+        self.stats.decomposition_bytes += msgs.iter().map(|m| m.len() as u64).sum::<u64>();
+        let got_bytes = self.comm.all_to_all(msgs);
+        let mut got = Received::default();
+        for b in &got_bytes {
+            got.read(b)?;
+        }
+        let before: std::collections::HashSet<u32> = (0..self.global.len())
+            .filter(|&k| self.owner[k] == me)
+            .map(|k| self.global[k])
+            .collect();
+        self.stats.migrated_in += got
+            .des
+            .iter()
+            .filter(|r| r.owned && !before.contains(&r.global))
+            .count() as u64;
+        let (walls, step, time) = (
+            self.sim.walls.clone(),
+            self.sim.step_count(),
+            self.sim.time(),
+        );
+        self.assemble(got, walls, step, time)
+    }
+
+    /// The local simulation (owned DEs and ghosts, in global row order).
+    pub fn local(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// Counters of this rank.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// This rank's communicator.
+    pub fn comm(&self) -> &C {
+        &self.comm
+    }
+
+    /// The DE states of all ranks in global row order, on rank 0 (None elsewhere), and every
+    /// rank's cracks (on rank 0, sorted by step then ids).
+    pub fn gather(&self) -> Result<Option<(Spheres, Vec<Crack>)>> {
+        let me = self.comm.rank() as u32;
+        let s = &self.sim.spheres;
+        let l = self.sim.links();
+        let mut o = Out::default();
+        let owned: Vec<usize> = (0..s.len()).filter(|&k| self.owner[k] == me).collect();
+        o.u32(owned.len() as u32);
+        for &k in &owned {
+            let mut r = de_rec(s, l, k, self.global[k], true, me);
+            r.blocked = self.blocked[k];
+            r.put(&mut o);
+        }
+        o.u32(self.cracks.len() as u32);
+        for c in &self.cracks {
+            o.u64(c.step);
+            o.f64(c.time);
+            o.u64(c.ids[0]);
+            o.u64(c.ids[1]);
+            o.u8(matches!(c.mode, crate::laws::concrete::Rupture::Shear) as u8);
+            o.v3(c.position);
+        }
+        let mut msgs = vec![vec![]; self.comm.size()];
+        msgs[0] = o.0;
+        let got = self.comm.all_to_all(msgs);
+        if me != 0 {
+            return Ok(None);
+        }
+        let mut des = Vec::new();
+        let mut cracks = Vec::new();
+        for b in &got {
+            let mut i = In::new(b);
+            for _ in 0..i.u32()? {
+                des.push(DeRec::get(&mut i)?);
+            }
+            for _ in 0..i.u32()? {
+                let (step, time, a, b) = (i.u64()?, i.f64()?, i.u64()?, i.u64()?);
+                let mode = if i.u8()? != 0 {
+                    crate::laws::concrete::Rupture::Shear
+                } else {
+                    crate::laws::concrete::Rupture::Tension
+                };
+                cracks.push(Crack {
+                    step,
+                    time,
+                    ids: [a, b],
+                    mode,
+                    position: i.v3()?,
+                });
+            }
+        }
+        des.sort_by_key(|r| r.global);
+        let mut sp = Spheres::default();
+        for r in &des {
+            sp.id.push(r.id);
+            sp.pos.push(r.pos);
+            sp.vel.push(r.vel);
+            sp.ang_vel.push(r.ang_vel);
+            sp.radius.push(r.radius);
+            sp.mass.push(r.mass);
+            sp.inertia.push(r.inertia);
+            sp.material.push(r.material);
+            sp.blocked.push(r.blocked);
+        }
+        cracks.sort_by_key(|c| (c.step, c.ids));
+        Ok(Some((sp, cracks)))
+    }
+}
+
+fn de_rec(s: &Spheres, l: &Links, k: usize, global: u32, owned: bool, owner: u32) -> DeRec {
+    DeRec {
+        global,
+        owned,
+        owner,
+        id: s.id[k],
+        pos: s.pos[k],
+        vel: s.vel[k],
+        ang_vel: s.ang_vel[k],
+        inertia: s.inertia[k],
+        radius: s.radius[k],
+        mass: s.mass[k],
+        material: s.material[k],
+        blocked: s.blocked[k],
+        initial_links: l.initial.get(k).copied().unwrap_or(0),
+        broken_links: l.broken.get(k).copied().unwrap_or(0),
+    }
+}
+
+/// Longest intact link (centre distance) [m].
+fn longest_link(s: &Spheres, l: &Links) -> f64 {
+    (0..l.len())
+        .filter(|&k| !l.state[k].broken)
+        .map(|k| {
+            let [a, b] = l.pairs[k];
+            norm2(sub(s.pos[b as usize], s.pos[a as usize])).sqrt()
+        })
+        .fold(0.0, f64::max)
+}

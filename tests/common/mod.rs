@@ -1,0 +1,91 @@
+//! Scenes shared by the integration tests.
+#![allow(dead_code)]
+
+use fracas::scene::{ConcreteMat, FrictMat, Scene};
+
+/// Mean DE radius of the test blocks [m].
+pub const R0: f64 = 0.005;
+
+/// An ordinary concrete with interaction range `interaction_range`.
+pub fn concrete(interaction_range: f64) -> ConcreteMat {
+    ConcreteMat {
+        name: "concrete".into(),
+        young: 30e9,
+        poisson: 0.2,
+        density: 2400.0,
+        alpha: 3.0,
+        beta: 1.0,
+        gamma: 1.0,
+        tensile_strength: 3e6,
+        cohesion: 10e6,
+        friction_angle: 0.5,
+        softening: 1.0,
+        residual_friction_angle: 0.5,
+        interaction_range,
+    }
+}
+
+/// A steel projectile material (frictional contact only).
+pub fn steel() -> FrictMat {
+    FrictMat {
+        name: "steel".into(),
+        young: 200e9,
+        poisson: 0.25,
+        friction_angle: 0.5,
+        density: 7800.0,
+    }
+}
+
+/// A deterministic uniform draw in [0, 1).
+pub fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*seed >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A cohesive FCC block of 4000 DEs (radii R0·(1 ± spread)) and a steel projectile of radius
+/// 3·R0 just above its top face, moving down at `v_impact` [m/s]; returns the scene and the
+/// projectile's row.
+pub fn impact_scene(v_impact: f64, spread: f64) -> (Scene, usize) {
+    let mut sc = Scene::default();
+    let m = sc.add_material(concrete(1.3));
+    let p = sc.add_material(steel());
+    let s = 2.42 * R0;
+    let a = s * 2f64.sqrt();
+    let n = 10;
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    let mut seed = 4242u64;
+    let mut id = 0;
+    let mut top: f64 = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                for b in &basis {
+                    let mut x = [
+                        (i as f64 + b[0]) * a,
+                        (j as f64 + b[1]) * a,
+                        (k as f64 + b[2]) * a,
+                    ];
+                    for c in &mut x {
+                        *c += 0.005 * R0 * (2.0 * lcg(&mut seed) - 1.0);
+                    }
+                    let r = R0 * (1.0 - spread + 2.0 * spread * lcg(&mut seed));
+                    sc.add_sphere(id, x, r, m);
+                    top = top.max(x[2] + r);
+                    id += 1;
+                }
+            }
+        }
+    }
+    let rp = 3.0 * R0;
+    let c = 0.5 * (n as f64 - 0.5) * a;
+    let row = sc.add_sphere(id, [c, c, top + 0.5 * R0 + rp], rp, p);
+    sc.spheres.vel[row] = [0.0, 0.0, -v_impact];
+    (sc, row)
+}
