@@ -12,7 +12,9 @@ use fracas::{SimOptions, Simulation};
 use std::time::Instant;
 
 fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
@@ -60,14 +62,22 @@ pub fn block(n: usize, range: f64) -> Scene {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let n: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(50_000);
     let steps: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(200);
     let repeats: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(3);
     let with_contacts = block(n, 1.45);
     let mut links_only = with_contacts.clone();
     links_only.settings.contacts = false;
-    println!("cohesive block: {} DEs, {} steps, {} repeats", with_contacts.spheres.len(), steps, repeats);
+    println!(
+        "cohesive block: {} DEs, {} steps, {} repeats",
+        with_contacts.spheres.len(),
+        steps,
+        repeats
+    );
     for (label, sc, threads) in [
         ("links + contact law", &with_contacts, 1usize),
         ("links + contact law", &with_contacts, 2),
@@ -76,23 +86,36 @@ fn main() {
         let mut times = Vec::new();
         let mut report = String::new();
         for _ in 0..repeats {
-            let mut sim = Simulation::new(sc.clone(), SimOptions { threads: Some(threads), track_energy: false, ..Default::default() })
-                .expect("valid block");
+            let mut sim = Simulation::new(
+                sc.clone(),
+                SimOptions {
+                    threads: Some(threads),
+                    track_energy: false,
+                    ..Default::default()
+                },
+            )
+            .expect("valid block");
             sim.run(5).expect("warm-up");
             let t0 = Instant::now();
             sim.run(steps).expect("run");
-            times.push(t0.elapsed().as_secs_f64() * 1e6 / (steps as f64 * sim.spheres.len() as f64));
+            times
+                .push(t0.elapsed().as_secs_f64() * 1e6 / (steps as f64 * sim.spheres.len() as f64));
             let l = sim.links();
             report = format!(
                 "links per DE {:.2}, intact {}/{}\n{}",
                 2.0 * l.len() as f64 / sim.spheres.len() as f64,
                 l.intact,
                 l.len(),
-                sim.pipeline().report((steps + 5) as f64 * sim.spheres.len() as f64)
+                sim.pipeline()
+                    .report((steps + 5) as f64 * sim.spheres.len() as f64)
             );
         }
         times.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
-        println!("{label}, threads {threads}: median {:.4} us per DE-step (all: {:?})", times[times.len() / 2], times);
+        println!(
+            "{label}, threads {threads}: median {:.4} us per DE-step (all: {:?})",
+            times[times.len() / 2],
+            times
+        );
         println!("{report}");
     }
 }

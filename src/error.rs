@@ -9,7 +9,12 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 pub enum FracasError {
     /// Invalid scene description: `field` of item `id` has `value`, `expected` says what is allowed.
-    Scene { field: String, id: Option<u64>, value: String, expected: String },
+    Scene {
+        field: String,
+        id: Option<u64>,
+        value: String,
+        expected: String,
+    },
     /// The time step is above the critical one and the run was not told to go on.
     TimeStep { dt: f64, dt_crit: f64 },
     /// A scene or checkpoint file that cannot be read (corrupt, truncated, wrong version).
@@ -17,7 +22,13 @@ pub enum FracasError {
     /// Operating-system I/O error.
     Io { path: String, reason: String },
     /// A non-finite value appeared during a run.
-    Numeric { step: u64, time: f64, field: String, id: u64, value: f64 },
+    Numeric {
+        step: u64,
+        time: f64,
+        field: String,
+        id: u64,
+        value: f64,
+    },
 }
 
 /// Result alias used across the crate.
@@ -41,12 +52,18 @@ impl FracasError {
 
     /// A file-format error for `path`.
     pub fn format(path: impl Into<String>, reason: impl Into<String>) -> Self {
-        FracasError::Format { path: path.into(), reason: reason.into() }
+        FracasError::Format {
+            path: path.into(),
+            reason: reason.into(),
+        }
     }
 
     /// Wraps an I/O error on `path`.
     pub fn io(path: impl AsRef<std::path::Path>, err: std::io::Error) -> Self {
-        FracasError::Io { path: path.as_ref().display().to_string(), reason: err.to_string() }
+        FracasError::Io {
+            path: path.as_ref().display().to_string(),
+            reason: err.to_string(),
+        }
     }
 }
 

@@ -21,4 +21,4 @@ mod python;
 
 pub use error::{FracasError, Result};
 pub use scene::Scene;
-pub use simulation::{Energy, SimOptions, Simulation};
+pub use simulation::{Energy, LinkConstants, SimOptions, Simulation};

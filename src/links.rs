@@ -78,13 +78,28 @@ fn blend(a: &ConcreteMat, b: &ConcreteMat) -> ConcreteMat {
 }
 
 /// Constants of a link between materials `a`, `b` (radii ra, rb) at distance `d` [m].
-pub fn link_constants(a: &ConcreteMat, ra: f64, b: &ConcreteMat, rb: f64, d: f64) -> (LinkParams, LinkLaw) {
+pub fn link_constants(
+    a: &ConcreteMat,
+    ra: f64,
+    b: &ConcreteMat,
+    rb: f64,
+    d: f64,
+) -> (LinkParams, LinkLaw) {
     let c = blend(a, b);
     let s_int = std::f64::consts::PI * ra.min(rb).powi(2);
     let (kn, ks) = c.stiffness(s_int, d);
     (
-        LinkParams { kn, ks, d_init: d, tension: s_int * c.tensile_strength, cohesion: s_int * c.cohesion },
-        LinkLaw { tan_phi_i: c.friction_angle.tan(), zeta: c.softening },
+        LinkParams {
+            kn,
+            ks,
+            d_init: d,
+            tension: s_int * c.tensile_strength,
+            cohesion: s_int * c.cohesion,
+        },
+        LinkLaw {
+            tan_phi_i: c.friction_angle.tan(),
+            zeta: c.softening,
+        },
     )
 }
 
@@ -98,7 +113,13 @@ impl Links {
         };
         let range = mats
             .iter()
-            .filter_map(|m| if let Material::Concrete(c) = m { Some(c.interaction_range) } else { None })
+            .filter_map(|m| {
+                if let Material::Concrete(c) = m {
+                    Some(c.interaction_range)
+                } else {
+                    None
+                }
+            })
             .fold(0.0, f64::max);
         let mut links = Links::default();
         if range > 0.0 {
@@ -106,9 +127,14 @@ impl Links {
             nl.build(&s.pos, &s.radius, &[]);
             for &[i, j] in &nl.pairs {
                 let (iu, ju) = (i as usize, j as usize);
-                let (Some(a), Some(b)) = (concrete(iu), concrete(ju)) else { continue };
+                let (Some(a), Some(b)) = (concrete(iu), concrete(ju)) else {
+                    continue;
+                };
                 let d = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
-                if d == 0.0 || d > a.interaction_range.min(b.interaction_range) * (s.radius[iu] + s.radius[ju]) {
+                if d == 0.0
+                    || d > a.interaction_range.min(b.interaction_range)
+                        * (s.radius[iu] + s.radius[ju])
+                {
                     continue;
                 }
                 let (p, law) = link_constants(a, s.radius[iu], b, s.radius[ju], d);
@@ -206,31 +232,48 @@ impl Links {
             .zip(self.out.par_chunks_mut(CHUNK))
             .zip(self.chunk.par_iter_mut())
             .enumerate()
-            .for_each(|(ch, (((((pairs, params), law), state), out), (energy, active, breaks)))| {
-                *energy = LinkEnergy::default();
-                *active = 0;
-                breaks.clear();
-                for k in 0..pairs.len() {
-                    let st = &mut state[k];
-                    if st.broken {
-                        continue;
+            .for_each(
+                |(ch, (((((pairs, params), law), state), out), (energy, active, breaks)))| {
+                    *energy = LinkEnergy::default();
+                    *active = 0;
+                    breaks.clear();
+                    for k in 0..pairs.len() {
+                        let st = &mut state[k];
+                        if st.broken {
+                            continue;
+                        }
+                        let [i, j] = pairs[k];
+                        let (i, j) = (i as usize, j as usize);
+                        let dv = sub(s.pos[j], s.pos[i]);
+                        let d = norm2(dv).sqrt();
+                        let n = scale(dv, 1.0 / d);
+                        let b = Bodies {
+                            v1: s.vel[i],
+                            w1: s.ang_vel[i],
+                            v2: s.vel[j],
+                            w2: s.ang_vel[j],
+                        };
+                        let (pf, e, rupture) = cohesive_link(
+                            n,
+                            d,
+                            s.radius[i],
+                            s.radius[j],
+                            &b,
+                            &params[k],
+                            &law[k],
+                            st,
+                            dt,
+                            track_energy,
+                        );
+                        out[k] = pf;
+                        *energy += e;
+                        match rupture {
+                            Some(mode) => breaks.push(((ch * CHUNK + k) as u32, mode)),
+                            None => *active += 1,
+                        }
                     }
-                    let [i, j] = pairs[k];
-                    let (i, j) = (i as usize, j as usize);
-                    let dv = sub(s.pos[j], s.pos[i]);
-                    let d = norm2(dv).sqrt();
-                    let n = scale(dv, 1.0 / d);
-                    let b = Bodies { v1: s.vel[i], w1: s.ang_vel[i], v2: s.vel[j], w2: s.ang_vel[j] };
-                    let (pf, e, rupture) =
-                        cohesive_link(n, d, s.radius[i], s.radius[j], &b, &params[k], &law[k], st, dt, track_energy);
-                    out[k] = pf;
-                    *energy += e;
-                    match rupture {
-                        Some(mode) => breaks.push(((ch * CHUNK + k) as u32, mode)),
-                        None => *active += 1,
-                    }
-                }
-            });
+                },
+            );
         let mut total = LinkEnergy::default();
         let mut active = 0;
         for (e, a, _) in &self.chunk {
@@ -251,7 +294,13 @@ impl Links {
                 self.broken[j as usize] += 1;
                 self.intact -= 1;
                 let position = scale(add(s.pos[i as usize], s.pos[j as usize]), 0.5);
-                self.cracks.push(Crack { step, time, ids: [s.id[i as usize], s.id[j as usize]], mode, position });
+                self.cracks.push(Crack {
+                    step,
+                    time,
+                    ids: [s.id[i as usize], s.id[j as usize]],
+                    mode,
+                    position,
+                });
                 out.push([i, j]);
             }
         }

@@ -39,7 +39,14 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { dt: None, dt_safety: 0.5, allow_unstable: false, track_energy: true, threads: None, create_links: true }
+        SimOptions {
+            dt: None,
+            dt_safety: 0.5,
+            allow_unstable: false,
+            track_energy: true,
+            threads: None,
+            create_links: true,
+        }
     }
 }
 
@@ -77,7 +84,12 @@ pub struct Energy {
 impl Energy {
     /// kinetic + elastic + dissipated − external work: constant in an exact integration.
     pub fn invariant(&self) -> f64 {
-        self.kinetic_trans + self.kinetic_rot + self.elastic + self.friction + self.fracture + self.damping
+        self.kinetic_trans
+            + self.kinetic_rot
+            + self.elastic
+            + self.friction
+            + self.fracture
+            + self.damping
             - self.gravity_work
             - self.imposed_work
     }
@@ -122,13 +134,22 @@ struct Contacts {
 }
 
 /// Carries the history of pairs present in both sorted lists.
-fn carry_history(old: &[[u32; 2]], old_h: &[ContactHistory], new: &[[u32; 2]], new_h: &mut Vec<ContactHistory>) {
+fn carry_history(
+    old: &[[u32; 2]],
+    old_h: &[ContactHistory],
+    new: &[[u32; 2]],
+    new_h: &mut Vec<ContactHistory>,
+) {
     new_h.clear();
     new_h.resize(new.len(), ContactHistory::default());
     let mut a = 0;
     for (k, p) in new.iter().enumerate() {
         while a < old.len() && old[a] < *p {
-            debug_assert!(!old_h[a].active, "contact {:?} lost by the neighbour search", old[a]);
+            debug_assert!(
+                !old_h[a].active,
+                "contact {:?} lost by the neighbour search",
+                old[a]
+            );
             a += 1;
         }
         if a < old.len() && old[a] == *p {
@@ -168,6 +189,23 @@ pub struct Simulation {
     pool: Option<Arc<rayon::ThreadPool>>,
     /// Forward halves of this step's works, filled by the integration stage [J].
     step_fwd: [f64; 3],
+    /// Some(dt_safety) when dt was not given (dt = dt_safety·dt_crit follows dt_crit).
+    dt_auto: Option<f64>,
+    allow_unstable: bool,
+}
+
+/// Per-link constants for [`Simulation::set_link_constants`], each in the order of
+/// [`Links::pairs`] (None keeps the current values).
+#[derive(Debug, Clone, Default)]
+pub struct LinkConstants {
+    /// Normal stiffness Kn [N/m], > 0.
+    pub kn: Option<Vec<f64>>,
+    /// Shear stiffness Ks [N/m], ≥ 0.
+    pub ks: Option<Vec<f64>>,
+    /// Tensile force limit (S_int·T for the built-in links) [N], ≥ 0.
+    pub tension: Option<Vec<f64>>,
+    /// Cohesive shear force (S_int·C0) [N], ≥ 0.
+    pub cohesion: Option<Vec<f64>>,
 }
 
 /// Saved history of the contacts in force, for checkpoints: (pair, history).
@@ -183,7 +221,12 @@ impl Simulation {
             }
         }
         if !(opts.dt_safety > 0.0 && opts.dt_safety <= 1.0) {
-            return Err(FracasError::scene("dt_safety", None, opts.dt_safety, "a value in (0, 1]"));
+            return Err(FracasError::scene(
+                "dt_safety",
+                None,
+                opts.dt_safety,
+                "a value in (0, 1]",
+            ));
         }
         let pool = match opts.threads {
             None => None,
@@ -193,14 +236,34 @@ impl Simulation {
                     .num_threads(n)
                     .thread_name(|i| format!("fracas-{i}"))
                     .build()
-                    .map_err(|e| FracasError::scene("threads", None, n, format!("a pool that can start ({e})")))?,
+                    .map_err(|e| {
+                        FracasError::scene(
+                            "threads",
+                            None,
+                            n,
+                            format!("a pool that can start ({e})"),
+                        )
+                    })?,
             )),
         };
-        let Scene { materials, spheres, walls, settings } = scene;
+        let Scene {
+            materials,
+            spheres,
+            walls,
+            settings,
+        } = scene;
         let n = spheres.len();
-        let mean_r = if n > 0 { spheres.radius.iter().sum::<f64>() / n as f64 } else { 1.0 };
+        let mean_r = if n > 0 {
+            spheres.radius.iter().sum::<f64>() / n as f64
+        } else {
+            1.0
+        };
         let skin = settings.verlet_skin.unwrap_or(0.25 * mean_r);
-        let links = if opts.create_links { Links::create(&spheres, &materials) } else { Links::create(&spheres, &[]) };
+        let links = if opts.create_links {
+            Links::create(&spheres, &materials)
+        } else {
+            Links::create(&spheres, &[])
+        };
         let pipeline = Pipeline::build(SceneFacts {
             spheres: n,
             walls: walls.len(),
@@ -230,13 +293,18 @@ impl Simulation {
             track_energy: opts.track_energy,
             pool,
             step_fwd: [0.0; 3],
+            dt_auto: None,
+            allow_unstable: opts.allow_unstable,
             settings,
         };
         sim.install(|s| s.rebuild_neighbours());
         sim.dt_crit = sim.estimate_dt_crit();
         let dt = match opts.dt.or(sim.settings.dt) {
             Some(dt) => dt,
-            None if sim.dt_crit.is_finite() => opts.dt_safety * sim.dt_crit,
+            None if sim.dt_crit.is_finite() => {
+                sim.dt_auto = Some(opts.dt_safety);
+                opts.dt_safety * sim.dt_crit
+            }
             None => {
                 return Err(FracasError::scene(
                     "dt",
@@ -247,7 +315,10 @@ impl Simulation {
             }
         };
         if dt > sim.dt_crit && !opts.allow_unstable {
-            return Err(FracasError::TimeStep { dt, dt_crit: sim.dt_crit });
+            return Err(FracasError::TimeStep {
+                dt,
+                dt_crit: sim.dt_crit,
+            });
         }
         sim.dt = dt;
         sim.settings.dt = Some(dt);
@@ -272,7 +343,12 @@ impl Simulation {
     }
 
     /// Runs `steps` steps calling `each(sim)` after every `every` steps (outputs, progress).
-    pub fn run_with(&mut self, steps: u64, every: u64, mut each: impl FnMut(&Simulation) -> Result<()> + Send) -> Result<()> {
+    pub fn run_with(
+        &mut self,
+        steps: u64,
+        every: u64,
+        mut each: impl FnMut(&Simulation) -> Result<()> + Send,
+    ) -> Result<()> {
         self.install(|s| {
             for k in 1..=steps {
                 s.step()?;
@@ -356,10 +432,16 @@ impl Simulation {
         let c = &mut self.contacts;
         std::mem::swap(&mut self.nl.pairs, &mut c.spare_pairs);
         std::mem::swap(&mut self.nl.wall_pairs, &mut c.spare_wall_pairs);
-        self.nl.build(&self.spheres.pos, &self.spheres.radius, &self.walls);
+        self.nl
+            .build(&self.spheres.pos, &self.spheres.radius, &self.walls);
         carry_history(&c.spare_pairs, &c.hist, &self.nl.pairs, &mut c.spare_hist);
         std::mem::swap(&mut c.hist, &mut c.spare_hist);
-        carry_history(&c.spare_wall_pairs, &c.wall_hist, &self.nl.wall_pairs, &mut c.spare_hist);
+        carry_history(
+            &c.spare_wall_pairs,
+            &c.wall_hist,
+            &self.nl.wall_pairs,
+            &mut c.spare_hist,
+        );
         std::mem::swap(&mut c.wall_hist, &mut c.spare_hist);
         c.out.clear();
         c.out.resize(self.nl.pairs.len(), PairForce::default());
@@ -377,7 +459,8 @@ impl Simulation {
             }
         }
         c.wall_out.clear();
-        c.wall_out.resize(self.nl.wall_pairs.len(), PairForce::default());
+        c.wall_out
+            .resize(self.nl.wall_pairs.len(), PairForce::default());
         // per-DE entry lists in canonical order
         let n = self.spheres.len();
         c.csr_start.clear();
@@ -419,7 +502,8 @@ impl Simulation {
         let c = &mut self.contacts;
         let np = self.nl.pairs.len();
         c.chunk_energy.clear();
-        c.chunk_energy.resize(np.div_ceil(CHUNK), Default::default());
+        c.chunk_energy
+            .resize(np.div_ceil(CHUNK), Default::default());
         self.nl
             .pairs
             .par_chunks(CHUNK)
@@ -452,7 +536,13 @@ impl Simulation {
                             &mats[s.material[j] as usize],
                             s.radius[j],
                         );
-                        *h = ContactHistory { active: true, kn, ks, tan_phi, ..Default::default() };
+                        *h = ContactHistory {
+                            active: true,
+                            kn,
+                            ks,
+                            tan_phi,
+                            ..Default::default()
+                        };
                     }
                     let dist = d2.sqrt();
                     let un = rs - dist;
@@ -462,8 +552,14 @@ impl Simulation {
                         continue;
                     }
                     let n = [d[0] / dist, d[1] / dist, d[2] / dist];
-                    let b = Bodies { v1: s.vel[i], w1: s.ang_vel[i], v2: s.vel[j], w2: s.ang_vel[j] };
-                    let (pf, ce) = cundall_strack(n, un, s.radius[i], s.radius[j], &b, h, is_new, dt);
+                    let b = Bodies {
+                        v1: s.vel[i],
+                        w1: s.ang_vel[i],
+                        v2: s.vel[j],
+                        w2: s.ang_vel[j],
+                    };
+                    let (pf, ce) =
+                        cundall_strack(n, un, s.radius[i], s.radius[j], &b, h, is_new, dt);
                     out[k] = pf;
                     *energy += ce;
                     *active += 1;
@@ -501,8 +597,19 @@ impl Simulation {
                     c.wall_out[k] = PairForce::default();
                     continue;
                 }
-                let (kn, ks, tan_phi) = pair_contact(&mats[wall.material as usize], r, &mats[s.material[i] as usize], r);
-                *h = ContactHistory { active: true, kn, ks, tan_phi, ..Default::default() };
+                let (kn, ks, tan_phi) = pair_contact(
+                    &mats[wall.material as usize],
+                    r,
+                    &mats[s.material[i] as usize],
+                    r,
+                );
+                *h = ContactHistory {
+                    active: true,
+                    kn,
+                    ks,
+                    tan_phi,
+                    ..Default::default()
+                };
             }
             let un = -(dist.abs() - r);
             if un < 0.0 {
@@ -519,7 +626,12 @@ impl Simulation {
             };
             let mut wv = [0.0; 3];
             wv[ax] = wall.velocity;
-            let b = Bodies { v1: wv, w1: [0.0; 3], v2: s.vel[i], w2: s.ang_vel[i] };
+            let b = Bodies {
+                v1: wv,
+                w1: [0.0; 3],
+                v2: s.vel[i],
+                w2: s.ang_vel[i],
+            };
             let (pf, ce) = cundall_strack(n, un, r, r, &b, h, is_new, dt);
             c.wall_out[k] = pf;
             self.wall_force[w] = add(self.wall_force[w], pf.f);
@@ -531,11 +643,14 @@ impl Simulation {
     }
 
     fn cohesive_links(&mut self, e: &mut Energy) -> u64 {
-        let (le, active) = self.links.evaluate(&self.spheres, self.dt, self.track_energy);
+        let (le, active) = self
+            .links
+            .evaluate(&self.spheres, self.dt, self.track_energy);
         e.elastic += le.elastic;
         e.fracture += le.fracture;
         e.friction += le.friction;
-        self.links.ruptures(&self.spheres, self.step, self.time, &mut self.broken_now);
+        self.links
+            .ruptures(&self.spheres, self.step, self.time, &mut self.broken_now);
         for p in &self.broken_now {
             // from now on the pair is a frictional contact
             if let Ok(k) = self.nl.pairs.binary_search(p) {
@@ -602,7 +717,13 @@ impl Simulation {
             damping: self.settings.damping,
             track_energy: self.track_energy,
         };
-        lf.step(&mut self.spheres, &self.force, &self.torque, self.nl.reference_positions(), &mut self.reports);
+        lf.step(
+            &mut self.spheres,
+            &self.force,
+            &self.torque,
+            self.nl.reference_positions(),
+            &mut self.reports,
+        );
         let mut max_disp2: f64 = 0.0;
         self.step_fwd = [0.0; 3];
         for r in &self.reports {
@@ -635,7 +756,13 @@ impl Simulation {
             .filter(|&k| !l.state[k].broken)
             .map(|k| (l.pairs[k], l.params[k].kn, l.params[k].ks))
             .collect();
-        critical_dt(&self.spheres, &self.walls, &self.materials, &self.nl.pairs, &links)
+        critical_dt(
+            &self.spheres,
+            &self.walls,
+            &self.materials,
+            &self.nl.pairs,
+            &links,
+        )
     }
 
     /// The cohesive links (read-only).
@@ -648,7 +775,12 @@ impl Simulation {
     pub fn break_links(&mut self, indices: &[usize]) -> Result<usize> {
         let n = self.links.len();
         if let Some(&bad) = indices.iter().find(|&&k| k >= n) {
-            return Err(FracasError::scene("link index", Some(bad as u64), bad, format!("an index below {n} (the number of links)")));
+            return Err(FracasError::scene(
+                "link index",
+                Some(bad as u64),
+                bad,
+                format!("an index below {n} (the number of links)"),
+            ));
         }
         let mut count = 0;
         for &k in indices {
@@ -660,6 +792,82 @@ impl Simulation {
             }
         }
         Ok(count)
+    }
+
+    /// Replaces the constants of every link, before the first step (e.g. the stiffnesses and
+    /// strengths of another code's bonds, or random link strengths). Each given array has one
+    /// finite value per link, in link order: kn > 0, ks, tension, cohesion ≥ 0 (the bounds of
+    /// the scene's concrete parameters). dt_crit is estimated again; a time step that was not
+    /// given (dt = dt_safety·dt_crit) follows it, a given one above it is refused with
+    /// [`FracasError::TimeStep`] unless the simulation allows unstable steps. On error nothing
+    /// changes. Checkpoints keep the constants (they store every link's).
+    pub fn set_link_constants(&mut self, c: LinkConstants) -> Result<()> {
+        let m = self.links.len();
+        let fields = [
+            ("kn", &c.kn, true),
+            ("ks", &c.ks, false),
+            ("tension", &c.tension, false),
+            ("cohesion", &c.cohesion, false),
+        ];
+        for (name, v, positive) in fields {
+            let Some(v) = v else { continue };
+            if self.step > 0 {
+                return Err(FracasError::scene(
+                    format!("link {name}"),
+                    None,
+                    format!("set at step {}", self.step),
+                    "link constants set before the first step",
+                ));
+            }
+            if v.len() != m {
+                return Err(FracasError::scene(
+                    format!("link {name} length"),
+                    None,
+                    v.len(),
+                    format!("one value per link ({m}, in the order of links())"),
+                ));
+            }
+            let bad = |x: f64| !x.is_finite() || if positive { x <= 0.0 } else { x < 0.0 };
+            if let Some(k) = v.iter().position(|&x| bad(x)) {
+                let want = if positive {
+                    "a finite value > 0"
+                } else {
+                    "a finite value >= 0"
+                };
+                return Err(FracasError::scene(
+                    format!("link {name}[{k}]"),
+                    None,
+                    v[k],
+                    want,
+                ));
+            }
+        }
+        let old = self.links.params.clone();
+        for (k, p) in self.links.params.iter_mut().enumerate() {
+            for (v, field) in [
+                (&c.kn, &mut p.kn),
+                (&c.ks, &mut p.ks),
+                (&c.tension, &mut p.tension),
+                (&c.cohesion, &mut p.cohesion),
+            ] {
+                if let Some(v) = v {
+                    *field = v[k];
+                }
+            }
+        }
+        let dt_crit = self.estimate_dt_crit();
+        let dt = match self.dt_auto {
+            Some(safety) if dt_crit.is_finite() => safety * dt_crit,
+            _ => self.dt,
+        };
+        if dt > dt_crit && !self.allow_unstable {
+            self.links.params = old;
+            return Err(FracasError::TimeStep { dt, dt_crit });
+        }
+        self.dt_crit = dt_crit;
+        self.dt = dt;
+        self.settings.dt = Some(dt);
+        Ok(())
     }
 
     /// Damage per DE: broken / initial links.
@@ -735,9 +943,16 @@ impl Simulation {
     /// Contacts in force with their history: (sphere pairs, (wall, sphere) pairs).
     pub fn saved_contacts(&self) -> (SavedContacts, SavedContacts) {
         let take = |p: &[[u32; 2]], h: &[ContactHistory]| {
-            p.iter().zip(h).filter(|(_, h)| h.active).map(|(p, h)| (*p, *h)).collect::<Vec<_>>()
+            p.iter()
+                .zip(h)
+                .filter(|(_, h)| h.active)
+                .map(|(p, h)| (*p, *h))
+                .collect::<Vec<_>>()
         };
-        (take(&self.nl.pairs, &self.contacts.hist), take(&self.nl.wall_pairs, &self.contacts.wall_hist))
+        (
+            take(&self.nl.pairs, &self.contacts.hist),
+            take(&self.nl.wall_pairs, &self.contacts.wall_hist),
+        )
     }
 
     /// Restores counters and contact history saved by a checkpoint into a simulation freshly
@@ -756,21 +971,41 @@ impl Simulation {
         let (sp, wp) = contacts;
         for (p, _) in &sp {
             if p[0] >= p[1] || p[1] >= n {
-                return Err(FracasError::scene("checkpoint contact", None, format!("{p:?}"), "a pair i < j of sphere rows"));
+                return Err(FracasError::scene(
+                    "checkpoint contact",
+                    None,
+                    format!("{p:?}"),
+                    "a pair i < j of sphere rows",
+                ));
             }
         }
         for (p, _) in &wp {
             if p[0] >= nw || p[1] >= n {
-                return Err(FracasError::scene("checkpoint wall contact", None, format!("{p:?}"), "a (wall, sphere) pair"));
+                return Err(FracasError::scene(
+                    "checkpoint wall contact",
+                    None,
+                    format!("{p:?}"),
+                    "a (wall, sphere) pair",
+                ));
             }
         }
         let (pairs, hist): (Vec<_>, Vec<_>) = sp.into_iter().unzip();
         let (wpairs, whist): (Vec<_>, Vec<_>) = wp.into_iter().unzip();
         if pairs.windows(2).any(|w| w[0] >= w[1]) || wpairs.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(FracasError::scene("checkpoint contacts", None, "unsorted", "pairs sorted by (i, j)"));
+            return Err(FracasError::scene(
+                "checkpoint contacts",
+                None,
+                "unsorted",
+                "pairs sorted by (i, j)",
+            ));
         }
         if links.initial.len() != self.spheres.len() {
-            return Err(FracasError::scene("checkpoint links", None, links.initial.len(), "links indexed for every sphere"));
+            return Err(FracasError::scene(
+                "checkpoint links",
+                None,
+                links.initial.len(),
+                "links indexed for every sphere",
+            ));
         }
         if !links.is_empty() && !self.pipeline.has(Stage::CohesiveLinks) {
             self.pipeline = Pipeline::build(SceneFacts {
@@ -786,12 +1021,17 @@ impl Simulation {
         let c = &mut self.contacts;
         carry_history(&pairs, &hist, &self.nl.pairs, &mut c.hist);
         carry_history(&wpairs, &whist, &self.nl.wall_pairs, &mut c.wall_hist);
-        let kept = c.hist.iter().filter(|h| h.active).count() + c.wall_hist.iter().filter(|h| h.active).count();
+        let kept = c.hist.iter().filter(|h| h.active).count()
+            + c.wall_hist.iter().filter(|h| h.active).count();
         if kept != pairs.len() + wpairs.len() {
             return Err(FracasError::scene(
                 "checkpoint contacts",
                 None,
-                format!("{} saved, {} between bodies within reach", pairs.len() + wpairs.len(), kept),
+                format!(
+                    "{} saved, {} between bodies within reach",
+                    pairs.len() + wpairs.len(),
+                    kept
+                ),
                 "contacts only between touching bodies",
             ));
         }

@@ -22,11 +22,24 @@ const YOUNG: f64 = 1e7;
 const RHO: f64 = 2600.0;
 
 fn mat(name: &str, friction_angle: f64) -> FrictMat {
-    FrictMat { name: name.into(), young: YOUNG, poisson: 0.3, friction_angle, density: RHO }
+    FrictMat {
+        name: name.into(),
+        young: YOUNG,
+        poisson: 0.3,
+        friction_angle,
+        density: RHO,
+    }
 }
 
 fn floor(material: u32) -> Wall {
-    Wall { id: 100, axis: 2, sense: 1, position: 0.0, velocity: 0.0, material }
+    Wall {
+        id: 100,
+        axis: 2,
+        sense: 1,
+        position: 0.0,
+        velocity: 0.0,
+        material,
+    }
 }
 
 /// Time at which the gap `g` (sampled at t_k = k·dt) becomes negative (`entering`) or positive,
@@ -36,7 +49,11 @@ fn floor(material: u32) -> Wall {
 fn crossing(g: &[f64], dt: f64, start: usize, entering: bool) -> (f64, usize) {
     for k in start.max(1)..g.len() {
         let (a, b) = (g[k - 1], g[k]);
-        let crossed = if entering { a >= 0.0 && b < 0.0 } else { a <= 0.0 && b > 0.0 };
+        let crossed = if entering {
+            a >= 0.0 && b < 0.0
+        } else {
+            a <= 0.0 && b > 0.0
+        };
         if crossed {
             return ((k - 1) as f64 * dt + dt * a / (a - b), k);
         }
@@ -60,7 +77,14 @@ fn collide(
     gap: impl Fn(&Simulation) -> f64,
     vrel: impl Fn(&Simulation) -> f64,
 ) -> Collision {
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety: 0.01, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.01,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let dt = sim.dt();
     let v_in = vrel(&sim);
     let mut g = vec![gap(&sim)];
@@ -75,7 +99,13 @@ fn collide(
     let (t_out, k_out) = crossing(&g, dt, k_in, false);
     assert!(g[k_out..].iter().all(|&x| x > 0.0), "bodies met again");
     let v_out = -vrel(&sim);
-    Collision { duration: t_out - t_in, v_in, v_out, omega_dt: omega * dt, expected: t_contact }
+    Collision {
+        duration: t_out - t_in,
+        v_in,
+        v_out,
+        omega_dt: omega * dt,
+        expected: t_contact,
+    }
 }
 
 fn check(c: &Collision, what: &str) {
@@ -96,15 +126,24 @@ fn check(c: &Collision, what: &str) {
     );
     // The leapfrog's half period π/ω̃ is short by (ω dt)²/24.
     let tol = c.omega_dt.powi(2) / 12.0;
-    assert!(rel.abs() < tol, "{what}: contact duration off by {rel:e} (bound {tol:e})");
+    assert!(
+        rel.abs() < tol,
+        "{what}: contact duration off by {rel:e} (bound {tol:e})"
+    );
     // What is left is the phase of the discrete sinusoid through the last free-flight samples,
     // O(dt·(ω dt)²) at each crossing, i.e. O((ω dt)³) of π/ω.
     let tol_disc = c.omega_dt.powi(3);
-    assert!(rel_disc.abs() < tol_disc, "{what}: duration off pi/omega~ by {rel_disc:e} (bound {tol_disc:e})");
+    assert!(
+        rel_disc.abs() < tol_disc,
+        "{what}: duration off pi/omega~ by {rel_disc:e} (bound {tol_disc:e})"
+    );
     // Invariant changes by at most (ω dt)²/4 of the kinetic energy at each crossing, so |e² − 1|
     // ≤ (ω dt)²/2 and |e − 1| ≤ (ω dt)²/4.
     let tol_e = 0.25 * c.omega_dt.powi(2);
-    assert!((e - 1.0).abs() < tol_e, "{what}: restitution {e} (bound 1 ± {tol_e:e})");
+    assert!(
+        (e - 1.0).abs() < tol_e,
+        "{what}: restitution {e} (bound 1 ± {tol_e:e})"
+    );
     assert!((e - 1.0).abs() < 1e-3);
 }
 
@@ -124,14 +163,37 @@ fn head_on_equal_spheres_duration_and_restitution() {
     let c = collide(sc.clone(), omega, gap, vrel);
     check(&c, "sphere-sphere");
     // equal masses exchange their velocities; momentum is conserved to round-off
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety: 0.01, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.01,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     sim.run((2.0 * PI / omega / sim.dt()) as u64 + 400).unwrap();
     let (v0, v1) = (sim.spheres.vel[0], sim.spheres.vel[1]);
-    assert!((v0[0] + v1[0] - 1.0).abs() < 1e-14, "momentum {}", v0[0] + v1[0]);
+    assert!(
+        (v0[0] + v1[0] - 1.0).abs() < 1e-14,
+        "momentum {}",
+        v0[0] + v1[0]
+    );
     // v0_out = (1 − e)·v_in/2
-    assert!(v0[0].abs() < 0.125 * c.omega_dt.powi(2), "striker keeps {}", v0[0]);
-    assert_eq!([v0[1], v0[2], v1[1], v1[2]], [0.0; 4], "head-on stays on the line of centres");
-    assert_eq!(sim.spheres.ang_vel, vec![[0.0; 3]; 2], "no tangential force, no spin");
+    assert!(
+        v0[0].abs() < 0.125 * c.omega_dt.powi(2),
+        "striker keeps {}",
+        v0[0]
+    );
+    assert_eq!(
+        [v0[1], v0[2], v1[1], v1[2]],
+        [0.0; 4],
+        "head-on stays on the line of centres"
+    );
+    assert_eq!(
+        sim.spheres.ang_vel,
+        vec![[0.0; 3]; 2],
+        "no tangential force, no spin"
+    );
 }
 
 #[test]
@@ -144,7 +206,12 @@ fn sphere_on_wall_duration_and_restitution() {
     let mass = sc.spheres.mass[0];
     let kn = YOUNG * R; // 2·E·R·E·R/(E·R + E·R): the wall's "radius" is the sphere's
     let omega = (kn / mass).sqrt();
-    let c = collide(sc, omega, |s| s.spheres.pos[0][2] - R, |s| -s.spheres.vel[0][2]);
+    let c = collide(
+        sc,
+        omega,
+        |s| s.spheres.pos[0][2] - R,
+        |s| -s.spheres.vel[0][2],
+    );
     check(&c, "sphere-wall");
 }
 
@@ -164,7 +231,14 @@ fn block_sliding_decelerates_at_mu_g() {
     sc.spheres.blocked[0] = 0b111_000;
     sc.walls.push(floor(mw));
     sc.settings.gravity = [0.0, 0.0, -g];
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety: 0.1, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.1,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let dt = sim.dt();
     let t_stop = v0 / (mu * g);
     let n = (0.8 * t_stop / dt) as usize;
@@ -212,7 +286,11 @@ fn block_sliding_decelerates_at_mu_g() {
         alpha - 1.0,
         e.balance_error()
     );
-    assert!(resid.abs() < 1e-9 * e.friction, "energy residual {resid:e} J of {:e} J dissipated", e.friction);
+    assert!(
+        resid.abs() < 1e-9 * e.friction,
+        "energy residual {resid:e} J of {:e} J dissipated",
+        e.friction
+    );
 }
 
 #[test]
@@ -234,7 +312,14 @@ fn rolling_without_slip_down_a_slope() {
     sc.spheres.pos[0][2] = R - un;
     sc.walls.push(floor(m));
     sc.settings.gravity = gvec;
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety: 0.2, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let dt = sim.dt();
     // Torques act with the lever arm a = R − u_N/2 (YADE's sphericalBodies branch); the slip is
     // α·v − R·ω with α = 2R/(2R − u_N) = R/a (avoidGranularRatcheting), or v − a·ω without it:
@@ -272,17 +357,29 @@ fn rolling_without_slip_down_a_slope() {
         "rolling: dt {dt:.3e} s, {n} steps, omega_t*T = {:.1}, a = {accel:.10} vs 5/7 g sin(theta) = {a_ideal:.10} (rel {rel_ideal:+.3e}), vs lever-arm model {a_model:.10} (rel {rel_model:+.3e}); max |v - w*a| = {slip_max:.4e} m/s vs g sin(theta)/omega_t = {slip_amp:.4e} (v_end {v_end:.4e})",
         omega_t * t_end
     );
-    assert!(rel_ideal.abs() < 1e-3, "acceleration off 5/7 g sin(theta) by {rel_ideal:e}");
+    assert!(
+        rel_ideal.abs() < 1e-3,
+        "acceleration off 5/7 g sin(theta) by {rel_ideal:e}"
+    );
     // v(t) = a·t + (F_eq/(m·ω_t))·sin(ω_t·t), F_eq/m = 2/7·g·sinθ = (2/5)·a: the least-squares
     // slope of the sine over [0, T] is −6·(1 + cos ω_t·T)/(ω_t·T²) times its amplitude, so the
     // fitted slope is off by at most 12·(2/5)/(ω_t·T)² relative.
     let tol_model = 12.0 * 0.4 / (omega_t * t_end).powi(2);
-    assert!(rel_model.abs() < tol_model, "acceleration off the lever-arm model by {rel_model:e} (bound {tol_model:e})");
+    assert!(
+        rel_model.abs() < tol_model,
+        "acceleration off the lever-arm model by {rel_model:e} (bound {tol_model:e})"
+    );
     // rolling: the contact point slips only through the elastic shear spring
-    assert!(slip_max < slip_amp * (1.0 + (omega_t * dt).powi(2)), "slip {slip_max:e} > {slip_amp:e}");
+    assert!(
+        slip_max < slip_amp * (1.0 + (omega_t * dt).powi(2)),
+        "slip {slip_max:e} > {slip_amp:e}"
+    );
     assert!(slip_max < 3e-3 * v_end);
     assert_eq!(sim.energy().friction, 0.0, "no Coulomb slip");
     // (no energy-balance check here: the balance carries gravity's work one step ahead, see
     // energy_conservation.rs free_fall_balance_holds)
-    println!("rolling: balance error {:.3e}", sim.energy().balance_error());
+    println!(
+        "rolling: balance error {:.3e}",
+        sim.energy().balance_error()
+    );
 }

@@ -45,11 +45,19 @@ fn concrete(interaction_range: f64) -> ConcreteMat {
 }
 
 fn steel() -> FrictMat {
-    FrictMat { name: "steel".into(), young: 200e9, poisson: 0.25, friction_angle: 0.5, density: 7800.0 }
+    FrictMat {
+        name: "steel".into(),
+        young: 200e9,
+        poisson: 0.25,
+        friction_angle: 0.5,
+        density: 7800.0,
+    }
 }
 
 fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
@@ -148,8 +156,19 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
     assert!((kn - 30e9 * s_int / d_init * 2.5).abs() < 1e-12 * kn);
     // about 2000 steps to Dmax, not a whole number of them
     let v = (dmax - d_init) / (2000.3 * dt);
-    let mut sim = Simulation::new(sc, SimOptions { dt: Some(dt), ..Default::default() }).unwrap();
-    assert_eq!(sim.links().len(), 1, "linked at D_init = 1.01·(Ra + Rb) with γ_int = 1.1");
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt: Some(dt),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        sim.links().len(),
+        1,
+        "linked at D_init = 1.01·(Ra + Rb) with γ_int = 1.1"
+    );
     assert_eq!(sim.links().params[0].kn, kn);
     assert_eq!(sim.links().params[0].d_init, d_init);
     sim.spheres.vel[1] = [v, 0.0, 0.0];
@@ -176,30 +195,63 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         elastic_before = sim.energy().elastic;
         // the law: tension = min(Kn·(D − D_init), (Kn/ζ)·(Dmax − D)) while loading
         let env = (kn * (d - d_init)).min(kn / zeta * (dmax - d));
-        assert!((f[0] - env).abs() < 1e-11 * tension, "D − D_init = {:e}: {} vs law {}", d - d_init, f[0], env);
+        assert!(
+            (f[0] - env).abs() < 1e-11 * tension,
+            "D − D_init = {:e}: {} vs law {}",
+            d - d_init,
+            f[0],
+            env
+        );
         assert!(d < dmax);
     }
     let (k_r, d_r) = rupture.expect("the link broke");
     let (d_p, f_p) = *samples.last().unwrap();
-    assert!(d_p < dmax && d_r >= dmax && d_r - d_p <= v * dt * (1.0 + 1e-6), "breaks at the first sample past Dmax");
-    assert!((elastic_before - 0.5 * f_p * f_p / kn).abs() < 1e-12 * elastic_before, "stored ½Fn²/Kn");
+    assert!(
+        d_p < dmax && d_r >= dmax && d_r - d_p <= v * dt * (1.0 + 1e-6),
+        "breaks at the first sample past Dmax"
+    );
+    assert!(
+        (elastic_before - 0.5 * f_p * f_p / kn).abs() < 1e-12 * elastic_before,
+        "stored ½Fn²/Kn"
+    );
     // peak: the largest sample is within one step of the law's peak S_int·T
     let f_max = samples.iter().map(|s| s.1).fold(0.0, f64::max);
-    assert!(f_max <= tension * (1.0 + 1e-12) && f_max >= tension - kn * v * dt, "peak {f_max} vs S_int·T {tension}");
+    assert!(
+        f_max <= tension * (1.0 + 1e-12) && f_max >= tension - kn * v * dt,
+        "peak {f_max} vs S_int·T {tension}"
+    );
     // slopes by least squares on each branch, away from the kink
     let fit = |pts: &[(f64, f64)]| {
         let n = pts.len() as f64;
-        let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
         let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
         let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
         sxy / sxx
     };
-    let elastic: Vec<_> = samples.iter().copied().filter(|s| s.0 < d_peak - v * dt).collect();
-    let soft: Vec<_> = samples.iter().copied().filter(|s| s.0 > d_peak + v * dt).collect();
+    let elastic: Vec<_> = samples
+        .iter()
+        .copied()
+        .filter(|s| s.0 < d_peak - v * dt)
+        .collect();
+    let soft: Vec<_> = samples
+        .iter()
+        .copied()
+        .filter(|s| s.0 > d_peak + v * dt)
+        .collect();
     let (k_el, k_soft) = (fit(&elastic), fit(&soft));
     assert!(elastic.len() > 900 && soft.len() > 900);
-    assert!((k_el / kn - 1.0).abs() < 1e-9, "elastic slope {k_el:e} vs Kn {kn:e}");
-    assert!((k_soft / (-kn / zeta) - 1.0).abs() < 1e-9, "softening slope {k_soft:e} vs −Kn/ζ {:e}", -kn / zeta);
+    assert!(
+        (k_el / kn - 1.0).abs() < 1e-9,
+        "elastic slope {k_el:e} vs Kn {kn:e}"
+    );
+    assert!(
+        (k_soft / (-kn / zeta) - 1.0).abs() < 1e-9,
+        "softening slope {k_soft:e} vs −Kn/ζ {:e}",
+        -kn / zeta
+    );
     // rupture: logged once, in tension, both DEs fully damaged
     let cracks = sim.cracks().to_vec();
     assert_eq!(cracks.len(), 1);
@@ -214,8 +266,16 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
     let expected = area - 0.5 * kn / zeta * (dmax - d_p).powi(2);
     let bound = 0.5 * kn / zeta * (v * dt).powi(2) / area;
     assert!(bound < 1e-6);
-    assert!((e.fracture - expected).abs() < 1e-9 * area, "fracture {:e} J vs {expected:e} J", e.fracture);
-    assert!(e.fracture <= area && e.fracture / area - 1.0 > -bound, "fracture {:e} J vs area {area:e} J", e.fracture);
+    assert!(
+        (e.fracture - expected).abs() < 1e-9 * area,
+        "fracture {:e} J vs {expected:e} J",
+        e.fracture
+    );
+    assert!(
+        e.fracture <= area && e.fracture / area - 1.0 > -bound,
+        "fracture {:e} J vs area {area:e} J",
+        e.fracture
+    );
     assert_eq!((e.elastic, e.friction), (0.0, 0.0));
     assert!(energy_before.fracture > 0.0 && e.fracture > energy_before.fracture);
     // energy balance: the imposed work's trapezoidal rule is exact on each linear branch; what
@@ -235,13 +295,24 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         expected / area - 1.0,
         e.imposed_work
     );
-    assert!(resid.abs() <= resid_bound, "balance residual {resid:e} J (bound {resid_bound:e})");
+    assert!(
+        resid.abs() <= resid_bound,
+        "balance residual {resid:e} J (bound {resid_bound:e})"
+    );
 
     // ---- push back: no force until D < Ra + Rb, then the post-rupture contact ----
     let rs = R + R;
-    let (kn_c, ks_c, tan_c) = fracas::laws::pair_contact(&Material::Concrete(mat.clone()), R, &Material::Concrete(mat.clone()), R);
+    let (kn_c, ks_c, tan_c) = fracas::laws::pair_contact(
+        &Material::Concrete(mat.clone()),
+        R,
+        &Material::Concrete(mat.clone()),
+        R,
+    );
     let (kn_mm, ks_mm) = mat.stiffness(PI * R.powi(2), rs);
-    assert_eq!((kn_c, ks_c, tan_c), (kn_mm, ks_mm, mat.residual_friction_angle.tan()));
+    assert_eq!(
+        (kn_c, ks_c, tan_c),
+        (kn_mm, ks_mm, mat.residual_friction_angle.tan())
+    );
     let v_fast = 1e-7 / dt;
     let v_slow = 1e-9 / dt;
     let un0 = 2e-7; // contact overlap to reach: Fn ≈ 240 N
@@ -267,7 +338,13 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
             free += 1;
         } else {
             let fn_expected = kn_c * (rs - d);
-            assert!((f[0] + fn_expected).abs() < 1e-12 * fn_expected.max(1.0), "contact {:e}: {} vs {}", rs - d, -f[0], fn_expected);
+            assert!(
+                (f[0] + fn_expected).abs() < 1e-12 * fn_expected.max(1.0),
+                "contact {:e}: {} vs {}",
+                rs - d,
+                -f[0],
+                fn_expected
+            );
             assert_eq!([f[1], f[2]], [0.0, 0.0]);
             assert_eq!(sim.contact_count(), (1, 0));
             in_contact += 1;
@@ -275,7 +352,10 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         }
         assert!(free + in_contact < 10_000);
     }
-    assert!(free > 1000 && in_contact > 100, "{free} free, {in_contact} contact samples");
+    assert!(
+        free > 1000 && in_contact > 100,
+        "{free} free, {in_contact} contact samples"
+    );
     assert_eq!(sim.cracks().len(), 1, "crack logged once");
     assert_eq!(sim.links().state[0].broken, true);
 
@@ -306,7 +386,10 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         let fs = norm([-f[0] - fnv[0], -f[1] - fnv[1], -f[2] - fnv[2]]);
         let cap = tan_c * kn_c * un;
         let friction = sim.energy().friction;
-        assert!(fs <= cap * (1.0 + 1e-12), "step {k}: |Fs| {fs} above the cap {cap}");
+        assert!(
+            fs <= cap * (1.0 + 1e-12),
+            "step {k}: |Fs| {fs} above the cap {cap}"
+        );
         if k == 0 {
             fs_first = fs;
         }
@@ -340,9 +423,15 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
     let resid_end = e.invariant() - e.initial - switches.total;
     let extra = resid_end - resid_pushed;
     let e_shear = 0.5 * cap_prev * cap_prev / ks_c;
-    assert!(resid_pushed.abs() <= resid_bound + 0.5 * kn_c * (v_slow * dt).powi(2), "residual {resid_pushed:e} J after the push");
+    assert!(
+        resid_pushed.abs() <= resid_bound + 0.5 * kn_c * (v_slow * dt).powi(2),
+        "residual {resid_pushed:e} J after the push"
+    );
     let extra_bound = (alpha - 1.0) * (e_shear + e.friction) + 0.5 * ks_c * (vt * dt).powi(2);
-    assert!(extra.abs() <= extra_bound, "residual {extra:e} J beyond the switch's {jump:e} J (bound {extra_bound:e})");
+    assert!(
+        extra.abs() <= extra_bound,
+        "residual {extra:e} J beyond the switch's {jump:e} J (bound {extra_bound:e})"
+    );
     println!(
         "contact: Kn_c {kn_c:.6e} N/m, {free} free samples, {in_contact} in contact up to Fn {fn_max:.4e} N; shear: first |Fs| {fs_first:.6e} N vs Ks·α·vt·dt {:.6e} N, cap {cap0:.6e} N reached at step {k_cap} (predicted {k_pred:.2}), then |Fs|/(tanΦc·Fn) − 1 ≤ {max_cap_err:.2e}, slip dissipation per step vs (Ks·α·vt·dt + Δcap)·cap/(α·Ks) − 1 ≤ {max_slip_err:.2e}; friction {:.6e} J; residual after the push {resid_pushed:.3e} J (velocity switches {before_shear:.4e} J), shear switch {jump:.4e} J, then {extra:.3e} J vs (α − 1)·(½cap²/Ks + friction/α) {:.3e} J (α − 1 = {:.3e}); balance error {:.3e}; {:.2} s",
         ks_c * alpha * vt * dt,
@@ -352,12 +441,24 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         e.balance_error(),
         t0.elapsed().as_secs_f64()
     );
-    assert!((fs_first / (ks_c * alpha * vt * dt) - 1.0).abs() < 1e-9, "first shear increment");
-    assert!((k_cap as f64 - k_pred).abs() <= 1.0, "cap reached at step {k_cap}, predicted {k_pred}");
-    assert!(max_cap_err < 1e-12, "sliding |Fs| off tan Φc·Fn by {max_cap_err:e}");
+    assert!(
+        (fs_first / (ks_c * alpha * vt * dt) - 1.0).abs() < 1e-9,
+        "first shear increment"
+    );
+    assert!(
+        (k_cap as f64 - k_pred).abs() <= 1.0,
+        "cap reached at step {k_cap}, predicted {k_pred}"
+    );
+    assert!(
+        max_cap_err < 1e-12,
+        "sliding |Fs| off tan Φc·Fn by {max_cap_err:e}"
+    );
     // what is left: the shear force turns with the normal (θ = vt·dt/D ≈ 5e-8 per step) and
     // the increment is not exactly along it (n_y = y/D ≤ 5e-5), both far below 1e-6
-    assert!(max_slip_err < 1e-6, "slip dissipation off by {max_slip_err:e}");
+    assert!(
+        max_slip_err < 1e-6,
+        "slip dissipation off by {max_slip_err:e}"
+    );
     assert!(e.friction > 0.0);
 }
 
@@ -383,7 +484,14 @@ fn sheared_link_stores_the_work_done_on_it() {
     let dt = 1e-6;
     let vt = 1e-9 / dt;
     sc.spheres.vel[1] = [0.0, vt, 0.0];
-    let mut sim = Simulation::new(sc, SimOptions { dt: Some(dt), ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt: Some(dt),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(sim.links().len(), 1);
     let p = sim.links().params[0];
     let alpha = 2.0 * R / d_init;
@@ -395,7 +503,11 @@ fn sheared_link_stores_the_work_done_on_it() {
         sim.step().unwrap();
         let f = sim.force[0];
         let fnorm = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
-        fs_last = norm([f[0] - fnorm * n[0], f[1] - fnorm * n[1], f[2] - fnorm * n[2]]);
+        fs_last = norm([
+            f[0] - fnorm * n[0],
+            f[1] - fnorm * n[1],
+            f[2] - fnorm * n[2],
+        ]);
         if k == 999 {
             (y_mid, fs_mid) = (y_last, fs_last);
         }
@@ -416,11 +528,25 @@ fn sheared_link_stores_the_work_done_on_it() {
         e.elastic / w,
         e.balance_error()
     );
-    assert!((k_felt / (alpha * p.ks) - 1.0).abs() < 1e-6, "shear stiffness felt {k_felt:e} vs α·Ks");
+    assert!(
+        (k_felt / (alpha * p.ks) - 1.0).abs() < 1e-6,
+        "shear stiffness felt {k_felt:e} vs α·Ks"
+    );
     let y_ref = y_last + vt * dt;
-    assert!((w / (0.5 * alpha * p.ks * y_ref * y_ref) - 1.0).abs() < 1e-6, "work {w:e}");
-    assert!((e.elastic - w).abs() < 1e-6 * w, "stored {:e} J vs work done {w:e} J", e.elastic);
-    assert!(e.balance_error() < 1e-6, "balance error {:e}", e.balance_error());
+    assert!(
+        (w / (0.5 * alpha * p.ks * y_ref * y_ref) - 1.0).abs() < 1e-6,
+        "work {w:e}"
+    );
+    assert!(
+        (e.elastic - w).abs() < 1e-6 * w,
+        "stored {:e} J vs work done {w:e} J",
+        e.elastic
+    );
+    assert!(
+        e.balance_error() < 1e-6,
+        "balance error {:e}",
+        e.balance_error()
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -452,13 +578,21 @@ fn small_block() -> Scene {
                 sc.spheres.vel[row] = [0.0, 0.0, -2.0];
                 if id % 5 == 0 {
                     sc.spheres.vel[row] = [0.0; 3].map(|_| 10.0 * (2.0 * lcg(&mut seed) - 1.0));
-                    sc.spheres.ang_vel[row] = [0.0; 3].map(|_| 300.0 * (2.0 * lcg(&mut seed) - 1.0));
+                    sc.spheres.ang_vel[row] =
+                        [0.0; 3].map(|_| 300.0 * (2.0 * lcg(&mut seed) - 1.0));
                 }
                 id += 1;
             }
         }
     }
-    sc.walls.push(Wall { id: 10_000, axis: 2, sense: 1, position: -0.985 * r0, velocity: 0.0, material: floor });
+    sc.walls.push(Wall {
+        id: 10_000,
+        axis: 2,
+        sense: 1,
+        position: -0.985 * r0,
+        velocity: 0.0,
+        material: floor,
+    });
     sc.settings.gravity = [0.0, 0.0, -9.81];
     sc
 }
@@ -485,9 +619,16 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
     let probe = Simulation::new(small_block(), SimOptions::default()).unwrap();
     let dt = probe.dt(); // 0.5·dt_crit with the links, the stiffer of the two scenes
     let nlinks = probe.links().len();
-    assert!(probe.links().initial.iter().all(|&n| n >= 3), "every DE is bonded");
+    assert!(
+        probe.links().initial.iter().all(|&n| n >= 3),
+        "every DE is bonded"
+    );
     drop(probe);
-    let opts = |create_links| SimOptions { dt: Some(dt), create_links, ..Default::default() };
+    let opts = |create_links| SimOptions {
+        dt: Some(dt),
+        create_links,
+        ..Default::default()
+    };
     let mut a = Simulation::new(small_block(), opts(false)).unwrap();
     let mut b = Simulation::new(small_block(), opts(true)).unwrap();
     let mut c = Simulation::new(small_block(), opts(true)).unwrap();
@@ -512,16 +653,28 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
                     ("vel", a.spheres.vel[i], b.spheres.vel[i]),
                     ("ang_vel", a.spheres.ang_vel[i], b.spheres.ang_vel[i]),
                 ] {
-                    assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "step {k}, DE {i}: {what} {x:?} vs {y:?}");
+                    assert_eq!(
+                        x.map(f64::to_bits),
+                        y.map(f64::to_bits),
+                        "step {k}, DE {i}: {what} {x:?} vs {y:?}"
+                    );
                 }
             }
-            assert_eq!(energy_bits(&a.energy()), energy_bits(&b.energy()), "step {k}: {:?} vs {:?}", a.energy(), b.energy());
+            assert_eq!(
+                energy_bits(&a.energy()),
+                energy_bits(&b.energy()),
+                "step {k}: {:?} vs {:?}",
+                a.energy(),
+                b.energy()
+            );
         }
     }
     let (ea, ec) = (a.energy(), c.energy());
     assert!(b.cracks().is_empty() && ea.fracture == 0.0);
     // not vacuous: the same block with its links intact moves differently
-    let moved: f64 = (0..a.spheres.len()).map(|i| norm(sub(a.spheres.pos[i], c.spheres.pos[i]))).fold(0.0, f64::max);
+    let moved: f64 = (0..a.spheres.len())
+        .map(|i| norm(sub(a.spheres.pos[i], c.spheres.pos[i])))
+        .fold(0.0, f64::max);
     println!(
         "broken-at-0: {} DEs, {nlinks} links, dt {dt:.4e} s, 500 steps, up to {:?} contacts (sphere, wall), {:?} contact-steps; energies bit-identical: kinetic {:.6e} J, elastic {:.6e} J, friction {:.6e} J, gravity work {:.6e} J; intact links instead: max |Δx| {moved:.3e} m, elastic {:.6e} J, {} links broke; {:.2} s",
         a.spheres.len(),
@@ -535,8 +688,14 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
         c.cracks().len(),
         t0.elapsed().as_secs_f64()
     );
-    assert!(moved > 1e-6, "intact links change the motion (max |Δx| {moved:e} m)");
-    assert!(contact_steps.0 > 1000 && contact_steps.1 > 1000, "contact-steps {contact_steps:?}");
+    assert!(
+        moved > 1e-6,
+        "intact links change the motion (max |Δx| {moved:e} m)"
+    );
+    assert!(
+        contact_steps.0 > 1000 && contact_steps.1 > 1000,
+        "contact-steps {contact_steps:?}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -558,7 +717,12 @@ fn impact_scene(v_impact: f64, spread: f64) -> (Scene, usize) {
     let s = 2.42 * R0;
     let a = s * 2f64.sqrt();
     let n = 10;
-    let basis = [[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]];
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
     let mut seed = 4242u64;
     let mut id = 0;
     let mut top: f64 = 0.0;
@@ -566,7 +730,11 @@ fn impact_scene(v_impact: f64, spread: f64) -> (Scene, usize) {
         for j in 0..n {
             for k in 0..n {
                 for b in &basis {
-                    let mut x = [(i as f64 + b[0]) * a, (j as f64 + b[1]) * a, (k as f64 + b[2]) * a];
+                    let mut x = [
+                        (i as f64 + b[0]) * a,
+                        (j as f64 + b[1]) * a,
+                        (k as f64 + b[2]) * a,
+                    ];
                     for c in &mut x {
                         *c += 0.005 * R0 * (2.0 * lcg(&mut seed) - 1.0);
                     }
@@ -593,7 +761,11 @@ fn momentum(sim: &Simulation) -> V3 {
         for (v, m) in sim.spheres.vel.iter().zip(&sim.spheres.mass) {
             let x = m * v[c];
             let t = s + x;
-            comp += if s.abs() >= x.abs() { (s - t) + x } else { (x - t) + s };
+            comp += if s.abs() >= x.abs() {
+                (s - t) + x
+            } else {
+                (x - t) + s
+            };
             s = t;
         }
         *o = s + comp;
@@ -612,11 +784,24 @@ struct Impact {
 
 fn impact(dt_safety: f64, max_steps: u64) -> (Simulation, usize, Impact) {
     let (sc, proj) = impact_scene(200.0, 0.2);
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let p0 = momentum(&sim);
     let p0n = norm(p0);
     let z0 = sim.spheres.pos[proj][2];
-    let mut out = Impact { depth: 0.0, steps: 0, max_balance: 0.0, max_momentum: 0.0, log: String::new() };
+    let mut out = Impact {
+        depth: 0.0,
+        steps: 0,
+        max_balance: 0.0,
+        max_momentum: 0.0,
+        log: String::new(),
+    };
     let mut every = 0;
     while out.steps < max_steps {
         sim.step().unwrap(); // an Err would be a non-finite value (FracasError::Numeric)
@@ -665,7 +850,11 @@ fn report_impact(sim: &Simulation, proj: usize, out: &Impact, secs: f64, dt_crit
         };
         hist[b] += 1;
     }
-    let shear = sim.cracks().iter().filter(|c| c.mode == Rupture::Shear).count();
+    let shear = sim
+        .cracks()
+        .iter()
+        .filter(|c| c.mode == Rupture::Shear)
+        .count();
     let e = sim.energy();
     println!(
         "impact: {n} DEs + projectile, {} links (coordination {:.2}), dt {:.4e} s = {:.2}·dt_crit {:.4e} s (without links {dt_crit_free:.4e} s, ratio {:.3}), {} steps in {secs:.2} s\n{}  projectile vz {:+.3} m/s, {:.1} mm into the block; {broken} links broken ({shear} in shear mode), first at step {}, {} cracks logged, damage histogram [0, (0,.25], (.25,.5], (.5,.75], (.75,1), 1] = {hist:?}\n  max |ΔP|/|P0| {:.3e}, max balance error {:.3e}, invariant − initial {:+.3} J; final kinetic {:.3} J, elastic {:.3} J, friction {:.3} J, fracture {:.4} J, initial {:.3} J",
@@ -700,25 +889,53 @@ fn report_impact(sim: &Simulation, proj: usize, out: &Impact, secs: f64, dt_crit
 fn projectile_impact_breaks_links_and_conserves_momentum() {
     let t0 = Instant::now();
     let (sc, _) = impact_scene(200.0, 0.2);
-    let unbonded = Simulation::new(sc, SimOptions { create_links: false, ..Default::default() }).unwrap();
+    let unbonded = Simulation::new(
+        sc,
+        SimOptions {
+            create_links: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let dt_crit_free = unbonded.dt_crit();
     drop(unbonded);
     let (sim, proj, out) = impact(0.5, 4000);
     report_impact(&sim, proj, &out, t0.elapsed().as_secs_f64(), dt_crit_free);
-    assert!(sim.dt_crit() < dt_crit_free, "the links stiffen the scene: dt_crit must include them");
+    assert!(
+        sim.dt_crit() < dt_crit_free,
+        "the links stiffen the scene: dt_crit must include them"
+    );
     let links = sim.links();
     let broken = links.len() - links.intact;
-    assert!(links.len() > 4 * (sim.spheres.len() - 1), "coordination above 8");
+    assert!(
+        links.len() > 4 * (sim.spheres.len() - 1),
+        "coordination above 8"
+    );
     assert!(broken > 100, "links broke: {broken}");
     assert_eq!(sim.cracks().len(), broken, "every rupture logged once");
     // nothing breaks before the projectile arrives (0.5·R0 at 200 m/s)
     let arrival = (0.5 * R0 / (200.0 * sim.dt())).floor() as u64;
-    assert!(sim.cracks()[0].step >= arrival, "first rupture at step {} before contact at {arrival}", sim.cracks()[0].step);
+    assert!(
+        sim.cracks()[0].step >= arrival,
+        "first rupture at step {} before contact at {arrival}",
+        sim.cracks()[0].step
+    );
     let e = sim.energy();
     assert!(e.fracture > 0.0 && e.friction > 0.0);
-    assert!(sim.spheres.vel[proj][2] > -200.0 * 0.5, "the block slowed the projectile");
-    assert!(out.depth > 3.0 * R0, "the projectile went in: {:e} m", out.depth);
-    assert!(out.max_momentum < 1e-12, "momentum drift {:e}", out.max_momentum);
+    assert!(
+        sim.spheres.vel[proj][2] > -200.0 * 0.5,
+        "the block slowed the projectile"
+    );
+    assert!(
+        out.depth > 3.0 * R0,
+        "the projectile went in: {:e} m",
+        out.depth
+    );
+    assert!(
+        out.max_momentum < 1e-12,
+        "momentum drift {:e}",
+        out.max_momentum
+    );
 }
 
 /// The energy balance of the same impact, fracture and friction included, at dt = 0.5·dt_crit.
@@ -740,7 +957,11 @@ fn projectile_impact_energy_balance() {
     let t0 = Instant::now();
     let (sim, proj, out) = impact(0.5, 4000);
     report_impact(&sim, proj, &out, t0.elapsed().as_secs_f64(), f64::NAN);
-    assert!(out.max_balance < 1e-2, "energy balance error {:e}", out.max_balance);
+    assert!(
+        out.max_balance < 1e-2,
+        "energy balance error {:e}",
+        out.max_balance
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -763,16 +984,29 @@ fn two_materials(edit: impl FnOnce(&mut ConcreteMat)) -> Scene {
 /// with `value`, and the message names all three.
 fn expect_concrete_error(edit: impl FnOnce(&mut ConcreteMat), field: &str, value: &str) {
     let sc = two_materials(edit);
-    let err = sc.validate().err().unwrap_or_else(|| panic!("{field} = {value}: accepted"));
+    let err = sc
+        .validate()
+        .err()
+        .unwrap_or_else(|| panic!("{field} = {value}: accepted"));
     match &err {
-        FracasError::Scene { field: f, id, value: v, .. } => {
+        FracasError::Scene {
+            field: f,
+            id,
+            value: v,
+            ..
+        } => {
             assert_eq!((f.as_str(), *id, v.as_str()), (field, Some(1), value));
         }
         other => panic!("expected a Scene error on {field}, got {other:?}"),
     }
     let msg = err.to_string();
     println!("{msg}");
-    assert!(msg.starts_with(&format!("invalid scene: {field} of id 1 is {value}; expected ")), "{msg}");
+    assert!(
+        msg.starts_with(&format!(
+            "invalid scene: {field} of id 1 is {value}; expected "
+        )),
+        "{msg}"
+    );
     assert_eq!(Simulation::new(sc, SimOptions::default()).err(), Some(err));
 }
 
@@ -782,23 +1016,49 @@ fn bad_concrete_parameters_name_the_field_and_the_material() {
     // the limits themselves are valid: brittle links, links only between touching DEs, no
     // strength at all
     assert_eq!(two_materials(|c| c.softening = 0.0).validate(), Ok(()));
-    assert_eq!(two_materials(|c| c.interaction_range = 1.0).validate(), Ok(()));
-    assert_eq!(two_materials(|c| (c.tensile_strength, c.cohesion) = (0.0, 0.0)).validate(), Ok(()));
+    assert_eq!(
+        two_materials(|c| c.interaction_range = 1.0).validate(),
+        Ok(())
+    );
+    assert_eq!(
+        two_materials(|c| (c.tensile_strength, c.cohesion) = (0.0, 0.0)).validate(),
+        Ok(())
+    );
     // ν above 1/α would make Ks = Kn(1 − αν)/(1 + ν) negative
     expect_concrete_error(|c| c.poisson = 0.34, "concrete.poisson", "0.34");
     expect_concrete_error(|c| c.poisson = 0.5, "concrete.poisson", "0.5");
-    expect_concrete_error(|c| (c.alpha, c.poisson) = (4.0, 0.25 + 1e-12), "concrete.poisson", &(0.25 + 1e-12).to_string());
-    expect_concrete_error(|c| c.tensile_strength = -3e6, "concrete.tensile_strength", "-3000000");
-    expect_concrete_error(|c| c.tensile_strength = f64::NAN, "concrete.tensile_strength", "NaN");
+    expect_concrete_error(
+        |c| (c.alpha, c.poisson) = (4.0, 0.25 + 1e-12),
+        "concrete.poisson",
+        &(0.25 + 1e-12).to_string(),
+    );
+    expect_concrete_error(
+        |c| c.tensile_strength = -3e6,
+        "concrete.tensile_strength",
+        "-3000000",
+    );
+    expect_concrete_error(
+        |c| c.tensile_strength = f64::NAN,
+        "concrete.tensile_strength",
+        "NaN",
+    );
     expect_concrete_error(|c| c.cohesion = -1.0, "concrete.cohesion", "-1");
     expect_concrete_error(|c| c.softening = -0.1, "concrete.softening", "-0.1");
-    expect_concrete_error(|c| c.interaction_range = 0.99, "concrete.interaction_range", "0.99");
+    expect_concrete_error(
+        |c| c.interaction_range = 0.99,
+        "concrete.interaction_range",
+        "0.99",
+    );
 }
 
 /// ν = 1/α would make Ks = 0: ν must stay strictly below 1/α.
 #[test]
 fn poisson_equal_to_one_over_alpha_is_refused() {
-    expect_concrete_error(|c| (c.alpha, c.poisson) = (4.0, 0.25), "concrete.poisson", "0.25");
+    expect_concrete_error(
+        |c| (c.alpha, c.poisson) = (4.0, 0.25),
+        "concrete.poisson",
+        "0.25",
+    );
 }
 
 /// A checkpoint written mid-fracture restarts bit-identically: positions, velocities, links
@@ -806,19 +1066,29 @@ fn poisson_equal_to_one_over_alpha_is_refused() {
 #[test]
 fn checkpoint_mid_fracture_restarts_bit_identically() {
     let (scene, _) = impact_scene(200.0, 0.2);
-    let opts = || SimOptions { threads: Some(2), ..Default::default() };
+    let opts = || SimOptions {
+        threads: Some(2),
+        ..Default::default()
+    };
     let mut full = Simulation::new(scene.clone(), opts()).unwrap();
     full.run(600).unwrap();
     let mut first = Simulation::new(scene, opts()).unwrap();
     first.run(300).unwrap();
-    assert!(!first.cracks().is_empty(), "links are breaking when the checkpoint is written");
+    assert!(
+        !first.cracks().is_empty(),
+        "links are breaking when the checkpoint is written"
+    );
     let path = std::env::temp_dir().join(format!("fracas_ck_{}.fracas", std::process::id()));
     fracas::io::checkpoint::write_checkpoint(&first, &path).unwrap();
     let mut resumed = fracas::io::checkpoint::read_checkpoint(&path, Some(1)).unwrap();
     std::fs::remove_file(&path).ok();
     assert_eq!(resumed.links().intact, first.links().intact);
     resumed.run(300).unwrap();
-    let bits = |v: &[V3]| v.iter().flat_map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+    let bits = |v: &[V3]| {
+        v.iter()
+            .flat_map(|x| x.map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(bits(&full.spheres.pos), bits(&resumed.spheres.pos));
     assert_eq!(bits(&full.spheres.vel), bits(&resumed.spheres.vel));
     assert_eq!(bits(&full.spheres.ang_vel), bits(&resumed.spheres.ang_vel));
@@ -827,4 +1097,142 @@ fn checkpoint_mid_fracture_restarts_bit_identically() {
     assert_eq!(full.links().state, resumed.links().state);
     assert_eq!(energy_bits(&full.energy()), energy_bits(&resumed.energy()));
     assert!(full.cracks().len() > first.cracks().len());
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. Per-link constants set before the first step
+// ---------------------------------------------------------------------------------------------
+
+/// `set_link_constants`: the pulled link follows the new Kn and breaks at the new tension; the
+/// automatic dt follows the new dt_crit, a given dt above it is refused (nothing changed); bad
+/// arrays name the field, the index and the value; after a step it is refused; a checkpoint
+/// keeps the constants.
+#[test]
+fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
+    use fracas::LinkConstants;
+    let (mut scene, _, d_init) = pair();
+    scene.spheres.blocked[1] = 1; // x imposed, the rest free: dt_crit is finite
+    if let Material::Concrete(c) = &mut scene.materials[0] {
+        c.softening = 0.0; // brittle: rupture at tension/Kn
+    }
+    let mut sim = Simulation::new(scene.clone(), SimOptions::default()).unwrap();
+    let p0 = sim.links().params[0];
+    let (dt0, crit0) = (sim.dt(), sim.dt_crit());
+    let (kn, tension) = (4.0 * p0.kn, 0.5 * p0.tension);
+    let set = |kn: f64, tension: f64| LinkConstants {
+        kn: Some(vec![kn]),
+        ks: Some(vec![0.5 * kn]),
+        tension: Some(vec![tension]),
+        cohesion: Some(vec![1e9]),
+    };
+    sim.set_link_constants(set(kn, tension)).unwrap();
+    let p = sim.links().params[0];
+    assert_eq!(
+        (p.kn, p.ks, p.tension, p.cohesion, p.d_init),
+        (kn, 0.5 * kn, tension, 1e9, d_init)
+    );
+    assert!(
+        sim.dt_crit() < 0.75 * crit0,
+        "dt_crit follows the stiffer link: {} vs {crit0}",
+        sim.dt_crit()
+    );
+    assert!(
+        (sim.dt() / sim.dt_crit() - dt0 / crit0).abs() < 1e-12,
+        "the automatic dt keeps dt_safety"
+    );
+
+    // a given dt above the new dt_crit is refused and nothing changes
+    let mut fixed = Simulation::new(
+        scene.clone(),
+        SimOptions {
+            dt: Some(0.9 * crit0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let err = fixed.set_link_constants(set(kn, tension)).unwrap_err();
+    assert!(matches!(err, FracasError::TimeStep { .. }), "{err}");
+    assert_eq!(fixed.links().params[0], p0);
+    assert_eq!(fixed.dt_crit(), crit0);
+
+    // bad arrays
+    let cases: [(LinkConstants, &str); 4] = [
+        (
+            LinkConstants {
+                kn: Some(vec![0.0]),
+                ..Default::default()
+            },
+            "link kn[0] is 0; expected a finite value > 0",
+        ),
+        (
+            LinkConstants {
+                ks: Some(vec![f64::NAN]),
+                ..Default::default()
+            },
+            "link ks[0] is NaN",
+        ),
+        (
+            LinkConstants {
+                tension: Some(vec![-1.0]),
+                ..Default::default()
+            },
+            "link tension[0] is -1; expected a finite value >= 0",
+        ),
+        (
+            LinkConstants {
+                cohesion: Some(vec![1.0, 2.0]),
+                ..Default::default()
+            },
+            "link cohesion length is 2; expected one value per link (1",
+        ),
+    ];
+    for (c, msg) in cases {
+        let e = sim.set_link_constants(c).unwrap_err().to_string();
+        assert!(e.contains(msg), "{e}");
+    }
+    assert_eq!(sim.links().params[0], p);
+
+    // pull at v: the force follows the new Kn and the link breaks past tension/Kn
+    let v = 1e-3;
+    sim.spheres.vel[1] = [v, 0.0, 0.0];
+    let mut broke_at = None;
+    for _ in 0..100_000 {
+        let (d, _) = geometry(&sim);
+        sim.step().unwrap();
+        if sim.links().intact == 0 {
+            broke_at = Some(d - d_init);
+            break;
+        }
+        let f = sim.force[0][0];
+        assert!(
+            (f - kn * (d - d_init)).abs() <= 1e-6 * tension,
+            "F = Kn·(D − D_init): {f} vs {}",
+            kn * (d - d_init)
+        );
+    }
+    let stretch = broke_at.expect("the link breaks");
+    assert!(
+        stretch > tension / kn && stretch < tension / kn + 2.0 * v * sim.dt(),
+        "{stretch} vs {}",
+        tension / kn
+    );
+    let e = sim
+        .set_link_constants(set(kn, tension))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link kn is set at step") && e.contains("before the first step"),
+        "{e}"
+    );
+
+    // checkpoints keep them
+    let mut fresh = Simulation::new(scene, SimOptions::default()).unwrap();
+    fresh.set_link_constants(set(kn, tension)).unwrap();
+    fresh.run(3).unwrap();
+    let path = std::env::temp_dir().join(format!("fracas_lc_{}.fracas", std::process::id()));
+    fracas::io::checkpoint::write_checkpoint(&fresh, &path).unwrap();
+    let back = fracas::io::checkpoint::read_checkpoint(&path, None).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(back.links().params, fresh.links().params);
+    assert_eq!((back.dt(), back.dt_crit()), (fresh.dt(), fresh.dt_crit()));
 }

@@ -6,7 +6,9 @@ use fracas::scene::{FrictMat, Scene, Wall};
 use fracas::{SimOptions, Simulation};
 
 fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
@@ -14,8 +16,20 @@ fn lcg(seed: &mut u64) -> f64 {
 /// within a few hundred steps they hit the floor and each other (friction φ = 0.5, no damping).
 fn poured() -> Scene {
     let mut sc = Scene::default();
-    let m = sc.add_material(FrictMat { name: "grain".into(), young: 1e7, poisson: 0.3, friction_angle: 0.5, density: 2600.0 });
-    let w = sc.add_material(FrictMat { name: "floor".into(), young: 2e7, poisson: 0.25, friction_angle: 0.4, density: 7800.0 });
+    let m = sc.add_material(FrictMat {
+        name: "grain".into(),
+        young: 1e7,
+        poisson: 0.3,
+        friction_angle: 0.5,
+        density: 2600.0,
+    });
+    let w = sc.add_material(FrictMat {
+        name: "floor".into(),
+        young: 2e7,
+        poisson: 0.25,
+        friction_angle: 0.4,
+        density: 7800.0,
+    });
     let mut seed = 2024u64;
     let (nx, ny, nz) = (15, 15, 14);
     let spacing = 0.0122; // ≥ 2·r_max + 0.2 mm: no overlap at t = 0
@@ -24,19 +38,34 @@ fn poured() -> Scene {
         for j in 0..ny {
             for i in 0..nx {
                 let r = 0.004 + 0.002 * lcg(&mut seed);
-                let z = if k == 0 { r } else { 0.006 + k as f64 * spacing };
+                let z = if k == 0 {
+                    r
+                } else {
+                    0.006 + k as f64 * spacing
+                };
                 let row = sc.add_sphere(id, [i as f64 * spacing, j as f64 * spacing, z], r, m);
                 sc.spheres.vel[row] = [
                     0.6 * (lcg(&mut seed) - 0.5),
                     0.6 * (lcg(&mut seed) - 0.5),
                     -0.5 + 0.6 * (lcg(&mut seed) - 0.5),
                 ];
-                sc.spheres.ang_vel[row] = [20.0 * (lcg(&mut seed) - 0.5), 0.0, 20.0 * (lcg(&mut seed) - 0.5)];
+                sc.spheres.ang_vel[row] = [
+                    20.0 * (lcg(&mut seed) - 0.5),
+                    0.0,
+                    20.0 * (lcg(&mut seed) - 0.5),
+                ];
                 id += 1;
             }
         }
     }
-    sc.walls.push(Wall { id: 1_000_000, axis: 2, sense: 1, position: 0.0, velocity: 0.0, material: w });
+    sc.walls.push(Wall {
+        id: 1_000_000,
+        axis: 2,
+        sense: 1,
+        position: 0.0,
+        velocity: 0.0,
+        material: w,
+    });
     sc.settings.gravity = [0.0, 0.0, -9.81];
     sc.settings.damping = 0.0;
     sc
@@ -51,7 +80,14 @@ struct Outcome {
 }
 
 fn run(sc: Scene, threads: usize) -> Outcome {
-    let mut sim = Simulation::new(sc, SimOptions { threads: Some(threads), ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            threads: Some(threads),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut contact_steps = (0, 0);
     for _ in 0..STEPS {
         sim.step().unwrap();
@@ -75,7 +111,10 @@ fn assert_same_bits(a: &Simulation, b: &Simulation, what: &str) {
     ] {
         let (bx, by) = (bits(x), bits(y));
         if let Some(i) = (0..bx.len()).find(|&i| bx[i] != by[i]) {
-            panic!("{what}: {name} of DE row {i} differs: {:?} vs {:?}", x[i], y[i]);
+            panic!(
+                "{what}: {name} of DE row {i} differs: {:?} vs {:?}",
+                x[i], y[i]
+            );
         }
     }
 }
@@ -92,8 +131,16 @@ fn check_scene_is_exercised(o: &Outcome) {
         e.friction
     );
     // on average at least ~3 % of the DEs in a sphere contact and ~1 % on the floor
-    assert!(o.contact_steps.0 > 30 * STEPS as usize, "too few sphere contacts: {:?}", o.contact_steps);
-    assert!(o.contact_steps.1 > 10 * STEPS as usize, "too few wall contacts: {:?}", o.contact_steps);
+    assert!(
+        o.contact_steps.0 > 30 * STEPS as usize,
+        "too few sphere contacts: {:?}",
+        o.contact_steps
+    );
+    assert!(
+        o.contact_steps.1 > 10 * STEPS as usize,
+        "too few wall contacts: {:?}",
+        o.contact_steps
+    );
     assert!(e.friction > 0.0, "no Coulomb slip happened");
 }
 
@@ -114,7 +161,11 @@ fn bits_do_not_depend_on_the_thread_count() {
         (e1.friction, e2.friction),
         (e1.gravity_work, e2.gravity_work),
     ] {
-        assert_eq!(x.to_bits(), y.to_bits(), "energy sums are made over fixed chunks");
+        assert_eq!(
+            x.to_bits(),
+            y.to_bits(),
+            "energy sums are made over fixed chunks"
+        );
     }
 }
 

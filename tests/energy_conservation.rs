@@ -19,7 +19,9 @@ const R0: f64 = 0.005;
 const YOUNG: f64 = 1e7;
 
 fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
@@ -32,7 +34,13 @@ fn packing() -> Scene {
     let spacing = 2.0 * R0;
     let mut seed = 12345u64;
     let mut sc = Scene::default();
-    let m = sc.add_material(FrictMat { name: "frictionless".into(), young: YOUNG, poisson: 0.3, friction_angle: 0.0, density: 2600.0 });
+    let m = sc.add_material(FrictMat {
+        name: "frictionless".into(),
+        young: YOUNG,
+        poisson: 0.3,
+        friction_angle: 0.0,
+        density: 2600.0,
+    });
     let mut id = 0;
     for i in 0..nside {
         for j in 0..nside {
@@ -54,8 +62,22 @@ fn packing() -> Scene {
     let hi = (nside - 1) as f64 * spacing + 0.95 * R0;
     for ax in 0..3u8 {
         let wid = 1000 + 2 * ax as u64;
-        sc.walls.push(Wall { id: wid, axis: ax, sense: 1, position: lo, velocity: 0.0, material: m });
-        sc.walls.push(Wall { id: wid + 1, axis: ax, sense: -1, position: hi, velocity: 0.0, material: m });
+        sc.walls.push(Wall {
+            id: wid,
+            axis: ax,
+            sense: 1,
+            position: lo,
+            velocity: 0.0,
+            material: m,
+        });
+        sc.walls.push(Wall {
+            id: wid + 1,
+            axis: ax,
+            sense: -1,
+            position: hi,
+            velocity: 0.0,
+            material: m,
+        });
     }
     sc
 }
@@ -102,10 +124,23 @@ fn sample(sim: &mut Simulation, steps: u64) -> Samples {
 }
 
 fn check_exchange(s: &Samples, samples: usize) {
-    assert_eq!(s.with_contacts, samples, "every sample has contacts in force");
+    assert_eq!(
+        s.with_contacts, samples,
+        "every sample has contacts in force"
+    );
     // kinetic and elastic energies trade: both vary by a good fraction over the run
-    assert!(s.ke_min < 0.95 * s.ke_max, "kinetic energy barely moves: {} .. {}", s.ke_min, s.ke_max);
-    assert!(s.el_min < 0.95 * s.el_max && s.el_min > 0.0, "elastic energy {} .. {}", s.el_min, s.el_max);
+    assert!(
+        s.ke_min < 0.95 * s.ke_max,
+        "kinetic energy barely moves: {} .. {}",
+        s.ke_min,
+        s.ke_max
+    );
+    assert!(
+        s.el_min < 0.95 * s.el_max && s.el_min > 0.0,
+        "elastic energy {} .. {}",
+        s.el_min,
+        s.el_max
+    );
 }
 
 /// 1e5 steps at dt = 0.5·dt_crit, balance error < 1e-4 at every 1000th step, for a packing whose
@@ -123,13 +158,24 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
     let d = 1.94 * R0; // nearest-neighbour distance
     let a = d * 2f64.sqrt();
     let mut sc = Scene::default();
-    let m = sc.add_material(FrictMat { name: "frictionless".into(), young: YOUNG, poisson: 0.3, friction_angle: 0.0, density: 2600.0 });
+    let m = sc.add_material(FrictMat {
+        name: "frictionless".into(),
+        young: YOUNG,
+        poisson: 0.3,
+        friction_angle: 0.0,
+        density: 2600.0,
+    });
     let mut id = 0;
     for i in 0..=half {
         for j in 0..=half {
             for k in 0..=half {
                 if (i + j + k) % 2 == 0 {
-                    sc.add_sphere(id, [i as f64 * a / 2.0, j as f64 * a / 2.0, k as f64 * a / 2.0], R0, m);
+                    sc.add_sphere(
+                        id,
+                        [i as f64 * a / 2.0, j as f64 * a / 2.0, k as f64 * a / 2.0],
+                        R0,
+                        m,
+                    );
                     id += 1;
                 }
             }
@@ -139,11 +185,33 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
     let uw = 2.0 * 2f64.sqrt() * (2.0 * R0 - d);
     let (lo, hi) = (-(R0 - uw), half as f64 * a / 2.0 + (R0 - uw));
     for ax in 0..3u8 {
-        sc.walls.push(Wall { id: 1000 + 2 * ax as u64, axis: ax, sense: 1, position: lo, velocity: 0.0, material: m });
-        sc.walls.push(Wall { id: 1001 + 2 * ax as u64, axis: ax, sense: -1, position: hi, velocity: 0.0, material: m });
+        sc.walls.push(Wall {
+            id: 1000 + 2 * ax as u64,
+            axis: ax,
+            sense: 1,
+            position: lo,
+            velocity: 0.0,
+            material: m,
+        });
+        sc.walls.push(Wall {
+            id: 1001 + 2 * ax as u64,
+            axis: ax,
+            sense: -1,
+            position: hi,
+            velocity: 0.0,
+            material: m,
+        });
     }
     sc.settings.damping = 0.7;
-    let mut relax = Simulation::new(sc, SimOptions { dt_safety: 0.5, track_energy: false, ..Default::default() }).unwrap();
+    let mut relax = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.5,
+            track_energy: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     relax.run(20_000).unwrap();
     let mut sc = relax.to_scene();
     sc.settings.damping = 0.0;
@@ -153,37 +221,89 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
         *v = [0.0; 3].map(|_| 0.02 * (2.0 * lcg(&mut seed) - 1.0));
     }
     sc.spheres.ang_vel.iter_mut().for_each(|w| *w = [0.0; 3]);
-    let ke0: f64 = sc.spheres.vel.iter().zip(&sc.spheres.mass).map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])).sum();
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety: 0.5, ..Default::default() }).unwrap();
+    let ke0: f64 = sc
+        .spheres
+        .vel
+        .iter()
+        .zip(&sc.spheres.mass)
+        .map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
+        .sum();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     sim.run(1).unwrap();
     let first = sim.contact_count();
     let s = sample(&mut sim, 100_000);
     println!(
         "{} spheres, dt = 0.5 dt_crit = {:.4e} s, contacts {:?}, max balance error {:.3e}\n{}",
-        id, sim.dt(), first, s.max_error, s.log
+        id,
+        sim.dt(),
+        first,
+        s.max_error,
+        s.log
     );
     assert_eq!(sim.contact_count(), first, "no contact opened or closed");
-    assert!(first.0 > 4 * id as usize && first.1 > 0, "coordination {:?}", first);
+    assert!(
+        first.0 > 4 * id as usize && first.1 > 0,
+        "coordination {:?}",
+        first
+    );
     // equipartition: about half of the initial kinetic energy went into the contacts
-    assert!(s.ke_max < 0.7 * ke0 && s.ke_min > 0.3 * ke0, "kinetic {} .. {} J of {ke0} J", s.ke_min, s.ke_max);
-    assert!(s.max_error < 1e-4, "balance error reached {:e}", s.max_error);
+    assert!(
+        s.ke_max < 0.7 * ke0 && s.ke_min > 0.3 * ke0,
+        "kinetic {} .. {} J of {ke0} J",
+        s.ke_min,
+        s.ke_max
+    );
+    assert!(
+        s.max_error < 1e-4,
+        "balance error reached {:e}",
+        s.max_error
+    );
     // the same bound on the vibration alone (the static pre-stress dominates the total);
     // measured 3.4e-5 (it grows with the amplitude: 6e-4 at ±0.2 m/s, from the turning normals)
     let e = sim.energy();
     let residual = (e.invariant() - e.initial).abs();
-    println!("residual {residual:.3e} J, vibration energy {ke0:.3e} J, ratio {:.3e}", residual / ke0);
-    assert!(residual < 1e-4 * ke0, "residual {residual:e} J vs vibration energy {ke0:e} J");
+    println!(
+        "residual {residual:.3e} J, vibration energy {ke0:.3e} J, ratio {:.3e}",
+        residual / ke0
+    );
+    assert!(
+        residual < 1e-4 * ke0,
+        "residual {residual:e} J vs vibration energy {ke0:e} J"
+    );
 }
 
 /// The same 1e-4 bound where the switching error, O((ω·dt)²) per event, is small enough:
 /// dt = 0.02·dt_crit (ω·dt ≈ 0.018 for a pair), 1e5 steps.
 #[test]
 fn energy_balance_over_1e5_steps_at_small_dt() {
-    let mut sim = Simulation::new(packing(), SimOptions { dt_safety: 0.02, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        packing(),
+        SimOptions {
+            dt_safety: 0.02,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let s = sample(&mut sim, 100_000);
-    println!("dt = 0.02 dt_crit = {:.4e} s, max balance error {:.3e}\n{}", sim.dt(), s.max_error, s.log);
+    println!(
+        "dt = 0.02 dt_crit = {:.4e} s, max balance error {:.3e}\n{}",
+        sim.dt(),
+        s.max_error,
+        s.log
+    );
     check_exchange(&s, 100);
-    assert!(s.max_error < 1e-4, "balance error reached {:e}", s.max_error);
+    assert!(
+        s.max_error < 1e-4,
+        "balance error reached {:e}",
+        s.max_error
+    );
     assert_eq!(sim.energy().friction, 0.0);
 }
 
@@ -234,14 +354,21 @@ fn add_defects(d: &mut Defects, prev: &[V3], cur: &[V3], rad: &[f64], walls: &[W
             let kn = kn_of(rad[i], rad[j]);
             // force on j: kn·max(u,0)·n, n from i to j
             let (s0, s1) = (kn * u0.max(0.0) / la, kn * u1.max(0.0) / lb);
-            let f: V3 = [s0 * a[0] + s1 * b[0], s0 * a[1] + s1 * b[1], s0 * a[2] + s1 * b[2]];
+            let f: V3 = [
+                s0 * a[0] + s1 * b[0],
+                s0 * a[1] + s1 * b[1],
+                s0 * a[2] + s1 * b[2],
+            ];
             let dx = sub(b, a); // Δx_j − Δx_i
             let dv = 0.5 * kn * (u1.max(0.0).powi(2) - u0.max(0.0).powi(2));
             add(u0, u1, dv + 0.5 * dot(dx, f));
         }
         for w in walls {
             let ax = w.axis as usize;
-            let (u0, u1) = (rad[i] - (prev[i][ax] - w.position).abs(), rad[i] - (cur[i][ax] - w.position).abs());
+            let (u0, u1) = (
+                rad[i] - (prev[i][ax] - w.position).abs(),
+                rad[i] - (cur[i][ax] - w.position).abs(),
+            );
             if u0 < 0.0 && u1 < 0.0 {
                 continue;
             }
@@ -261,14 +388,27 @@ fn add_defects(d: &mut Defects, prev: &[V3], cur: &[V3], rad: &[f64], walls: &[W
 fn balance_residual_is_the_leapfrog_switching_defect() {
     let sc = packing();
     assert!(sc.walls.iter().all(|w| w.sense != 0));
-    let mut sim = Simulation::new(sc, SimOptions { dt_safety: 0.5, ..Default::default() }).unwrap();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt_safety: 0.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let rad = sim.spheres.radius.clone();
     let walls = sim.walls.clone();
     // After the k-th call of step(), positions are x_k and the balance is that of t_{k−1}.
     let mut prev = sim.spheres.pos.clone(); // x_0
     sim.step().unwrap();
     let mut cur = sim.spheres.pos.clone(); // x_1
-    let mut d = Defects { closing: 0.0, opening: 0.0, closed: 0.0, n_closing: 0, n_opening: 0 };
+    let mut d = Defects {
+        closing: 0.0,
+        opening: 0.0,
+        closed: 0.0,
+        n_closing: 0,
+        n_opening: 0,
+    };
     let steps = 20_000;
     let mut worst: f64 = 0.0;
     let mut log = String::new();
@@ -295,21 +435,40 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
         }
     }
     let e = sim.energy();
-    println!("dt = {:.4e} s = 0.5 dt_crit, worst |residual|/energy {worst:.2e}\n{log}", sim.dt());
+    println!(
+        "dt = {:.4e} s = 0.5 dt_crit, worst |residual|/energy {worst:.2e}\n{log}",
+        sim.dt()
+    );
     // every step's defect is exactly accounted for: round-off on a sum of ~1e4 terms of ~1e-4 J
-    assert!(worst < 1e-10, "library balance differs from the trapezoid defects by {worst:e} of the energy");
+    assert!(
+        worst < 1e-10,
+        "library balance differs from the trapezoid defects by {worst:e} of the energy"
+    );
     // closing takes energy, opening gives it back, and the switching sum dominates the drift
     assert!(d.n_closing > 1000 && d.n_opening > 1000);
     assert!(d.closing < 0.0 && d.opening > 0.0);
     let drift = e.invariant() - e.initial;
-    assert!((d.closing + d.opening - drift).abs() < 0.1 * drift.abs(), "switching {} vs drift {drift}", d.closing + d.opening);
-    assert!(e.balance_error() > 1e-4, "at 0.5 dt_crit the switching error is expected to exceed 1e-4");
+    assert!(
+        (d.closing + d.opening - drift).abs() < 0.1 * drift.abs(),
+        "switching {} vs drift {drift}",
+        d.closing + d.opening
+    );
+    assert!(
+        e.balance_error() > 1e-4,
+        "at 0.5 dt_crit the switching error is expected to exceed 1e-4"
+    );
 }
 
 /// Largest balance error over 1000 steps of a sphere thrown up under gravity, no contact.
 fn free_fall_worst_error(damping: f64) -> f64 {
     let mut sc = Scene::default();
-    let m = sc.add_material(FrictMat { name: "a".into(), young: YOUNG, poisson: 0.3, friction_angle: 0.5, density: 2600.0 });
+    let m = sc.add_material(FrictMat {
+        name: "a".into(),
+        young: YOUNG,
+        poisson: 0.3,
+        friction_angle: 0.5,
+        density: 2600.0,
+    });
     sc.add_sphere(0, [0.0; 3], R0, m);
     sc.spheres.vel[0] = [0.1, 0.0, 0.3];
     sc.spheres.ang_vel[0] = [0.0, 0.0, 0.0];

@@ -7,23 +7,53 @@ use fracas::{FracasError, SimOptions, Simulation};
 
 fn scene() -> Scene {
     let mut sc = Scene::default();
-    let m = sc.add_material(FrictMat { name: "a".into(), young: 1e7, poisson: 0.3, friction_angle: 0.5, density: 2600.0 });
+    let m = sc.add_material(FrictMat {
+        name: "a".into(),
+        young: 1e7,
+        poisson: 0.3,
+        friction_angle: 0.5,
+        density: 2600.0,
+    });
     sc.add_sphere(40, [0.0; 3], 0.01, m);
     sc.add_sphere(41, [0.0199, 0.0, 0.0], 0.01, m);
     sc.add_sphere(42, [0.0, 0.0, 0.05], 0.012, m);
-    sc.walls.push(Wall { id: 77, axis: 2, sense: 1, position: -0.01, velocity: 0.0, material: m });
+    sc.walls.push(Wall {
+        id: 77,
+        axis: 2,
+        sense: 1,
+        position: -0.01,
+        velocity: 0.0,
+        material: m,
+    });
     sc
 }
 
 #[test]
 fn dt_above_dt_crit_is_refused_unless_allowed() {
-    let dt_crit = Simulation::new(scene(), SimOptions::default()).unwrap().dt_crit();
+    let dt_crit = Simulation::new(scene(), SimOptions::default())
+        .unwrap()
+        .dt_crit();
     assert!(dt_crit.is_finite() && dt_crit > 0.0);
     // exactly dt_crit is accepted (stability needs dt < 2/ω_max ≥ dt_crit)
-    let sim = Simulation::new(scene(), SimOptions { dt: Some(dt_crit), ..Default::default() }).unwrap();
+    let sim = Simulation::new(
+        scene(),
+        SimOptions {
+            dt: Some(dt_crit),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(sim.dt(), dt_crit);
     for dt in [dt_crit * (1.0 + 1e-12), 2.0 * dt_crit] {
-        let err = Simulation::new(scene(), SimOptions { dt: Some(dt), ..Default::default() }).err().expect("refused");
+        let err = Simulation::new(
+            scene(),
+            SimOptions {
+                dt: Some(dt),
+                ..Default::default()
+            },
+        )
+        .err()
+        .expect("refused");
         match &err {
             FracasError::TimeStep { dt: d, dt_crit: c } => {
                 assert_eq!(*d, dt);
@@ -32,26 +62,60 @@ fn dt_above_dt_crit_is_refused_unless_allowed() {
             other => panic!("expected TimeStep, got {other:?}"),
         }
         let msg = err.to_string();
-        assert!(msg.contains("dt_crit") && msg.contains("allow_unstable"), "{msg}");
-        assert!(msg.contains(&format!("{dt:e}")) && msg.contains(&format!("{dt_crit:e}")), "{msg}");
+        assert!(
+            msg.contains("dt_crit") && msg.contains("allow_unstable"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains(&format!("{dt:e}")) && msg.contains(&format!("{dt_crit:e}")),
+            "{msg}"
+        );
         // the scene's own dt is checked the same way
         let mut sc = scene();
         sc.settings.dt = Some(dt);
-        assert!(matches!(Simulation::new(sc, SimOptions::default()), Err(FracasError::TimeStep { .. })));
+        assert!(matches!(
+            Simulation::new(sc, SimOptions::default()),
+            Err(FracasError::TimeStep { .. })
+        ));
         // allowed explicitly: runs with that dt
-        let sim = Simulation::new(scene(), SimOptions { dt: Some(dt), allow_unstable: true, ..Default::default() }).unwrap();
+        let sim = Simulation::new(
+            scene(),
+            SimOptions {
+                dt: Some(dt),
+                allow_unstable: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(sim.dt(), dt);
     }
-    let msg = Simulation::new(scene(), SimOptions { dt: Some(2.0 * dt_crit), ..Default::default() }).err().unwrap().to_string();
+    let msg = Simulation::new(
+        scene(),
+        SimOptions {
+            dt: Some(2.0 * dt_crit),
+            ..Default::default()
+        },
+    )
+    .err()
+    .unwrap()
+    .to_string();
     assert!(msg.contains("dt/dt_crit = 2.000"), "{msg}");
 }
 
 /// `validate` and `Simulation::new` both return `FracasError::Scene` for `field` of `id`
 /// with `value`, and the message shows all three.
 fn expect_scene_error(sc: Scene, field: &str, id: u64, value: &str) {
-    let err = sc.validate().err().unwrap_or_else(|| panic!("{field}: accepted"));
+    let err = sc
+        .validate()
+        .err()
+        .unwrap_or_else(|| panic!("{field}: accepted"));
     match &err {
-        FracasError::Scene { field: f, id: i, value: v, .. } => {
+        FracasError::Scene {
+            field: f,
+            id: i,
+            value: v,
+            ..
+        } => {
             assert_eq!(f, field);
             assert_eq!(*i, Some(id));
             assert_eq!(v, value);

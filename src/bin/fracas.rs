@@ -47,7 +47,8 @@ struct Args {
 
 fn parse<T: std::str::FromStr>(flag: &str, v: Option<String>) -> Result<T, Failure> {
     let v = v.ok_or_else(|| Failure::Usage(format!("{flag} needs a value")))?;
-    v.parse().map_err(|_| Failure::Usage(format!("{flag}: cannot read '{v}'")))
+    v.parse()
+        .map_err(|_| Failure::Usage(format!("{flag}: cannot read '{v}'")))
 }
 
 fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, Failure> {
@@ -58,7 +59,9 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, Failure> {
             "--out" => a.out = Some(parse("--out", it.next())?),
             "--steps" => a.steps = Some(parse("--steps", it.next())?),
             "--vtk-every" => a.vtk_every = Some(parse("--vtk-every", it.next())?),
-            "--checkpoint-every" => a.checkpoint_every = Some(parse("--checkpoint-every", it.next())?),
+            "--checkpoint-every" => {
+                a.checkpoint_every = Some(parse("--checkpoint-every", it.next())?)
+            }
             "--threads" => a.threads = Some(parse("--threads", it.next())?),
             "--dt" => a.dt = Some(parse("--dt", it.next())?),
             "--allow-unstable" => a.allow_unstable = true,
@@ -73,7 +76,12 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, Failure> {
 
 fn summary(sim: &Simulation) -> String {
     let (c, w) = sim.contact_count();
-    let stages: Vec<&str> = sim.pipeline().stages.iter().map(|s| s.stage.name()).collect();
+    let stages: Vec<&str> = sim
+        .pipeline()
+        .stages
+        .iter()
+        .map(|s| s.stage.name())
+        .collect();
     let l = sim.links();
     format!(
         "DEs: {}  walls: {}  materials: {}  contacts: {} + {} with walls  cohesive links: {} intact of {} ({:.2} per DE)\n\
@@ -100,7 +108,9 @@ fn summary(sim: &Simulation) -> String {
 fn build(a: &Args) -> Result<Simulation, Failure> {
     if let Some(ckpt) = &a.restart {
         if a.scene.is_some() {
-            return Err(Failure::Usage("give either SCENE or --restart CHECKPOINT, not both".into()));
+            return Err(Failure::Usage(
+                "give either SCENE or --restart CHECKPOINT, not both".into(),
+            ));
         }
         if a.dt.is_some() || a.no_energy || a.allow_unstable {
             return Err(Failure::Usage(
@@ -109,7 +119,10 @@ fn build(a: &Args) -> Result<Simulation, Failure> {
         }
         return Ok(checkpoint::read_checkpoint(ckpt, a.threads)?);
     }
-    let path = a.scene.as_ref().ok_or_else(|| Failure::Usage("no SCENE given".into()))?;
+    let path = a
+        .scene
+        .as_ref()
+        .ok_or_else(|| Failure::Usage("no SCENE given".into()))?;
     let scene = scene_file::load_scene(path)?;
     let opts = SimOptions {
         dt: a.dt,
@@ -171,8 +184,13 @@ fn energy_line(sim: &Simulation) -> String {
 }
 
 fn run(a: &Args) -> Result<(), Failure> {
-    let steps = a.steps.ok_or_else(|| Failure::Usage("run needs --steps N".into()))?;
-    let out = a.out.clone().ok_or_else(|| Failure::Usage("run needs --out DIR".into()))?;
+    let steps = a
+        .steps
+        .ok_or_else(|| Failure::Usage("run needs --steps N".into()))?;
+    let out = a
+        .out
+        .clone()
+        .ok_or_else(|| Failure::Usage("run needs --out DIR".into()))?;
     let mut sim = build(a)?;
     println!("{}", summary(&sim));
     let mut series = Series::new(&out)?;
@@ -184,9 +202,22 @@ fn run(a: &Args) -> Result<(), Failure> {
     let ck_every = a.checkpoint_every.unwrap_or(0);
     let first = sim.step_count();
     series.write(&sim)?;
-    let mut progress = Progress { tty: std::io::stderr().is_terminal(), start: Instant::now(), total: steps, last: Instant::now() };
-    let every = if progress.tty { vtk_every.min((steps / 200).max(1)) } else { vtk_every };
-    let every = if ck_every > 0 { gcd(every, ck_every) } else { every };
+    let mut progress = Progress {
+        tty: std::io::stderr().is_terminal(),
+        start: Instant::now(),
+        total: steps,
+        last: Instant::now(),
+    };
+    let every = if progress.tty {
+        vtk_every.min((steps / 200).max(1))
+    } else {
+        vtk_every
+    };
+    let every = if ck_every > 0 {
+        gcd(every, ck_every)
+    } else {
+        every
+    };
     let every = gcd(every, vtk_every);
     let t0 = Instant::now();
     let result = sim.run_with(steps, every, |s| {
@@ -194,10 +225,14 @@ fn run(a: &Args) -> Result<(), Failure> {
         if done % vtk_every == 0 || done == steps {
             series.write(s)?;
             energy_csv.push_str(&energy_line(s));
-            std::fs::write(&energy_path, &energy_csv).map_err(|e| FracasError::io(&energy_path, e))?;
+            std::fs::write(&energy_path, &energy_csv)
+                .map_err(|e| FracasError::io(&energy_path, e))?;
         }
         if ck_every > 0 && done % ck_every == 0 {
-            checkpoint::write_checkpoint(s, &out.join(format!("checkpoint_{:09}.fracas", s.step_count())))?;
+            checkpoint::write_checkpoint(
+                s,
+                &out.join(format!("checkpoint_{:09}.fracas", s.step_count())),
+            )?;
         }
         progress.show(done);
         Ok(())
@@ -234,7 +269,12 @@ fn run(a: &Args) -> Result<(), Failure> {
             e.kinetic_trans, e.kinetic_rot, e.elastic, e.friction, e.damping, e.gravity_work, e.imposed_work, e.balance_error()
         );
     }
-    println!("output: {} ({} VTK frames, final checkpoint {})", out.display(), series.frames(), last.display());
+    println!(
+        "output: {} ({} VTK frames, final checkpoint {})",
+        out.display(),
+        series.frames(),
+        last.display()
+    );
     Ok(())
 }
 
@@ -249,7 +289,14 @@ fn gcd(a: u64, b: u64) -> u64 {
 fn check(a: &Args) -> Result<(), Failure> {
     let sim = build(a)?;
     println!("{}", summary(&sim));
-    println!("scene OK: {}", a.scene.as_deref().or(a.restart.as_deref()).unwrap_or(Path::new("?")).display());
+    println!(
+        "scene OK: {}",
+        a.scene
+            .as_deref()
+            .or(a.restart.as_deref())
+            .unwrap_or(Path::new("?"))
+            .display()
+    );
     Ok(())
 }
 

@@ -94,7 +94,13 @@ fn max6(r: &[f64; 6]) -> f64 {
 /// Critical time step [s] of spheres `s` with the current contacts `pairs` (sphere rows whose
 /// centres are within the sum of radii count), the cohesive `links` (rows, kn, ks), walls and
 /// materials. Infinity if nothing can move.
-pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[Material], pairs: &[[u32; 2]], links: &[([u32; 2], f64, f64)]) -> f64 {
+pub fn critical_dt(
+    s: &Spheres,
+    walls: &[Wall],
+    mats: &[Material],
+    pairs: &[[u32; 2]],
+    links: &[([u32; 2], f64, f64)],
+) -> f64 {
     use rayon::prelude::*;
     let n = s.len();
     let body = |i: usize| -> Body { (s.mass[i], s.inertia[i], s.blocked[i]) };
@@ -104,7 +110,12 @@ pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[Material], pairs: &[[u32
         let dist = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
         let (ri, rj) = (s.radius[iu], s.radius[ju]);
         (dist <= ri + rj).then(|| {
-            let (kn, ks, _) = pair_contact(&mats[s.material[iu] as usize], ri, &mats[s.material[ju] as usize], rj);
+            let (kn, ks, _) = pair_contact(
+                &mats[s.material[iu] as usize],
+                ri,
+                &mats[s.material[ju] as usize],
+                rj,
+            );
             ([i, j], kn, ks)
         })
     });
@@ -118,7 +129,15 @@ pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[Material], pairs: &[[u32
         }
         let un = ri + rj - dist;
         let nrm = crate::vec3::scale(d, 1.0 / dist);
-        let sp = Spring { b1: body(i), b2: Some(body(j)), n: nrm, a1: ri - 0.5 * un, a2: rj - 0.5 * un, kn, ks };
+        let sp = Spring {
+            b1: body(i),
+            b2: Some(body(j)),
+            n: nrm,
+            a1: ri - 0.5 * un,
+            a2: rj - 0.5 * un,
+            kn,
+            ks,
+        };
         let r = rows_of(&sp);
         for k in 0..6 {
             rows[i][k] += r[0][k];
@@ -131,13 +150,29 @@ pub fn critical_dt(s: &Spheres, walls: &[Wall], mats: &[Material], pairs: &[[u32
             let mi = &mats[s.material[i] as usize];
             let r = s.radius[i];
             let (kn, ks, _) = pair_contact(mi, r, mi, r);
-            let twin = Spring { b1: body(i), b2: Some(body(i)), n: [1.0, 0.0, 0.0], a1: r, a2: r, kn, ks };
+            let twin = Spring {
+                b1: body(i),
+                b2: Some(body(i)),
+                n: [1.0, 0.0, 0.0],
+                a1: r,
+                a2: r,
+                kn,
+                ks,
+            };
             let mut floor = max6(&rows_of(&twin)[0]);
             for w in walls {
                 let (kn, ks, _) = pair_contact(&mats[w.material as usize], r, mi, r);
                 let mut nrm = [0.0; 3];
                 nrm[w.axis as usize] = 1.0;
-                let sp = Spring { b1: body(i), b2: None, n: nrm, a1: r, a2: r, kn, ks };
+                let sp = Spring {
+                    b1: body(i),
+                    b2: None,
+                    n: nrm,
+                    a1: r,
+                    a2: r,
+                    kn,
+                    ks,
+                };
                 floor = floor.max(max6(&rows_of(&sp)[0]));
             }
             max6(&rows[i]).max(floor)

@@ -172,7 +172,9 @@ impl Leapfrog {
         if self.track_energy {
             rep.kinetic_trans += 0.5 * m * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2]);
             rep.kinetic_rot += 0.5
-                * (inertia[0] * w_old[0] * w[0] + inertia[1] * w_old[1] * w[1] + inertia[2] * w_old[2] * w[2]);
+                * (inertia[0] * w_old[0] * w[0]
+                    + inertia[1] * w_old[1] * w[1]
+                    + inertia[2] * w_old[2] * w[2]);
         }
         if let Some(r) = xref {
             rep.max_disp2 = rep.max_disp2.max(norm2(sub(*x, *r)));

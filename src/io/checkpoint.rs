@@ -66,25 +66,60 @@ fn write_links(w: &mut Writer, l: &Links) {
     let params: Vec<[f64; 7]> = (0..l.len())
         .map(|k| {
             let (p, law) = (&l.params[k], &l.law[k]);
-            [p.kn, p.ks, p.d_init, p.tension, p.cohesion, law.tan_phi_i, law.zeta]
+            [
+                p.kn,
+                p.ks,
+                p.d_init,
+                p.tension,
+                p.cohesion,
+                law.tan_phi_i,
+                law.zeta,
+            ]
         })
         .collect();
     w.f64_rows("link_params", &params);
     let state: Vec<[f64; 8]> = l
         .state
         .iter()
-        .map(|s| [s.d0, s.fn_last, s.shear[0], s.shear[1], s.shear[2], s.normal[0], s.normal[1], s.normal[2]])
+        .map(|s| {
+            [
+                s.d0,
+                s.fn_last,
+                s.shear[0],
+                s.shear[1],
+                s.shear[2],
+                s.normal[0],
+                s.normal[1],
+                s.normal[2],
+            ]
+        })
         .collect();
     w.f64_rows("link_state", &state);
-    let flags: Vec<u8> = l.state.iter().map(|s| s.sliding as u8 | (s.broken as u8) << 1 | (s.started as u8) << 2).collect();
+    let flags: Vec<u8> = l
+        .state
+        .iter()
+        .map(|s| s.sliding as u8 | (s.broken as u8) << 1 | (s.started as u8) << 2)
+        .collect();
     w.u8s("link_flags", &flags);
     let c = &l.cracks;
     w.u64s("crack_step", &c.iter().map(|c| c.step).collect::<Vec<_>>());
-    w.f64_rows("crack_ids", &c.iter().map(|c| [c.ids[0] as f64, c.ids[1] as f64]).collect::<Vec<_>>());
-    w.u8s("crack_mode", &c.iter().map(|c| (c.mode == Rupture::Shear) as u8).collect::<Vec<_>>());
+    w.f64_rows(
+        "crack_ids",
+        &c.iter()
+            .map(|c| [c.ids[0] as f64, c.ids[1] as f64])
+            .collect::<Vec<_>>(),
+    );
+    w.u8s(
+        "crack_mode",
+        &c.iter()
+            .map(|c| (c.mode == Rupture::Shear) as u8)
+            .collect::<Vec<_>>(),
+    );
     w.f64_rows(
         "crack_time_position",
-        &c.iter().map(|c| [c.time, c.position[0], c.position[1], c.position[2]]).collect::<Vec<_>>(),
+        &c.iter()
+            .map(|c| [c.time, c.position[0], c.position[1], c.position[2]])
+            .collect::<Vec<_>>(),
     );
 }
 
@@ -98,14 +133,26 @@ fn read_links(r: &Reader, n_spheres: usize) -> Result<Links> {
     for k in 0..pairs.len() {
         let [i, j] = pairs[k];
         if i >= j || j as usize >= n_spheres || (k > 0 && pairs[k - 1] >= pairs[k]) {
-            return Err(r.error(format!("link_pairs row {k} is {:?}: expected sorted rows i < j < {n_spheres}", pairs[k])));
+            return Err(r.error(format!(
+                "link_pairs row {k} is {:?}: expected sorted rows i < j < {n_spheres}",
+                pairs[k]
+            )));
         }
         let p = &params[k];
         let s = &state[k];
         l.push(
             pairs[k],
-            LinkParams { kn: p[0], ks: p[1], d_init: p[2], tension: p[3], cohesion: p[4] },
-            LinkLaw { tan_phi_i: p[5], zeta: p[6] },
+            LinkParams {
+                kn: p[0],
+                ks: p[1],
+                d_init: p[2],
+                tension: p[3],
+                cohesion: p[4],
+            },
+            LinkLaw {
+                tan_phi_i: p[5],
+                zeta: p[6],
+            },
             LinkState {
                 d0: s[0],
                 fn_last: s[1],
@@ -127,7 +174,11 @@ fn read_links(r: &Reader, n_spheres: usize) -> Result<Links> {
             step: step[k],
             time: tp[k][0],
             ids: [ids[k][0] as u64, ids[k][1] as u64],
-            mode: if mode[k] == 1 { Rupture::Shear } else { Rupture::Tension },
+            mode: if mode[k] == 1 {
+                Rupture::Shear
+            } else {
+                Rupture::Tension
+            },
             position: [tp[k][1], tp[k][2], tp[k][3]],
         })
         .collect();
@@ -184,9 +235,14 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
     }
     let scene = read_scene_parts(&r)?;
     let run: RunMeta = r.field("run")?;
-    let contacts = (read_contacts(&r, "contact_")?, read_contacts(&r, "wall_contact_")?);
+    let contacts = (
+        read_contacts(&r, "contact_")?,
+        read_contacts(&r, "wall_contact_")?,
+    );
     let links = read_links(&r, scene.spheres.len())?;
-    let [e] = r.f64_rows::<13>("energy", Some(1))?[..] else { unreachable!("one row checked") };
+    let [e] = r.f64_rows::<13>("energy", Some(1))?[..] else {
+        unreachable!("one row checked")
+    };
     let energy = Energy {
         kinetic_trans: e[0],
         kinetic_rot: e[1],

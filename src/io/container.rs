@@ -103,13 +103,25 @@ pub struct Writer {
 }
 
 impl Writer {
-    fn push(&mut self, name: &str, dtype: Dtype, rows: usize, cols: usize, bytes: impl Iterator<Item = u8>) {
+    fn push(
+        &mut self,
+        name: &str,
+        dtype: Dtype,
+        rows: usize,
+        cols: usize,
+        bytes: impl Iterator<Item = u8>,
+    ) {
         while self.payload.len() % 8 != 0 {
             self.payload.push(0);
         }
         let offset = self.payload.len() as u64;
         self.payload.extend(bytes);
-        self.arrays.push(ArrayDesc { name: name.into(), dtype, shape: [rows as u64, cols as u64], offset });
+        self.arrays.push(ArrayDesc {
+            name: name.into(),
+            dtype,
+            shape: [rows as u64, cols as u64],
+            offset,
+        });
     }
     /// Adds an (n, 3) f64 array.
     pub fn v3(&mut self, name: &str, a: &[[f64; 3]]) {
@@ -117,19 +129,45 @@ impl Writer {
     }
     /// Adds an (n, K) f64 array from rows.
     pub fn f64_rows<const K: usize>(&mut self, name: &str, a: &[[f64; K]]) {
-        self.push(name, Dtype::F64, a.len(), K, a.iter().flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes())));
+        self.push(
+            name,
+            Dtype::F64,
+            a.len(),
+            K,
+            a.iter()
+                .flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes())),
+        );
     }
     /// Adds an (n, 1) f64 array.
     pub fn f64s(&mut self, name: &str, a: &[f64]) {
-        self.push(name, Dtype::F64, a.len(), 1, a.iter().flat_map(|x| x.to_le_bytes()));
+        self.push(
+            name,
+            Dtype::F64,
+            a.len(),
+            1,
+            a.iter().flat_map(|x| x.to_le_bytes()),
+        );
     }
     /// Adds an (n, 1) u64 array.
     pub fn u64s(&mut self, name: &str, a: &[u64]) {
-        self.push(name, Dtype::U64, a.len(), 1, a.iter().flat_map(|x| x.to_le_bytes()));
+        self.push(
+            name,
+            Dtype::U64,
+            a.len(),
+            1,
+            a.iter().flat_map(|x| x.to_le_bytes()),
+        );
     }
     /// Adds an (n, k) u32 array from rows.
     pub fn u32s<const K: usize>(&mut self, name: &str, a: &[[u32; K]]) {
-        self.push(name, Dtype::U32, a.len(), K, a.iter().flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes())));
+        self.push(
+            name,
+            Dtype::U32,
+            a.len(),
+            K,
+            a.iter()
+                .flat_map(|v| v.iter().flat_map(|x| x.to_le_bytes())),
+        );
     }
     /// Adds an (n, 1) u8 array.
     pub fn u8s(&mut self, name: &str, a: &[u8]) {
@@ -177,7 +215,10 @@ impl Reader {
         let bad = |why: String| FracasError::format(p.clone(), why);
         let data = std::fs::read(path).map_err(|e| FracasError::io(path, e))?;
         if data.len() < FIXED {
-            return Err(bad(format!("file is {} bytes, shorter than the {FIXED}-byte preamble (truncated?)", data.len())));
+            return Err(bad(format!(
+                "file is {} bytes, shorter than the {FIXED}-byte preamble (truncated?)",
+                data.len()
+            )));
         }
         if &data[..8] != MAGIC {
             return Err(bad("not a fracas file (bad magic bytes)".into()));
@@ -186,12 +227,18 @@ impl Reader {
         let u64_at = |o: usize| u64::from_le_bytes(data[o..o + 8].try_into().expect("8 bytes"));
         let version = u32_at(8);
         if version != VERSION {
-            return Err(bad(format!("format version {version}, this fracas reads version {VERSION}")));
+            return Err(bad(format!(
+                "format version {version}, this fracas reads version {VERSION}"
+            )));
         }
         let kind = match u32_at(12) {
             1 => Kind::Scene,
             2 => Kind::Checkpoint,
-            k => return Err(bad(format!("unknown file kind {k}, expected 1 (scene) or 2 (checkpoint)"))),
+            k => {
+                return Err(bad(format!(
+                    "unknown file kind {k}, expected 1 (scene) or 2 (checkpoint)"
+                )))
+            }
         };
         let (hlen, plen, sum) = (u64_at(16), u64_at(24), u64_at(32));
         let start = (FIXED as u64).checked_add(hlen).map(|s| s.div_ceil(8) * 8);
@@ -210,16 +257,28 @@ impl Reader {
         }
         let meta: serde_json::Value = serde_json::from_slice(&data[FIXED..FIXED + hlen as usize])
             .map_err(|e| bad(format!("header is not valid JSON: {e}")))?;
-        let arrays: Vec<ArrayDesc> = serde_json::from_value(meta.get("arrays").cloned().unwrap_or_default())
-            .map_err(|e| bad(format!("header field arrays: {e}")))?;
+        let arrays: Vec<ArrayDesc> =
+            serde_json::from_value(meta.get("arrays").cloned().unwrap_or_default())
+                .map_err(|e| bad(format!("header field arrays: {e}")))?;
         for a in &arrays {
-            let n = a.shape[0].checked_mul(a.shape[1]).and_then(|n| n.checked_mul(a.dtype.size() as u64));
+            let n = a.shape[0]
+                .checked_mul(a.shape[1])
+                .and_then(|n| n.checked_mul(a.dtype.size() as u64));
             let end = n.and_then(|n| n.checked_add(a.offset));
             if end.is_none_or(|e| e > payload.len() as u64) {
-                return Err(bad(format!("array {} (shape {:?}) runs past the payload", a.name, a.shape)));
+                return Err(bad(format!(
+                    "array {} (shape {:?}) runs past the payload",
+                    a.name, a.shape
+                )));
             }
         }
-        Ok(Reader { path: p, meta, kind, arrays, payload })
+        Ok(Reader {
+            path: p,
+            meta,
+            kind,
+            arrays,
+            payload,
+        })
     }
 
     /// Error about this file.
@@ -229,17 +288,30 @@ impl Reader {
 
     /// Deserialises header field `key`.
     pub fn field<T: serde::de::DeserializeOwned>(&self, key: &str) -> Result<T> {
-        let v = self.meta.get(key).cloned().ok_or_else(|| self.error(format!("header has no field {key}")))?;
+        let v = self
+            .meta
+            .get(key)
+            .cloned()
+            .ok_or_else(|| self.error(format!("header has no field {key}")))?;
         serde_json::from_value(v).map_err(|e| self.error(format!("header field {key}: {e}")))
     }
 
-    fn raw(&self, name: &str, dtype: Dtype, rows: Option<usize>, cols: usize) -> Result<(&[u8], usize)> {
+    fn raw(
+        &self,
+        name: &str,
+        dtype: Dtype,
+        rows: Option<usize>,
+        cols: usize,
+    ) -> Result<(&[u8], usize)> {
         let a = self
             .arrays
             .iter()
             .find(|a| a.name == name)
             .ok_or_else(|| self.error(format!("array {name} is missing")))?;
-        if a.dtype != dtype || a.shape[1] != cols as u64 || rows.is_some_and(|r| a.shape[0] != r as u64) {
+        if a.dtype != dtype
+            || a.shape[1] != cols as u64
+            || rows.is_some_and(|r| a.shape[0] != r as u64)
+        {
             return Err(self.error(format!(
                 "array {name} is {:?} with shape {:?}, expected {:?} with shape [{}, {cols}]",
                 a.dtype,
@@ -249,7 +321,10 @@ impl Reader {
             )));
         }
         let len = a.shape[0] as usize * cols * dtype.size();
-        Ok((&self.payload[a.offset as usize..a.offset as usize + len], a.shape[0] as usize))
+        Ok((
+            &self.payload[a.offset as usize..a.offset as usize + len],
+            a.shape[0] as usize,
+        ))
     }
 
     /// An (n, 3) f64 array; `rows` is the expected n, when known.
@@ -257,27 +332,43 @@ impl Reader {
         self.f64_rows::<3>(name, rows)
     }
     /// An (n, K) f64 array.
-    pub fn f64_rows<const K: usize>(&self, name: &str, rows: Option<usize>) -> Result<Vec<[f64; K]>> {
+    pub fn f64_rows<const K: usize>(
+        &self,
+        name: &str,
+        rows: Option<usize>,
+    ) -> Result<Vec<[f64; K]>> {
         let (b, _) = self.raw(name, Dtype::F64, rows, K)?;
         Ok(b.chunks_exact(8 * K)
-            .map(|c| std::array::from_fn(|k| f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"))))
+            .map(|c| {
+                std::array::from_fn(|k| {
+                    f64::from_le_bytes(c[8 * k..8 * k + 8].try_into().expect("8 bytes"))
+                })
+            })
             .collect())
     }
     /// An (n, 1) f64 array.
     pub fn f64s(&self, name: &str, rows: Option<usize>) -> Result<Vec<f64>> {
         let (b, _) = self.raw(name, Dtype::F64, rows, 1)?;
-        Ok(b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect())
+        Ok(b.chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect())
     }
     /// An (n, 1) u64 array.
     pub fn u64s(&self, name: &str, rows: Option<usize>) -> Result<Vec<u64>> {
         let (b, _) = self.raw(name, Dtype::U64, rows, 1)?;
-        Ok(b.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes"))).collect())
+        Ok(b.chunks_exact(8)
+            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect())
     }
     /// An (n, K) u32 array.
     pub fn u32s<const K: usize>(&self, name: &str, rows: Option<usize>) -> Result<Vec<[u32; K]>> {
         let (b, _) = self.raw(name, Dtype::U32, rows, K)?;
         Ok(b.chunks_exact(4 * K)
-            .map(|c| std::array::from_fn(|k| u32::from_le_bytes(c[4 * k..4 * k + 4].try_into().expect("4 bytes"))))
+            .map(|c| {
+                std::array::from_fn(|k| {
+                    u32::from_le_bytes(c[4 * k..4 * k + 4].try_into().expect("4 bytes"))
+                })
+            })
             .collect())
     }
     /// An (n, 1) u8 array.

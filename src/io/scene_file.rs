@@ -43,11 +43,20 @@ pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
         radius: r.f64s("radius", n)?,
         mass: r.f64s("mass", n)?,
         inertia: r.v3("inertia", n)?,
-        material: r.u32s::<1>("material", n)?.into_iter().map(|[m]| m).collect(),
+        material: r
+            .u32s::<1>("material", n)?
+            .into_iter()
+            .map(|[m]| m)
+            .collect(),
         blocked: r.u8s("blocked", n)?,
         id,
     };
-    Ok(Scene { materials, spheres, walls, settings })
+    Ok(Scene {
+        materials,
+        spheres,
+        walls,
+        settings,
+    })
 }
 
 /// Validates `scene` and writes it to `path`.

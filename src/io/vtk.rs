@@ -26,7 +26,10 @@ struct Appended {
 
 impl Appended {
     fn new() -> Self {
-        Appended { xml: String::new(), data: Vec::new() }
+        Appended {
+            xml: String::new(),
+            data: Vec::new(),
+        }
     }
     fn array(&mut self, vtk_type: &str, name: &str, comps: usize, bytes: Vec<u8>) {
         let _ = writeln!(
@@ -34,7 +37,8 @@ impl Appended {
             r#"<DataArray type="{vtk_type}" Name="{name}" NumberOfComponents="{comps}" format="appended" offset="{}"/>"#,
             self.data.len()
         );
-        self.data.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        self.data
+            .extend_from_slice(&(bytes.len() as u64).to_le_bytes());
         self.data.extend_from_slice(&bytes);
     }
 }
@@ -65,7 +69,12 @@ fn write_vtu(
         xml,
         r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
     );
-    let _ = writeln!(xml, r#"<UnstructuredGrid><Piece NumberOfPoints="{}" NumberOfCells="{}">"#, points.len(), ncells);
+    let _ = writeln!(
+        xml,
+        r#"<UnstructuredGrid><Piece NumberOfPoints="{}" NumberOfCells="{}">"#,
+        points.len(),
+        ncells
+    );
     // point and cell data first (their offsets are relative to the shared appended block)
     let base = 0usize;
     let shift = |xml: &str, by: usize| -> String {
@@ -82,22 +91,44 @@ fn write_vtu(
             })
             .collect()
     };
-    let _ = write!(xml, "<PointData>\n{}</PointData>\n", shift(&point_data.xml, base));
+    let _ = write!(
+        xml,
+        "<PointData>\n{}</PointData>\n",
+        shift(&point_data.xml, base)
+    );
     a.data.extend_from_slice(&point_data.data);
-    let _ = write!(xml, "<CellData>\n{}</CellData>\n", shift(&cell_data.xml, a.data.len()));
+    let _ = write!(
+        xml,
+        "<CellData>\n{}</CellData>\n",
+        shift(&cell_data.xml, a.data.len())
+    );
     a.data.extend_from_slice(&cell_data.data);
     let mut geo = Appended::new();
     geo.array("Float64", "Points", 3, v3_bytes(points));
-    let _ = write!(xml, "<Points>\n{}</Points>\n", shift(&geo.xml, a.data.len()));
+    let _ = write!(
+        xml,
+        "<Points>\n{}</Points>\n",
+        shift(&geo.xml, a.data.len())
+    );
     a.data.extend_from_slice(&geo.data);
-    let offsets: Vec<u8> = (1..=ncells as i64).flat_map(|c| (c * per_cell as i64).to_le_bytes()).collect();
+    let offsets: Vec<u8> = (1..=ncells as i64)
+        .flat_map(|c| (c * per_cell as i64).to_le_bytes())
+        .collect();
     let mut topo = Appended::new();
-    topo.array("Int64", "connectivity", 1, conn.iter().flat_map(|x| x.to_le_bytes()).collect());
+    topo.array(
+        "Int64",
+        "connectivity",
+        1,
+        conn.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    );
     topo.array("Int64", "offsets", 1, offsets);
     topo.array("UInt8", "types", 1, vec![cell_type; ncells]);
     let _ = write!(xml, "<Cells>\n{}</Cells>\n", shift(&topo.xml, a.data.len()));
     a.data.extend_from_slice(&topo.data);
-    let _ = write!(xml, "</Piece></UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_");
+    let _ = write!(
+        xml,
+        "</Piece></UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_"
+    );
     let mut out = xml.into_bytes();
     out.extend_from_slice(&a.data);
     out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
@@ -108,7 +139,10 @@ impl Series {
     /// A series writing into `dir` (created if missing).
     pub fn new(dir: &Path) -> Result<Series> {
         std::fs::create_dir_all(dir).map_err(|e| FracasError::io(dir, e))?;
-        Ok(Series { dir: dir.to_path_buf(), frames: Vec::new() })
+        Ok(Series {
+            dir: dir.to_path_buf(),
+            frames: Vec::new(),
+        })
     }
 
     /// Writes one frame of `sim` and updates the `.pvd` indexes.
@@ -121,12 +155,25 @@ impl Series {
         pd.array("Float64", "velocity", 3, v3_bytes(&s.vel));
         pd.array("Float64", "angular_velocity", 3, v3_bytes(&s.ang_vel));
         pd.array("Float64", "force", 3, v3_bytes(&sim.force));
-        pd.array("UInt64", "id", 1, s.id.iter().flat_map(|x| x.to_le_bytes()).collect());
+        pd.array(
+            "UInt64",
+            "id",
+            1,
+            s.id.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        );
         if !sim.links().is_empty() {
             pd.array("Float64", "damage", 1, f64_bytes(sim.damage().into_iter()));
         }
         let conn: Vec<i64> = (0..s.len() as i64).collect();
-        write_vtu(&self.dir.join(&des), &s.pos, &conn, 1, 1, pd, Appended::new())?;
+        write_vtu(
+            &self.dir.join(&des),
+            &s.pos,
+            &conn,
+            1,
+            1,
+            pd,
+            Appended::new(),
+        )?;
         // contact network: sphere pairs in force, as lines
         let (sp, _) = sim.saved_contacts();
         let mut lines = Vec::with_capacity(2 * sp.len());
@@ -141,7 +188,15 @@ impl Series {
         let contacts = format!("contacts_{step:09}.vtu");
         let mut cd = Appended::new();
         cd.array("Float64", "normal_force", 1, f64_bytes(fnorm.into_iter()));
-        write_vtu(&self.dir.join(&contacts), &s.pos, &lines, 2, 3, Appended::new(), cd)?;
+        write_vtu(
+            &self.dir.join(&contacts),
+            &s.pos,
+            &lines,
+            2,
+            3,
+            Appended::new(),
+            cd,
+        )?;
         self.frames.push((sim.time(), des, contacts));
         self.write_pvd()
     }
@@ -153,7 +208,10 @@ impl Series {
             );
             for (t, d, c) in &self.frames {
                 let f = if pick == 0 { d } else { c };
-                let _ = writeln!(x, r#"<DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#);
+                let _ = writeln!(
+                    x,
+                    r#"<DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#
+                );
             }
             x.push_str("</Collection>\n</VTKFile>\n");
             let path = self.dir.join(name);

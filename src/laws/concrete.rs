@@ -79,7 +79,10 @@ pub struct LinkState {
 impl LinkState {
     /// A fresh link of the given constants.
     pub fn new(p: &LinkParams) -> Self {
-        LinkState { d0: p.d_init, ..Default::default() }
+        LinkState {
+            d0: p.d_init,
+            ..Default::default()
+        }
     }
 
     /// Energy the link stores (as of its last evaluation) [J]: ½Fn²/Kn + ½|Fs|²/(α·Ks). The
@@ -89,7 +92,12 @@ impl LinkState {
     /// the shear spring the DEs feel has stiffness α·Ks; `alpha` is that factor.
     pub fn stored(&self, p: &LinkParams, alpha: f64) -> f64 {
         let ks = alpha * p.ks;
-        0.5 * self.fn_last * self.fn_last / p.kn + if ks > 0.0 { 0.5 * norm2(self.shear) / ks } else { 0.0 }
+        0.5 * self.fn_last * self.fn_last / p.kn
+            + if ks > 0.0 {
+                0.5 * norm2(self.shear) / ks
+            } else {
+                0.0
+            }
     }
 }
 
@@ -151,13 +159,21 @@ pub fn cohesive_link(
     let dmax = d_max(p, law);
     let mut fnorm = p.kn * (s.d0 - d);
     if fnorm < 0.0 {
-        let broken_now = if law.zeta > 0.0 { d >= dmax } else { -fnorm > p.tension };
+        let broken_now = if law.zeta > 0.0 {
+            d >= dmax
+        } else {
+            -fnorm > p.tension
+        };
         if broken_now {
             e.fracture = s.stored(p, alpha); // α of now, within (D − D_last)/D of the last evaluation's
             s.broken = true;
             s.fn_last = 0.0;
             s.shear = [0.0; 3];
-            let mode = if s.sliding { Rupture::Shear } else { Rupture::Tension };
+            let mode = if s.sliding {
+                Rupture::Shear
+            } else {
+                Rupture::Tension
+            };
             return (PairForce::default(), e, Some(mode));
         }
         if law.zeta > 0.0 {
@@ -174,7 +190,18 @@ pub fn cohesive_link(
         }
     }
     let un = r1 + r2 - d;
-    let fs = shear_trial(n, un, r1, r2, b, &mut s.normal, s.shear, p.ks, !s.started, dt);
+    let fs = shear_trial(
+        n,
+        un,
+        r1,
+        r2,
+        b,
+        &mut s.normal,
+        s.shear,
+        p.ks,
+        !s.started,
+        dt,
+    );
     s.started = true;
     let cap = (p.cohesion + law.tan_phi_i * fnorm).max(0.0);
     let (fs, slip, sliding) = cap_shear(fs, cap * cap, alpha * p.ks);
@@ -186,7 +213,16 @@ pub fn cohesive_link(
         e.elastic = s.stored(p, alpha);
     }
     let f = scale(add(scale(n, fnorm), fs), -1.0);
-    (PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un }, e, None)
+    (
+        PairForce {
+            f,
+            c: cross(n, f),
+            a1: r1 - 0.5 * un,
+            a2: r2 - 0.5 * un,
+        },
+        e,
+        None,
+    )
 }
 
 #[cfg(test)]
@@ -194,15 +230,37 @@ mod tests {
     use super::*;
 
     const R: f64 = 0.01;
-    const STILL: Bodies = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
+    const STILL: Bodies = Bodies {
+        v1: [0.0; 3],
+        w1: [0.0; 3],
+        v2: [0.0; 3],
+        w2: [0.0; 3],
+    };
 
     fn link() -> (LinkParams, LinkLaw) {
-        let p = LinkParams { kn: 1e6, ks: 3e5, d_init: 2.0 * R, tension: 100.0, cohesion: 300.0 };
-        (p, LinkLaw { tan_phi_i: 0.5, zeta: 2.0 })
+        let p = LinkParams {
+            kn: 1e6,
+            ks: 3e5,
+            d_init: 2.0 * R,
+            tension: 100.0,
+            cohesion: 300.0,
+        };
+        (
+            p,
+            LinkLaw {
+                tan_phi_i: 0.5,
+                zeta: 2.0,
+            },
+        )
     }
 
     /// Normal force (compression positive) at distance d, advancing the state.
-    fn fn_at(d: f64, p: &LinkParams, law: &LinkLaw, s: &mut LinkState) -> (f64, LinkEnergy, Option<Rupture>) {
+    fn fn_at(
+        d: f64,
+        p: &LinkParams,
+        law: &LinkLaw,
+        s: &mut LinkState,
+    ) -> (f64, LinkEnergy, Option<Rupture>) {
         let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &STILL, p, law, s, 1e-6, true);
         (-pf.f[0], e, r)
     }
@@ -236,8 +294,15 @@ mod tests {
             let (f, e, r) = fn_at(d, &p, &law, &mut s);
             dissipated += e.fracture;
             assert!(r.is_none());
-            let env = if d <= d_peak { -p.kn * (d - p.d_init) } else { p.kn / law.zeta * (d - dmax) };
-            assert!((f - env).abs() < 1e-9 * p.tension, "on the envelope at D = {d}: {f} vs {env}");
+            let env = if d <= d_peak {
+                -p.kn * (d - p.d_init)
+            } else {
+                p.kn / law.zeta * (d - dmax)
+            };
+            assert!(
+                (f - env).abs() < 1e-9 * p.tension,
+                "on the envelope at D = {d}: {f} vs {env}"
+            );
         }
         let f_mid = -0.5 * p.tension;
         assert!((s.fn_last - f_mid).abs() < 1e-9);
@@ -245,7 +310,10 @@ mod tests {
         let d0 = d_mid + f_mid / p.kn;
         assert!((s.d0 - d0).abs() < 1e-15 && d0 > p.d_init);
         let (f, e, _) = fn_at(d0 - 1e-5, &p, &law, &mut s);
-        assert!((f - p.kn * 1e-5).abs() < 1e-9, "compression on the unloading line");
+        assert!(
+            (f - p.kn * 1e-5).abs() < 1e-9,
+            "compression on the unloading line"
+        );
         assert_eq!(e.fracture, 0.0);
         // reloading follows the same line back to the branch, then softens on to Dmax
         let (f, _, _) = fn_at(d_mid - 0.1 * (d_mid - d0), &p, &law, &mut s);
@@ -262,7 +330,10 @@ mod tests {
         assert!(s.broken);
         // the energy dissipated is the area under the law: ½·S_int·T·(Dmax − D_init)
         let area = 0.5 * p.tension * (dmax - p.d_init);
-        assert!((dissipated - area).abs() < 1e-9 * area, "{dissipated} vs {area}");
+        assert!(
+            (dissipated - area).abs() < 1e-9 * area,
+            "{dissipated} vs {area}"
+        );
     }
 
     #[test]
@@ -285,22 +356,52 @@ mod tests {
         let mut s = LinkState::new(&p);
         // compressed by Fn = 200 N: cap = S·C0 + tan Φi·Fn = 300 + 100 = 400 N
         let d = p.d_init - 200.0 / p.kn;
-        let b = Bodies { v2: [0.0, 1.0, 0.0], ..STILL };
+        let b = Bodies {
+            v2: [0.0, 1.0, 0.0],
+            ..STILL
+        };
         let dt = 1e-4; // Ks·Δu = 3e5·1e-4·α per step
         let mut slid = 0.0;
         for _ in 0..40 {
-            let (pf, e, r) = cohesive_link([1.0, 0.0, 0.0], d, R, R, &b, &p, &law, &mut s, dt, true);
+            let (pf, e, r) =
+                cohesive_link([1.0, 0.0, 0.0], d, R, R, &b, &p, &law, &mut s, dt, true);
             assert!(r.is_none() && !s.broken);
             assert!(pf.f[1].abs() <= 400.0 + 1e-9);
             slid += e.friction;
         }
-        assert!(s.sliding && (s.shear[1].abs() - 400.0).abs() < 1e-9, "{:?}", s.shear);
+        assert!(
+            s.sliding && (s.shear[1].abs() - 400.0).abs() < 1e-9,
+            "{:?}",
+            s.shear
+        );
         assert!(slid > 0.0);
         // in tension the cap shrinks: Fn = −50 N → 300 − 25 = 275 N
-        let (pf, _, r) = cohesive_link([1.0, 0.0, 0.0], p.d_init + 50.0 / p.kn, R, R, &b, &p, &law, &mut s, dt, true);
+        let (pf, _, r) = cohesive_link(
+            [1.0, 0.0, 0.0],
+            p.d_init + 50.0 / p.kn,
+            R,
+            R,
+            &b,
+            &p,
+            &law,
+            &mut s,
+            dt,
+            true,
+        );
         assert!(r.is_none() && (pf.f[1].abs() - 275.0).abs() < 1e-9);
         // a sliding link that is pulled apart breaks in shear mode
-        let (_, _, r) = cohesive_link([1.0, 0.0, 0.0], d_max(&p, &law) + 1e-9, R, R, &b, &p, &law, &mut s, dt, true);
+        let (_, _, r) = cohesive_link(
+            [1.0, 0.0, 0.0],
+            d_max(&p, &law) + 1e-9,
+            R,
+            R,
+            &b,
+            &p,
+            &law,
+            &mut s,
+            dt,
+            true,
+        );
         assert_eq!(r, Some(Rupture::Shear));
     }
 }

@@ -75,7 +75,11 @@ pub fn frict_phys(m1: &FrictMat, r1: f64, m2: &FrictMat, r2: f64) -> (f64, f64, 
     let (ea, eb, va, vb) = (m1.young, m2.young, m1.poisson, m2.poisson);
     let kn = 2.0 * ea * r1 * eb * r2 / (ea * r1 + eb * r2);
     let ks_den = ea * r1 * va + eb * r2 * vb;
-    let ks = if ks_den > 0.0 { 2.0 * ea * r1 * va * eb * r2 * vb / ks_den } else { 0.0 };
+    let ks = if ks_den > 0.0 {
+        2.0 * ea * r1 * va * eb * r2 * vb / ks_den
+    } else {
+        0.0
+    };
     (kn, ks, m1.friction_angle.min(m2.friction_angle).tan())
 }
 
@@ -98,7 +102,18 @@ pub struct Bodies {
 /// every law on sphere pairs so that all follow the same kinematics.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn shear_trial(n: V3, un: f64, r1: f64, r2: f64, b: &Bodies, normal: &mut V3, shear: V3, ks: f64, is_new: bool, dt: f64) -> V3 {
+pub fn shear_trial(
+    n: V3,
+    un: f64,
+    r1: f64,
+    r2: f64,
+    b: &Bodies,
+    normal: &mut V3,
+    shear: V3,
+    ks: f64,
+    is_new: bool,
+    dt: f64,
+) -> V3 {
     let (orth, twist) = if is_new {
         ([0.0; 3], [0.0; 3])
     } else {
@@ -110,7 +125,10 @@ pub fn shear_trial(n: V3, un: f64, r1: f64, r2: f64, b: &Bodies, normal: &mut V3
     // getIncidentVel with avoidGranularRatcheting: translations scaled by
     // α = (R1 + R2)/(R1 + R2 − u_N), rotations with the full radii as lever arms
     let alpha = (r1 + r2) / (r1 + r2 - un);
-    let mut relv = sub(add(scale(sub(b.v2, b.v1), alpha), cross(b.w2, scale(n, -r2))), cross(b.w1, scale(n, r1)));
+    let mut relv = sub(
+        add(scale(sub(b.v2, b.v1), alpha), cross(b.w2, scale(n, -r2))),
+        cross(b.w1, scale(n, r1)),
+    );
     relv = sub(relv, scale(n, dot(n, relv)));
     let shear_inc = scale(relv, dt);
     let mut fs = shear;
@@ -127,7 +145,11 @@ pub fn cap_shear(fs: V3, max_fs2: f64, ks: f64) -> (V3, f64, bool) {
     if fs2 > max_fs2 {
         let ratio = max_fs2.sqrt() / fs2.sqrt();
         let capped = scale(fs, ratio);
-        let d = if ks > 0.0 { dot(scale(sub(fs, capped), 1.0 / ks), capped) } else { 0.0 };
+        let d = if ks > 0.0 {
+            dot(scale(sub(fs, capped), 1.0 / ks), capped)
+        } else {
+            0.0
+        };
         (capped, d.max(0.0), true)
     } else {
         (fs, 0.0, false)
@@ -157,10 +179,20 @@ pub fn cundall_strack(
     let (fs, friction, _) = cap_shear(fs, norm2(fnv) * (h.tan_phi * h.tan_phi), ks_felt);
     h.shear = fs;
     let elastic = 0.5
-        * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 } + if ks_felt > 0.0 { norm2(fs) / ks_felt } else { 0.0 });
+        * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 }
+            + if ks_felt > 0.0 {
+                norm2(fs) / ks_felt
+            } else {
+                0.0
+            });
     let f = scale(add(fnv, fs), -1.0);
     (
-        PairForce { f, c: cross(n, f), a1: r1 - 0.5 * un, a2: r2 - 0.5 * un },
+        PairForce {
+            f,
+            c: cross(n, f),
+            a1: r1 - 0.5 * un,
+            a2: r2 - 0.5 * un,
+        },
         ContactEnergy { elastic, friction },
     )
 }
@@ -170,7 +202,13 @@ mod tests {
     use super::*;
 
     fn mat(young: f64, poisson: f64, phi: f64) -> FrictMat {
-        FrictMat { name: "m".into(), young, poisson, friction_angle: phi, density: 1000.0 }
+        FrictMat {
+            name: "m".into(),
+            young,
+            poisson,
+            friction_angle: phi,
+            density: 1000.0,
+        }
     }
 
     #[test]
@@ -185,8 +223,19 @@ mod tests {
 
     #[test]
     fn normal_force_is_kn_times_overlap_and_torque_free() {
-        let mut h = ContactHistory { active: true, kn: 1e5, ks: 3e4, tan_phi: 0.5, ..Default::default() };
-        let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
+        let mut h = ContactHistory {
+            active: true,
+            kn: 1e5,
+            ks: 3e4,
+            tan_phi: 0.5,
+            ..Default::default()
+        };
+        let b = Bodies {
+            v1: [0.0; 3],
+            w1: [0.0; 3],
+            v2: [0.0; 3],
+            w2: [0.0; 3],
+        };
         let (pf, e) = cundall_strack([0.0, 0.0, 1.0], 1e-4, 0.01, 0.01, &b, &mut h, true, 1e-5);
         assert_eq!(pf.f, [0.0, 0.0, -10.0]);
         assert_eq!(pf.c, [0.0; 3]);
@@ -196,11 +245,22 @@ mod tests {
     #[test]
     fn shear_grows_by_ks_du_then_caps_at_coulomb_and_dissipates() {
         let (kn, ks, mu) = (1e5, 4e4, 0.5);
-        let mut h = ContactHistory { active: true, kn, ks, tan_phi: mu, ..Default::default() };
+        let mut h = ContactHistory {
+            active: true,
+            kn,
+            ks,
+            tan_phi: mu,
+            ..Default::default()
+        };
         let n = [0.0, 0.0, 1.0];
         let un = 1e-4; // F_N = 10 N, cap 5 N
         let dt = 1e-4;
-        let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [1.0, 0.0, 0.0], w2: [0.0; 3] };
+        let b = Bodies {
+            v1: [0.0; 3],
+            w1: [0.0; 3],
+            v2: [1.0, 0.0, 0.0],
+            w2: [0.0; 3],
+        };
         let (pf, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, true, dt);
         // Δu_s = α·1e-4 m with α = 0.02/(0.02 − 1e-4) → |F_S| = 4α N < 5 N, against the motion
         // of body 2 (on body 2: −x)
@@ -228,11 +288,19 @@ mod tests {
         };
         let th: f64 = 1e-3;
         let n = [th.cos(), th.sin(), 0.0];
-        let b = Bodies { v1: [0.0; 3], w1: [0.0; 3], v2: [0.0; 3], w2: [0.0; 3] };
+        let b = Bodies {
+            v1: [0.0; 3],
+            w1: [0.0; 3],
+            v2: [0.0; 3],
+            w2: [0.0; 3],
+        };
         cundall_strack(n, 1e-4, 0.01, 0.01, &b, &mut h, false, 1e-5);
         // first-order rotation (YADE's): stays in the new plane and keeps its norm to O(θ²)
         assert!(dot(h.shear, n).abs() < 1e-8);
         assert!((norm2(h.shear).sqrt() - 2.0).abs() < 2.0 * th * th);
-        assert!((h.shear[0] + 2.0 * th).abs() < 1e-8, "turned with the normal");
+        assert!(
+            (h.shear[0] + 2.0 * th).abs() < 1e-8,
+            "turned with the normal"
+        );
     }
 }

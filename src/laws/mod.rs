@@ -23,11 +23,27 @@ pub fn pair_contact(m1: &Material, r1: f64, m2: &Material, r2: f64) -> (f64, f64
                 (kna, ksa, a.residual_friction_angle.tan())
             } else {
                 let (knb, ksb) = b.stiffness(s, r1 + r2);
-                let h = |x: f64, y: f64| if x + y > 0.0 { 2.0 * x * y / (x + y) } else { 0.0 };
-                (h(kna, knb), h(ksa, ksb), a.residual_friction_angle.min(b.residual_friction_angle).tan())
+                let h = |x: f64, y: f64| {
+                    if x + y > 0.0 {
+                        2.0 * x * y / (x + y)
+                    } else {
+                        0.0
+                    }
+                };
+                (
+                    h(kna, knb),
+                    h(ksa, ksb),
+                    a.residual_friction_angle
+                        .min(b.residual_friction_angle)
+                        .tan(),
+                )
             }
         }
-        (Material::Concrete(a), Material::FrictMat(b)) => contact::frict_phys(&a.as_frict(), r1, b, r2),
-        (Material::FrictMat(a), Material::Concrete(b)) => contact::frict_phys(a, r1, &b.as_frict(), r2),
+        (Material::Concrete(a), Material::FrictMat(b)) => {
+            contact::frict_phys(&a.as_frict(), r1, b, r2)
+        }
+        (Material::FrictMat(a), Material::Concrete(b)) => {
+            contact::frict_phys(a, r1, &b.as_frict(), r2)
+        }
     }
 }

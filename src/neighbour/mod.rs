@@ -38,7 +38,11 @@ pub struct NeighbourList {
 impl NeighbourList {
     /// An empty list with the given skin [m] and range factor [-].
     pub fn new(skin: f64, range: f64) -> Self {
-        NeighbourList { skin, range, ..Default::default() }
+        NeighbourList {
+            skin,
+            range,
+            ..Default::default()
+        }
     }
 
     /// Whether the lists must be rebuilt, from the largest squared sphere displacement since
@@ -122,7 +126,8 @@ impl NeighbourList {
         let cell_index = |c: [usize; 3]| (c[2] * dim[1] + c[1]) * dim[0] + c[0];
         // Counting sort of DEs by cell.
         self.cell_of.clear();
-        self.cell_of.extend(pos.iter().map(|p| cell_index(cell_coord(p)) as u32));
+        self.cell_of
+            .extend(pos.iter().map(|p| cell_index(cell_coord(p)) as u32));
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
         for &c in &self.cell_of {
@@ -143,34 +148,39 @@ impl NeighbourList {
         self.chunk_pairs.resize_with(nchunks, Vec::new);
         let (range, skin) = (self.range, self.skin);
         let (cell_start, cell_items) = (&self.cell_start, &self.cell_items);
-        self.chunk_pairs.par_iter_mut().enumerate().for_each(|(ch, out)| {
-            out.clear();
-            for i in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
-                let start = out.len();
-                let c = cell_coord(&pos[i]);
-                for dz in -1i64..=1 {
-                    for dy in -1i64..=1 {
-                        for dx in -1i64..=1 {
-                            let q = [c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz];
-                            if (0..3).any(|k| q[k] < 0 || q[k] >= dim[k] as i64) {
-                                continue;
-                            }
-                            let ci = cell_index([q[0] as usize, q[1] as usize, q[2] as usize]);
-                            for &j in &cell_items[cell_start[ci] as usize..cell_start[ci + 1] as usize] {
-                                if (j as usize) <= i {
+        self.chunk_pairs
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(ch, out)| {
+                out.clear();
+                for i in ch * CHUNK..((ch + 1) * CHUNK).min(n) {
+                    let start = out.len();
+                    let c = cell_coord(&pos[i]);
+                    for dz in -1i64..=1 {
+                        for dy in -1i64..=1 {
+                            for dx in -1i64..=1 {
+                                let q = [c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz];
+                                if (0..3).any(|k| q[k] < 0 || q[k] >= dim[k] as i64) {
                                     continue;
                                 }
-                                let cut = range * (radius[i] + radius[j as usize]) + skin;
-                                if norm2(sub(pos[j as usize], pos[i])) < cut * cut {
-                                    out.push([i as u32, j]);
+                                let ci = cell_index([q[0] as usize, q[1] as usize, q[2] as usize]);
+                                for &j in &cell_items
+                                    [cell_start[ci] as usize..cell_start[ci + 1] as usize]
+                                {
+                                    if (j as usize) <= i {
+                                        continue;
+                                    }
+                                    let cut = range * (radius[i] + radius[j as usize]) + skin;
+                                    if norm2(sub(pos[j as usize], pos[i])) < cut * cut {
+                                        out.push([i as u32, j]);
+                                    }
                                 }
                             }
                         }
                     }
+                    out[start..].sort_unstable();
                 }
-                out[start..].sort_unstable();
-            }
-        });
+            });
         for out in &self.chunk_pairs {
             self.pairs.extend_from_slice(out);
         }
@@ -182,7 +192,9 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -190,7 +202,9 @@ mod tests {
     fn grid_finds_exactly_the_brute_force_pairs() {
         let mut seed = 7;
         let n = 3000;
-        let pos: Vec<V3> = (0..n).map(|_| [lcg(&mut seed), lcg(&mut seed), 0.3 * lcg(&mut seed)]).collect();
+        let pos: Vec<V3> = (0..n)
+            .map(|_| [lcg(&mut seed), lcg(&mut seed), 0.3 * lcg(&mut seed)])
+            .collect();
         let radius: Vec<f64> = (0..n).map(|_| 0.005 + 0.01 * lcg(&mut seed)).collect();
         let mut nl = NeighbourList::new(0.004, 1.0);
         nl.build(&pos, &radius, &[]);
@@ -211,11 +225,27 @@ mod tests {
     fn interaction_range_and_walls() {
         let mut seed = 11;
         let n = 2000;
-        let pos: Vec<V3> = (0..n).map(|_| [lcg(&mut seed), 0.5 * lcg(&mut seed), 0.5 * lcg(&mut seed)]).collect();
+        let pos: Vec<V3> = (0..n)
+            .map(|_| [lcg(&mut seed), 0.5 * lcg(&mut seed), 0.5 * lcg(&mut seed)])
+            .collect();
         let radius: Vec<f64> = (0..n).map(|_| 0.004 + 0.01 * lcg(&mut seed)).collect();
         let walls = [
-            Wall { id: 0, axis: 2, sense: 1, position: 0.0, velocity: 0.0, material: 0 },
-            Wall { id: 1, axis: 0, sense: -1, position: 1.0, velocity: 0.0, material: 0 },
+            Wall {
+                id: 0,
+                axis: 2,
+                sense: 1,
+                position: 0.0,
+                velocity: 0.0,
+                material: 0,
+            },
+            Wall {
+                id: 1,
+                axis: 0,
+                sense: -1,
+                position: 1.0,
+                velocity: 0.0,
+                material: 0,
+            },
         ];
         let (range, skin) = (1.5, 0.002);
         let mut nl = NeighbourList::new(skin, range);

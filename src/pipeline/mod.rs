@@ -105,7 +105,12 @@ impl Pipeline {
         Pipeline {
             stages: stages
                 .into_iter()
-                .map(|stage| StageCounter { stage, calls: 0, items: 0, seconds: 0.0 })
+                .map(|stage| StageCounter {
+                    stage,
+                    calls: 0,
+                    items: 0,
+                    seconds: 0.0,
+                })
                 .collect(),
         }
     }
@@ -118,7 +123,9 @@ impl Pipeline {
     /// A table of the stages with their counters; `de_steps` (DEs × steps) gives µs per DE-step.
     pub fn report(&self, de_steps: f64) -> String {
         let total: f64 = self.stages.iter().map(|c| c.seconds).sum();
-        let mut s = String::from("stage              calls        items     time [s]   share  us/DE-step\n");
+        let mut s = String::from(
+            "stage              calls        items     time [s]   share  us/DE-step\n",
+        );
         for c in &self.stages {
             let _ = writeln!(
                 s,
@@ -127,8 +134,16 @@ impl Pipeline {
                 c.calls,
                 c.items,
                 c.seconds,
-                if total > 0.0 { 100.0 * c.seconds / total } else { 0.0 },
-                if de_steps > 0.0 { 1e6 * c.seconds / de_steps } else { 0.0 }
+                if total > 0.0 {
+                    100.0 * c.seconds / total
+                } else {
+                    0.0
+                },
+                if de_steps > 0.0 {
+                    1e6 * c.seconds / de_steps
+                } else {
+                    0.0
+                }
             );
         }
         let _ = write!(
@@ -139,7 +154,11 @@ impl Pipeline {
             "",
             total,
             100.0,
-            if de_steps > 0.0 { 1e6 * total / de_steps } else { 0.0 }
+            if de_steps > 0.0 {
+                1e6 * total / de_steps
+            } else {
+                0.0
+            }
         );
         s
     }
@@ -151,16 +170,45 @@ mod tests {
 
     #[test]
     fn a_scene_without_possible_contacts_has_no_contact_stage() {
-        let p = Pipeline::build(SceneFacts { spheres: 1, walls: 0, moving_walls: false, links: 0, contacts: true });
+        let p = Pipeline::build(SceneFacts {
+            spheres: 1,
+            walls: 0,
+            moving_walls: false,
+            links: 0,
+            contacts: true,
+        });
         let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
         assert_eq!(names, vec![Stage::Integrate]);
-        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 1, moving_walls: true, links: 0, contacts: true });
-        assert!(p.has(Stage::SphereContacts) && p.has(Stage::WallContacts) && p.has(Stage::MoveWalls));
+        let p = Pipeline::build(SceneFacts {
+            spheres: 10,
+            walls: 1,
+            moving_walls: true,
+            links: 0,
+            contacts: true,
+        });
+        assert!(
+            p.has(Stage::SphereContacts) && p.has(Stage::WallContacts) && p.has(Stage::MoveWalls)
+        );
         assert!(!p.has(Stage::CohesiveLinks), "no links, no link stage");
-        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 0, moving_walls: false, links: 20, contacts: true });
+        let p = Pipeline::build(SceneFacts {
+            spheres: 10,
+            walls: 0,
+            moving_walls: false,
+            links: 20,
+            contacts: true,
+        });
         assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::GatherForces));
-        let p = Pipeline::build(SceneFacts { spheres: 10, walls: 2, moving_walls: false, links: 20, contacts: false });
+        let p = Pipeline::build(SceneFacts {
+            spheres: 10,
+            walls: 2,
+            moving_walls: false,
+            links: 20,
+            contacts: false,
+        });
         let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
-        assert_eq!(names, vec![Stage::CohesiveLinks, Stage::GatherForces, Stage::Integrate]);
+        assert_eq!(
+            names,
+            vec![Stage::CohesiveLinks, Stage::GatherForces, Stage::Integrate]
+        );
     }
 }

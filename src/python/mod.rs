@@ -7,7 +7,7 @@
 use crate::error::FracasError as RErr;
 use crate::io::{checkpoint, scene_file, vtk::Series};
 use crate::scene::{ConcreteMat, FrictMat, Material, Scene as RScene, Wall, DOF_ALL};
-use crate::simulation::{SimOptions, Simulation as RSim};
+use crate::simulation::{LinkConstants, SimOptions, Simulation as RSim};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
@@ -16,7 +16,14 @@ use pyo3::types::{PyDict, PyList, PyType};
 use std::path::PathBuf;
 
 static ERRORS: PyOnceLock<Vec<Py<PyType>>> = PyOnceLock::new();
-const ERROR_NAMES: [&str; 6] = ["FracasError", "SceneError", "TimeStepError", "FormatError", "FracasIOError", "NumericError"];
+const ERROR_NAMES: [&str; 6] = [
+    "FracasError",
+    "SceneError",
+    "TimeStepError",
+    "FormatError",
+    "FracasIOError",
+    "NumericError",
+];
 
 fn make_errors(py: Python<'_>) -> PyResult<Vec<Py<PyType>>> {
     let b = py.import("builtins")?;
@@ -28,29 +35,46 @@ fn make_errors(py: Python<'_>) -> PyResult<Vec<Py<PyType>>> {
         let bases = pyo3::types::PyTuple::new(py, bases)?;
         Ok(ty.call1((name, bases, d))?.cast_into::<PyType>()?.unbind())
     };
-    let base = mk("FracasError", vec![b.getattr("Exception")?], "Base class of every fracas error.")?;
+    let base = mk(
+        "FracasError",
+        vec![b.getattr("Exception")?],
+        "Base class of every fracas error.",
+    )?;
     let scene = mk(
         "SceneError",
         vec![base.bind(py).clone().into_any(), b.getattr("ValueError")?],
         "Invalid scene or argument; the message names the field, the id and the value.",
     )?;
-    let dt = mk("TimeStepError", vec![scene.bind(py).clone().into_any()], "dt exceeds the critical time step.")?;
+    let dt = mk(
+        "TimeStepError",
+        vec![scene.bind(py).clone().into_any()],
+        "dt exceeds the critical time step.",
+    )?;
     let fmt = mk(
         "FormatError",
         vec![base.bind(py).clone().into_any(), b.getattr("ValueError")?],
         "A scene or checkpoint file that cannot be read (corrupt, truncated, wrong version).",
     )?;
-    let io = mk("FracasIOError", vec![base.bind(py).clone().into_any(), b.getattr("OSError")?], "I/O failure.")?;
+    let io = mk(
+        "FracasIOError",
+        vec![base.bind(py).clone().into_any(), b.getattr("OSError")?],
+        "I/O failure.",
+    )?;
     let num = mk(
         "NumericError",
-        vec![base.bind(py).clone().into_any(), b.getattr("ArithmeticError")?],
+        vec![
+            base.bind(py).clone().into_any(),
+            b.getattr("ArithmeticError")?,
+        ],
         "A non-finite value appeared during a run; the message says where and when.",
     )?;
     Ok(vec![base, scene, dt, fmt, io, num])
 }
 
 fn err_class(py: Python<'_>, k: usize) -> Bound<'_, PyType> {
-    ERRORS.get(py).expect("errors created at module init")[k].bind(py).clone()
+    ERRORS.get(py).expect("errors created at module init")[k]
+        .bind(py)
+        .clone()
 }
 
 fn to_py(e: RErr) -> PyErr {
@@ -71,12 +95,21 @@ fn scene_err(field: &str, value: impl std::fmt::Display, expected: &str) -> PyEr
 }
 
 /// Float64 array of shape (rows, cols) (cols None: 1-D), rows checked if given.
-fn f64_array(obj: &Bound<'_, PyAny>, field: &str, cols: Option<usize>, rows: Option<usize>) -> PyResult<(Vec<f64>, usize)> {
+fn f64_array(
+    obj: &Bound<'_, PyAny>,
+    field: &str,
+    cols: Option<usize>,
+    rows: Option<usize>,
+) -> PyResult<(Vec<f64>, usize)> {
     let py = obj.py();
     let np = py.import("numpy")?;
-    let arr = np
-        .call_method1("asarray", (obj,))
-        .map_err(|e| scene_err(field, format!("an object numpy cannot read ({e})"), "a float64 array"))?;
+    let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+        scene_err(
+            field,
+            format!("an object numpy cannot read ({e})"),
+            "a float64 array",
+        )
+    })?;
     let dtype = arr.getattr("dtype")?;
     let kind: String = dtype.getattr("kind")?.extract()?;
     let size: usize = dtype.getattr("itemsize")?.extract()?;
@@ -88,7 +121,11 @@ fn f64_array(obj: &Bound<'_, PyAny>, field: &str, cols: Option<usize>, rows: Opt
     } else if kind == "i" || kind == "u" || (is_list && kind == "f") {
         np.call_method1("asarray", (obj, "float64"))?
     } else {
-        return Err(scene_err(&format!("{field} dtype"), name, "float64 (convert with numpy.asarray(x, dtype=numpy.float64))"));
+        return Err(scene_err(
+            &format!("{field} dtype"),
+            name,
+            "float64 (convert with numpy.asarray(x, dtype=numpy.float64))",
+        ));
     };
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     let ok = match cols {
@@ -96,13 +133,22 @@ fn f64_array(obj: &Bound<'_, PyAny>, field: &str, cols: Option<usize>, rows: Opt
         None => shape.len() == 1,
     };
     let want = match cols {
-        Some(c) => format!("shape ({}, {c})", rows.map_or("n".into(), |r| r.to_string())),
+        Some(c) => format!(
+            "shape ({}, {c})",
+            rows.map_or("n".into(), |r| r.to_string())
+        ),
         None => format!("shape ({},)", rows.map_or("n".into(), |r| r.to_string())),
     };
     if !ok || rows.is_some_and(|r| shape.first() != Some(&r)) {
-        return Err(scene_err(&format!("{field} shape"), format!("{shape:?}"), &want));
+        return Err(scene_err(
+            &format!("{field} shape"),
+            format!("{shape:?}"),
+            &want,
+        ));
     }
-    let a = arr.cast::<PyArrayDyn<f64>>().map_err(|_| scene_err(field, name, "a float64 array"))?;
+    let a = arr
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| scene_err(field, name, "a float64 array"))?;
     let ro = a.readonly();
     let data: Vec<f64> = ro.as_array().iter().copied().collect();
     Ok((data, shape[0]))
@@ -117,18 +163,30 @@ fn v3_array(obj: &Bound<'_, PyAny>, field: &str, rows: Option<usize>) -> PyResul
 fn int_array(obj: &Bound<'_, PyAny>, field: &str, rows: usize, max: u64) -> PyResult<Vec<u64>> {
     let py = obj.py();
     let np = py.import("numpy")?;
-    let arr = np
-        .call_method1("asarray", (obj,))
-        .map_err(|e| scene_err(field, format!("an object numpy cannot read ({e})"), "an integer array"))?;
+    let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+        scene_err(
+            field,
+            format!("an object numpy cannot read ({e})"),
+            "an integer array",
+        )
+    })?;
     let dtype = arr.getattr("dtype")?;
     let kind: String = dtype.getattr("kind")?.extract()?;
     let name: String = dtype.getattr("name")?.extract()?;
     if kind != "i" && kind != "u" {
-        return Err(scene_err(&format!("{field} dtype"), name, "an integer dtype"));
+        return Err(scene_err(
+            &format!("{field} dtype"),
+            name,
+            "an integer dtype",
+        ));
     }
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     if shape != [rows] {
-        return Err(scene_err(&format!("{field} shape"), format!("{shape:?}"), &format!("shape ({rows},)")));
+        return Err(scene_err(
+            &format!("{field} shape"),
+            format!("{shape:?}"),
+            &format!("shape ({rows},)"),
+        ));
     }
     let list: Vec<i128> = arr.call_method0("tolist")?.extract()?;
     list.into_iter()
@@ -144,7 +202,9 @@ fn int_array(obj: &Bound<'_, PyAny>, field: &str, rows: usize, max: u64) -> PyRe
 
 fn v3_out<'py>(py: Python<'py>, a: &[[f64; 3]]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = a.iter().flat_map(|v| v.iter().copied()).collect();
-    Array2::from_shape_vec((a.len(), 3), flat).expect("n×3").into_pyarray(py)
+    Array2::from_shape_vec((a.len(), 3), flat)
+        .expect("n×3")
+        .into_pyarray(py)
 }
 
 /// Parses YADE's blockedDOFs string ("xyzXYZ", lower case translations, upper case rotations).
@@ -158,7 +218,13 @@ fn dofs_from_str(s: &str) -> PyResult<u8> {
             'X' => 8,
             'Y' => 16,
             'Z' => 32,
-            _ => return Err(scene_err("blocked", format!("{s:?}"), "letters of 'xyzXYZ' (YADE blockedDOFs)")),
+            _ => {
+                return Err(scene_err(
+                    "blocked",
+                    format!("{s:?}"),
+                    "letters of 'xyzXYZ' (YADE blockedDOFs)",
+                ))
+            }
         };
     }
     Ok(b)
@@ -175,16 +241,31 @@ pub struct Scene {
 impl Scene {
     #[new]
     fn new() -> Self {
-        Scene { inner: RScene::default() }
+        Scene {
+            inner: RScene::default(),
+        }
     }
 
     /// Adds a YADE FrictMat; returns its index. young [Pa], poisson = ks/kn [-],
     /// frictionAngle [rad], density [kg/m³].
     #[pyo3(signature = (*, young, poisson, frictionAngle, density, name = None))]
     #[allow(non_snake_case)]
-    fn add_material(&mut self, young: f64, poisson: f64, frictionAngle: f64, density: f64, name: Option<String>) -> PyResult<u32> {
+    fn add_material(
+        &mut self,
+        young: f64,
+        poisson: f64,
+        frictionAngle: f64,
+        density: f64,
+        name: Option<String>,
+    ) -> PyResult<u32> {
         let k = self.inner.materials.len();
-        let m = FrictMat { name: name.unwrap_or_else(|| format!("mat{k}")), young, poisson, friction_angle: frictionAngle, density };
+        let m = FrictMat {
+            name: name.unwrap_or_else(|| format!("mat{k}")),
+            young,
+            poisson,
+            friction_angle: frictionAngle,
+            density,
+        };
         self.push_material(m.into())
     }
 
@@ -257,23 +338,42 @@ impl Scene {
         let (r, _) = f64_array(radius, "radius", None, Some(n))?;
         let nmat = self.inner.materials.len() as u64;
         if nmat == 0 {
-            return Err(scene_err("material", "none defined", "add_material() before add_spheres()"));
+            return Err(scene_err(
+                "material",
+                "none defined",
+                "add_material() before add_spheres()",
+            ));
         }
         let mats: Vec<u64> = match material {
             None => vec![0; n],
             Some(m) => match m.extract::<i64>() {
                 Ok(v) if v >= 0 && (v as u64) < nmat => vec![v as u64; n],
-                Ok(v) => return Err(scene_err("material", v, &format!("an index in [0, {}]", nmat - 1))),
+                Ok(v) => {
+                    return Err(scene_err(
+                        "material",
+                        v,
+                        &format!("an index in [0, {}]", nmat - 1),
+                    ))
+                }
                 Err(_) => int_array(m, "material", n, nmat - 1)?,
             },
         };
-        let v = vel.map(|a| v3_array(a, "vel", Some(n))).transpose()?.unwrap_or(vec![[0.0; 3]; n]);
-        let w = angVel.map(|a| v3_array(a, "angVel", Some(n))).transpose()?.unwrap_or(vec![[0.0; 3]; n]);
+        let v = vel
+            .map(|a| v3_array(a, "vel", Some(n)))
+            .transpose()?
+            .unwrap_or(vec![[0.0; 3]; n]);
+        let w = angVel
+            .map(|a| v3_array(a, "angVel", Some(n)))
+            .transpose()?
+            .unwrap_or(vec![[0.0; 3]; n]);
         let bl: Vec<u8> = match blocked {
             None => vec![0; n],
             Some(b) => match b.extract::<String>() {
                 Ok(s) => vec![dofs_from_str(&s)?; n],
-                Err(_) => int_array(b, "blocked", n, DOF_ALL as u64)?.into_iter().map(|x| x as u8).collect(),
+                Err(_) => int_array(b, "blocked", n, DOF_ALL as u64)?
+                    .into_iter()
+                    .map(|x| x as u8)
+                    .collect(),
             },
         };
         let next = self
@@ -288,8 +388,12 @@ impl Scene {
             None => (next..next + n as u64).collect(),
             Some(a) => int_array(a, "ids", n, u64::MAX)?,
         };
-        let m: Option<Vec<f64>> = mass.map(|a| f64_array(a, "mass", None, Some(n)).map(|x| x.0)).transpose()?;
-        let inert = inertia.map(|a| v3_array(a, "inertia", Some(n))).transpose()?;
+        let m: Option<Vec<f64>> = mass
+            .map(|a| f64_array(a, "mass", None, Some(n)).map(|x| x.0))
+            .transpose()?;
+        let inert = inertia
+            .map(|a| v3_array(a, "inertia", Some(n)))
+            .transpose()?;
         let start = self.inner.spheres.len();
         for i in 0..n {
             let row = self.inner.add_sphere(id[i], p[i], r[i], mats[i] as u32);
@@ -328,8 +432,23 @@ impl Scene {
     /// Adds a YADE `utils.wall`: plane normal to `axis` (0, 1, 2) at coordinate `position` [m],
     /// `sense` ±1 or 0 (both sides), imposed `velocity` along the axis [m/s]. Returns its id.
     #[pyo3(signature = (position, axis, sense = 0, material = 0, velocity = 0.0, id = None))]
-    fn add_wall(&mut self, position: f64, axis: i64, sense: i64, material: i64, velocity: f64, id: Option<u64>) -> PyResult<u64> {
-        let next = self.inner.spheres.id.iter().chain(self.inner.walls.iter().map(|w| &w.id)).max().map_or(0, |m| m + 1);
+    fn add_wall(
+        &mut self,
+        position: f64,
+        axis: i64,
+        sense: i64,
+        material: i64,
+        velocity: f64,
+        id: Option<u64>,
+    ) -> PyResult<u64> {
+        let next = self
+            .inner
+            .spheres
+            .id
+            .iter()
+            .chain(self.inner.walls.iter().map(|w| &w.id))
+            .max()
+            .map_or(0, |m| m + 1);
         let id = id.unwrap_or(next);
         let check = |field: &str, v: i64, lo: i64, hi: i64, what: &str| {
             if v < lo || v > hi {
@@ -340,8 +459,21 @@ impl Scene {
         };
         check("wall.axis", axis, 0, 2, "0, 1 or 2 (x, y, z)")?;
         check("wall.sense", sense, -1, 1, "-1, 0 or 1")?;
-        check("wall.material", material, 0, self.inner.materials.len() as i64 - 1, "an existing material index")?;
-        self.inner.walls.push(Wall { id, axis: axis as u8, sense: sense as i8, position, velocity, material: material as u32 });
+        check(
+            "wall.material",
+            material,
+            0,
+            self.inner.materials.len() as i64 - 1,
+            "an existing material index",
+        )?;
+        self.inner.walls.push(Wall {
+            id,
+            axis: axis as u8,
+            sense: sense as i8,
+            position,
+            velocity,
+            material: material as u32,
+        });
         if let Err(e) = self.inner.validate() {
             self.inner.walls.pop();
             return Err(to_py(e));
@@ -487,12 +619,15 @@ impl Scene {
     }
     /// Writes the scene file (validated first).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        py.detach(|| scene_file::save_scene(&self.inner, &path)).map_err(to_py)
+        py.detach(|| scene_file::save_scene(&self.inner, &path))
+            .map_err(to_py)
     }
     /// Reads a scene file.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
-        py.detach(|| scene_file::load_scene(&path)).map(|inner| Scene { inner }).map_err(to_py)
+        py.detach(|| scene_file::load_scene(&path))
+            .map(|inner| Scene { inner })
+            .map_err(to_py)
     }
     fn __repr__(&self) -> String {
         format!(
@@ -507,7 +642,10 @@ impl Scene {
 impl Scene {
     fn push_material(&mut self, m: Material) -> PyResult<u32> {
         let k = self.inner.materials.len();
-        let probe = RScene { materials: vec![m.clone()], ..Default::default() };
+        let probe = RScene {
+            materials: vec![m.clone()],
+            ..Default::default()
+        };
         probe.validate().map_err(|e| to_py(relabel(e, k)))?;
         Ok(self.inner.add_material(m))
     }
@@ -515,7 +653,17 @@ impl Scene {
 
 fn relabel(e: RErr, id: usize) -> RErr {
     match e {
-        RErr::Scene { field, value, expected, .. } => RErr::Scene { field, id: Some(id as u64), value, expected },
+        RErr::Scene {
+            field,
+            value,
+            expected,
+            ..
+        } => RErr::Scene {
+            field,
+            id: Some(id as u64),
+            value,
+            expected,
+        },
         e => e,
     }
 }
@@ -556,9 +704,19 @@ impl Simulation {
         create_links: bool,
     ) -> PyResult<Self> {
         let sc = scene.inner.clone();
-        let opts = SimOptions { dt, dt_safety, allow_unstable, track_energy, threads, create_links };
+        let opts = SimOptions {
+            dt,
+            dt_safety,
+            allow_unstable,
+            track_energy,
+            threads,
+            create_links,
+        };
         let inner = py.detach(|| RSim::new(sc, opts)).map_err(to_py)?;
-        Ok(Simulation { inner, series: None })
+        Ok(Simulation {
+            inner,
+            series: None,
+        })
     }
 
     /// Runs `steps` steps without holding the GIL. On a non-finite value raises NumericError
@@ -659,7 +817,11 @@ impl Simulation {
     /// `balance_error` relative (see the docs of fracas::simulation::Energy).
     fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         if !self.inner.tracks_energy() {
-            return Err(scene_err("energy", "not tracked", "Simulation(..., track_energy=True)"));
+            return Err(scene_err(
+                "energy",
+                "not tracked",
+                "Simulation(..., track_energy=True)",
+            ));
         }
         let e = self.inner.energy();
         let d = PyDict::new(py);
@@ -689,27 +851,100 @@ impl Simulation {
         (l.intact, l.len())
     }
     /// The cohesive links as arrays: ids (m,2) body ids, rows (m,2) sphere rows, d_init (m,) [m],
-    /// kn, ks (m,) [N/m], broken (m,) bool, d0 (m,) current elastic reference distance [m].
+    /// kn, ks (m,) [N/m], tension, cohesion (m,) force limits S_int·T, S_int·C0 [N], broken (m,)
+    /// bool, d0 (m,) current elastic reference distance [m].
     fn links<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let l = self.inner.links();
         let id = &self.inner.spheres.id;
         let m = l.len();
         let d = PyDict::new(py);
-        let rows: Vec<u64> = l.pairs.iter().flat_map(|p| [p[0] as u64, p[1] as u64]).collect();
-        let ids: Vec<u64> = l.pairs.iter().flat_map(|p| [id[p[0] as usize], id[p[1] as usize]]).collect();
-        d.set_item("rows", Array2::from_shape_vec((m, 2), rows).expect("m×2").into_pyarray(py))?;
-        d.set_item("ids", Array2::from_shape_vec((m, 2), ids).expect("m×2").into_pyarray(py))?;
-        d.set_item("d_init", PyArray1::from_vec(py, l.params.iter().map(|p| p.d_init).collect()))?;
-        d.set_item("kn", PyArray1::from_vec(py, l.params.iter().map(|p| p.kn).collect()))?;
-        d.set_item("ks", PyArray1::from_vec(py, l.params.iter().map(|p| p.ks).collect()))?;
-        d.set_item("d0", PyArray1::from_vec(py, l.state.iter().map(|s| s.d0).collect()))?;
-        d.set_item("broken", PyArray1::from_vec(py, l.state.iter().map(|s| s.broken).collect()))?;
+        let rows: Vec<u64> = l
+            .pairs
+            .iter()
+            .flat_map(|p| [p[0] as u64, p[1] as u64])
+            .collect();
+        let ids: Vec<u64> = l
+            .pairs
+            .iter()
+            .flat_map(|p| [id[p[0] as usize], id[p[1] as usize]])
+            .collect();
+        d.set_item(
+            "rows",
+            Array2::from_shape_vec((m, 2), rows)
+                .expect("m×2")
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "ids",
+            Array2::from_shape_vec((m, 2), ids)
+                .expect("m×2")
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "d_init",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.d_init).collect()),
+        )?;
+        d.set_item(
+            "kn",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.kn).collect()),
+        )?;
+        d.set_item(
+            "ks",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.ks).collect()),
+        )?;
+        d.set_item(
+            "tension",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.tension).collect()),
+        )?;
+        d.set_item(
+            "cohesion",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.cohesion).collect()),
+        )?;
+        d.set_item(
+            "d0",
+            PyArray1::from_vec(py, l.state.iter().map(|s| s.d0).collect()),
+        )?;
+        d.set_item(
+            "broken",
+            PyArray1::from_vec(py, l.state.iter().map(|s| s.broken).collect()),
+        )?;
         Ok(d)
+    }
+    /// Replaces the constants of every cohesive link before the first step: each given array
+    /// (float64, one value per link in the order of links()) replaces kn [N/m] (> 0), ks [N/m],
+    /// tension (force limit, S_int·T for the built-in links) [N], cohesion (S_int·C0) [N]
+    /// (>= 0). dt_crit is estimated again: an automatic dt (none given) stays dt_safety·dt_crit,
+    /// a given dt above the new dt_crit raises TimeStepError unless allow_unstable. Raises
+    /// SceneError naming the field, the index and the value; on error nothing changes.
+    /// Checkpoints keep the constants.
+    #[pyo3(signature = (*, kn = None, ks = None, tension = None, cohesion = None))]
+    fn set_link_constants(
+        &mut self,
+        kn: Option<&Bound<'_, PyAny>>,
+        ks: Option<&Bound<'_, PyAny>>,
+        tension: Option<&Bound<'_, PyAny>>,
+        cohesion: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let m = self.inner.links().len();
+        let get = |a: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Option<Vec<f64>>> {
+            a.map(|a| f64_array(a, &format!("link {name}"), None, Some(m)).map(|(v, _)| v))
+                .transpose()
+        };
+        let c = LinkConstants {
+            kn: get(kn, "kn")?,
+            ks: get(ks, "ks")?,
+            tension: get(tension, "tension")?,
+            cohesion: get(cohesion, "cohesion")?,
+        };
+        self.inner.set_link_constants(c).map_err(to_py)
     }
     /// Breaks the links of the given indices (into links()), e.g. to cut a notch; returns how
     /// many were intact. The pairs then follow the contact law.
     fn break_links(&mut self, indices: &Bound<'_, PyAny>) -> PyResult<usize> {
-        let n = indices.call_method0("__len__").and_then(|v| v.extract::<usize>()).unwrap_or(0);
+        let n = indices
+            .call_method0("__len__")
+            .and_then(|v| v.extract::<usize>())
+            .unwrap_or(0);
         let idx = int_array(indices, "indices", n, u64::MAX)?;
         let idx: Vec<usize> = idx.into_iter().map(|k| k as usize).collect();
         self.inner.break_links(&idx).map_err(to_py)
@@ -720,13 +955,30 @@ impl Simulation {
         let c = self.inner.cracks();
         let k = c.len();
         let d = PyDict::new(py);
-        d.set_item("step", PyArray1::from_vec(py, c.iter().map(|c| c.step).collect()))?;
-        d.set_item("time", PyArray1::from_vec(py, c.iter().map(|c| c.time).collect()))?;
+        d.set_item(
+            "step",
+            PyArray1::from_vec(py, c.iter().map(|c| c.step).collect()),
+        )?;
+        d.set_item(
+            "time",
+            PyArray1::from_vec(py, c.iter().map(|c| c.time).collect()),
+        )?;
         let ids: Vec<u64> = c.iter().flat_map(|c| c.ids).collect();
-        d.set_item("ids", Array2::from_shape_vec((k, 2), ids).expect("k×2").into_pyarray(py))?;
-        let mode: Vec<u8> = c.iter().map(|c| (c.mode == crate::laws::concrete::Rupture::Shear) as u8).collect();
+        d.set_item(
+            "ids",
+            Array2::from_shape_vec((k, 2), ids)
+                .expect("k×2")
+                .into_pyarray(py),
+        )?;
+        let mode: Vec<u8> = c
+            .iter()
+            .map(|c| (c.mode == crate::laws::concrete::Rupture::Shear) as u8)
+            .collect();
         d.set_item("mode", PyArray1::from_vec(py, mode))?;
-        d.set_item("position", v3_out(py, &c.iter().map(|c| c.position).collect::<Vec<_>>()))?;
+        d.set_item(
+            "position",
+            v3_out(py, &c.iter().map(|c| c.position).collect::<Vec<_>>()),
+        )?;
         Ok(d)
     }
 
@@ -745,20 +997,31 @@ impl Simulation {
     }
     /// The pipeline report as printed by the CLI.
     fn pipeline_report(&self) -> String {
-        let de_steps = self.inner.spheres.len() as f64 * self.inner.pipeline().stages.first().map_or(0, |c| c.calls) as f64;
+        let de_steps = self.inner.spheres.len() as f64
+            * self.inner.pipeline().stages.first().map_or(0, |c| c.calls) as f64;
         self.inner.pipeline().report(de_steps)
     }
     /// Writes a checkpoint; `Simulation.load_checkpoint` continues bit-identically.
     fn save_checkpoint(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let sim = &self.inner;
-        py.detach(|| checkpoint::write_checkpoint(sim, &path)).map_err(to_py)
+        py.detach(|| checkpoint::write_checkpoint(sim, &path))
+            .map_err(to_py)
     }
     /// Reads a checkpoint.
     #[staticmethod]
     #[pyo3(signature = (path, threads = None))]
-    fn load_checkpoint(py: Python<'_>, path: PathBuf, threads: Option<usize>) -> PyResult<Simulation> {
-        let inner = py.detach(|| checkpoint::read_checkpoint(&path, threads)).map_err(to_py)?;
-        Ok(Simulation { inner, series: None })
+    fn load_checkpoint(
+        py: Python<'_>,
+        path: PathBuf,
+        threads: Option<usize>,
+    ) -> PyResult<Simulation> {
+        let inner = py
+            .detach(|| checkpoint::read_checkpoint(&path, threads))
+            .map_err(to_py)?;
+        Ok(Simulation {
+            inner,
+            series: None,
+        })
     }
     /// Appends a VTK frame to the series in `directory` (des.pvd, contacts.pvd).
     fn write_vtk(&mut self, py: Python<'_>, directory: PathBuf) -> PyResult<()> {
@@ -771,7 +1034,9 @@ impl Simulation {
     }
     /// The current state as a Scene.
     fn to_scene(&self) -> Scene {
-        Scene { inner: self.inner.to_scene() }
+        Scene {
+            inner: self.inner.to_scene(),
+        }
     }
     fn __repr__(&self) -> String {
         format!(

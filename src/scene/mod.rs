@@ -68,7 +68,8 @@ impl ConcreteMat {
     /// `d_init` [m]: Kn = E·S/D·(1 + α)/(β(1 + ν) + γ(1 − αν)), Ks = Kn·(1 − αν)/(1 + ν).
     pub fn stiffness(&self, s_int: f64, d_init: f64) -> (f64, f64) {
         let (a, nu) = (self.alpha, self.poisson);
-        let kn = self.young * s_int / d_init * (1.0 + a) / (self.beta * (1.0 + nu) + self.gamma * (1.0 - a * nu));
+        let kn = self.young * s_int / d_init * (1.0 + a)
+            / (self.beta * (1.0 + nu) + self.gamma * (1.0 - a * nu));
         (kn, kn * (1.0 - a * nu) / (1.0 + nu))
     }
 
@@ -198,7 +199,13 @@ fn yes() -> bool {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { gravity: [0.0; 3], damping: 0.0, dt: None, verlet_skin: None, contacts: true }
+        Settings {
+            gravity: [0.0; 3],
+            damping: 0.0,
+            dt: None,
+            verlet_skin: None,
+            contacts: true,
+        }
     }
 }
 
@@ -225,7 +232,10 @@ impl Scene {
     /// Adds a sphere whose mass and inertia follow from its material's density (YADE
     /// `utils.sphere`); returns its row. Values are checked by [`Scene::validate`].
     pub fn add_sphere(&mut self, id: u64, pos: V3, radius: f64, material: u32) -> usize {
-        let rho = self.materials.get(material as usize).map_or(f64::NAN, |m| m.density());
+        let rho = self
+            .materials
+            .get(material as usize)
+            .map_or(f64::NAN, |m| m.density());
         let mass = 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) * rho;
         let i = 0.4 * mass * radius * radius;
         let s = &mut self.spheres;
@@ -251,16 +261,44 @@ impl Scene {
             match mat {
                 Material::FrictMat(m) => {
                     positive("material.young", id, m.young)?;
-                    finite_in("material.poisson", id, m.poisson, 0.0, f64::MAX, "a finite value >= 0")?;
-                    finite_in("material.friction_angle", id, m.friction_angle, 0.0, right, angle)?;
+                    finite_in(
+                        "material.poisson",
+                        id,
+                        m.poisson,
+                        0.0,
+                        f64::MAX,
+                        "a finite value >= 0",
+                    )?;
+                    finite_in(
+                        "material.friction_angle",
+                        id,
+                        m.friction_angle,
+                        0.0,
+                        right,
+                        angle,
+                    )?;
                     positive("material.density", id, m.density)?;
                 }
                 Material::Concrete(m) => {
                     positive("concrete.young", id, m.young)?;
                     positive("concrete.density", id, m.density)?;
                     positive("concrete.alpha", id, m.alpha)?;
-                    finite_in("concrete.beta", id, m.beta, f64::MIN, f64::MAX, "a finite value")?;
-                    finite_in("concrete.gamma", id, m.gamma, f64::MIN, f64::MAX, "a finite value")?;
+                    finite_in(
+                        "concrete.beta",
+                        id,
+                        m.beta,
+                        f64::MIN,
+                        f64::MAX,
+                        "a finite value",
+                    )?;
+                    finite_in(
+                        "concrete.gamma",
+                        id,
+                        m.gamma,
+                        f64::MIN,
+                        f64::MAX,
+                        "a finite value",
+                    )?;
                     // strictly below 1/alpha (as documented): 1 - alpha nu > 0 in floating point, Ks > 0
                     if !(m.poisson.is_finite() && m.poisson >= 0.0 && m.alpha * m.poisson < 1.0) {
                         return Err(FracasError::scene(
@@ -279,12 +317,54 @@ impl Scene {
                             "a positive denominator of the micro-macro relation (Kn > 0)",
                         ));
                     }
-                    finite_in("concrete.tensile_strength", id, m.tensile_strength, 0.0, f64::MAX, "a finite value >= 0 [Pa]")?;
-                    finite_in("concrete.cohesion", id, m.cohesion, 0.0, f64::MAX, "a finite value >= 0 [Pa]")?;
-                    finite_in("concrete.friction_angle", id, m.friction_angle, 0.0, right, angle)?;
-                    finite_in("concrete.softening", id, m.softening, 0.0, f64::MAX, "a finite value >= 0 (zeta)")?;
-                    finite_in("concrete.residual_friction_angle", id, m.residual_friction_angle, 0.0, right, angle)?;
-                    finite_in("concrete.interaction_range", id, m.interaction_range, 1.0, f64::MAX, "a finite value >= 1 (gamma_int)")?;
+                    finite_in(
+                        "concrete.tensile_strength",
+                        id,
+                        m.tensile_strength,
+                        0.0,
+                        f64::MAX,
+                        "a finite value >= 0 [Pa]",
+                    )?;
+                    finite_in(
+                        "concrete.cohesion",
+                        id,
+                        m.cohesion,
+                        0.0,
+                        f64::MAX,
+                        "a finite value >= 0 [Pa]",
+                    )?;
+                    finite_in(
+                        "concrete.friction_angle",
+                        id,
+                        m.friction_angle,
+                        0.0,
+                        right,
+                        angle,
+                    )?;
+                    finite_in(
+                        "concrete.softening",
+                        id,
+                        m.softening,
+                        0.0,
+                        f64::MAX,
+                        "a finite value >= 0 (zeta)",
+                    )?;
+                    finite_in(
+                        "concrete.residual_friction_angle",
+                        id,
+                        m.residual_friction_angle,
+                        0.0,
+                        right,
+                        angle,
+                    )?;
+                    finite_in(
+                        "concrete.interaction_range",
+                        id,
+                        m.interaction_range,
+                        1.0,
+                        f64::MAX,
+                        "a finite value >= 1 (gamma_int)",
+                    )?;
                 }
             }
         }
@@ -309,10 +389,19 @@ impl Scene {
                 ));
             }
         }
-        let mut ids: Vec<u64> = s.id.iter().copied().chain(self.walls.iter().map(|w| w.id)).collect();
+        let mut ids: Vec<u64> =
+            s.id.iter()
+                .copied()
+                .chain(self.walls.iter().map(|w| w.id))
+                .collect();
         ids.sort_unstable();
         if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
-            return Err(FracasError::scene("body id", Some(w[0]), "used twice", "unique ids"));
+            return Err(FracasError::scene(
+                "body id",
+                Some(w[0]),
+                "used twice",
+                "unique ids",
+            ));
         }
         for i in 0..n {
             let id = Some(s.id[i]);
@@ -329,33 +418,67 @@ impl Scene {
                 ));
             }
             if s.blocked[i] & !DOF_ALL != 0 {
-                return Err(FracasError::scene("sphere.blocked", id, s.blocked[i], "bits 0..5 only"));
+                return Err(FracasError::scene(
+                    "sphere.blocked",
+                    id,
+                    s.blocked[i],
+                    "bits 0..5 only",
+                ));
             }
             let free_trans = s.blocked[i] & 0b111 != 0b111;
             if free_trans {
                 positive("sphere.mass", id, s.mass[i])?;
             } else if !(s.mass[i].is_finite() && s.mass[i] >= 0.0) {
-                return Err(FracasError::scene("sphere.mass", id, s.mass[i], "a finite value >= 0"));
+                return Err(FracasError::scene(
+                    "sphere.mass",
+                    id,
+                    s.mass[i],
+                    "a finite value >= 0",
+                ));
             }
             for k in 0..3 {
                 let v = s.inertia[i][k];
                 if s.blocked[i] & (DOF_X << (3 + k)) == 0 {
                     positive("sphere.inertia", id, v)?;
                 } else if !(v.is_finite() && v >= 0.0) {
-                    return Err(FracasError::scene("sphere.inertia", id, v, "a finite value >= 0"));
+                    return Err(FracasError::scene(
+                        "sphere.inertia",
+                        id,
+                        v,
+                        "a finite value >= 0",
+                    ));
                 }
             }
         }
         for w in &self.walls {
             let id = Some(w.id);
             if w.axis > 2 {
-                return Err(FracasError::scene("wall.axis", id, w.axis, "0, 1 or 2 (x, y, z)"));
+                return Err(FracasError::scene(
+                    "wall.axis",
+                    id,
+                    w.axis,
+                    "0, 1 or 2 (x, y, z)",
+                ));
             }
             if !(-1..=1).contains(&w.sense) {
                 return Err(FracasError::scene("wall.sense", id, w.sense, "-1, 0 or 1"));
             }
-            finite_in("wall.position", id, w.position, f64::MIN, f64::MAX, "a finite value")?;
-            finite_in("wall.velocity", id, w.velocity, f64::MIN, f64::MAX, "a finite value")?;
+            finite_in(
+                "wall.position",
+                id,
+                w.position,
+                f64::MIN,
+                f64::MAX,
+                "a finite value",
+            )?;
+            finite_in(
+                "wall.velocity",
+                id,
+                w.velocity,
+                f64::MIN,
+                f64::MAX,
+                "a finite value",
+            )?;
             if w.material as usize >= nmat {
                 return Err(FracasError::scene(
                     "wall.material",
@@ -367,7 +490,14 @@ impl Scene {
         }
         let st = &self.settings;
         finite3("gravity", None, st.gravity)?;
-        finite_in("damping", None, st.damping, 0.0, 1.0 - 1e-15, "a value in [0, 1)")?;
+        finite_in(
+            "damping",
+            None,
+            st.damping,
+            0.0,
+            1.0 - 1e-15,
+            "a value in [0, 1)",
+        )?;
         if let Some(dt) = st.dt {
             positive("dt", None, dt)?;
         }
@@ -398,6 +528,11 @@ fn finite3(field: &str, id: Option<u64>, v: V3) -> Result<()> {
     if crate::vec3::is_finite(v) {
         Ok(())
     } else {
-        Err(FracasError::scene(field, id, format!("{v:?}"), "finite components"))
+        Err(FracasError::scene(
+            field,
+            id,
+            format!("{v:?}"),
+            "finite components",
+        ))
     }
 }

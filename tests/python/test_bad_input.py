@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import fracas
+import fracas.calibrate
 from conftest import run_cli, small_scene
 
 
@@ -140,3 +141,58 @@ def test_corrupt_and_truncated_files(tmp_path, scene):
         fracas.Scene.load(str(tmp_path / "missing.fracas"))
     with pytest.raises(fracas.FormatError, match="not a checkpoint"):
         fracas.Simulation.load_checkpoint(str(good))
+
+
+def linked_block(**sim_kwargs):
+    """27 concrete DEs on a lattice, linked to their neighbours."""
+    sc = fracas.Scene()
+    m = sc.add_concrete_material(**fracas.calibrate.default_params(softening=0.0))
+    g = np.arange(3) * 0.0101
+    pos = np.array([(x, y, z) for x in g for y in g for z in g])
+    sc.add_spheres(pos, np.full(len(pos), 0.005), m)
+    return fracas.Simulation(sc, **sim_kwargs)
+
+
+@pytest.mark.parametrize(
+    "field, value, match",
+    [
+        ("kn", np.nan, r"link kn\[5\] is NaN; expected a finite value > 0"),
+        ("kn", 0.0, r"link kn\[5\] is 0; expected a finite value > 0"),
+        ("ks", -1.0, r"link ks\[5\] is -1; expected a finite value >= 0"),
+        ("tension", np.inf, r"link tension\[5\] is inf"),
+        ("cohesion", -2.5, r"link cohesion\[5\] is -2.5"),
+    ],
+)
+def test_set_link_constants_names_field_index_value(field, value, match):
+    sim = linked_block()
+    before = sim.links()
+    v = before[field].copy()
+    v[5] = value
+    with pytest.raises(fracas.SceneError, match=match):
+        sim.set_link_constants(**{field: v})
+    after = sim.links()
+    for k in ("kn", "ks", "tension", "cohesion"):
+        assert np.array_equal(after[k], before[k]), "a refused call changes nothing"
+
+
+def test_set_link_constants_shape_dtype_step_and_dt():
+    sim = linked_block()
+    m = sim.num_links[1]
+    assert m > 0
+    with pytest.raises(fracas.SceneError, match=rf"link kn shape is \[{m + 1}\]; expected shape \({m},\)"):
+        sim.set_link_constants(kn=np.ones(m + 1))
+    with pytest.raises(fracas.SceneError, match="link ks dtype is float32"):
+        sim.set_link_constants(ks=np.ones(m, np.float32))
+    # stiffer links: the automatic dt follows dt_crit, a given dt above it is refused
+    kn = 4.0 * sim.links()["kn"]
+    ratio = sim.dt / sim.dt_crit
+    sim.set_link_constants(kn=kn)
+    assert np.array_equal(sim.links()["kn"], kn)
+    assert abs(sim.dt / sim.dt_crit - ratio) < 1e-12
+    fixed = linked_block(dt=0.9 * linked_block().dt_crit)
+    with pytest.raises(fracas.TimeStepError, match="exceeds the critical time step"):
+        fixed.set_link_constants(kn=kn)
+    assert not np.array_equal(fixed.links()["kn"], kn)
+    sim.run(1)
+    with pytest.raises(fracas.SceneError, match="link tension is set at step 1; expected link constants set before the first step"):
+        sim.set_link_constants(tension=np.ones(m))
