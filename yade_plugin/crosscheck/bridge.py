@@ -7,7 +7,8 @@ Run with:  .venv/bin/yade -n -x yade_plugin/crosscheck/bridge.py      (prints PA
 import sys
 
 import numpy as np
-from yade import (O, Box, CohFrictMat, FrictMat, ForceResetter, InsertionSortCollider, InteractionLoop,
+from yade import (O, Box, CohFrictMat, FrictMat, JCFpmMat, Ip2_JCFpmMat_JCFpmMat_JCFpmPhys,
+                  Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM, ForceResetter, InsertionSortCollider, InteractionLoop,
                   Bo1_Sphere_Aabb, Bo1_Wall_Aabb, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
                   Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator,
                   PyRunner, Vector3, utils)
@@ -117,6 +118,63 @@ try:
     expect(False, "CohFrictMat rejected")
 except fracas.SceneError as e:
     expect("CohFrictMat" in str(e) and "body 23" in str(e), f"CohFrictMat rejected: {e}")
+
+
+
+# JCFpm: bonds made by YADE, copied onto the fracas links; mismatches are named errors
+def build_jcfpm(poisson=0.25, intr=1.2):
+    O.reset()
+    m = O.materials.append(JCFpmMat(young=30e9, poisson=poisson, density=2400, tensileStrength=3e6, cohesion=3e9,
+                                    frictionAngle=0.5, residualFrictionAngle=0.4))
+    rng = np.random.default_rng(3)
+    for k in range(27):
+        p = 0.0105 * np.array([k % 3, (k // 3) % 3, k // 9]) + rng.uniform(-2e-4, 2e-4, 3)
+        O.bodies.append(utils.sphere(tuple(p), 0.005 * (1 + 0.1 * rng.uniform(-1, 1)), material=m))
+    O.engines = [
+        ForceResetter(),
+        InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=intr, label="bo")]),
+        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(interactionDetectionFactor=intr, label="ig")],
+                        [Ip2_JCFpmMat_JCFpmMat_JCFpmPhys(cohesiveTresholdIteration=1)],
+                        [Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM()]),
+        NewtonIntegrator(damping=0.1, gravity=(0, 0, 0)),
+    ]
+    O.dt = 1e-8
+    O.step()
+    bo.aabbEnlargeFactor = ig.interactionDetectionFactor = 1.0  # noqa: F821 (YADE labels)
+
+
+build_jcfpm()
+bonds = {tuple(sorted((i.id1, i.id2))): i.phys for i in O.interactions if i.isReal and i.phys.isCohesive}
+sc = fracas_yade.from_yade(O)
+sc.dt = None
+sim = fracas.Simulation(sc)
+nset = fracas_yade.link_constants_from_yade(sim, O)
+lk = sim.links()
+same = all(
+    (lk["kn"][k], lk["ks"][k], lk["tension"][k], lk["cohesion"][k])
+    == (bonds[p].kn, bonds[p].ks, bonds[p].FnMax, bonds[p].FsMax)
+    for k, p in enumerate(tuple(sorted(map(int, q))) for q in lk["ids"])
+)
+expect(nset == len(bonds) > 27 and same, f"JCFpm: {nset} bonds' kn, ks, FnMax, FsMax copied onto the fracas links")
+try:
+    fracas_yade.link_constants_from_yade(fracas.Simulation(fracas_yade.from_yade(O, interaction_range=1.05)), O)
+    expect(False, "JCFpm: different link sets rejected")
+except fracas_yade.YadeBridgeError as e:
+    expect("link sets differ" in str(e) and f"YADE {len(bonds)} cohesive" in str(e) and "only in YADE (e.g. [(" in str(e),
+           f"JCFpm: different link sets rejected: {e}")
+O.bodies[4].state.pos = O.bodies[4].state.pos + Vector3(1e-6, 0, 0)  # after YADE made its bonds
+sim = fracas.Simulation(fracas_yade.from_yade(O, interaction_range=1.2))
+try:
+    fracas_yade.link_constants_from_yade(sim, O)
+    expect(False, "JCFpm: moved bodies rejected")
+except fracas_yade.YadeBridgeError as e:
+    expect("D_init" in str(e) and "initD" in str(e), f"JCFpm: moved bodies rejected: {e}")
+build_jcfpm(poisson=0.0)
+try:
+    fracas_yade.from_yade(O)
+    expect(False, "JCFpm: poisson 0 rejected")
+except fracas.SceneError as e:
+    expect("poisson (ks/kn) 0.0" in str(e) and "body 0" in str(e), f"JCFpm: poisson 0 rejected: {e}")
 
 print("PASS" if not failures else f"FAIL: {failures}")
 sys.exit(1 if failures else 0)
