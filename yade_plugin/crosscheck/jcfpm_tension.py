@@ -27,6 +27,7 @@ Run with:  .venv/bin/yade -j1 -n -x yade_plugin/crosscheck/jcfpm_tension.py [N] 
 import argparse
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -234,6 +235,7 @@ f_first = f_steps[0] if f_steps else None
 same_seq = next((k for k, (a, b) in enumerate(zip(f_steps, y_steps)) if a != b), min(len(f_steps), len(y_steps)))
 part_step = f_steps[same_seq] if same_seq < len(f_steps) else None
 shear_breaks = int(law.nbShearCracks)  # noqa: F821
+shutil.rmtree(crack_dir, ignore_errors=True)
 
 # the records are at the same steps: the curves compared point by point up to the first peak
 k_pre = min(int(np.argmax(f["stress"])), int(np.argmax(y["stress"]))) + 1
