@@ -191,6 +191,23 @@ pub struct Simulation {
     pool: Option<Arc<rayon::ThreadPool>>,
     /// Forward halves of this step's works, filled by the integration stage [J].
     step_fwd: [f64; 3],
+    /// Some(dt_safety) when dt was not given (dt = dt_safety·dt_crit follows dt_crit).
+    dt_auto: Option<f64>,
+    allow_unstable: bool,
+}
+
+/// Per-link constants for [`Simulation::set_link_constants`], each in the order of
+/// [`Links::pairs`] (None keeps the current values).
+#[derive(Debug, Clone, Default)]
+pub struct LinkConstants {
+    /// Normal stiffness Kn [N/m], > 0.
+    pub kn: Option<Vec<f64>>,
+    /// Shear stiffness Ks [N/m], ≥ 0.
+    pub ks: Option<Vec<f64>>,
+    /// Tensile force limit (S_int·T for the built-in links) [N], ≥ 0.
+    pub tension: Option<Vec<f64>>,
+    /// Cohesive shear force (S_int·C0) [N], ≥ 0.
+    pub cohesion: Option<Vec<f64>>,
 }
 
 /// Saved history of the contacts in force, for checkpoints: (pair, history).
@@ -278,13 +295,18 @@ impl Simulation {
             track_energy: opts.track_energy,
             pool,
             step_fwd: [0.0; 3],
+            dt_auto: None,
+            allow_unstable: opts.allow_unstable,
             settings,
         };
         sim.install(|s| s.rebuild_neighbours());
         sim.dt_crit = sim.estimate_dt_crit();
         let dt = match opts.dt.or(sim.settings.dt) {
             Some(dt) => dt,
-            None if sim.dt_crit.is_finite() => opts.dt_safety * sim.dt_crit,
+            None if sim.dt_crit.is_finite() => {
+                sim.dt_auto = Some(opts.dt_safety);
+                opts.dt_safety * sim.dt_crit
+            }
             None => {
                 return Err(FracasError::scene(
                     "dt",
@@ -781,6 +803,82 @@ impl Simulation {
             }
         }
         Ok(count)
+    }
+
+    /// Replaces the constants of every link, before the first step (e.g. the stiffnesses and
+    /// strengths of another code's bonds, or random link strengths). Each given array has one
+    /// finite value per link, in link order: kn > 0, ks, tension, cohesion ≥ 0 (the bounds of
+    /// the scene's concrete parameters). dt_crit is estimated again; a time step that was not
+    /// given (dt = dt_safety·dt_crit) follows it, a given one above it is refused with
+    /// [`FracasError::TimeStep`] unless the simulation allows unstable steps. On error nothing
+    /// changes. Checkpoints keep the constants (they store every link's).
+    pub fn set_link_constants(&mut self, c: LinkConstants) -> Result<()> {
+        let m = self.links.len();
+        let fields = [
+            ("kn", &c.kn, true),
+            ("ks", &c.ks, false),
+            ("tension", &c.tension, false),
+            ("cohesion", &c.cohesion, false),
+        ];
+        for (name, v, positive) in fields {
+            let Some(v) = v else { continue };
+            if self.step > 0 {
+                return Err(FracasError::scene(
+                    format!("link {name}"),
+                    None,
+                    format!("set at step {}", self.step),
+                    "link constants set before the first step",
+                ));
+            }
+            if v.len() != m {
+                return Err(FracasError::scene(
+                    format!("link {name} length"),
+                    None,
+                    v.len(),
+                    format!("one value per link ({m}, in the order of links())"),
+                ));
+            }
+            let bad = |x: f64| !x.is_finite() || if positive { x <= 0.0 } else { x < 0.0 };
+            if let Some(k) = v.iter().position(|&x| bad(x)) {
+                let want = if positive {
+                    "a finite value > 0"
+                } else {
+                    "a finite value >= 0"
+                };
+                return Err(FracasError::scene(
+                    format!("link {name}[{k}]"),
+                    None,
+                    v[k],
+                    want,
+                ));
+            }
+        }
+        let old = self.links.params.clone();
+        for (k, p) in self.links.params.iter_mut().enumerate() {
+            for (v, field) in [
+                (&c.kn, &mut p.kn),
+                (&c.ks, &mut p.ks),
+                (&c.tension, &mut p.tension),
+                (&c.cohesion, &mut p.cohesion),
+            ] {
+                if let Some(v) = v {
+                    *field = v[k];
+                }
+            }
+        }
+        let dt_crit = self.estimate_dt_crit();
+        let dt = match self.dt_auto {
+            Some(safety) if dt_crit.is_finite() => safety * dt_crit,
+            _ => self.dt,
+        };
+        if dt > dt_crit && !self.allow_unstable {
+            self.links.params = old;
+            return Err(FracasError::TimeStep { dt, dt_crit });
+        }
+        self.dt_crit = dt_crit;
+        self.dt = dt;
+        self.settings.dt = Some(dt);
+        Ok(())
     }
 
     /// Damage per DE: broken / initial links.

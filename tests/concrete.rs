@@ -1020,3 +1020,141 @@ fn checkpoint_mid_fracture_restarts_bit_identically() {
     assert_eq!(energy_bits(&full.energy()), energy_bits(&resumed.energy()));
     assert!(full.cracks().len() > first.cracks().len());
 }
+
+// ---------------------------------------------------------------------------------------------
+// 6. Per-link constants set before the first step
+// ---------------------------------------------------------------------------------------------
+
+/// `set_link_constants`: the pulled link follows the new Kn and breaks at the new tension; the
+/// automatic dt follows the new dt_crit, a given dt above it is refused (nothing changed); bad
+/// arrays name the field, the index and the value; after a step it is refused; a checkpoint
+/// keeps the constants.
+#[test]
+fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
+    use fracas::LinkConstants;
+    let (mut scene, _, d_init) = pair();
+    scene.spheres.blocked[1] = 1; // x imposed, the rest free: dt_crit is finite
+    if let Material::Concrete(c) = &mut scene.materials[0] {
+        c.softening = 0.0; // brittle: rupture at tension/Kn
+    }
+    let mut sim = Simulation::new(scene.clone(), SimOptions::default()).unwrap();
+    let p0 = sim.links().params[0];
+    let (dt0, crit0) = (sim.dt(), sim.dt_crit());
+    let (kn, tension) = (4.0 * p0.kn, 0.5 * p0.tension);
+    let set = |kn: f64, tension: f64| LinkConstants {
+        kn: Some(vec![kn]),
+        ks: Some(vec![0.5 * kn]),
+        tension: Some(vec![tension]),
+        cohesion: Some(vec![1e9]),
+    };
+    sim.set_link_constants(set(kn, tension)).unwrap();
+    let p = sim.links().params[0];
+    assert_eq!(
+        (p.kn, p.ks, p.tension, p.cohesion, p.d_init),
+        (kn, 0.5 * kn, tension, 1e9, d_init)
+    );
+    assert!(
+        sim.dt_crit() < 0.75 * crit0,
+        "dt_crit follows the stiffer link: {} vs {crit0}",
+        sim.dt_crit()
+    );
+    assert!(
+        (sim.dt() / sim.dt_crit() - dt0 / crit0).abs() < 1e-12,
+        "the automatic dt keeps dt_safety"
+    );
+
+    // a given dt above the new dt_crit is refused and nothing changes
+    let mut fixed = Simulation::new(
+        scene.clone(),
+        SimOptions {
+            dt: Some(0.9 * crit0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let err = fixed.set_link_constants(set(kn, tension)).unwrap_err();
+    assert!(matches!(err, FracasError::TimeStep { .. }), "{err}");
+    assert_eq!(fixed.links().params[0], p0);
+    assert_eq!(fixed.dt_crit(), crit0);
+
+    // bad arrays
+    let cases: [(LinkConstants, &str); 4] = [
+        (
+            LinkConstants {
+                kn: Some(vec![0.0]),
+                ..Default::default()
+            },
+            "link kn[0] is 0; expected a finite value > 0",
+        ),
+        (
+            LinkConstants {
+                ks: Some(vec![f64::NAN]),
+                ..Default::default()
+            },
+            "link ks[0] is NaN",
+        ),
+        (
+            LinkConstants {
+                tension: Some(vec![-1.0]),
+                ..Default::default()
+            },
+            "link tension[0] is -1; expected a finite value >= 0",
+        ),
+        (
+            LinkConstants {
+                cohesion: Some(vec![1.0, 2.0]),
+                ..Default::default()
+            },
+            "link cohesion length is 2; expected one value per link (1",
+        ),
+    ];
+    for (c, msg) in cases {
+        let e = sim.set_link_constants(c).unwrap_err().to_string();
+        assert!(e.contains(msg), "{e}");
+    }
+    assert_eq!(sim.links().params[0], p);
+
+    // pull at v: the force follows the new Kn and the link breaks past tension/Kn
+    let v = 1e-3;
+    sim.spheres.vel[1] = [v, 0.0, 0.0];
+    let mut broke_at = None;
+    for _ in 0..100_000 {
+        let (d, _) = geometry(&sim);
+        sim.step().unwrap();
+        if sim.links().intact == 0 {
+            broke_at = Some(d - d_init);
+            break;
+        }
+        let f = sim.force[0][0];
+        assert!(
+            (f - kn * (d - d_init)).abs() <= 1e-6 * tension,
+            "F = Kn·(D − D_init): {f} vs {}",
+            kn * (d - d_init)
+        );
+    }
+    let stretch = broke_at.expect("the link breaks");
+    assert!(
+        stretch > tension / kn && stretch < tension / kn + 2.0 * v * sim.dt(),
+        "{stretch} vs {}",
+        tension / kn
+    );
+    let e = sim
+        .set_link_constants(set(kn, tension))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link kn is set at step") && e.contains("before the first step"),
+        "{e}"
+    );
+
+    // checkpoints keep them
+    let mut fresh = Simulation::new(scene, SimOptions::default()).unwrap();
+    fresh.set_link_constants(set(kn, tension)).unwrap();
+    fresh.run(3).unwrap();
+    let path = std::env::temp_dir().join(format!("fracas_lc_{}.fracas", std::process::id()));
+    fracas::io::checkpoint::write_checkpoint(&fresh, &path).unwrap();
+    let back = fracas::io::checkpoint::read_checkpoint(&path, None).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(back.links().params, fresh.links().params);
+    assert_eq!((back.dt(), back.dt_crit()), (fresh.dt(), fresh.dt_crit()));
+}

@@ -7,7 +7,7 @@
 use crate::error::FracasError as RErr;
 use crate::io::{checkpoint, scene_file, vtk::Series};
 use crate::scene::{ConcreteMat, FrictMat, Material, Scene as RScene, Wall, DOF_ALL};
-use crate::simulation::{SimOptions, Simulation as RSim};
+use crate::simulation::{LinkConstants, SimOptions, Simulation as RSim};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
@@ -852,7 +852,8 @@ impl Simulation {
         (l.intact, l.len())
     }
     /// The cohesive links as arrays: ids (m,2) body ids, rows (m,2) sphere rows, d_init (m,) [m],
-    /// kn, ks (m,) [N/m], broken (m,) bool, d0 (m,) current elastic reference distance [m].
+    /// kn, ks (m,) [N/m], tension, cohesion (m,) force limits S_int·T, S_int·C0 [N], broken (m,)
+    /// bool, d0 (m,) current elastic reference distance [m].
     fn links<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let l = self.inner.links();
         let id = &self.inner.spheres.id;
@@ -893,6 +894,14 @@ impl Simulation {
             PyArray1::from_vec(py, l.params.iter().map(|p| p.ks).collect()),
         )?;
         d.set_item(
+            "tension",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.tension).collect()),
+        )?;
+        d.set_item(
+            "cohesion",
+            PyArray1::from_vec(py, l.params.iter().map(|p| p.cohesion).collect()),
+        )?;
+        d.set_item(
             "d0",
             PyArray1::from_vec(py, l.state.iter().map(|s| s.d0).collect()),
         )?;
@@ -901,6 +910,34 @@ impl Simulation {
             PyArray1::from_vec(py, l.state.iter().map(|s| s.broken).collect()),
         )?;
         Ok(d)
+    }
+    /// Replaces the constants of every cohesive link before the first step: each given array
+    /// (float64, one value per link in the order of links()) replaces kn [N/m] (> 0), ks [N/m],
+    /// tension (force limit, S_int·T for the built-in links) [N], cohesion (S_int·C0) [N]
+    /// (>= 0). dt_crit is estimated again: an automatic dt (none given) stays dt_safety·dt_crit,
+    /// a given dt above the new dt_crit raises TimeStepError unless allow_unstable. Raises
+    /// SceneError naming the field, the index and the value; on error nothing changes.
+    /// Checkpoints keep the constants.
+    #[pyo3(signature = (*, kn = None, ks = None, tension = None, cohesion = None))]
+    fn set_link_constants(
+        &mut self,
+        kn: Option<&Bound<'_, PyAny>>,
+        ks: Option<&Bound<'_, PyAny>>,
+        tension: Option<&Bound<'_, PyAny>>,
+        cohesion: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let m = self.inner.links().len();
+        let get = |a: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Option<Vec<f64>>> {
+            a.map(|a| f64_array(a, &format!("link {name}"), None, Some(m)).map(|(v, _)| v))
+                .transpose()
+        };
+        let c = LinkConstants {
+            kn: get(kn, "kn")?,
+            ks: get(ks, "ks")?,
+            tension: get(tension, "tension")?,
+            cohesion: get(cohesion, "cohesion")?,
+        };
+        self.inner.set_link_constants(c).map_err(to_py)
     }
     /// Breaks the links of the given indices (into links()), e.g. to cut a notch; returns how
     /// many were intact. The pairs then follow the contact law.
