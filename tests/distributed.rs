@@ -40,7 +40,12 @@ fn distributed(np: usize) -> (Spheres, Vec<Crack>, Vec<Stats>) {
                 let mut d = Distributed::new(&global, comm, opts()).unwrap();
                 drop(global);
                 d.run(STEPS).unwrap();
-                (d.gather().unwrap(), d.stats())
+                let g = d.gather_simulation().unwrap().map(|sim| {
+                    let mut cracks = sim.cracks().to_vec();
+                    cracks.sort_by_key(|c| (c.step, c.ids));
+                    (sim.spheres.clone(), cracks)
+                });
+                (g, d.stats())
             })
         })
         .collect();
@@ -113,4 +118,67 @@ fn impact_is_bit_identical_on_1_to_4_ranks() {
             assert!(migrated > 0, "np {np}: fragments crossed a border");
         }
     }
+}
+
+/// Runs `steps` on `np` ranks from `start` (a checkpoint path, or the impact scene); writes the
+/// gathered state to `save` if given; returns the gathered spheres and cracks.
+fn leg(
+    np: usize,
+    start: Option<std::path::PathBuf>,
+    steps: u64,
+    save: Option<std::path::PathBuf>,
+) -> (Spheres, Vec<Crack>) {
+    let handles: Vec<_> = ThreadComm::world(np)
+        .into_iter()
+        .map(|comm| {
+            let (start, save) = (start.clone(), save.clone());
+            std::thread::spawn(move || {
+                let global = match &start {
+                    Some(p) => fracas::io::checkpoint::read_checkpoint(p, Some(1)).unwrap(),
+                    None => Simulation::new(impact_scene(200.0, 0.2).0, opts()).unwrap(),
+                };
+                let mut d = Distributed::new(&global, comm, opts()).unwrap();
+                drop(global);
+                d.run(steps).unwrap();
+                d.gather_simulation().unwrap().map(|sim| {
+                    if let Some(p) = &save {
+                        fracas::io::checkpoint::write_checkpoint(&sim, p).unwrap();
+                    }
+                    let mut cracks = sim.cracks().to_vec();
+                    cracks.sort_by_key(|c| (c.step, c.ids));
+                    (sim.spheres.clone(), cracks)
+                })
+            })
+        })
+        .collect();
+    handles
+        .into_iter()
+        .filter_map(|h| h.join().unwrap())
+        .next()
+        .unwrap()
+}
+
+#[test]
+fn checkpoint_written_on_2_ranks_resumes_on_3_bit_identical() {
+    let (s1, c1) = serial();
+    let dir = std::env::temp_dir().join(format!("fracas-dist-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ck = dir.join("np2.fracas");
+    let (_, c_half) = leg(2, None, STEPS / 2, Some(ck.clone()));
+    assert!(!c_half.is_empty(), "links broke before the checkpoint");
+    let (s, c) = leg(3, Some(ck), STEPS - STEPS / 2, None);
+    assert_eq!(
+        bits(&s.pos),
+        bits(&s1.pos),
+        "positions after the np 2 → 3 restart"
+    );
+    assert_eq!(
+        bits(&s.vel),
+        bits(&s1.vel),
+        "velocities after the np 2 → 3 restart"
+    );
+    let key = |v: &[Crack]| v.iter().map(|c| (c.step, c.ids)).collect::<Vec<_>>();
+    assert_eq!(key(&c), key(&c1), "the same ruptures");
+    eprintln!("np 2 → checkpoint at step {} ({} ruptures) → np 3: bit-identical to serial at step {STEPS}", STEPS / 2, c_half.len());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -6,7 +6,7 @@
 //! kn, ks, tan φ; the same with `wall_` for (wall, sphere) contacts), the cohesive links
 //! (`link_pairs` u32 n×2, `link_params` f64 n×7 = kn, ks, D_init, S·T, S·C0, tan Φi, ζ,
 //! `link_state` f64 n×8 = D0, Fn, shear ×3, normal ×3, `link_flags` u8 = sliding | broken << 1 |
-//! started << 2) and the crack log (`crack_step` u64, `crack_ids` f64 n×2 as exact integers,
+//! started << 2, `link_counts` u32 per DE ×2 = links at t = 0, broken) and the crack log (`crack_step` u64, `crack_ids` f64 n×2 as exact integers,
 //! `crack_mode` u8 (0 tension, 1 shear), `crack_time_position` f64 n×4). Restarting rebuilds the
 //! neighbour lists and re-attaches the history, and continues bit-identically (see
 //! [`crate::simulation`]).
@@ -101,6 +101,15 @@ fn write_links(w: &mut Writer, l: &Links) {
         .map(|s| s.sliding as u8 | (s.broken as u8) << 1 | (s.started as u8) << 2)
         .collect();
     w.u8s("link_flags", &flags);
+    // per-DE counts (initial, broken): a distributed run does not keep broken links between
+    // DEs that have flown apart, the counts do
+    let counts: Vec<[u32; 2]> = l
+        .initial
+        .iter()
+        .zip(&l.broken)
+        .map(|(&i, &b)| [i, b])
+        .collect();
+    w.u32s("link_counts", &counts);
     let c = &l.cracks;
     w.u64s("crack_step", &c.iter().map(|c| c.step).collect::<Vec<_>>());
     w.f64_rows(
@@ -183,6 +192,17 @@ fn read_links(r: &Reader, n_spheres: usize) -> Result<Links> {
         })
         .collect();
     l.index(n_spheres);
+    let counts = r.u32s::<2>("link_counts", Some(n_spheres))?;
+    for (k, [i, b]) in counts.into_iter().enumerate() {
+        if i < l.initial[k] || b > i {
+            return Err(r.error(format!(
+                "link_counts row {k} is [{i}, {b}]: expected at least the {} links held and broken <= initial",
+                l.initial[k]
+            )));
+        }
+        l.initial[k] = i;
+        l.broken[k] = b;
+    }
     Ok(l)
 }
 

@@ -26,7 +26,7 @@ use super::codec::{In, Out};
 use super::rcb::Partition;
 use super::Comm;
 use crate::error::{FracasError, Result};
-use crate::laws::concrete::{LinkLaw, LinkParams, LinkState};
+use crate::laws::concrete::{LinkLaw, LinkParams, LinkState, Rupture};
 use crate::laws::contact::ContactHistory;
 use crate::links::{Crack, Links};
 use crate::scene::{Material, Scene, Settings, Spheres, Wall};
@@ -205,20 +205,25 @@ struct Received {
 impl Received {
     fn read(&mut self, bytes: &[u8]) -> Result<()> {
         let mut i = In::new(bytes);
-        for _ in 0..i.u32()? {
-            self.des.push(DeRec::get(&mut i)?);
-        }
-        for _ in 0..i.u32()? {
-            self.contacts.push(get_contact(&mut i)?);
-        }
-        for _ in 0..i.u32()? {
-            self.wall_contacts.push(get_contact(&mut i)?);
-        }
-        for _ in 0..i.u32()? {
-            self.links.push(get_link(&mut i)?);
-        }
+        self.read_from(&mut i)?;
         if !i.done() {
             return Err(FracasError::format("rank message", "trailing bytes"));
+        }
+        Ok(())
+    }
+
+    fn read_from(&mut self, i: &mut In) -> Result<()> {
+        for _ in 0..i.u32()? {
+            self.des.push(DeRec::get(i)?);
+        }
+        for _ in 0..i.u32()? {
+            self.contacts.push(get_contact(i)?);
+        }
+        for _ in 0..i.u32()? {
+            self.wall_contacts.push(get_contact(i)?);
+        }
+        for _ in 0..i.u32()? {
+            self.links.push(get_link(i)?);
         }
         Ok(())
     }
@@ -369,7 +374,18 @@ impl<C: Comm> Distributed<C> {
                 got.links.push(([a, b], l.params[k], l.law[k], l.state[k]));
             }
         }
-        d.cracks = l.cracks.clone();
+        // the cracks so far, each kept by the owner of its first DE
+        let row_of: HashMap<u64, usize> = s.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+        d.cracks = l
+            .cracks
+            .iter()
+            .filter(|c| {
+                row_of
+                    .get(&c.ids[0])
+                    .is_some_and(|&k| d.partition.owner(s.pos[k]) == me)
+            })
+            .copied()
+            .collect();
         d.stats.halo = halo;
         d.assemble(
             got,
@@ -400,22 +416,13 @@ impl<C: Comm> Distributed<C> {
             ));
         }
         let n = got.des.len();
-        let mut sp = Spheres::default();
+        let sp = spheres_of(&got.des, |r| if r.owned { r.blocked } else { ALL_DOFS });
         self.global.clear();
         self.owner.clear();
         self.blocked.clear();
         self.id_row.clear();
         let me = self.comm.rank() as u32;
         for (k, r) in got.des.iter().enumerate() {
-            sp.id.push(r.id);
-            sp.pos.push(r.pos);
-            sp.vel.push(r.vel);
-            sp.ang_vel.push(r.ang_vel);
-            sp.radius.push(r.radius);
-            sp.mass.push(r.mass);
-            sp.inertia.push(r.inertia);
-            sp.material.push(r.material);
-            sp.blocked.push(if r.owned { r.blocked } else { ALL_DOFS });
             self.global.push(r.global);
             debug_assert_eq!(r.owned, r.owner == me);
             self.owner.push(r.owner);
@@ -692,48 +699,78 @@ impl<C: Comm> Distributed<C> {
         &self.comm
     }
 
-    /// The DE states of all ranks in global row order, on rank 0 (None elsewhere), and every
-    /// rank's cracks (on rank 0, sorted by step then ids).
-    pub fn gather(&self) -> Result<Option<(Spheres, Vec<Crack>)>> {
+    /// The whole simulation on rank 0 (None elsewhere), as the serial run would hold it:
+    /// DEs in global row order, the contacts and links with their histories, the cracks of
+    /// every rank (sorted by step, then ids) and the per-DE link counts (links broken long
+    /// ago between DEs now far apart are not held by any rank; the counts keep them). For
+    /// output and checkpoints, which therefore restart with any number of ranks.
+    pub fn gather_simulation(&self) -> Result<Option<Simulation>> {
         let me = self.comm.rank() as u32;
         let s = &self.sim.spheres;
         let l = self.sim.links();
-        let mut o = Out::default();
-        let owned: Vec<usize> = (0..s.len()).filter(|&k| self.owner[k] == me).collect();
-        o.u32(owned.len() as u32);
-        for &k in &owned {
-            let mut r = de_rec(s, l, k, self.global[k], true, me);
+        let mut ob = Outbox::new(1);
+        let owned = |k: u32| self.owner[k as usize] == me;
+        for k in (0..s.len()).filter(|&k| owned(k as u32)) {
+            let mut r = de_rec(s, l, k, self.global[k], true, 0);
             r.blocked = self.blocked[k];
-            r.put(&mut o);
+            r.put(&mut ob.des[0].1);
+            ob.des[0].0 += 1;
         }
-        o.u32(self.cracks.len() as u32);
-        for c in &self.cracks {
-            o.u64(c.step);
-            o.f64(c.time);
-            o.u64(c.ids[0]);
-            o.u64(c.ids[1]);
-            o.u8(matches!(c.mode, crate::laws::concrete::Rupture::Shear) as u8);
-            o.v3(c.position);
+        let (sp, wp) = self.sim.saved_contacts();
+        for ([a, b], h) in sp.iter().filter(|(p, _)| owned(p[0])) {
+            put_contact(
+                &mut ob.contacts[0].1,
+                self.global[*a as usize],
+                self.global[*b as usize],
+                h,
+            );
+            ob.contacts[0].0 += 1;
         }
+        for ([w, b], h) in wp.iter().filter(|(p, _)| owned(p[1])) {
+            put_contact(&mut ob.wall_contacts[0].1, *w, self.global[*b as usize], h);
+            ob.wall_contacts[0].0 += 1;
+        }
+        for k in (0..l.len()).filter(|&k| owned(l.pairs[k][0])) {
+            let [a, b] = l.pairs[k];
+            put_link(
+                &mut ob.links[0].1,
+                self.global[a as usize],
+                self.global[b as usize],
+                &l.params[k],
+                &l.law[k],
+                &l.state[k],
+            );
+            ob.links[0].0 += 1;
+        }
+        let mut msg = ob.finish().pop().expect("one message");
+        let mut c = Out::default();
+        c.u32(self.cracks.len() as u32);
+        for k in &self.cracks {
+            c.u64(k.step);
+            c.f64(k.time);
+            c.u64(k.ids[0]);
+            c.u64(k.ids[1]);
+            c.u8((k.mode == Rupture::Shear) as u8);
+            c.v3(k.position);
+        }
+        msg.extend_from_slice(&c.0);
         let mut msgs = vec![vec![]; self.comm.size()];
-        msgs[0] = o.0;
+        msgs[0] = msg;
         let got = self.comm.all_to_all(msgs);
         if me != 0 {
             return Ok(None);
         }
-        let mut des = Vec::new();
+        let mut all = Received::default();
         let mut cracks = Vec::new();
         for b in &got {
             let mut i = In::new(b);
-            for _ in 0..i.u32()? {
-                des.push(DeRec::get(&mut i)?);
-            }
+            all.read_from(&mut i)?;
             for _ in 0..i.u32()? {
                 let (step, time, a, b) = (i.u64()?, i.f64()?, i.u64()?, i.u64()?);
                 let mode = if i.u8()? != 0 {
-                    crate::laws::concrete::Rupture::Shear
+                    Rupture::Shear
                 } else {
-                    crate::laws::concrete::Rupture::Tension
+                    Rupture::Tension
                 };
                 cracks.push(Crack {
                     step,
@@ -744,22 +781,79 @@ impl<C: Comm> Distributed<C> {
                 });
             }
         }
-        des.sort_by_key(|r| r.global);
-        let mut sp = Spheres::default();
-        for r in &des {
-            sp.id.push(r.id);
-            sp.pos.push(r.pos);
-            sp.vel.push(r.vel);
-            sp.ang_vel.push(r.ang_vel);
-            sp.radius.push(r.radius);
-            sp.mass.push(r.mass);
-            sp.inertia.push(r.inertia);
-            sp.material.push(r.material);
-            sp.blocked.push(r.blocked);
-        }
         cracks.sort_by_key(|c| (c.step, c.ids));
-        Ok(Some((sp, cracks)))
+        all.des.sort_by_key(|r| r.global);
+        if all
+            .des
+            .iter()
+            .enumerate()
+            .any(|(k, r)| r.global != k as u32)
+        {
+            return Err(FracasError::format(
+                "gather",
+                "the ranks do not hold every DE exactly once",
+            ));
+        }
+        let n = all.des.len();
+        let sp = spheres_of(&all.des, |r| r.blocked);
+        let mut contacts = all.contacts;
+        contacts.sort_by_key(|(p, _)| *p);
+        let mut wall_contacts = all.wall_contacts;
+        wall_contacts.sort_by_key(|(p, _)| *p);
+        all.links.sort_by_key(|r| r.0);
+        let mut links = Links::default();
+        for (p, a, b, c) in all.links {
+            links.push(p, a, b, c);
+        }
+        links.index(n);
+        for (k, r) in all.des.iter().enumerate() {
+            links.initial[k] = r.initial_links;
+            links.broken[k] = r.broken_links;
+        }
+        links.cracks = cracks;
+        let mut settings = self.settings.clone();
+        settings.dt = Some(self.dt);
+        settings.verlet_skin = Some(self.skin);
+        let scene = Scene {
+            materials: self.materials.clone(),
+            spheres: sp,
+            walls: self.sim.walls.clone(),
+            settings,
+        };
+        let opts = SimOptions {
+            dt: Some(self.dt),
+            allow_unstable: true,
+            create_links: false,
+            ..self.opts.clone()
+        };
+        let mut sim = Simulation::new(scene, opts)?;
+        sim.restore(
+            self.sim.step_count(),
+            self.sim.time(),
+            self.dt_crit,
+            Energy::default(),
+            (contacts, wall_contacts),
+            links,
+        )?;
+        Ok(Some(sim))
     }
+}
+
+/// Spheres of DE records (in their order), with the blocked DOFs `blocked` gives.
+fn spheres_of(des: &[DeRec], blocked: impl Fn(&DeRec) -> u8) -> Spheres {
+    let mut sp = Spheres::default();
+    for r in des {
+        sp.id.push(r.id);
+        sp.pos.push(r.pos);
+        sp.vel.push(r.vel);
+        sp.ang_vel.push(r.ang_vel);
+        sp.radius.push(r.radius);
+        sp.mass.push(r.mass);
+        sp.inertia.push(r.inertia);
+        sp.material.push(r.material);
+        sp.blocked.push(blocked(r));
+    }
+    sp
 }
 
 fn de_rec(s: &Spheres, l: &Links, k: usize, global: u32, owned: bool, owner: u32) -> DeRec {
