@@ -3,14 +3,16 @@
 #   Debian packages (YADE, its Python 3.11, numpy and matplotlib; the venv module), a venv in .venv that
 #   sees YADE's system packages, maturin and pytest in it, the fracas wheel (abi3: the same
 #   wheel also installs into any CPython >= 3.9), the fracas_yade package, a `yade` wrapper in
-#   .venv/bin running YADE with that venv, and the release `fracas` binary in target/release.
+#   .venv/bin running YADE with that venv, and the release `fracas` binary (with MPI: `mpirun -np N
+#   fracas run ...`) in target/release.
 # Usage: bash .ci/setup.sh        (from anywhere; paths are relative to the repository)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 
 need_apt=()
-for p in yade python3-venv python3-pip python3-matplotlib; do
+# MPI (Open MPI) and libclang (for rsmpi's bindgen) build the `mpirun`-able binary
+for p in yade python3-venv python3-pip python3-matplotlib openmpi-bin libopenmpi-dev libclang1-14 libclang-common-14-dev pkg-config; do
   dpkg -s "$p" >/dev/null 2>&1 || need_apt+=("$p")
 done
 if ((${#need_apt[@]})); then
@@ -47,6 +49,6 @@ exec "$py" /usr/bin/yade "\$@"
 WRAP
 chmod +x "$venv/bin/yade"
 
-echo "setup: building the fracas binary"
-cargo build --release --quiet --bin fracas
+echo "setup: building the fracas binary (with MPI)"
+cargo build --release --quiet --features mpi --bin fracas
 "$py" -c "import fracas, fracas_yade; print('setup: fracas', fracas.__version__, 'ready in', '$venv')"

@@ -988,6 +988,35 @@ impl Simulation {
         contacts: (SavedContacts, SavedContacts),
         links: Links,
     ) -> Result<()> {
+        self.restore_checked(step, time, dt_crit, energy, contacts, links, true)
+    }
+
+    /// [`Simulation::restore`] that drops saved contacts between bodies out of reach of the
+    /// neighbour search instead of refusing them (as a list rebuild does; for the
+    /// re-decompositions of a distributed run).
+    pub fn restore_lenient(
+        &mut self,
+        step: u64,
+        time: f64,
+        dt_crit: f64,
+        energy: Energy,
+        contacts: (SavedContacts, SavedContacts),
+        links: Links,
+    ) -> Result<()> {
+        self.restore_checked(step, time, dt_crit, energy, contacts, links, false)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn restore_checked(
+        &mut self,
+        step: u64,
+        time: f64,
+        dt_crit: f64,
+        energy: Energy,
+        contacts: (SavedContacts, SavedContacts),
+        links: Links,
+        strict: bool,
+    ) -> Result<()> {
         let n = self.spheres.len() as u32;
         let nw = self.walls.len() as u32;
         let (sp, wp) = contacts;
@@ -1045,7 +1074,7 @@ impl Simulation {
         carry_history(&wpairs, &whist, &self.nl.wall_pairs, &mut c.wall_hist);
         let kept = c.hist.iter().filter(|h| h.active).count()
             + c.wall_hist.iter().filter(|h| h.active).count();
-        if kept != pairs.len() + wpairs.len() {
+        if strict && kept != pairs.len() + wpairs.len() {
             return Err(FracasError::scene(
                 "checkpoint contacts",
                 None,

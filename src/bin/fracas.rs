@@ -7,6 +7,13 @@
 //! fracas run --restart CHECKPOINT --steps N --out DIR [...]
 //! ```
 //! Errors are one line on stderr and a non-zero exit (2: usage, 1: anything else).
+//!
+//! Built with the `mpi` feature, `mpirun -np N fracas run ...` (N > 1) splits the run over N
+//! ranks ([`fracas::parallel::distributed`]): every rank reads the scene or checkpoint, rank 0
+//! writes the outputs (VTK frames, checkpoints and `final.fracas`, gathered: a checkpoint
+//! restarts with any number of ranks) and a per-rank table (owned DEs, ghosts, migrations,
+//! bytes exchanged per step, load imbalance). The positions are those of the serial run, bit
+//! for bit; energies are not accounted across ranks (no energy.csv).
 
 use fracas::io::{checkpoint, scene_file, vtk::Series};
 use fracas::{FracasError, SimOptions, Simulation};
@@ -301,10 +308,32 @@ fn check(a: &Args) -> Result<(), Failure> {
 }
 
 fn main() {
+    // MPI only under a launcher (mpirun sets these), so that plain runs need no MPI start-up
+    #[cfg(feature = "mpi")]
+    let comm = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+        .then(fracas::parallel::mpi::MpiComm::init)
+        .flatten();
     let mut it = std::env::args().skip(1);
     let cmd = it.next();
     let result = match cmd.as_deref() {
         Some("check") => parse_args(it).and_then(|a| check(&a)),
+        #[cfg(feature = "mpi")]
+        Some("run")
+            if comm
+                .as_ref()
+                .is_some_and(|c| fracas::parallel::Comm::size(c) > 1) =>
+        {
+            let comm = comm.expect("checked");
+            let rank0 = fracas::parallel::Comm::rank(&comm) == 0;
+            let r = parse_args(it).and_then(|a| distributed::run(&a, comm));
+            if !rank0 {
+                // every rank failed with the same error; rank 0 says it
+                std::process::exit(if r.is_ok() { 0 } else { 1 });
+            }
+            r
+        }
         Some("run") => parse_args(it).and_then(|a| run(&a)),
         Some("--version") | Some("-V") => {
             println!("fracas {}", env!("CARGO_PKG_VERSION"));
@@ -327,5 +356,144 @@ fn main() {
             eprintln!("fracas: error: {e}");
             std::process::exit(1);
         }
+    }
+}
+
+#[cfg(feature = "mpi")]
+mod distributed {
+    use super::{build, summary, Args, Failure};
+    use fracas::io::{checkpoint, vtk::Series};
+    use fracas::parallel::distributed::Distributed;
+    use fracas::parallel::mpi::MpiComm;
+    use fracas::parallel::Comm;
+    use fracas::{FracasError, SimOptions, Simulation};
+    use std::time::Instant;
+
+    /// Rank 0's writes: a failure there stops every rank (the others would wait forever).
+    fn on_rank0(d: &Distributed<MpiComm>, what: impl FnOnce() -> Result<(), FracasError>) {
+        if let Err(e) = what() {
+            eprintln!("fracas: error: {e}");
+            d.comm().abort(1);
+        }
+    }
+
+    pub fn run(a: &Args, comm: MpiComm) -> Result<(), Failure> {
+        let steps = a
+            .steps
+            .ok_or_else(|| Failure::Usage("run needs --steps N".into()))?;
+        let out = a
+            .out
+            .clone()
+            .ok_or_else(|| Failure::Usage("run needs --out DIR".into()))?;
+        let global = build(a)?;
+        let rank0 = comm.rank() == 0;
+        let size = comm.size();
+        if rank0 {
+            println!("{}", summary(&global));
+        }
+        let n = global.spheres.len();
+        let opts = SimOptions {
+            threads: a.threads,
+            track_energy: false,
+            ..Default::default()
+        };
+        let mut d = Distributed::new(&global, comm, opts)?;
+        drop(global);
+        let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
+        let ck_every = a.checkpoint_every.unwrap_or(0);
+        let mut series = None;
+        let frame = |d: &Distributed<MpiComm>,
+                     series: &mut Option<Series>|
+         -> Result<Option<Simulation>, Failure> {
+            let g = d.gather_simulation()?;
+            if let Some(sim) = &g {
+                on_rank0(d, || {
+                    if series.is_none() {
+                        *series = Some(Series::new(&out)?);
+                    }
+                    series.as_mut().expect("made").write(sim)
+                });
+            }
+            Ok(g)
+        };
+        frame(&d, &mut series)?;
+        let first = d.local().step_count();
+        let t0 = Instant::now();
+        for k in 1..=steps {
+            if let Err(e) = d.step() {
+                // every rank has the same error: gather what there is, for a look
+                let dump = out.join("failed_state.fracas");
+                match d.gather_simulation() {
+                    Ok(Some(sim)) => on_rank0(&d, || checkpoint::write_checkpoint(&sim, &dump)),
+                    Ok(None) => {}
+                    Err(g) => eprintln!("fracas: the state at failure could not be gathered: {g}"),
+                }
+                if rank0 {
+                    eprintln!(
+                        "fracas: output so far in {}; state at failure in {}",
+                        out.display(),
+                        dump.display()
+                    );
+                }
+                return Err(e.into());
+            }
+            if k % vtk_every == 0 || k == steps {
+                frame(&d, &mut series)?;
+            }
+            if ck_every > 0 && k % ck_every == 0 {
+                if let Some(sim) = d.gather_simulation()? {
+                    let path = out.join(format!("checkpoint_{:09}.fracas", sim.step_count()));
+                    on_rank0(&d, || checkpoint::write_checkpoint(&sim, &path));
+                }
+            }
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let last = out.join("final.fracas");
+        if let Some(sim) = d.gather_simulation()? {
+            on_rank0(&d, || checkpoint::write_checkpoint(&sim, &last));
+        }
+        // per-rank statistics, gathered
+        let st = d.stats();
+        let line = format!(
+            "{:>4} {:>9} {:>8} {:>9} {:>9} {:>14.0} {:>13.3e} {:>9.3e}",
+            d.comm().rank(),
+            st.owned,
+            st.ghosts,
+            st.decompositions,
+            st.migrated_in,
+            st.ghost_bytes as f64 / steps.max(1) as f64,
+            st.decomposition_bytes as f64,
+            st.halo
+        );
+        let lines = d.comm().all_gather(line.into_bytes());
+        let owned = d
+            .comm()
+            .all_gather((st.owned as u64).to_le_bytes().to_vec());
+        if rank0 {
+            println!(
+                "rank    owned   ghosts  decomps  migrated  ghost B/step  decomp bytes      halo"
+            );
+            for l in &lines {
+                println!("{}", String::from_utf8_lossy(l));
+            }
+            let o: Vec<f64> = owned
+                .iter()
+                .map(|b| u64::from_le_bytes(b[..8].try_into().expect("8")) as f64)
+                .collect();
+            let mean = o.iter().sum::<f64>() / o.len() as f64;
+            let de_steps = n as f64 * steps as f64;
+            println!(
+                "ran {steps} steps on {size} ranks in {wall:.3} s ({:.4} us per DE-step), t = {:.6e} s (from step {first}); owned DEs max/mean {:.3}",
+                1e6 * wall / de_steps.max(1.0),
+                d.local().time(),
+                o.iter().copied().fold(0.0, f64::max) / mean.max(1.0)
+            );
+            println!(
+                "output: {} (final checkpoint {})",
+                out.display(),
+                last.display()
+            );
+        }
+        Ok(())
     }
 }

@@ -417,19 +417,12 @@ impl<C: Comm> Distributed<C> {
         }
         let n = got.des.len();
         let sp = spheres_of(&got.des, |r| if r.owned { r.blocked } else { ALL_DOFS });
-        self.global.clear();
-        self.owner.clear();
-        self.blocked.clear();
-        self.id_row.clear();
+        // built aside, committed once the local simulation exists (a failure leaves the
+        // previous state whole, for the failure dump)
         let me = self.comm.rank() as u32;
-        for (k, r) in got.des.iter().enumerate() {
-            self.global.push(r.global);
-            debug_assert_eq!(r.owned, r.owner == me);
-            self.owner.push(r.owner);
-            self.blocked.push(r.blocked);
-            self.id_row.insert(r.id, k as u32);
-        }
-        let row = |g: u32| self.global.binary_search(&g).ok().map(|x| x as u32);
+        let global: Vec<u32> = got.des.iter().map(|r| r.global).collect();
+        let owner: Vec<u32> = got.des.iter().map(|r| r.owner).collect();
+        let row = |g: u32| global.binary_search(&g).ok().map(|x| x as u32);
         let map_pairs = |v: SavedContacts, wall: bool| -> SavedContacts {
             let mut out: SavedContacts = v
                 .into_iter()
@@ -476,7 +469,9 @@ impl<C: Comm> Distributed<C> {
             ..self.opts.clone()
         };
         let mut sim = Simulation::new(scene, opts)?;
-        sim.restore(
+        // contacts pulled out of reach within one step (possible only with an unstable dt)
+        // are dropped, as the serial list rebuild drops them
+        sim.restore_lenient(
             step,
             time,
             self.dt_crit,
@@ -485,6 +480,15 @@ impl<C: Comm> Distributed<C> {
             links,
         )?;
         self.sim = sim;
+        self.blocked = got.des.iter().map(|r| r.blocked).collect();
+        self.id_row = got
+            .des
+            .iter()
+            .enumerate()
+            .map(|(k, r)| (r.id, k as u32))
+            .collect();
+        self.global = global;
+        self.owner = owner;
         // ghost lists: per rank, in global row order
         let size = self.comm.size();
         self.send = vec![vec![]; size];
@@ -513,33 +517,42 @@ impl<C: Comm> Distributed<C> {
 
     /// One step on every rank; a failure on any rank fails every rank with the same error.
     pub fn step(&mut self) -> Result<()> {
-        let local = self.sim.run(1).err();
-        let msg = match &local {
-            Some(e) => format!("rank {}: {e}", self.comm.rank()).into_bytes(),
-            None => vec![],
-        };
-        if let Some(first) = self
-            .comm
-            .all_gather(msg)
-            .into_iter()
-            .find(|m| !m.is_empty())
-        {
-            return Err(FracasError::Rank {
-                message: String::from_utf8_lossy(&first).into_owned(),
-            });
-        }
-        self.update_ghosts()?;
+        let r = self.sim.run(1);
+        self.agree(r)?;
+        let r = self.update_ghosts();
+        self.agree(r)?;
         self.harvest_cracks();
         let me = self.comm.rank() as u32;
         let half_skin2 = 0.25 * self.skin * self.skin;
         let moved = (0..self.global.len()).any(|k| {
             self.owner[k] == me
-                && norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) >= half_skin2
+                && !(norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) < half_skin2)
         });
         if self.comm.any(moved || self.sim.wants_rebuild()) {
-            self.redecompose()?;
+            // its collectives come before anything that can fail
+            let r = self.redecompose();
+            self.agree(r)?;
         }
         Ok(())
+    }
+
+    /// Makes every rank return the first (by rank) of the ranks' errors, or Ok.
+    fn agree<T>(&self, r: Result<T>) -> Result<T> {
+        let msg = match &r {
+            Err(e) => format!("rank {}: {e}", self.comm.rank()).into_bytes(),
+            Ok(_) => vec![],
+        };
+        match self
+            .comm
+            .all_gather(msg)
+            .into_iter()
+            .find(|m| !m.is_empty())
+        {
+            Some(first) => Err(FracasError::Rank {
+                message: String::from_utf8_lossy(&first).into_owned(),
+            }),
+            None => r,
+        }
     }
 
     /// Runs `steps` steps.

@@ -49,8 +49,11 @@ impl Comm for MpiComm {
                 .collect::<Vec<i32>>()
         };
         let (sd, rd) = (displs(&counts), displs(&rcounts));
-        let flat: Vec<u8> = send.concat();
-        let mut rbuf = vec![0u8; rcounts.iter().map(|&c| c as usize).sum()];
+        // one spare byte each, never counted: two empty buffers would share the same dangling
+        // pointer, which MPI takes for an aliased send/receive buffer (MPI_ERR_ARG)
+        let mut flat: Vec<u8> = send.concat();
+        flat.push(0);
+        let mut rbuf = vec![0u8; rcounts.iter().map(|&c| c as usize).sum::<usize>() + 1];
         {
             let sp = Partition::new(&flat[..], &counts[..], &sd[..]);
             let mut rp = PartitionMut::new(&mut rbuf[..], &rcounts[..], &rd[..]);

@@ -1,0 +1,94 @@
+"""`mpirun -np N fracas run`: the cohesive block hit at 200 m/s gives the serial run's state bit
+for bit on 2, 3 and 4 ranks (oversubscribed here), a checkpoint written on 2 ranks resumes on 3,
+and a failure on one rank stops every rank with one message and exit status 1, without a hang."""
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import fracas
+from conftest import FRACAS_BIN, run_cli
+
+MPIRUN = shutil.which("mpirun")
+pytestmark = pytest.mark.skipif(MPIRUN is None, reason="mpirun (openmpi-bin) not installed")
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
+
+
+def impact_scene(cells=6, v=200.0, r0=0.005, seed=4242):
+    """FCC block of 4·cells³ concrete DEs, a steel projectile of radius 3·r0 just above it."""
+    sc = fracas.Scene()
+    m = sc.add_concrete_material(young=30e9, poisson=0.2, density=2400, alpha=3.0, beta=1.0, gamma=1.0,
+                                 tensileStrength=3e6, cohesion=10e6, frictionAngle=0.5, softening=1.0,
+                                 residualFrictionAngle=0.5, interactionRange=1.3)
+    steel = sc.add_material(young=200e9, poisson=0.25, frictionAngle=0.5, density=7800)
+    a = 2.42 * r0 * np.sqrt(2)
+    rng = np.random.default_rng(seed)
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    ijk = np.array([[i, j, k] for i in range(cells) for j in range(cells) for k in range(cells)], float)
+    pos = ((ijk[:, None, :] + basis[None]) * a).reshape(-1, 3) + 0.005 * r0 * rng.uniform(-1, 1, (len(ijk) * 4, 3))
+    r = r0 * rng.uniform(0.8, 1.2, len(pos))
+    sc.add_spheres(pos, r, m)
+    c = 0.5 * (cells - 0.5) * a
+    sc.add_spheres(np.array([[c, c, (pos[:, 2] + r).max() + 3.5 * r0]]), np.array([3 * r0]), steel,
+                   vel=np.array([[0.0, 0.0, -v]]))
+    return sc
+
+
+def mpirun(np_, *args, timeout=300):
+    return subprocess.run([MPIRUN, "-np", str(np_), FRACAS_BIN, *map(str, args)], capture_output=True, text=True,
+                          env=ENV, timeout=timeout)
+
+
+def state(path):
+    s = fracas.Simulation.load_checkpoint(str(path))
+    return s, [a.view(np.uint64) for a in (s.positions, s.velocities, s.angular_velocities)]
+
+
+def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_path):
+    scene = tmp_path / "impact.fracas"
+    impact_scene().save(str(scene))
+    steps = 600
+    r = run_cli("run", scene, "--steps", steps, "--out", tmp_path / "np1", "--no-energy")
+    assert r.returncode == 0, r.stderr
+    ref, ref_bits = state(tmp_path / "np1" / "final.fracas")
+    broken = ref.num_links[1] - ref.num_links[0]
+    assert broken > 100, f"the impact breaks links: {broken}"
+    for np_ in (2, 3, 4):
+        out = tmp_path / f"np{np_}"
+        r = mpirun(np_, "run", scene, "--steps", steps, "--out", out)
+        assert r.returncode == 0, r.stdout + r.stderr
+        s, bits = state(out / "final.fracas")
+        for name, a, b in zip(("positions", "velocities", "angular velocities"), bits, ref_bits):
+            assert np.array_equal(a, b), f"np {np_}: {name} differ from the serial run"
+        assert s.num_links == ref.num_links and np.array_equal(s.damage, ref.damage), f"np {np_}: broken links"
+        assert all(np.array_equal(s.cracks()[k], ref.cracks()[k]) for k in ref.cracks()), f"np {np_}: crack log"
+        table = [line for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
+        print(f"np {np_}: bit-identical to serial after {steps} steps ({broken} links broken)\n" + "\n".join(table))
+    # a checkpoint written on 2 ranks, resumed on 3
+    r = mpirun(2, "run", scene, "--steps", steps // 2, "--out", tmp_path / "half")
+    assert r.returncode == 0, r.stderr
+    r = mpirun(3, "run", "--restart", tmp_path / "half" / "final.fracas", "--steps", steps - steps // 2,
+               "--out", tmp_path / "resumed")
+    assert r.returncode == 0, r.stdout + r.stderr
+    _, bits = state(tmp_path / "resumed" / "final.fracas")
+    assert all(np.array_equal(a, b) for a, b in zip(bits, ref_bits)), "np 2 → checkpoint → np 3 differs from serial"
+
+
+def test_failure_on_one_rank_stops_every_rank_with_one_message(tmp_path):
+    sc = impact_scene(cells=4)
+    # two steel spheres at the same point, far from the block: their contact normal is 0/0,
+    # a NaN on the one rank that owns them, at the first step
+    steel = 1
+    sc.add_spheres(np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), np.array([0.005, 0.005]), steel)
+    scene = tmp_path / "bad.fracas"
+    sc.save(str(scene))
+    r = mpirun(3, "run", scene, "--steps", 50, "--out", tmp_path / "out", timeout=120)
+    errors = [line for line in r.stderr.splitlines() if line.startswith("fracas: error:")]
+    assert r.returncode != 0
+    assert len(errors) == 1, r.stderr
+    assert "numerical blow-up" in errors[0] and "rank " in errors[0], errors[0]
+    assert (tmp_path / "out" / "failed_state.fracas").exists() or "could not be gathered" in r.stderr
+    print(errors[0])
