@@ -182,3 +182,104 @@ fn checkpoint_written_on_2_ranks_resumes_on_3_bit_identical() {
     eprintln!("np 2 → checkpoint at step {} ({} ruptures) → np 3: bit-identical to serial at step {STEPS}", STEPS / 2, c_half.len());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A cloud of frictional spheres drifting at 10 m/s along x (with random motions that make
+/// them collide) crosses the first RCB cut: every DE ends on one side.
+fn drifting_cloud() -> fracas::Scene {
+    let mut sc = fracas::Scene::default();
+    let m = sc.add_material(fracas::scene::FrictMat {
+        name: "glass".into(),
+        young: 1e8,
+        poisson: 0.3,
+        friction_angle: 0.4,
+        density: 2600.0,
+    });
+    let r = 0.005;
+    let mut seed = 7u64;
+    let mut id = 0;
+    for i in 0..20 {
+        for j in 0..8 {
+            for k in 0..8 {
+                let p = [i as f64 * 2.2 * r, j as f64 * 2.2 * r, k as f64 * 2.2 * r];
+                let row = sc.add_sphere(id, p, r * (0.9 + 0.1 * common::lcg(&mut seed)), m);
+                sc.spheres.vel[row] =
+                    [10.0, 0.0, 0.0].map(|v| v + 2.0 * (2.0 * common::lcg(&mut seed) - 1.0));
+                id += 1;
+            }
+        }
+    }
+    sc.settings.dt = Some(1e-5);
+    sc
+}
+
+fn drift(
+    np: usize,
+    rebalance: fracas::parallel::distributed::Rebalance,
+    steps: u64,
+) -> (Spheres, Vec<(Stats, f64)>) {
+    let handles: Vec<_> = ThreadComm::world(np)
+        .into_iter()
+        .map(|comm| {
+            std::thread::spawn(move || {
+                let global = Simulation::new(drifting_cloud(), opts()).unwrap();
+                let mut d = Distributed::new(&global, comm, opts()).unwrap();
+                d.set_rebalance(rebalance);
+                d.run(steps).unwrap();
+                let imb = d.imbalance();
+                let g = d.gather_simulation().unwrap().map(|s| s.spheres.clone());
+                (g, (d.stats(), imb))
+            })
+        })
+        .collect();
+    let mut out = (None, Vec::new());
+    for h in handles {
+        let (g, s) = h.join().unwrap();
+        out.1.push(s);
+        if g.is_some() {
+            out.0 = g;
+        }
+    }
+    (out.0.unwrap(), out.1)
+}
+
+#[test]
+fn rebalancing_follows_a_drifting_cloud_and_keeps_the_bits() {
+    use fracas::parallel::distributed::Rebalance;
+    let steps = 1500;
+    let mut sim = Simulation::new(drifting_cloud(), opts()).unwrap();
+    sim.run(steps).unwrap();
+    let contacts = sim.contact_count().0;
+    let never = Rebalance {
+        threshold: f64::INFINITY,
+        min_interval: 0,
+    };
+    let (s_fixed, st_fixed) = drift(2, never, steps);
+    let (s_bal, st_bal) = drift(
+        2,
+        Rebalance {
+            threshold: 1.2,
+            min_interval: 100,
+        },
+        steps,
+    );
+    for (s, what) in [(&s_fixed, "fixed cuts"), (&s_bal, "rebalanced")] {
+        assert_eq!(bits(&s.pos), bits(&sim.spheres.pos), "{what}: positions");
+        assert_eq!(bits(&s.vel), bits(&sim.spheres.vel), "{what}: velocities");
+    }
+    let (imb_fixed, imb_bal) = (st_fixed[0].1, st_bal[0].1);
+    let owned = |st: &[(Stats, f64)]| st.iter().map(|s| s.0.owned).collect::<Vec<_>>();
+    eprintln!(
+        "drifting cloud, 2 ranks, {steps} steps ({contacts} contacts at the end): fixed cuts: owned {:?}, load max/mean {imb_fixed:.3}; \
+         rebalanced: {} repartitions, owned {:?}, load max/mean {imb_bal:.3} (right after the last cut {:.3})",
+        owned(&st_fixed),
+        st_bal[0].0.repartitions,
+        owned(&st_bal),
+        st_bal[0].0.imbalance_after_repartition
+    );
+    assert!(
+        imb_fixed > 1.8,
+        "the cloud left one sub-domain: {imb_fixed}"
+    );
+    assert!(st_bal[0].0.repartitions >= 1);
+    assert!(imb_bal < 1.2, "rebalanced load max/mean {imb_bal}");
+}

@@ -419,8 +419,12 @@ mod distributed {
         frame(&d, &mut series)?;
         let first = d.local().step_count();
         let t0 = Instant::now();
+        let mut stepping = 0.0;
         for k in 1..=steps {
-            if let Err(e) = d.step() {
+            let ts = Instant::now();
+            let r = d.step();
+            stepping += ts.elapsed().as_secs_f64();
+            if let Err(e) = r {
                 // every rank has the same error: gather what there is, for a look
                 let dump = out.join("failed_state.fracas");
                 match d.gather_simulation() {
@@ -455,7 +459,7 @@ mod distributed {
         // per-rank statistics, gathered
         let st = d.stats();
         let line = format!(
-            "{:>4} {:>9} {:>8} {:>9} {:>9} {:>14.0} {:>13.3e} {:>9.3e}",
+            "{:>4} {:>9} {:>8} {:>9} {:>9} {:>14.0} {:>13.3e} {:>9.3e} {:>10.3}",
             d.comm().rank(),
             st.owned,
             st.ghosts,
@@ -463,30 +467,25 @@ mod distributed {
             st.migrated_in,
             st.ghost_bytes as f64 / steps.max(1) as f64,
             st.decomposition_bytes as f64,
-            st.halo
+            st.halo,
+            st.compute_seconds
         );
         let lines = d.comm().all_gather(line.into_bytes());
-        let owned = d
-            .comm()
-            .all_gather((st.owned as u64).to_le_bytes().to_vec());
+        let imbalance = d.imbalance();
         if rank0 {
             println!(
-                "rank    owned   ghosts  decomps  migrated  ghost B/step  decomp bytes      halo"
+                "rank    owned   ghosts  decomps  migrated  ghost B/step  decomp bytes      halo  compute s"
             );
             for l in &lines {
                 println!("{}", String::from_utf8_lossy(l));
             }
-            let o: Vec<f64> = owned
-                .iter()
-                .map(|b| u64::from_le_bytes(b[..8].try_into().expect("8")) as f64)
-                .collect();
-            let mean = o.iter().sum::<f64>() / o.len() as f64;
             let de_steps = n as f64 * steps as f64;
             println!(
-                "ran {steps} steps on {size} ranks in {wall:.3} s ({:.4} us per DE-step), t = {:.6e} s (from step {first}); owned DEs max/mean {:.3}",
-                1e6 * wall / de_steps.max(1.0),
+                "ran {steps} steps on {size} ranks in {wall:.3} s, {stepping:.3} s of steps ({:.4} us per DE-step), t = {:.6e} s (from step {first}); load max/mean {imbalance:.3}, {} repartitions (last to {:.3})",
+                1e6 * stepping / de_steps.max(1.0),
                 d.local().time(),
-                o.iter().copied().fold(0.0, f64::max) / mean.max(1.0)
+                st.repartitions,
+                st.imbalance_after_repartition
             );
             println!(
                 "output: {} (final checkpoint {})",

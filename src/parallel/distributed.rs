@@ -54,6 +54,34 @@ pub struct Stats {
     pub decomposition_bytes: u64,
     /// Current halo width [m].
     pub halo: f64,
+    /// Repartitions (new RCB cuts from the current positions and loads).
+    pub repartitions: u64,
+    /// Load imbalance max/mean over the ranks at the last decomposition, and right after the
+    /// last repartition (load: see [`Distributed::load`]).
+    pub imbalance: f64,
+    /// See `imbalance`.
+    pub imbalance_after_repartition: f64,
+    /// Wall time of this rank's local steps (forces and integration) [s].
+    pub compute_seconds: f64,
+}
+
+/// When to cut the sub-domains again: the load imbalance max/mean must exceed `threshold`
+/// at a decomposition, `min_interval` steps at least after the previous cut (hysteresis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rebalance {
+    /// Imbalance max/mean above which to repartition [-] (infinity: never).
+    pub threshold: f64,
+    /// Fewest steps between two repartitions.
+    pub min_interval: u64,
+}
+
+impl Default for Rebalance {
+    fn default() -> Self {
+        Rebalance {
+            threshold: 1.2,
+            min_interval: 100,
+        }
+    }
 }
 
 /// One DE as sent between ranks.
@@ -294,6 +322,8 @@ pub struct Distributed<C: Comm> {
     cracks_seen: usize,
     id_row: HashMap<u64, u32>,
     stats: Stats,
+    rebalance: Rebalance,
+    last_cut: u64,
 }
 
 impl<C: Comm> Distributed<C> {
@@ -344,6 +374,8 @@ impl<C: Comm> Distributed<C> {
             cracks_seen: 0,
             id_row: HashMap::new(),
             stats: Stats::default(),
+            rebalance: Rebalance::default(),
+            last_cut: global.step_count(),
         };
         let halo = d.halo_for(longest_link(s, l));
         // every rank knows everything: read its part directly
@@ -436,10 +468,14 @@ impl<C: Comm> Distributed<C> {
         };
         let contacts = map_pairs(std::mem::take(&mut got.contacts), false);
         let wall_contacts = map_pairs(std::mem::take(&mut got.wall_contacts), true);
+        // links between two ghosts are not evaluated here (their owners do it; their history
+        // comes back with the next decomposition)
+        let mine = |r: u32| owner[r as usize] == me;
         let mut recs: Vec<LinkRec> = got
             .links
             .into_iter()
             .filter_map(|(p, a, b, c)| Some(([row(p[0])?, row(p[1])?], a, b, c)))
+            .filter(|(p, ..)| mine(p[0]) || mine(p[1]))
             .collect();
         recs.sort_by_key(|r| r.0);
         let mut links = Links::default();
@@ -517,7 +553,9 @@ impl<C: Comm> Distributed<C> {
 
     /// One step on every rank; a failure on any rank fails every rank with the same error.
     pub fn step(&mut self) -> Result<()> {
+        let t0 = std::time::Instant::now();
         let r = self.sim.run(1);
+        self.stats.compute_seconds += t0.elapsed().as_secs_f64();
         self.agree(r)?;
         let r = self.update_ghosts();
         self.agree(r)?;
@@ -531,7 +569,9 @@ impl<C: Comm> Distributed<C> {
         if self.comm.any(moved || self.sim.wants_rebuild()) {
             // its collectives come before anything that can fail
             let r = self.redecompose();
-            self.agree(r)?;
+            if self.agree(r)? {
+                self.stats.imbalance_after_repartition = self.imbalance();
+            }
         }
         Ok(())
     }
@@ -613,9 +653,91 @@ impl<C: Comm> Distributed<C> {
         self.cracks_seen = log.len();
     }
 
-    fn redecompose(&mut self) -> Result<()> {
+    /// Sets when to repartition (default: imbalance above 1.2, at most every 100 steps).
+    pub fn set_rebalance(&mut self, r: Rebalance) {
+        self.rebalance = r;
+    }
+
+    /// Load of each local DE, the cost model of the weighted RCB: 1 + its intact links + its
+    /// contacts in force (a link or contact costs about as much as integrating a DE).
+    fn loads(&self) -> Vec<f64> {
+        let l = self.sim.links();
+        let mut w: Vec<f64> = (0..self.global.len())
+            .map(|k| 1.0 + l.initial.get(k).map_or(0.0, |&i| (i - l.broken[k]) as f64))
+            .collect();
+        let (sp, wp) = self.sim.saved_contacts();
+        for ([a, b], _) in &sp {
+            w[*a as usize] += 1.0;
+            w[*b as usize] += 1.0;
+        }
+        for ([_, b], _) in &wp {
+            w[*b as usize] += 1.0;
+        }
+        w
+    }
+
+    /// This rank's load: the sum of its owned DEs' loads.
+    pub fn load(&self) -> f64 {
+        let me = self.comm.rank() as u32;
+        self.loads()
+            .iter()
+            .zip(&self.owner)
+            .filter(|(_, &o)| o == me)
+            .map(|(w, _)| w)
+            .sum()
+    }
+
+    /// New RCB cuts from the positions and loads of all DEs (every rank computes the same).
+    fn repartition(&mut self, loads: &[f64]) -> Result<()> {
+        let me = self.comm.rank() as u32;
+        let mut o = Out::default();
+        for k in (0..self.global.len()).filter(|&k| self.owner[k] == me) {
+            o.u32(self.global[k]);
+            o.v3(self.sim.spheres.pos[k]);
+            o.f64(loads[k]);
+        }
+        let mut all = Vec::new();
+        for b in self.comm.all_gather(o.0) {
+            let mut i = In::new(&b);
+            while !i.done() {
+                all.push((i.u32()?, i.v3()?, i.f64()?));
+            }
+        }
+        all.sort_by_key(|x| x.0);
+        let pos: Vec<V3> = all.iter().map(|x| x.1).collect();
+        let w: Vec<f64> = all.iter().map(|x| x.2).collect();
+        self.partition = Partition::rcb(&pos, &w, self.comm.size());
+        self.stats.repartitions += 1;
+        self.last_cut = self.sim.step_count();
+        Ok(())
+    }
+
+    /// Migration and new ghost sets (after new cuts if the load is uneven); returns whether it
+    /// repartitioned.
+    fn redecompose(&mut self) -> Result<bool> {
         let me = self.comm.rank() as u32;
         let size = self.comm.size();
+        // rebalance first if the load is uneven enough (the imbalance is known to every rank)
+        let loads = self.loads();
+        let mine: f64 = loads
+            .iter()
+            .zip(&self.owner)
+            .filter(|(_, &o)| o == me)
+            .map(|(w, _)| w)
+            .sum();
+        let all = self.comm.all_gather(mine.to_le_bytes().to_vec());
+        let per: Vec<f64> = all
+            .iter()
+            .map(|b| f64::from_le_bytes(b[..8].try_into().expect("8 bytes")))
+            .collect();
+        let mean = per.iter().sum::<f64>() / size as f64;
+        self.stats.imbalance =
+            per.iter().copied().fold(0.0, f64::max) / mean.max(f64::MIN_POSITIVE);
+        let cut = self.stats.imbalance > self.rebalance.threshold
+            && self.sim.step_count() >= self.last_cut + self.rebalance.min_interval;
+        if cut {
+            self.repartition(&loads)?;
+        }
         let s = &self.sim.spheres;
         let l = self.sim.links();
         let halo = self.comm.max_f64(self.halo_for(longest_link(s, l)));
@@ -694,7 +816,19 @@ impl<C: Comm> Distributed<C> {
             self.sim.step_count(),
             self.sim.time(),
         );
-        self.assemble(got, walls, step, time)
+        self.assemble(got, walls, step, time)?;
+        Ok(cut)
+    }
+
+    /// Load imbalance max/mean over the ranks (collective).
+    pub fn imbalance(&self) -> f64 {
+        let all = self.comm.all_gather(self.load().to_le_bytes().to_vec());
+        let per: Vec<f64> = all
+            .iter()
+            .map(|b| f64::from_le_bytes(b[..8].try_into().expect("8 bytes")))
+            .collect();
+        let mean = per.iter().sum::<f64>() / per.len() as f64;
+        per.iter().copied().fold(0.0, f64::max) / mean.max(f64::MIN_POSITIVE)
     }
 
     /// The local simulation (owned DEs and ghosts, in global row order).
