@@ -315,6 +315,14 @@ fn main() {
         .any(|v| std::env::var_os(v).is_some())
         .then(fracas::parallel::mpi::MpiComm::init)
         .flatten();
+    // a binary without MPI started by mpirun would run N serial copies: refuse
+    #[cfg(not(feature = "mpi"))]
+    if let Some(n) = std::env::var("OMPI_COMM_WORLD_SIZE").ok().or(std::env::var("PMI_SIZE").ok()) {
+        if n.trim() != "1" {
+            eprintln!("fracas: error: started on {n} MPI ranks, but this binary was built without MPI (cargo build --release --features mpi)");
+            std::process::exit(1);
+        }
+    }
     let mut it = std::env::args().skip(1);
     let cmd = it.next();
     let result = match cmd.as_deref() {

@@ -66,6 +66,7 @@ def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_p
         assert s.num_links == ref.num_links and np.array_equal(s.damage, ref.damage), f"np {np_}: broken links"
         assert all(np.array_equal(s.cracks()[k], ref.cracks()[k]) for k in ref.cracks()), f"np {np_}: crack log"
         table = [line for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
+        assert len(table) == np_, f"one row per rank in the run's table:\n{r.stdout}"
         print(f"np {np_}: bit-identical to serial after {steps} steps ({broken} links broken)\n" + "\n".join(table))
     # a checkpoint written on 2 ranks, resumed on 3
     r = mpirun(2, "run", scene, "--steps", steps // 2, "--out", tmp_path / "half")
