@@ -34,7 +34,10 @@ fn distributed(np: usize) -> (Spheres, Vec<Crack>, Vec<Stats>) {
     distributed_with(np, fracas::parallel::distributed::Rebalance::default())
 }
 
-fn distributed_with(np: usize, rebalance: fracas::parallel::distributed::Rebalance) -> (Spheres, Vec<Crack>, Vec<Stats>) {
+fn distributed_with(
+    np: usize,
+    rebalance: fracas::parallel::distributed::Rebalance,
+) -> (Spheres, Vec<Crack>, Vec<Stats>) {
     let handles: Vec<_> = ThreadComm::world(np)
         .into_iter()
         .map(|comm| {
@@ -167,13 +170,23 @@ fn leg(
 fn repartitions_forced_mid_run_keep_the_bits() {
     let (s1, c1) = serial();
     // threshold 0: new cuts at every decomposition 300 steps after the last
-    let force = fracas::parallel::distributed::Rebalance { threshold: 0.0, min_interval: 300 };
+    let force = fracas::parallel::distributed::Rebalance {
+        threshold: 0.0,
+        min_interval: 300,
+    };
     let (s, c, stats) = distributed_with(3, force);
-    assert!(stats[0].repartitions >= 3, "repartitions: {}", stats[0].repartitions);
+    assert!(
+        stats[0].repartitions >= 3,
+        "repartitions: {}",
+        stats[0].repartitions
+    );
     assert_eq!(bits(&s.pos), bits(&s1.pos), "positions");
     assert_eq!(bits(&s.vel), bits(&s1.vel), "velocities");
     assert_eq!(c.len(), c1.len(), "ruptures");
-    eprintln!("np 3 with {} forced repartitions: bit-identical to serial after {STEPS} steps", stats[0].repartitions);
+    eprintln!(
+        "np 3 with {} forced repartitions: bit-identical to serial after {STEPS} steps",
+        stats[0].repartitions
+    );
 }
 
 #[test]

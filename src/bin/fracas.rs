@@ -317,7 +317,10 @@ fn main() {
         .flatten();
     // a binary without MPI started by mpirun would run N serial copies: refuse
     #[cfg(not(feature = "mpi"))]
-    if let Some(n) = std::env::var("OMPI_COMM_WORLD_SIZE").ok().or(std::env::var("PMI_SIZE").ok()) {
+    if let Some(n) = std::env::var("OMPI_COMM_WORLD_SIZE")
+        .ok()
+        .or(std::env::var("PMI_SIZE").ok())
+    {
         if n.trim() != "1" {
             eprintln!("fracas: error: started on {n} MPI ranks, but this binary was built without MPI (cargo build --release --features mpi)");
             std::process::exit(1);
@@ -374,7 +377,7 @@ mod distributed {
     use fracas::parallel::distributed::Distributed;
     use fracas::parallel::mpi::MpiComm;
     use fracas::parallel::Comm;
-    use fracas::{FracasError, SimOptions, Simulation};
+    use fracas::{FracasError, SimOptions};
     use std::time::Instant;
 
     /// Rank 0's writes: a failure there stops every rank (the others would wait forever).
@@ -409,20 +412,18 @@ mod distributed {
         drop(global);
         let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
         let ck_every = a.checkpoint_every.unwrap_or(0);
-        let mut series = None;
-        let frame = |d: &Distributed<MpiComm>,
-                     series: &mut Option<Series>|
-         -> Result<Option<Simulation>, Failure> {
-            let g = d.gather_simulation()?;
-            if let Some(sim) = &g {
-                on_rank0(d, || {
-                    if series.is_none() {
-                        *series = Some(Series::new(&out)?);
-                    }
-                    series.as_mut().expect("made").write(sim)
-                });
-            }
-            Ok(g)
+        // VTK: one piece per rank and frame, joined by rank 0's .pvtu files
+        let mut series = Series::new(&out)?;
+        let damage = d.comm().any(!d.local().links().is_empty());
+        let frame = |d: &Distributed<MpiComm>, series: &mut Series| -> Result<(), Failure> {
+            let r = series.write_piece(
+                d.local(),
+                &d.owned_rows(),
+                d.comm().rank(),
+                d.comm().size(),
+                damage,
+            );
+            Ok(d.agree_on(r)?)
         };
         frame(&d, &mut series)?;
         let first = d.local().step_count();

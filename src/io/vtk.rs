@@ -3,7 +3,9 @@
 //! `velocity` [m/s], `angular_velocity` [rad/s], `force` [N], `id`, `damage` (when links
 //! exist) — and one for the contact
 //! network — lines between the centres of bodies in contact, cell data `normal_force` [N] —
-//! indexed by `des.pvd` and `contacts.pvd`. The `.pvd` files are rewritten (atomically) after
+//! indexed by `des.pvd` and `contacts.pvd`. A distributed run writes one piece per rank and
+//! frame (`des_STEP_RANK.vtu`: the rank's own DEs) joined by `des_STEP.pvtu` (likewise the
+//! contacts), which the `.pvd` index. The `.pvd` files are rewritten (atomically) after
 //! every frame, so a run stopped at any point leaves a readable series.
 
 use crate::error::{FracasError, Result};
@@ -135,6 +137,37 @@ fn write_vtu(
     std::fs::write(path, out).map_err(|e| FracasError::io(path, e))
 }
 
+/// The `.pvtu` joining `pieces` with the given point- and cell-data declarations (those of
+/// the pieces' `DataArray`s).
+fn write_pvtu(path: &Path, point_decl: &str, cell_decl: &str, pieces: &[String]) -> Result<()> {
+    let p = |decl: &str| -> String {
+        decl.lines()
+            .map(|l| {
+                let l = l.replace("<DataArray", "<PDataArray");
+                match l.find(" format=") {
+                    Some(k) => format!("{}/>\n", &l[..k]),
+                    None => format!("{l}\n"),
+                }
+            })
+            .collect()
+    };
+    let mut x = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<PUnstructuredGrid GhostLevel=\"0\">\n",
+    );
+    let _ = write!(
+        x,
+        "<PPointData>\n{}</PPointData>\n<PCellData>\n{}</PCellData>\n",
+        p(point_decl),
+        p(cell_decl)
+    );
+    x.push_str("<PPoints>\n<PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n</PPoints>\n");
+    for s in pieces {
+        let _ = writeln!(x, r#"<Piece Source="{s}"/>"#);
+    }
+    x.push_str("</PUnstructuredGrid>\n</VTKFile>\n");
+    std::fs::write(path, x).map_err(|e| FracasError::io(path, e))
+}
+
 impl Series {
     /// A series writing into `dir` (created if missing).
     pub fn new(dir: &Path) -> Result<Series> {
@@ -148,48 +181,123 @@ impl Series {
     /// Writes one frame of `sim` and updates the `.pvd` indexes.
     pub fn write(&mut self, sim: &Simulation) -> Result<()> {
         let step = sim.step_count();
-        let s = &sim.spheres;
+        let rows: Vec<usize> = (0..sim.spheres.len()).collect();
         let des = format!("des_{step:09}.vtu");
+        let contacts = format!("contacts_{step:09}.vtu");
+        self.write_des(sim, &rows, &des, !sim.links().is_empty())?;
+        self.write_contacts(sim, &rows, &contacts)?;
+        self.frames.push((sim.time(), des, contacts));
+        self.write_pvd()
+    }
+
+    /// Writes this rank's piece of a frame of a distributed run: its own DEs (`rows` of the
+    /// local simulation) and the contacts whose first DE is one of them, as
+    /// `des_STEP_RANK.vtu` and `contacts_STEP_RANK.vtu`; rank 0 also writes the `.pvtu` that
+    /// join the `ranks` pieces and updates the `.pvd` indexes. Every rank calls it, with the same
+    /// `damage` (whether the scene has links, on any rank).
+    pub fn write_piece(
+        &mut self,
+        sim: &Simulation,
+        rows: &[usize],
+        rank: usize,
+        ranks: usize,
+        damage: bool,
+    ) -> Result<()> {
+        let step = sim.step_count();
+        let piece = |kind: &str, r: usize| format!("{kind}_{step:09}_{r}.vtu");
+        let pd = self.write_des(sim, rows, &piece("des", rank), damage)?;
+        let cd = self.write_contacts(sim, rows, &piece("contacts", rank))?;
+        let des = format!("des_{step:09}.pvtu");
+        let contacts = format!("contacts_{step:09}.pvtu");
+        if rank == 0 {
+            let pieces = |kind: &str| (0..ranks).map(|r| piece(kind, r)).collect::<Vec<_>>();
+            write_pvtu(&self.dir.join(&des), &pd, "", &pieces("des"))?;
+            write_pvtu(&self.dir.join(&contacts), "", &cd, &pieces("contacts"))?;
+        }
+        self.frames.push((sim.time(), des, contacts));
+        if rank == 0 {
+            self.write_pvd()?;
+        }
+        Ok(())
+    }
+
+    /// The DE file of `rows`; returns its point-data array declarations.
+    fn write_des(
+        &self,
+        sim: &Simulation,
+        rows: &[usize],
+        name: &str,
+        damage: bool,
+    ) -> Result<String> {
+        let s = &sim.spheres;
+        let pick = |a: &[V3]| rows.iter().map(|&i| a[i]).collect::<Vec<V3>>();
         let mut pd = Appended::new();
-        pd.array("Float64", "radius", 1, f64_bytes(s.radius.iter().copied()));
-        pd.array("Float64", "velocity", 3, v3_bytes(&s.vel));
-        pd.array("Float64", "angular_velocity", 3, v3_bytes(&s.ang_vel));
-        pd.array("Float64", "force", 3, v3_bytes(&sim.force));
+        pd.array(
+            "Float64",
+            "radius",
+            1,
+            f64_bytes(rows.iter().map(|&i| s.radius[i])),
+        );
+        pd.array("Float64", "velocity", 3, v3_bytes(&pick(&s.vel)));
+        pd.array(
+            "Float64",
+            "angular_velocity",
+            3,
+            v3_bytes(&pick(&s.ang_vel)),
+        );
+        pd.array("Float64", "force", 3, v3_bytes(&pick(&sim.force)));
         pd.array(
             "UInt64",
             "id",
             1,
-            s.id.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            rows.iter().flat_map(|&i| s.id[i].to_le_bytes()).collect(),
         );
-        if !sim.links().is_empty() {
-            pd.array("Float64", "damage", 1, f64_bytes(sim.damage().into_iter()));
+        if damage {
+            let dmg = sim.damage();
+            pd.array(
+                "Float64",
+                "damage",
+                1,
+                f64_bytes(rows.iter().map(|&i| dmg[i])),
+            );
         }
-        let conn: Vec<i64> = (0..s.len() as i64).collect();
+        let decl = pd.xml.clone();
+        let conn: Vec<i64> = (0..rows.len() as i64).collect();
         write_vtu(
-            &self.dir.join(&des),
-            &s.pos,
+            &self.dir.join(name),
+            &pick(&s.pos),
             &conn,
             1,
             1,
             pd,
             Appended::new(),
         )?;
-        // contact network: sphere pairs in force, as lines
+        Ok(decl)
+    }
+
+    /// The contact network of the pairs in force whose first DE is in `rows` (its points are
+    /// all the DEs of `sim`); returns its cell-data array declarations.
+    fn write_contacts(&self, sim: &Simulation, rows: &[usize], name: &str) -> Result<String> {
+        let s = &sim.spheres;
+        let mut first = vec![false; s.len()];
+        for &i in rows {
+            first[i] = true;
+        }
         let (sp, _) = sim.saved_contacts();
         let mut lines = Vec::with_capacity(2 * sp.len());
         let mut fnorm = Vec::with_capacity(sp.len());
-        for ([i, j], h) in &sp {
+        for ([i, j], h) in sp.iter().filter(|(p, _)| first[p[0] as usize]) {
             let (i, j) = (*i as usize, *j as usize);
             let d = crate::vec3::sub(s.pos[j], s.pos[i]);
             let un = s.radius[i] + s.radius[j] - dot(d, d).sqrt();
             lines.extend([i as i64, j as i64]);
             fnorm.push(h.kn * un.max(0.0));
         }
-        let contacts = format!("contacts_{step:09}.vtu");
         let mut cd = Appended::new();
         cd.array("Float64", "normal_force", 1, f64_bytes(fnorm.into_iter()));
+        let decl = cd.xml.clone();
         write_vtu(
-            &self.dir.join(&contacts),
+            &self.dir.join(name),
             &s.pos,
             &lines,
             2,
@@ -197,8 +305,7 @@ impl Series {
             Appended::new(),
             cd,
         )?;
-        self.frames.push((sim.time(), des, contacts));
-        self.write_pvd()
+        Ok(decl)
     }
 
     fn write_pvd(&self) -> Result<()> {

@@ -576,6 +576,12 @@ impl<C: Comm> Distributed<C> {
         Ok(())
     }
 
+    /// Makes every rank return the first (by rank) of the ranks' errors, or Ok (collective; for
+    /// what callers do on every rank, e.g. writing output pieces).
+    pub fn agree_on<T>(&self, r: Result<T>) -> Result<T> {
+        self.agree(r)
+    }
+
     /// Makes every rank return the first (by rank) of the ranks' errors, or Ok.
     fn agree<T>(&self, r: Result<T>) -> Result<T> {
         let msg = match &r {
@@ -834,6 +840,14 @@ impl<C: Comm> Distributed<C> {
     /// The local simulation (owned DEs and ghosts, in global row order).
     pub fn local(&self) -> &Simulation {
         &self.sim
+    }
+
+    /// Rows of the local simulation that this rank owns.
+    pub fn owned_rows(&self) -> Vec<usize> {
+        let me = self.comm.rank() as u32;
+        (0..self.owner.len())
+            .filter(|&k| self.owner[k] == me)
+            .collect()
     }
 
     /// Counters of this rank.

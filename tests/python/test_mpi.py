@@ -3,6 +3,7 @@ for bit on 2, 3 and 4 ranks (oversubscribed here), a checkpoint written on 2 ran
 and a failure on one rank stops every rank with one message and exit status 1, without a hang."""
 
 import os
+import re
 import shutil
 import subprocess
 
@@ -65,6 +66,13 @@ def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_p
             assert np.array_equal(a, b), f"np {np_}: {name} differ from the serial run"
         assert s.num_links == ref.num_links and np.array_equal(s.damage, ref.damage), f"np {np_}: broken links"
         assert all(np.array_equal(s.cracks()[k], ref.cracks()[k]) for k in ref.cracks()), f"np {np_}: crack log"
+        # VTK: one piece per rank, the pieces together hold every DE once
+        pvtu = out / f"des_{steps:09d}.pvtu"
+        pieces = re.findall(r'Source="([^"]+)"', pvtu.read_text())
+        assert len(pieces) == np_, pvtu.read_text()
+        points = sum(int(re.search(rb'NumberOfPoints="(\d+)"', (out / f).read_bytes()[:1000]).group(1)) for f in pieces)
+        assert points == len(ref.positions), f"np {np_}: {points} points in the pieces"
+        assert f'file="des_{steps:09d}.pvtu"' in (out / "des.pvd").read_text()
         table = [line for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
         assert len(table) == np_, f"one row per rank in the run's table:\n{r.stdout}"
         print(f"np {np_}: bit-identical to serial after {steps} steps ({broken} links broken)\n" + "\n".join(table))
