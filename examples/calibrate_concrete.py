@@ -39,6 +39,8 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "calibration"))
     ap.add_argument("--slow-factor", type=float, default=10.0, help="rate ratio of the quasi-static check")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--no-tension-check", dest="tension_check", action="store_false",
+                    help="skip the tension test at slow_factor times slower")
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     target = dict(young=30e9, poisson=0.2, sigma_c=40e6, sigma_t=3.5e6, Gf=100.0)
@@ -75,14 +77,31 @@ def main(argv=None):
     print(f"quasi-static check: compression peak {rc.peak_stress / 1e6:.3f} MPa at {rc.strain_rate:.3g} 1/s, "
           f"{slow.peak_stress / 1e6:.3f} MPa at {slow.strain_rate:.3g} 1/s: {100 * rate_diff:+.2f} % ({t_slow:.1f} s)")
 
+    # tension at the calibration's rate and slow_factor times slower (σt, and Gf, the most damping- and
+    # rate-sensitive quantity)
+    rt = cal.curves["tension"]
+    slow_t, t_slow_t = None, 0.0
+    if args.tension_check:
+        t0 = time.perf_counter()
+        slow_t = calibrate.uniaxial(pos, radius, cal.params, "tension", strain_rate=rt.strain_rate / args.slow_factor,
+                                    threads=args.threads)
+        t_slow_t = time.perf_counter() - t0
+        print(f"tension rate check: sigma_t {rt.peak_stress / 1e6:.3f} / {slow_t.peak_stress / 1e6:.3f} MPa "
+              f"({100 * (slow_t.peak_stress / rt.peak_stress - 1):+.2f} %), Gf {rt.Gf:.1f} / {slow_t.Gf:.1f} N/m "
+              f"({100 * (slow_t.Gf / rt.Gf - 1):+.2f} %) at {rt.strain_rate:.3g} / {slow_t.strain_rate:.3g} 1/s "
+              f"({t_slow_t:.1f} s)")
+
     plots(cal, slow, args.out)
     t_total = time.perf_counter() - t_all
     ok = (abs(cal.residuals["young"]) <= 0.03 and abs(cal.residuals["poisson"]) <= 0.03
           and abs(cal.residuals["sigma_t"]) <= 0.05 and abs(cal.residuals["sigma_c"]) <= 0.05)
-    write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok)
-    print(f"total {t_total:.1f} s; targets {'met' if ok else 'NOT met'} (E, nu within 3 %, sigma_t, sigma_c within 5 %); "
-          f"quasi-static check {'passed' if abs(rate_diff) <= 0.02 else 'FAILED'} (2 %)")
-    return 0 if ok else 1
+    write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok, slow_t, t_slow_t)
+    rate_ok = abs(rate_diff) <= 0.02
+    print(f"total {t_total:.1f} s; targets {'met' if ok else 'NOT met'} (E, nu within 3 %, sigma_t, sigma_c within 5 %)")
+    print(f"targets: {'PASS' if ok else 'FAIL'}")
+    print(f"quasi-static rate check (compression peaks at two rates a decade apart within 2 %): "
+          f"{'PASS' if rate_ok else 'FAIL'} ({100 * rate_diff:+.2f} %)")
+    return 0 if ok and rate_ok else 1
 
 
 def plots(cal, slow, out):
@@ -152,7 +171,7 @@ def plots(cal, slow, out):
     plt.close(fig)
 
 
-def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok):
+def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok, slow_t=None, t_slow_t=0.0):
     st, raw = info.stats, info.stats_compressed
     p = cal.params
     rt = cal.curves["tension"]
@@ -220,11 +239,28 @@ def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_
         L.append(f"| {h['iter']} | {h['T'] / 1e6:.4f} | {h['C0'] / 1e6:.4f} | {h['zeta']:.3f} | {h['sigma_t'] / 1e6:.4f} | "
                  f"{h['sigma_c'] / 1e6:.4f} | {h['Gf']:.1f} | {h['qs_t']:.1e} | {h['qs_c']:.1e} | {h['seconds']:.0f} |")
     L.append("\n## Quasi-static control\n")
-    L.append(f"Compression of the identified material at ε̇ = {rc.strain_rate:.4g} 1/s (the calibration's) gives "
-             f"σc = {rc.peak_stress / 1e6:.3f} MPa, and at ε̇ = {slow.strain_rate:.4g} 1/s ({args.slow_factor:g}× slower) "
-             f"σc = {slow.peak_stress / 1e6:.3f} MPa: {100 * rate_diff:+.2f} % "
-             f"({'within' if abs(rate_diff) <= 0.02 else 'NOT within'} 2 %; {t_slow:.0f} s). Kinetic/elastic energy before "
-             f"the peak: tension {rt.quasi_static:.1e}, compression {rc.quasi_static:.1e} (slow: {slow.quasi_static:.1e}).\n")
+    lam = rc.damping_coefficient
+    L.append(f"Same packing, axis and parameters, YADE non-viscous damping λ = {lam:g}; the calibration's rates and "
+             f"{args.slow_factor:g}× slower. Criterion: compression peaks within 2 %.\n")
+    L.append("| test | ε̇ [1/s] | peak [MPa] | Gf [N/m] | K/W before the peak | steps | s |")
+    L.append("|---|---|---|---|---|---|---|")
+    rows = [("compression (calibration)", rc), (f"compression, {args.slow_factor:g}× slower", slow),
+            ("tension (calibration)", rt)]
+    if slow_t is not None:
+        rows.append((f"tension, {args.slow_factor:g}× slower", slow_t))
+    for name, r in rows:
+        gf = f"{r.Gf:.1f}" if r.mode == "tension" else "–"
+        L.append(f"| {name} | {r.strain_rate:.4g} | {r.peak_stress / 1e6:.3f} | {gf} | {r.quasi_static:.1e} | "
+                 f"{r.steps} | {r.seconds:.0f} |")
+    L.append("")
+    verdict = "PASS" if abs(rate_diff) <= 0.02 else "FAIL"
+    L.append(f"Compression: {rc.peak_stress / 1e6:.3f} MPa → {slow.peak_stress / 1e6:.3f} MPa, {100 * rate_diff:+.2f} %: "
+             f"**{verdict}** (2 %).")
+    if slow_t is not None:
+        L.append(f" Tension: σt {100 * (slow_t.peak_stress / rt.peak_stress - 1):+.2f} %, "
+                 f"Gf {100 * (slow_t.Gf / rt.Gf - 1):+.2f} %.")
+    L.append(" The rate × damping map behind the choice of λ and rates is in the `fracas.calibrate` module doc "
+             "(\"Quasi-static control\").\n")
     L.append("## Curves\n")
     L.append("![tension](tension.png)\n\n![compression](compression.png)\n\n![elastic fit](elastic_fit.png)\n\n"
              "![rate check](rate_check.png)\n")
@@ -232,7 +268,7 @@ def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_
     L.append(f"- Grips: DEs within 1.5 diameters of each end; elastic tests block their axial translation only (laterally "
              f"free), strength tests block all 6 DOFs (rigid glued platens). Gauge length L0 = {rt.length:.4f} m, "
              f"cross-section {rt.area:.5f} m².\n"
-             f"- Damping: YADE non-viscous, λ = 0.1. Time step 0.8·dt_crit = {rt.dt:.3e} s.\n"
+             f"- Damping: YADE non-viscous, λ = {rc.damping_coefficient:g}. Time step 0.8·dt_crit = {rt.dt:.3e} s.\n"
              f"- Strain rates: tension {rt.strain_rate:.3g} 1/s ({rt.steps} steps, {rt.seconds:.0f} s), compression "
              f"{rc.strain_rate:.3g} 1/s ({rc.steps} steps, {rc.seconds:.0f} s).\n"
              f"- Energy balance error at the end of the final tests (fracas' own): tension {rt.energy_balance_error:.2e}, "
