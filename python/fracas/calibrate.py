@@ -27,10 +27,7 @@ Uniaxial test (:func:`uniaxial`)
   expected strain ε_ref (tension: T/E, compression: (C0 + T)/E, elastic tests: the
   ``max_strain``) takes ``transits`` times the longitudinal transit time L0/√(E/ρ) (default
   20 in tension, 30 in compression, 5 in elastic tests). YADE non-viscous damping λ =
-  ``damping``, 0.1 by default: a larger λ acts as an apparent rate effect in compression (on
-  2000 DEs, the peak at 60 and 600 transits differs by 1.7 % with λ = 0.1, 2.2 % with 0.2,
-  2.7 % with 0.3 (60/500), and λ = 0.6–0.8 is worse still), while tension hardly cares
-  (20 against 200 transits: 0.5 % with λ = 0.1 or 0.3). The time step is ``dt_safety`` (0.8)
+  ``damping`` (default ``DAMPING`` = 0.15; why: "Quasi-static control" below). The time step is ``dt_safety`` (0.8)
   × fracas' dt_crit (a Gershgorin bound, below the true limit).
 * **Packing**: it should have no overlaps (``fracas.pack.dense_box`` removes them): a broken
   link becomes a frictional contact that pushes as soon as D < Ra + Rb, so a pair that was
@@ -110,6 +107,70 @@ Identification (:func:`identify`)
 
 The strain rate of every strength test follows the parameters (the default ε̇ ∝ T/E), so the
 scaling above holds for the dynamics too; :func:`uniaxial`'s ``strain_rate`` overrides it.
+
+Quasi-static control
+--------------------
+YADE's non-viscous damping adds F_d = −λ·|F|·sgn(v) to each free DE (per component, F the
+unbalanced force, v the velocity): it vanishes at static equilibrium (F = 0), so it changes no
+equilibrium state, only the dynamics between them; that is why λ is a setting of the test, not
+of the material, and why it may be chosen for quasi-static tests. But the compression peak is
+not reached through equilibria alone: it comes out of cascades of link ruptures and slips, each
+an instability whose released energy goes to the neighbours, so it depends on λ and on the
+rate. Map: compression peak σc [MPa] on the 10 000-DE packing of
+``examples/calibrate_concrete.py`` (seed 1, axis z unless noted, rigid grips, dt =
+0.8·dt_crit), all with the same parameters (main's λ = 0.1 calibration: T = 2.695 MPa,
+C0 = 15.27 MPa, ζ = 4.766; α, β, γ = 3.997, 3.314, 4.842), against ``transits`` (10, 30, 100,
+300 ↔ ε̇ = 1.25, 0.417, 0.125, 0.0417 1/s; the peak comes at ≈ 6·ε_ref, i.e. after about 5×
+as many transits):
+
+=====  =======  ==========================  ========  ==================
+λ       10        30                           100       300
+=====  =======  ==========================  ========  ==================
+0.1     45.44     39.75 [a]; x: 41.51          –         44.22 [a]
+0.15    47.59     45.74; x: 43.57              46.66     45.14; x: 46.43
+0.2     53.98     46.64                        45.26     –
+0.3     61.39     53.02                        47.62     –
+0.4     69.71     56.13; x: 57.38, y: 56.13    52.80     –
+=====  =======  ==========================  ========  ==================
+
+[a] from main's λ = 0.1 run of ``examples/calibrate_concrete.py`` (packing built with 2
+threads, the others with 1: the same packing to ~1e-3 in σt and Gf). Reproduce with
+``examples/rate_damping_map.py`` (a 30-transit test ≈ 15 000–25 000 steps, ≈ 1 min single-threaded).
+Readings:
+
+* Faster is stronger at every λ ≥ 0.15 (10 → 30 transits: −4 % at λ = 0.15, −14 % at 0.2 and
+  0.3, −20 % at 0.4): the damping force delays the redistribution of load after each rupture,
+  like a viscosity, and this grows with λ (at 100 transits λ = 0.4 is still 17 % above 0.2).
+* λ = 0.1 is not monotone: 45.4 → 39.8 → 44.2 MPa at 10, 30, 300 transits (the 3-axis means of
+  the previous analysis: 39.72 → 42.81 MPa, 30 → 300 transits): with little damping, the kinetic
+  energy released by one rupture is still there when the next links near their thresholds and
+  breaks them early (K/W before the peak at 30 transits: 1.8e-2 at λ = 0.1 (x), 1.1e-2 at
+  0.15 and 0.2, 3.9e-3 at 0.4); main's rate check (+11 %) measured that cascade weakening.
+* At λ = 0.15 the two effects balance: on z 45.1–47.6 MPa from 10 to 300 transits (30 → 300:
+  −1.3 %), but on x 43.57 → 46.43 MPa (+6.6 %); the mean of the two axes goes 44.66 → 45.79
+  MPa (+2.5 %). The slow limit of all rows is ≈ 44–46 MPa (λ = 0.1 at 300, 0.15, 0.2 at 100
+  transits), as expected if λ only acts on the dynamics.
+* At a given rate the peak scatters by 1–5 % with the loading axis (z 45.74, x 43.57 at
+  λ = 0.15, 30 transits) and with perturbations of the parameters or dt in their last digits
+  (chaotic cascades): a single pair of tests resolves no rate effect under ~3–5 %; the 2 %
+  criterion on one pair is at the level of this scatter.
+* The balance depends on the parameters: with λ = 0.2 the identification gave C0 = 10.18 MPa
+  (T = 2.704 MPa, ζ = 4.681) and its rate check failed, 39.90 → 35.94 MPa (−9.9 %, 30 → 300
+  transits), although λ = 0.2 moved only −3 % from 30 to 100 transits with main's C0 = 15.27 MPa.
+  The rate check of ``examples/calibrate_concrete.py`` is therefore made on the identified
+  parameters themselves (docs/calibration/RESULTS.md).
+* Tension hardly cares: σt = 3.500 / 3.512 MPa and Gf = 100.5 / 103.4 N/m (links' fracture
+  energy 72.2 / 71.3 N/m) at λ = 0.1 / 0.4, 20 transits; Gf, the post-peak area, is the most
+  damping-sensitive (+2.9 % from λ = 0.1 to 0.4).
+* On 2000 DEs (a cube 12 diameters wide) the rigid grips dominate: σc ≈ 60–90 MPa on a serrated
+  plateau whose maximum jumps by up to 20 % between rates or axes, so the map is made on the
+  calibration's own packing.
+
+Hence the default λ = ``DAMPING`` = 0.15, the flattest row, with 30 transits in compression
+and 20 in tension; ``examples/calibrate_concrete.py`` checks both against tests 10× slower. The
+identified C0 belongs to the λ of the tests that produced it (C0 = 15.3, 12.1 and 10.2 MPa
+at λ = 0.1, 0.15, 0.2 for the same σc): simulations with the calibrated material should use
+the same damping.
 """
 
 from __future__ import annotations
@@ -123,6 +184,7 @@ import numpy as np
 
 __all__ = ["uniaxial", "identify", "Uniaxial", "Calibration", "default_params", "range_for_links", "micro_macro_fit"]
 
+DAMPING = 0.15  #: default YADE non-viscous damping λ of :func:`uniaxial` (module doc, "Quasi-static control")
 TARGET = dict(young=30e9, poisson=0.2, sigma_c=40e6, sigma_t=3.5e6, Gf=100.0)
 
 
@@ -194,6 +256,7 @@ class Uniaxial:
     fracture: np.ndarray  #: accumulated fracture energy [J]
     damping: np.ndarray  #: accumulated damping dissipation [J]
     broken: np.ndarray  #: broken links
+    damping_coefficient: float = float("nan")  #: YADE non-viscous λ of the test [-]
     E: float = float("nan")  #: [Pa]
     E_grip: float = float("nan")  #: [Pa]
     nu: float = float("nan")  #: [-]
@@ -244,7 +307,7 @@ def uniaxial(
     transits=None,
     max_strain=None,
     stop_drop=None,
-    damping=0.1,
+    damping=None,
     grip=1.5,
     grip_dofs="all",
     gauge=0.5,
@@ -263,7 +326,8 @@ def uniaxial(
     ``Scene.add_concrete_material``; mode 'tension' or 'compression'; axis 0, 1, 2;
     strain_rate [1/s] (default from ``transits``); max_strain: grip strain at which to stop
     (default 40·ε_ref, elastic tests 2e-5); stop_drop: stop once σ < stop_drop·peak after
-    the peak (tension 0.05, compression 0.6); damping: YADE non-viscous λ; grip: grip
+    the peak (tension 0.05, compression 0.6); damping: YADE non-viscous λ (default
+    ``DAMPING`` = 0.15); grip: grip
     thickness in DE diameters; grip_dofs 'all' or 'axial'; gauge: extensometer length / L0;
     elastic: strengths set to 10⁶·E (no rupture), elastic_range default (0.2, 1.0);
     contacts: frictional contacts of the broken
@@ -346,6 +410,8 @@ def uniaxial(
     sc = fracas.Scene()
     m = sc.add_concrete_material(**p)
     sc.add_spheres(pos, radius, m, vel=vel, blocked=blocked)
+    if damping is None:
+        damping = DAMPING
     sc.damping = damping
     sc.contacts = bool(contacts)
     sim = fracas.Simulation(sc, threads=threads, track_energy=True, dt_safety=dt_safety)
@@ -422,6 +488,7 @@ def uniaxial(
         fracture=arr["frac"],
         damping=arr["damp"],
         broken=arr["broken"].astype(np.int64),
+        damping_coefficient=float(damping),
         stopped=stopped,
         links=links,
         energy_balance_error=float(sim.energy()["balance_error"]),

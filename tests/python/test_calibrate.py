@@ -90,6 +90,20 @@ def test_tension_peak_scales_with_strength(specimen, elastic_params):
     assert a.Gf > 0 and a.Gf_fracture > 0
 
 
+def test_compression_quasi_static_indicator(specimen, elastic_params):
+    """The kinetic/elastic energy ratio K/W before the compression peak is measured, small with
+    the default damping (calibrate.DAMPING), and smaller with more damping (module doc,
+    "Quasi-static control"; measured: 0.054 at λ = 0.15, 0.018 at λ = 0.4, 10 transits)."""
+    pos, radius, _ = specimen
+    p = dict(elastic_params.params, tensileStrength=3e6, cohesion=7.5e6, softening=3.0)
+    a = calibrate.uniaxial(pos, radius, p, "compression", transits=10.0)
+    b = calibrate.uniaxial(pos, radius, p, "compression", transits=10.0, damping=0.4)
+    assert a.damping_coefficient == calibrate.DAMPING and b.damping_coefficient == 0.4
+    assert np.isfinite(a.quasi_static) and 0.0 < a.quasi_static < 0.08, a.quasi_static
+    assert b.quasi_static < 0.7 * a.quasi_static, (a.quasi_static, b.quasi_static)
+    assert a.peak_stress > 5.0 * p["tensileStrength"]
+
+
 def test_identify_elastic_part(elastic_params):
     cal = elastic_params
     assert abs(cal.residuals["young"]) < 0.03 and abs(cal.residuals["poisson"]) < 0.03, cal.residuals
