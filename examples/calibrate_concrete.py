@@ -1,17 +1,20 @@
 """Calibrates the cohesive concrete model on a 10 000-DE packing for an ordinary concrete.
 
-    python examples/calibrate_concrete.py                 # 10 000 DEs, r_mean 5 mm (~20 min, 2 cores)
+    python examples/calibrate_concrete.py --threads 1     # 10 000 DEs, r_mean 5 mm (~20 min, 1 thread)
     python examples/calibrate_concrete.py --n 2000 --out /tmp/cal   # a quick look (~2 min)
 
 Steps: a dense packing (fracas.pack.dense_box), the identification (fracas.calibrate.identify:
 α, β, γ from elastic tests, then T, C0, ζ from tension and compression tests with Φi = Φc =
-30°), a quasi-static check (the compression test of the identified material at the
-calibration's strain rate and ten times slower), plots and a results page:
+30°, damping λ = fracas.calibrate.DAMPING), a quasi-static check (the compression test of the
+identified material at the calibration's strain rate and ten times slower; the same for
+tension, σt and Gf, unless --no-tension-check), plots and a results page:
 ``<out>/tension.png``, ``compression.png``, ``elastic_fit.png``, ``rate_check.png``,
 ``RESULTS.md`` (default out: docs/calibration/).
 
 Target: E = 30 GPa, ν = 0.2, σc = 40 MPa, σt = 3.5 MPa, Gf = 100 N/m; E, ν within 3 % and σt,
-σc within 5 % are the acceptance thresholds printed at the end.
+σc within 5 % are the acceptance thresholds, and compression peaks within 2 % at the two
+rates the quasi-static criterion; both are printed PASS/FAIL at the end (exit status 1 on a
+FAIL).
 """
 
 import argparse
@@ -254,13 +257,14 @@ def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_
                  f"{r.steps} | {r.seconds:.0f} |")
     L.append("")
     verdict = "PASS" if abs(rate_diff) <= 0.02 else "FAIL"
-    L.append(f"Compression: {rc.peak_stress / 1e6:.3f} MPa → {slow.peak_stress / 1e6:.3f} MPa, {100 * rate_diff:+.2f} %: "
-             f"**{verdict}** (2 %).")
+    txt = (f"Compression: {rc.peak_stress / 1e6:.3f} MPa → {slow.peak_stress / 1e6:.3f} MPa, {100 * rate_diff:+.2f} %: "
+           f"**{verdict}** (2 %).")
     if slow_t is not None:
-        L.append(f" Tension: σt {100 * (slow_t.peak_stress / rt.peak_stress - 1):+.2f} %, "
-                 f"Gf {100 * (slow_t.Gf / rt.Gf - 1):+.2f} %.")
-    L.append(" The rate × damping map behind the choice of λ and rates is in the `fracas.calibrate` module doc "
-             "(\"Quasi-static control\").\n")
+        txt += (f" Tension: σt {100 * (slow_t.peak_stress / rt.peak_stress - 1):+.2f} %, "
+                f"Gf {100 * (slow_t.Gf / rt.Gf - 1):+.2f} %.")
+    txt += (" The rate × damping map behind the choice of λ and rates is in the `fracas.calibrate` module doc "
+            "(\"Quasi-static control\").\n")
+    L.append(txt)
     L.append("## Curves\n")
     L.append("![tension](tension.png)\n\n![compression](compression.png)\n\n![elastic fit](elastic_fit.png)\n\n"
              "![rate check](rate_check.png)\n")
