@@ -167,7 +167,14 @@ Readings:
   calibration's own packing.
 
 Hence the default λ = ``DAMPING`` = 0.15, the flattest row, with 30 transits in compression
-and 20 in tension; ``examples/calibrate_concrete.py`` checks both against tests 10× slower. The
+and 20 in tension; ``examples/calibrate_concrete.py`` checks both against tests 10× slower.
+With the parameters it identifies at λ = 0.15 (C0 = 12.07 MPa, T = 2.687 MPa, ζ = 4.797):
+compression 30 → 300 transits (0.343 → 0.0343 1/s) z 39.80 → 40.31 MPa (+1.26 %), x 39.58 →
+39.76 MPa (+0.45 %), both within 2 %; the slow curves are still serrated before the peak (drops
+of 2–4 MPa at single rupture cascades) where the calibration-rate curves are smooth, so the
+peak, not the whole curve, is what is rate-independent to 2 %. Tension at 20 → 200 transits:
+σt −0.28 %, Gf −5.7 % (100.7 → 94.9 N/m): Gf, the post-peak area, is converged to about 6 %
+only, and the calibrated ζ is that of the 20-transit Gf. The
 identified C0 belongs to the λ of the tests that produced it (C0 = 15.3, 12.1 and 10.2 MPa
 at λ = 0.1, 0.15, 0.2 for the same σc): simulations with the calibrated material should use
 the same damping.
