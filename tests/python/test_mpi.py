@@ -76,6 +76,11 @@ def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_p
         table = [line for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
         assert len(table) == np_, f"one row per rank in the run's table:\n{r.stdout}"
         print(f"np {np_}: bit-identical to serial after {steps} steps ({broken} links broken)\n" + "\n".join(table))
+    # rayon threads inside the ranks
+    r = mpirun(2, "run", scene, "--steps", steps, "--out", tmp_path / "np2t2", "--threads", 2)
+    assert r.returncode == 0, r.stderr
+    _, bits = state(tmp_path / "np2t2" / "final.fracas")
+    assert all(np.array_equal(a, b) for a, b in zip(bits, ref_bits)), "2 ranks × 2 threads differ from serial"
     # a checkpoint written on 2 ranks, resumed on 3
     r = mpirun(2, "run", scene, "--steps", steps // 2, "--out", tmp_path / "half")
     assert r.returncode == 0, r.stderr
