@@ -18,9 +18,15 @@
 //! local until the next decomposition; a rebuild of the Verlet lists does not change the bits
 //! (a pair out of contact adds an exact zero), so neither do the decompositions.
 //!
-//! Limits of this version: the partition is made once (weighted RCB at the start) and DEs
-//! migrate between its fixed boxes; energies are not accounted across ranks; wall forces
-//! are per rank.
+//! The sub-domains are cut again (weighted RCB of the current positions, loads 1 + intact links
+//! + contacts per DE) when the load max/mean exceeds [`Rebalance::threshold`] at a
+//! decomposition, at most every [`Rebalance::min_interval`] steps. The load is counted, not
+//! timed, so that the same run makes the same cuts (the measured compute time is reported in
+//! [`Stats`]); the cuts never change the bits.
+//!
+//! Limits of this version: energies are not accounted across ranks (the local simulations run
+//! without energy tracking), wall forces are per rank, and a pair across a border is evaluated
+//! on both sides (see BENCHMARKS.md for what that costs).
 
 use super::codec::{In, Out};
 use super::rcb::Partition;
