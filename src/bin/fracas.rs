@@ -364,7 +364,8 @@ fn main() {
             std::process::exit(2);
         }
         Err(Failure::Run(e)) => {
-            eprintln!("fracas: error: {e}");
+            // one write, so that a launcher relaying several processes' output keeps it whole
+            let _ = std::io::stderr().write_all(format!("fracas: error: {e}\n").as_bytes());
             std::process::exit(1);
         }
     }

@@ -100,9 +100,10 @@ def test_failure_on_one_rank_stops_every_rank_with_one_message(tmp_path):
     scene = tmp_path / "bad.fracas"
     sc.save(str(scene))
     r = mpirun(3, "run", scene, "--steps", 50, "--out", tmp_path / "out", timeout=120)
-    errors = [line for line in r.stderr.splitlines() if line.startswith("fracas: error:")]
+    # (mpirun relays the ranks' stderr and adds its own notice: look for our line anywhere)
     assert r.returncode != 0
+    assert r.stderr.count("fracas: error:") == 1, r.stderr
+    errors = re.findall(r"fracas: error: rank \d+: numerical blow-up at step \d+[^\n]*", r.stderr)
     assert len(errors) == 1, r.stderr
-    assert "numerical blow-up" in errors[0] and "rank " in errors[0], errors[0]
     assert (tmp_path / "out" / "failed_state.fracas").exists() or "could not be gathered" in r.stderr
     print(errors[0])
