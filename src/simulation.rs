@@ -938,6 +938,21 @@ impl Simulation {
         self.nl.skin()
     }
 
+    /// Recomputes the largest displacement since the last list build from the current
+    /// positions (after positions were set from outside, e.g. ghost updates).
+    pub fn refresh_max_displacement(&mut self) {
+        let r = self.nl.reference_positions();
+        if r.len() == self.spheres.len() {
+            self.max_disp2 = self
+                .spheres
+                .pos
+                .iter()
+                .zip(r)
+                .map(|(p, q)| norm2(sub(*p, *q)))
+                .fold(0.0, f64::max);
+        }
+    }
+
     /// Whether the Verlet lists are due for a rebuild at the next step.
     pub fn wants_rebuild(&self) -> bool {
         self.pipeline.has(Stage::NeighbourSearch)

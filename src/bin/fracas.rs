@@ -491,11 +491,11 @@ mod distributed {
             }
             let de_steps = n as f64 * steps as f64;
             println!(
-                "ran {steps} steps on {size} ranks in {wall:.3} s, {stepping:.3} s of steps ({:.4} us per DE-step), t = {:.6e} s (from step {first}); load max/mean {imbalance:.3}, {} repartitions (last to {:.3})",
+                "ran {steps} steps on {size} ranks in {wall:.3} s, {stepping:.3} s of steps ({:.4} us per DE-step), t = {:.6e} s (from step {first}); load max/mean {imbalance:.3}, {} repartitions{}",
                 1e6 * stepping / de_steps.max(1.0),
                 d.local().time(),
                 st.repartitions,
-                st.imbalance_after_repartition
+                if st.repartitions > 0 { format!(" (the last one to {:.3})", st.imbalance_after_repartition) } else { String::new() }
             );
             println!(
                 "output: {} (final checkpoint {})",

@@ -9,13 +9,14 @@
 //! locally and overwritten after every step by their owners' values (position, velocity,
 //! angular velocity).
 //!
-//! Whenever some rank needs its Verlet lists rebuilt, or an owned DE moved by half the skin
-//! since the last decomposition, every rank **re-decomposes** at the same step: each sends
+//! Each rank rebuilds its local Verlet lists when its DEs need it (the bits do not depend on
+//! when lists are rebuilt). When an owned DE has moved by half the decomposition skin (four
+//! Verlet skins) since the last decomposition, every rank **re-decomposes** at the same step: each sends
 //! its DEs to their (new) owners and as ghosts to every rank whose box is within the halo,
 //! with the authoritative history of the pairs whose first DE (lower global row) it owns;
 //! the local simulations are rebuilt from that. The halo is recomputed then as
-//! max(2·R_max + skin, longest intact link) + skin, so that every partner of an owned DE is
-//! local until the next decomposition; a rebuild of the Verlet lists does not change the bits
+//! max(2·R_max + skin, longest intact link) + decomposition skin, so that every partner of an
+//! owned DE is local until the next decomposition; a rebuild of the Verlet lists does not change the bits
 //! (a pair out of contact adds an exact zero), so neither do the decompositions.
 //!
 //! The sub-domains are cut again (weighted RCB of the current positions, loads 1 + intact links
@@ -434,8 +435,18 @@ impl<C: Comm> Distributed<C> {
         Ok(d)
     }
 
+    /// Halo of a decomposition: every partner a DE can have before the next one, i.e. the
+    /// reach of the Verlet lists (2·R_max + skin) or the longest intact link, plus the
+    /// decomposition skin (what DEs may move between decompositions, twice over).
     fn halo_for(&self, longest_link: f64) -> f64 {
-        (2.0 * self.r_max + self.skin).max(longest_link) + self.skin
+        (2.0 * self.r_max + self.skin).max(longest_link) + self.decomposition_skin()
+    }
+
+    /// A decomposition holds until some owned DE moved by half of this [m]: 4 Verlet skins, so
+    /// that the local lists are rebuilt (by each rank, when its DEs need it) about four times
+    /// per decomposition.
+    fn decomposition_skin(&self) -> f64 {
+        4.0 * self.skin
     }
 
     /// Builds the local simulation from what this rank received.
@@ -565,14 +576,15 @@ impl<C: Comm> Distributed<C> {
         self.agree(r)?;
         let r = self.update_ghosts();
         self.agree(r)?;
+        // the ghosts' true displacements count for the local list rebuilds
+        self.sim.refresh_max_displacement();
         self.harvest_cracks();
         let me = self.comm.rank() as u32;
-        let half_skin2 = 0.25 * self.skin * self.skin;
+        let half2 = 0.25 * self.decomposition_skin().powi(2);
         let moved = (0..self.global.len()).any(|k| {
-            self.owner[k] == me
-                && !(norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) < half_skin2)
+            self.owner[k] == me && !(norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) < half2)
         });
-        if self.comm.any(moved || self.sim.wants_rebuild()) {
+        if self.comm.any(moved) {
             // its collectives come before anything that can fail
             let r = self.redecompose();
             if self.agree(r)? {
