@@ -424,7 +424,7 @@ mod distributed {
                 d.comm().size(),
                 damage,
             );
-            Ok(d.agree_on(r)?)
+            Ok(d.agree(r)?)
         };
         frame(&d, &mut series)?;
         let first = d.local().step_count();

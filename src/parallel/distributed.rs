@@ -10,14 +10,14 @@
 //! angular velocity).
 //!
 //! Each rank rebuilds its local Verlet lists when its DEs need it (the bits do not depend on
-//! when lists are rebuilt). When an owned DE has moved by half the decomposition skin (four
-//! Verlet skins) since the last decomposition, every rank **re-decomposes** at the same step: each sends
-//! its DEs to their (new) owners and as ghosts to every rank whose box is within the halo,
-//! with the authoritative history of the pairs whose first DE (lower global row) it owns;
-//! the local simulations are rebuilt from that. The halo is recomputed then as
-//! max(2·R_max + skin, longest intact link) + decomposition skin, so that every partner of an
-//! owned DE is local until the next decomposition; a rebuild of the Verlet lists does not change the bits
-//! (a pair out of contact adds an exact zero), so neither do the decompositions.
+//! when lists are rebuilt: a pair out of contact adds an exact zero). When an owned DE has
+//! moved by half the decomposition skin (four Verlet skins) since the last decomposition,
+//! every rank **re-decomposes** at the same step: each sends its DEs to their (new) owners and
+//! as ghosts to every rank whose box is within the halo, with the authoritative history of
+//! the pairs whose first DE (lower global row) it owns; the local simulations are rebuilt from
+//! that. The halo is recomputed then as max(2·R_max + skin, longest intact link) +
+//! decomposition skin, so that every partner of an owned DE is local until the next
+//! decomposition; decompositions do not change the bits either.
 //!
 //! The sub-domains are cut again (weighted RCB of the current positions, loads 1 + intact links
 //! + contacts per DE) when the load max/mean exceeds [`Rebalance::threshold`] at a
@@ -594,14 +594,9 @@ impl<C: Comm> Distributed<C> {
         Ok(())
     }
 
-    /// Makes every rank return the first (by rank) of the ranks' errors, or Ok (collective; for
-    /// what callers do on every rank, e.g. writing output pieces).
-    pub fn agree_on<T>(&self, r: Result<T>) -> Result<T> {
-        self.agree(r)
-    }
-
-    /// Makes every rank return the first (by rank) of the ranks' errors, or Ok.
-    fn agree<T>(&self, r: Result<T>) -> Result<T> {
+    /// Makes every rank return the first (by rank) of the ranks' errors, or Ok (collective:
+    /// for what every rank does, e.g. writing its output piece).
+    pub fn agree<T>(&self, r: Result<T>) -> Result<T> {
         let msg = match &r {
             Err(e) => format!("rank {}: {e}", self.comm.rank()).into_bytes(),
             Ok(_) => vec![],
