@@ -235,8 +235,15 @@ impl Links {
     /// evaluates its links as body 1 (contiguous: pairs are sorted by rows) and sums what it
     /// receives from them (`own_sum`); what body 2 receives goes to `out`, for
     /// [`Links::add_forces`]. Energies and ruptures are kept per chunk of CHUNK DEs, so that
-    /// nothing depends on the thread count.
-    pub fn evaluate(&mut self, s: &Spheres, dt: f64, track_energy: bool) -> (LinkEnergy, u64) {
+    /// nothing depends on the thread count. `counted`: the DEs whose links' energies count
+    /// (None: all).
+    pub fn evaluate(
+        &mut self,
+        s: &Spheres,
+        dt: f64,
+        track_energy: bool,
+        counted: Option<&[bool]>,
+    ) -> (LinkEnergy, u64) {
         let nchunks = self.own_sum.len().div_ceil(CHUNK);
         self.chunk.resize_with(nchunks, Default::default);
         // the links of each chunk of CHUNK DEs
@@ -268,6 +275,7 @@ impl Links {
                     let k0 = own_start[i0] as usize;
                     for (r, sum) in own.iter_mut().enumerate() {
                         let i = i0 + r;
+                        let counts = counted.is_none_or(|c| c[i]);
                         let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
                         for k in own_start[i] as usize..own_start[i + 1] as usize {
                             let kl = k - k0;
@@ -300,7 +308,9 @@ impl Links {
                             f = add(f, pf.f);
                             t = add(t, scale(pf.c, pf.a1));
                             out[kl] = pf;
-                            *energy += e;
+                            if counts {
+                                *energy += e;
+                            }
                             match rupture {
                                 Some(mode) => breaks.push((k as u32, mode)),
                                 None => *active += 1,

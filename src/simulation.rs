@@ -194,6 +194,9 @@ pub struct Simulation {
     /// Some(dt_safety) when dt was not given (dt = dt_safety·dt_crit follows dt_crit).
     dt_auto: Option<f64>,
     allow_unstable: bool,
+    /// Rows whose energy terms count (None: all): a rank of a distributed run counts its own
+    /// DEs, the pairs whose first DE is its own, and their wall forces.
+    counted: Option<Vec<bool>>,
 }
 
 /// Per-link constants for [`Simulation::set_link_constants`], each in the order of
@@ -297,6 +300,7 @@ impl Simulation {
             step_fwd: [0.0; 3],
             dt_auto: None,
             allow_unstable: opts.allow_unstable,
+            counted: None,
             settings,
         };
         sim.install(|s| s.rebuild_neighbours());
@@ -512,6 +516,7 @@ impl Simulation {
         let mats = &self.materials;
         let dt = self.dt;
         let c = &mut self.contacts;
+        let counted = self.counted.as_deref();
         let np = self.nl.pairs.len();
         c.chunk_energy.clear();
         c.chunk_energy
@@ -573,7 +578,9 @@ impl Simulation {
                     let (pf, ce) =
                         cundall_strack(n, un, s.radius[i], s.radius[j], &b, h, is_new, dt);
                     out[k] = pf;
-                    *energy += ce;
+                    if counted.is_none_or(|c| c[i]) {
+                        *energy += ce;
+                    }
                     *active += 1;
                 }
             });
@@ -646,18 +653,23 @@ impl Simulation {
             };
             let (pf, ce) = cundall_strack(n, un, r, r, &b, h, is_new, dt);
             c.wall_out[k] = pf;
-            self.wall_force[w] = add(self.wall_force[w], pf.f);
-            e.elastic += ce.elastic;
-            e.friction += ce.friction;
+            if self.counted.as_ref().is_none_or(|c| c[i]) {
+                self.wall_force[w] = add(self.wall_force[w], pf.f);
+                e.elastic += ce.elastic;
+                e.friction += ce.friction;
+            }
             active += 1;
         }
         active
     }
 
     fn cohesive_links(&mut self, e: &mut Energy) -> u64 {
-        let (le, active) = self
-            .links
-            .evaluate(&self.spheres, self.dt, self.track_energy);
+        let (le, active) = self.links.evaluate(
+            &self.spheres,
+            self.dt,
+            self.track_energy,
+            self.counted.as_deref(),
+        );
         e.elastic += le.elastic;
         e.fracture += le.fracture;
         e.friction += le.friction;
@@ -732,6 +744,7 @@ impl Simulation {
             &self.force,
             &self.torque,
             self.nl.reference_positions(),
+            self.counted.as_deref(),
             &mut self.reports,
         );
         let mut max_disp2: f64 = 0.0;
@@ -936,6 +949,24 @@ impl Simulation {
     /// Verlet skin in use [m].
     pub fn verlet_skin(&self) -> f64 {
         self.nl.skin()
+    }
+
+    /// Counts the energy terms of these rows only (and the pairs whose first row is one of
+    /// them, and their wall forces); None: all rows. For the ranks of a distributed run, whose
+    /// energies then add up to the whole simulation's.
+    pub fn set_counted(&mut self, counted: Option<Vec<bool>>) -> Result<()> {
+        if let Some(c) = &counted {
+            if c.len() != self.spheres.len() {
+                return Err(FracasError::scene(
+                    "counted rows",
+                    None,
+                    c.len(),
+                    format!("one flag per sphere ({})", self.spheres.len()),
+                ));
+            }
+        }
+        self.counted = counted;
+        Ok(())
     }
 
     /// Recomputes the largest displacement since the last list build from the current

@@ -314,3 +314,68 @@ fn rebalancing_follows_a_drifting_cloud_and_keeps_the_bits() {
     assert!(st_bal[0].0.repartitions >= 1);
     assert!(imb_bal < 1.2, "rebalanced load max/mean {imb_bal}");
 }
+
+#[test]
+fn energy_accounts_add_up_over_the_ranks() {
+    let with_energy = || SimOptions {
+        track_energy: true,
+        threads: Some(1),
+        ..Default::default()
+    };
+    let mut serial = Simulation::new(impact_scene(200.0, 0.2).0, with_energy()).unwrap();
+    serial.run(STEPS).unwrap();
+    let e1 = serial.energy();
+    for np in [2, 3] {
+        let handles: Vec<_> = ThreadComm::world(np)
+            .into_iter()
+            .map(|comm| {
+                std::thread::spawn(move || {
+                    let global =
+                        Simulation::new(impact_scene(200.0, 0.2).0, with_energy()).unwrap();
+                    let mut d = Distributed::new(&global, comm, with_energy()).unwrap();
+                    d.run(STEPS).unwrap();
+                    d.energy()
+                })
+            })
+            .collect();
+        let e: Vec<fracas::Energy> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+        assert!(
+            e.windows(2).all(|w| w[0] == w[1]),
+            "every rank reports the same accounts"
+        );
+        let e = e[0];
+        let scale = e1.kinetic_trans + e1.kinetic_rot + e1.elastic + e1.friction + e1.fracture;
+        for (name, a, b) in [
+            (
+                "kinetic",
+                e.kinetic_trans + e.kinetic_rot,
+                e1.kinetic_trans + e1.kinetic_rot,
+            ),
+            ("elastic", e.elastic, e1.elastic),
+            ("friction", e.friction, e1.friction),
+            ("fracture", e.fracture, e1.fracture),
+            ("damping", e.damping, e1.damping),
+            ("initial", e.initial, e1.initial),
+        ] {
+            assert!(
+                (a - b).abs() <= 1e-12 * scale,
+                "np {np}: {name} {a} vs serial {b}"
+            );
+        }
+        assert!(
+            (e.balance_error() - e1.balance_error()).abs() <= 1e-9,
+            "np {np}: balance {} vs {}",
+            e.balance_error(),
+            e1.balance_error()
+        );
+        eprintln!(
+            "np {np}: kinetic {:.6e} J, elastic {:.6e}, friction {:.6e}, fracture {:.6e}; balance error {:.3e} (serial {:.3e})",
+            e.kinetic_trans + e.kinetic_rot,
+            e.elastic,
+            e.friction,
+            e.fracture,
+            e.balance_error(),
+            e1.balance_error()
+        );
+    }
+}

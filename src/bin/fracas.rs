@@ -13,7 +13,7 @@
 //! writes the outputs (VTK frames, checkpoints and `final.fracas`, gathered: a checkpoint
 //! restarts with any number of ranks) and a per-rank table (owned DEs, ghosts, migrations,
 //! bytes exchanged per step, load imbalance). The positions are those of the serial run, bit
-//! for bit; energies are not accounted across ranks (no energy.csv).
+//! for bit; `energy.csv` sums the ranks' accounts (the serial values to round-off).
 
 use fracas::io::{checkpoint, scene_file, vtk::Series};
 use fracas::{FracasError, SimOptions, Simulation};
@@ -173,16 +173,19 @@ impl Progress {
     }
 }
 
-fn energy_line(sim: &Simulation) -> String {
-    let e = sim.energy();
+/// Header of `energy.csv` (energies in J, time in s).
+const ENERGY_HEADER: &str =
+    "step,time,kinetic_trans,kinetic_rot,elastic,friction,fracture,damping,gravity_work,imposed_work,balance_error\n";
+
+/// One row of `energy.csv`.
+fn energy_line(step: u64, time: f64, e: &fracas::Energy) -> String {
     format!(
-        "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-        sim.step_count(),
-        sim.time(),
+        "{step},{time:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
         e.kinetic_trans,
         e.kinetic_rot,
         e.elastic,
         e.friction,
+        e.fracture,
         e.damping,
         e.gravity_work,
         e.imposed_work,
@@ -202,9 +205,7 @@ fn run(a: &Args) -> Result<(), Failure> {
     println!("{}", summary(&sim));
     let mut series = Series::new(&out)?;
     let energy_path = out.join("energy.csv");
-    let mut energy_csv = String::from(
-        "step,time,kinetic_trans,kinetic_rot,elastic,friction,damping,gravity_work,imposed_work,balance_error\n",
-    );
+    let mut energy_csv = String::from(ENERGY_HEADER);
     let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
     let ck_every = a.checkpoint_every.unwrap_or(0);
     let first = sim.step_count();
@@ -231,7 +232,7 @@ fn run(a: &Args) -> Result<(), Failure> {
         let done = s.step_count() - first;
         if done % vtk_every == 0 || done == steps {
             series.write(s)?;
-            energy_csv.push_str(&energy_line(s));
+            energy_csv.push_str(&energy_line(s.step_count(), s.time(), &s.energy()));
             std::fs::write(&energy_path, &energy_csv)
                 .map_err(|e| FracasError::io(&energy_path, e))?;
         }
@@ -373,7 +374,7 @@ fn main() {
 
 #[cfg(feature = "mpi")]
 mod distributed {
-    use super::{build, summary, Args, Failure};
+    use super::{build, energy_line, summary, Args, Failure, ENERGY_HEADER};
     use fracas::io::{checkpoint, vtk::Series};
     use fracas::parallel::distributed::Distributed;
     use fracas::parallel::mpi::MpiComm;
@@ -406,7 +407,7 @@ mod distributed {
         let n = global.spheres.len();
         let opts = SimOptions {
             threads: a.threads,
-            track_energy: false,
+            track_energy: !a.no_energy,
             ..Default::default()
         };
         let mut d = Distributed::new(&global, comm, opts)?;
@@ -416,7 +417,11 @@ mod distributed {
         // VTK: one piece per rank and frame, joined by rank 0's .pvtu files
         let mut series = Series::new(&out)?;
         let damage = d.comm().any(!d.local().links().is_empty());
-        let frame = |d: &Distributed<MpiComm>, series: &mut Series| -> Result<(), Failure> {
+        // energies (collective), written by rank 0 to energy.csv as the serial run does
+        let energy_path = out.join("energy.csv");
+        let mut energy_csv = String::from(ENERGY_HEADER);
+        let track = !a.no_energy;
+        let mut frame = |d: &Distributed<MpiComm>, series: &mut Series| -> Result<(), Failure> {
             let r = series.write_piece(
                 d.local(),
                 &d.owned_rows(),
@@ -424,7 +429,18 @@ mod distributed {
                 d.comm().size(),
                 damage,
             );
-            Ok(d.agree(r)?)
+            d.agree(r)?;
+            if track {
+                let e = d.energy();
+                if d.comm().rank() == 0 {
+                    energy_csv.push_str(&energy_line(d.local().step_count(), d.local().time(), &e));
+                    on_rank0(d, || {
+                        std::fs::write(&energy_path, &energy_csv)
+                            .map_err(|e| FracasError::io(&energy_path, e))
+                    });
+                }
+            }
+            Ok(())
         };
         frame(&d, &mut series)?;
         let first = d.local().step_count();

@@ -64,13 +64,15 @@ fn sign(x: f64) -> f64 {
 }
 
 impl Leapfrog {
-    /// Advances every sphere by one step; fills one report per chunk of [`CHUNK`] DEs.
+    /// Advances every sphere by one step; fills one report per chunk of [`CHUNK`] DEs, with the
+    /// energy terms of the `counted` DEs (None: all).
     pub fn step(
         &self,
         s: &mut Spheres,
         force: &[V3],
         torque: &[V3],
         ref_pos: &[V3],
+        counted: Option<&[bool]>,
         reports: &mut Vec<ChunkReport>,
     ) {
         let n = s.len();
@@ -98,6 +100,7 @@ impl Leapfrog {
                         force[i],
                         torque[i],
                         ref_pos.get(i),
+                        me.track_energy && counted.is_none_or(|c| c[i]),
                         rep,
                     );
                 }
@@ -118,6 +121,7 @@ impl Leapfrog {
         f: V3,
         t: V3,
         xref: Option<&V3>,
+        track_energy: bool,
         rep: &mut ChunkReport,
     ) {
         let dt = self.dt;
@@ -133,13 +137,13 @@ impl Leapfrog {
                         a0
                     };
                     v[k] += dt * a;
-                    if self.track_energy {
+                    if track_energy {
                         rep.damping -= m * (a - a0) * 0.5 * v_old[k] * dt;
                         rep.damping_fwd -= m * (a - a0) * 0.5 * v[k] * dt;
                         rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * dt;
                         rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
                     }
-                } else if self.track_energy && v[k] != 0.0 {
+                } else if track_energy && v[k] != 0.0 {
                     rep.imposed_work -= 0.5 * f[k] * v[k] * dt;
                     rep.imposed_fwd -= 0.5 * f[k] * v[k] * dt;
                 }
@@ -151,16 +155,16 @@ impl Leapfrog {
                         a0
                     };
                     w[k] += dt * a;
-                    if self.track_energy {
+                    if track_energy {
                         rep.damping -= inertia[k] * (a - a0) * 0.5 * w_old[k] * dt;
                         rep.damping_fwd -= inertia[k] * (a - a0) * 0.5 * w[k] * dt;
                     }
-                } else if self.track_energy && w[k] != 0.0 {
+                } else if track_energy && w[k] != 0.0 {
                     rep.imposed_work -= 0.5 * t[k] * w[k] * dt;
                     rep.imposed_fwd -= 0.5 * t[k] * w[k] * dt;
                 }
             }
-        } else if self.track_energy {
+        } else if track_energy {
             for k in 0..3 {
                 rep.imposed_work -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
                 rep.imposed_fwd -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
@@ -169,7 +173,7 @@ impl Leapfrog {
         x[0] += v[0] * dt;
         x[1] += v[1] * dt;
         x[2] += v[2] * dt;
-        if self.track_energy {
+        if track_energy {
             rep.kinetic_trans += 0.5 * m * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2]);
             rep.kinetic_rot += 0.5
                 * (inertia[0] * w_old[0] * w[0]

@@ -25,9 +25,13 @@
 //! timed, so that the same run makes the same cuts (the measured compute time is reported in
 //! [`Stats`]); the cuts never change the bits.
 //!
-//! Limits of this version: energies are not accounted across ranks (the local simulations run
-//! without energy tracking), wall forces are per rank, and a pair across a border is evaluated
-//! on both sides (see BENCHMARKS.md for what that costs).
+//! Energies: each rank counts its own DEs, the pairs whose first DE it owns and their wall
+//! forces ([`Simulation::set_counted`]), and keeps what its earlier local simulations
+//! accumulated; [`Distributed::energy`] sums the ranks (the serial values to round-off). Wall
+//! forces are the rank's part of the sum.
+//!
+//! Limit of this version: a pair across a border is evaluated on both sides (see
+//! BENCHMARKS.md for what that costs).
 
 use super::codec::{In, Out};
 use super::rcb::Partition;
@@ -331,6 +335,14 @@ pub struct Distributed<C: Comm> {
     stats: Stats,
     rebalance: Rebalance,
     last_cut: u64,
+    /// Energy terms accumulated by this rank's earlier local simulations (and, on rank 0, the
+    /// state the run started from): friction, fracture, damping, gravity and imposed works.
+    energy_before: Energy,
+    /// The invariant of the whole run at its first step (known to every rank once set).
+    initial: Option<f64>,
+    /// Kinetic and elastic energies of the previous local simulation, reported until the new
+    /// one has made a step (they are those of the last force evaluation) [J].
+    last_state_energy: [f64; 3],
 }
 
 impl<C: Comm> Distributed<C> {
@@ -383,7 +395,18 @@ impl<C: Comm> Distributed<C> {
             stats: Stats::default(),
             rebalance: Rebalance::default(),
             last_cut: global.step_count(),
+            energy_before: Energy::default(),
+            initial: None,
+            last_state_energy: [0.0; 3],
         };
+        // the run continues the energy accounts of the state it starts from (once: rank 0)
+        let e0 = global.energy();
+        if e0.started {
+            d.initial = Some(e0.initial);
+            if d.comm.rank() == 0 {
+                d.energy_before = cumulative(&e0);
+            }
+        }
         let halo = d.halo_for(longest_link(s, l));
         // every rank knows everything: read its part directly
         let me = d.comm.rank();
@@ -517,11 +540,11 @@ impl<C: Comm> Distributed<C> {
         let opts = SimOptions {
             dt: Some(self.dt),
             allow_unstable: true,
-            track_energy: false,
             create_links: false,
             ..self.opts.clone()
         };
         let mut sim = Simulation::new(scene, opts)?;
+        sim.set_counted(Some(owner.iter().map(|&o| o == me).collect()))?;
         // contacts pulled out of reach within one step (possible only with an unstable dt)
         // are dropped, as the serial list rebuild drops them
         sim.restore_lenient(
@@ -574,6 +597,11 @@ impl<C: Comm> Distributed<C> {
         let r = self.sim.run(1);
         self.stats.compute_seconds += t0.elapsed().as_secs_f64();
         self.agree(r)?;
+        if self.initial.is_none() && self.sim.tracks_energy() {
+            // the first step of the run: the invariant of the whole at its start
+            let mine = self.sim.energy().initial;
+            self.initial = Some(self.sum_over_ranks(&[mine])[0]);
+        }
         let r = self.update_ghosts();
         self.agree(r)?;
         // the ghosts' true displacements count for the local list rebuilds
@@ -835,8 +863,66 @@ impl<C: Comm> Distributed<C> {
             self.sim.step_count(),
             self.sim.time(),
         );
+        let old = self.sim.energy();
+        let before = add_energy(&self.energy_before, &cumulative(&old));
         self.assemble(got, walls, step, time)?;
+        self.energy_before = before;
+        self.last_state_energy = [old.kinetic_trans, old.kinetic_rot, old.elastic];
         Ok(cut)
+    }
+
+    /// Sums of `x` over the ranks, in rank order (collective).
+    fn sum_over_ranks(&self, x: &[f64]) -> Vec<f64> {
+        let mut o = Out::default();
+        for &v in x {
+            o.f64(v);
+        }
+        let mut sum = vec![0.0; x.len()];
+        for b in self.comm.all_gather(o.0) {
+            let mut i = In::new(&b);
+            for s in sum.iter_mut() {
+                *s += i.f64().unwrap_or(f64::NAN);
+            }
+        }
+        sum
+    }
+
+    /// The energy accounts of the whole run (collective): each rank counts its own DEs and the
+    /// pairs whose first DE it owns, so the terms add up over the ranks (in rank order; they
+    /// differ from the serial run's by round-off). All zero when energies are not tracked.
+    pub fn energy(&self) -> Energy {
+        let mut local = self.sim.energy();
+        if !local.started {
+            // decomposed since the last step: the state energies are the previous simulation's
+            [local.kinetic_trans, local.kinetic_rot, local.elastic] = self.last_state_energy;
+        }
+        let e = add_energy(&self.energy_before, &local);
+        let v = self.sum_over_ranks(&[
+            e.kinetic_trans,
+            e.kinetic_rot,
+            e.elastic,
+            e.friction,
+            e.fracture,
+            e.damping,
+            e.gravity_work,
+            e.imposed_work,
+            e.carried[0],
+            e.carried[1],
+            e.carried[2],
+        ]);
+        Energy {
+            kinetic_trans: v[0],
+            kinetic_rot: v[1],
+            elastic: v[2],
+            friction: v[3],
+            fracture: v[4],
+            damping: v[5],
+            gravity_work: v[6],
+            imposed_work: v[7],
+            initial: self.initial.unwrap_or(0.0),
+            started: self.initial.is_some(),
+            carried: [v[8], v[9], v[10]],
+        }
     }
 
     /// Load imbalance max/mean over the ranks (collective).
@@ -879,6 +965,7 @@ impl<C: Comm> Distributed<C> {
     /// ago between DEs now far apart are not held by any rank; the counts keep them). For
     /// output and checkpoints, which therefore restart with any number of ranks.
     pub fn gather_simulation(&self) -> Result<Option<Simulation>> {
+        let energy = self.energy();
         let me = self.comm.rank() as u32;
         let s = &self.sim.spheres;
         let l = self.sim.links();
@@ -1005,11 +1092,38 @@ impl<C: Comm> Distributed<C> {
             self.sim.step_count(),
             self.sim.time(),
             self.dt_crit,
-            Energy::default(),
+            energy,
             (contacts, wall_contacts),
             links,
         )?;
         Ok(Some(sim))
+    }
+}
+
+/// The accumulated terms of `e` (its forward halves of the last step included).
+fn cumulative(e: &Energy) -> Energy {
+    Energy {
+        friction: e.friction,
+        fracture: e.fracture,
+        damping: e.damping + e.carried[1],
+        gravity_work: e.gravity_work + e.carried[0],
+        imposed_work: e.imposed_work + e.carried[2],
+        ..Energy::default()
+    }
+}
+
+/// Term-by-term sum of the accumulated terms of `a` and all the terms of `b` (b's state flags).
+fn add_energy(a: &Energy, b: &Energy) -> Energy {
+    Energy {
+        kinetic_trans: a.kinetic_trans + b.kinetic_trans,
+        kinetic_rot: a.kinetic_rot + b.kinetic_rot,
+        elastic: a.elastic + b.elastic,
+        friction: a.friction + b.friction,
+        fracture: a.fracture + b.fracture,
+        damping: a.damping + b.damping,
+        gravity_work: a.gravity_work + b.gravity_work,
+        imposed_work: a.imposed_work + b.imposed_work,
+        ..*b
     }
 }
 

@@ -52,7 +52,7 @@ def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_p
     scene = tmp_path / "impact.fracas"
     impact_scene().save(str(scene))
     steps = 600
-    r = run_cli("run", scene, "--steps", steps, "--out", tmp_path / "np1", "--no-energy")
+    r = run_cli("run", scene, "--steps", steps, "--out", tmp_path / "np1")
     assert r.returncode == 0, r.stderr
     ref, ref_bits = state(tmp_path / "np1" / "final.fracas")
     broken = ref.num_links[1] - ref.num_links[0]
@@ -73,6 +73,10 @@ def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_p
         points = sum(int(re.search(rb'NumberOfPoints="(\d+)"', (out / f).read_bytes()[:1000]).group(1)) for f in pieces)
         assert points == len(ref.positions), f"np {np_}: {points} points in the pieces"
         assert f'file="des_{steps:09d}.pvtu"' in (out / "des.pvd").read_text()
+        # energies: the ranks' accounts add up to the serial run's (round-off apart)
+        e_ref = np.loadtxt(tmp_path / "np1" / "energy.csv", delimiter=",", skiprows=1)[-1]
+        e = np.loadtxt(out / "energy.csv", delimiter=",", skiprows=1)[-1]
+        assert np.allclose(e[:-1], e_ref[:-1], rtol=1e-12, atol=1e-12 * np.abs(e_ref[2:6]).sum()), (e, e_ref)
         table = [line for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
         assert len(table) == np_, f"one row per rank in the run's table:\n{r.stdout}"
         print(f"np {np_}: bit-identical to serial after {steps} steps ({broken} links broken)\n" + "\n".join(table))
