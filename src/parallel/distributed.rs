@@ -609,6 +609,7 @@ impl<C: Comm> Distributed<C> {
         self.harvest_cracks();
         let me = self.comm.rank() as u32;
         let half2 = 0.25 * self.decomposition_skin().powi(2);
+        // `!(d² < h²)`: a non-finite displacement counts as moved
         let moved = (0..self.global.len()).any(|k| {
             self.owner[k] == me && !(norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) < half2)
         });
