@@ -15,9 +15,10 @@
 //! every rank **re-decomposes** at the same step: each sends its DEs to their (new) owners and
 //! as ghosts to every rank whose box is within the halo, with the authoritative history of
 //! the pairs whose first DE (lower global row) it owns; the local simulations are rebuilt from
-//! that. The halo is recomputed then as max(2·R_max + skin, longest intact link) +
-//! decomposition skin, so that every partner of an owned DE is local until the next
-//! decomposition; decompositions do not change the bits either.
+//! that. A DE of radius r is a ghost within max(r + R_max + skin, longest intact link) +
+//! decomposition skin of a box (recomputed at every decomposition), so that every partner of
+//! an owned DE is local until the next decomposition; decompositions do not change the bits
+//! either.
 //!
 //! The sub-domains are cut again (weighted RCB of the current positions, loads 1 + intact links
 //! + contacts per DE) when the load max/mean exceeds [`Rebalance::threshold`] at a
@@ -63,7 +64,8 @@ pub struct Stats {
     pub ghost_bytes: u64,
     /// Bytes sent by this rank at decompositions.
     pub decomposition_bytes: u64,
-    /// Current halo width [m].
+    /// Current halo width for the largest DE [m] (a DE of radius r is a ghost within
+    /// max(r + R_max + skin, longest link) + decomposition skin of a box).
     pub halo: f64,
     /// Repartitions (new RCB cuts from the current positions and loads).
     pub repartitions: u64,
@@ -329,6 +331,8 @@ pub struct Distributed<C: Comm> {
     dt_crit: f64,
     skin: f64,
     r_max: f64,
+    /// Longest intact link at the last decomposition (all ranks) [m].
+    link_reach: f64,
     cracks: Vec<Crack>,
     cracks_seen: usize,
     id_row: HashMap<u64, u32>,
@@ -389,6 +393,7 @@ impl<C: Comm> Distributed<C> {
             dt_crit: global.dt_crit(),
             skin,
             r_max,
+            link_reach: 0.0,
             cracks: vec![],
             cracks_seen: 0,
             id_row: HashMap::new(),
@@ -407,14 +412,16 @@ impl<C: Comm> Distributed<C> {
                 d.energy_before = cumulative(&e0);
             }
         }
-        let halo = d.halo_for(longest_link(s, l));
+        d.link_reach = longest_link(s, l);
         // every rank knows everything: read its part directly
         let me = d.comm.rank();
         let take: Vec<bool> = (0..n)
             .map(|i| {
-                d.partition.owner(s.pos[i]) == me || d.partition.distance(me, s.pos[i]) <= halo
+                d.partition.owner(s.pos[i]) == me
+                    || d.partition.distance(me, s.pos[i]) <= d.reach(s.radius[i])
             })
             .collect();
+        let halo = d.reach(d.r_max);
         let mut got = Received::default();
         for i in (0..n).filter(|&i| take[i]) {
             let owner = d.partition.owner(s.pos[i]) as u32;
@@ -458,11 +465,12 @@ impl<C: Comm> Distributed<C> {
         Ok(d)
     }
 
-    /// Halo of a decomposition: every partner a DE can have before the next one, i.e. the
-    /// reach of the Verlet lists (2·R_max + skin) or the longest intact link, plus the
-    /// decomposition skin (what DEs may move between decompositions, twice over).
-    fn halo_for(&self, longest_link: f64) -> f64 {
-        (2.0 * self.r_max + self.skin).max(longest_link) + self.decomposition_skin()
+    /// How far from a rank's box a DE of radius `r` is a ghost there: wherever it can become
+    /// the partner of one of the rank's DEs before the next decomposition, i.e. the reach of a
+    /// Verlet-list pair (r + R_max + skin) or the longest intact link, plus the decomposition
+    /// skin (what DEs may move between decompositions, twice over) [m].
+    fn reach(&self, r: f64) -> f64 {
+        (r + self.r_max + self.skin).max(self.link_reach) + self.decomposition_skin()
     }
 
     /// A decomposition holds until some owned DE moved by half of this [m]: 4 Verlet skins, so
@@ -570,12 +578,12 @@ impl<C: Comm> Distributed<C> {
         self.send = vec![vec![]; size];
         self.recv = vec![vec![]; size];
         self.ref_pos.clear();
-        let halo = self.stats.halo;
         for k in 0..n {
             let p = self.sim.spheres.pos[k];
+            let reach = self.reach(self.sim.spheres.radius[k]);
             if self.owner[k] == me {
                 for s in (0..size).filter(|&s| s != me as usize) {
-                    if self.partition.distance(s, p) <= halo && self.partition.owner(p) != s {
+                    if self.partition.distance(s, p) <= reach && self.partition.owner(p) != s {
                         self.send[s].push(k as u32);
                     }
                 }
@@ -788,15 +796,16 @@ impl<C: Comm> Distributed<C> {
         }
         let s = &self.sim.spheres;
         let l = self.sim.links();
-        let halo = self.comm.max_f64(self.halo_for(longest_link(s, l)));
-        self.stats.halo = halo;
+        self.link_reach = self.comm.max_f64(longest_link(s, l));
+        self.stats.halo = self.reach(self.r_max);
         let mut ob = Outbox::new(size);
         let mut dests: Vec<Vec<u32>> = vec![vec![]; s.len()];
         for k in (0..s.len()).filter(|&k| self.owner[k] == me) {
             let p = s.pos[k];
             let o = self.partition.owner(p);
+            let reach = self.reach(s.radius[k]);
             for d in 0..size {
-                if d == o || self.partition.distance(d, p) <= halo {
+                if d == o || self.partition.distance(d, p) <= reach {
                     let mut r = de_rec(s, l, k, self.global[k], d == o, o as u32);
                     r.blocked = self.blocked[k];
                     r.put(&mut ob.des[d].1);
