@@ -169,10 +169,11 @@ fn leg(
 #[test]
 fn repartitions_forced_mid_run_keep_the_bits() {
     let (s1, c1) = serial();
-    // threshold 0: new cuts at every decomposition 300 steps after the last
+    // threshold 0 on the measured time: new cuts at every decomposition 300 steps after the last
     let force = fracas::parallel::distributed::Rebalance {
         threshold: 0.0,
         min_interval: 300,
+        measure: fracas::parallel::distributed::Imbalance::Time,
     };
     let (s, c, stats) = distributed_with(3, force);
     assert!(
@@ -282,7 +283,7 @@ fn rebalancing_follows_a_drifting_cloud_and_keeps_the_bits() {
     let contacts = sim.contact_count().0;
     let never = Rebalance {
         threshold: f64::INFINITY,
-        min_interval: 0,
+        ..Default::default()
     };
     let (s_fixed, st_fixed) = drift(2, never, steps);
     let (s_bal, st_bal) = drift(
@@ -290,10 +291,25 @@ fn rebalancing_follows_a_drifting_cloud_and_keeps_the_bits() {
         Rebalance {
             threshold: 1.2,
             min_interval: 100,
+            ..Default::default()
         },
         steps,
     );
-    for (s, what) in [(&s_fixed, "fixed cuts"), (&s_bal, "rebalanced")] {
+    // the same on the measured compute time (the cuts may vary between runs, the bits not)
+    let timed = Rebalance {
+        measure: fracas::parallel::distributed::Imbalance::Time,
+        ..Default::default()
+    };
+    let (s_timed, st_timed) = drift(2, timed, steps);
+    assert!(
+        st_timed[0].0.repartitions >= 1,
+        "the time imbalance of an emptied sub-domain triggers a cut"
+    );
+    for (s, what) in [
+        (&s_fixed, "fixed cuts"),
+        (&s_bal, "rebalanced"),
+        (&s_timed, "rebalanced on time"),
+    ] {
         assert_eq!(bits(&s.pos), bits(&sim.spheres.pos), "{what}: positions");
         assert_eq!(bits(&s.vel), bits(&sim.spheres.vel), "{what}: velocities");
     }

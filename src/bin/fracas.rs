@@ -376,7 +376,7 @@ fn main() {
 mod distributed {
     use super::{build, energy_line, summary, Args, Failure, ENERGY_HEADER};
     use fracas::io::{checkpoint, vtk::Series};
-    use fracas::parallel::distributed::Distributed;
+    use fracas::parallel::distributed::{Distributed, Imbalance, Rebalance};
     use fracas::parallel::mpi::MpiComm;
     use fracas::parallel::Comm;
     use fracas::{FracasError, SimOptions};
@@ -411,6 +411,11 @@ mod distributed {
             ..Default::default()
         };
         let mut d = Distributed::new(&global, comm, opts)?;
+        // production runs rebalance on the measured compute time (the cuts vary, not the bits)
+        d.set_rebalance(Rebalance {
+            measure: Imbalance::Time,
+            ..Rebalance::default()
+        });
         drop(global);
         let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
         let ck_every = a.checkpoint_every.unwrap_or(0);
@@ -507,9 +512,10 @@ mod distributed {
             }
             let de_steps = n as f64 * steps as f64;
             println!(
-                "ran {steps} steps on {size} ranks in {wall:.3} s, {stepping:.3} s of steps ({:.4} us per DE-step), t = {:.6e} s (from step {first}); load max/mean {imbalance:.3}, {} repartitions{}",
+                "ran {steps} steps on {size} ranks in {wall:.3} s, {stepping:.3} s of steps ({:.4} us per DE-step), t = {:.6e} s (from step {first}); load max/mean {imbalance:.3} (compute time {:.3} at the last decomposition), {} repartitions{}",
                 1e6 * stepping / de_steps.max(1.0),
                 d.local().time(),
+                st.time_imbalance,
                 st.repartitions,
                 if st.repartitions > 0 { format!(" (the last one to {:.3})", st.imbalance_after_repartition) } else { String::new() }
             );

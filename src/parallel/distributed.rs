@@ -22,9 +22,9 @@
 //!
 //! The sub-domains are cut again (weighted RCB of the current positions, loads 1 + intact links
 //! + contacts per DE) when the load max/mean exceeds [`Rebalance::threshold`] at a
-//! decomposition, at most every [`Rebalance::min_interval`] steps. The load is counted, not
-//! timed, so that the same run makes the same cuts (the measured compute time is reported in
-//! [`Stats`]); the cuts never change the bits.
+//! decomposition, at most every [`Rebalance::min_interval`] steps; the imbalance is that of
+//! the counted load or of the measured compute time ([`Imbalance`]). The cuts never change the
+//! bits.
 //!
 //! Energies: each rank counts its own DEs, the pairs whose first DE it owns and their wall
 //! forces ([`Simulation::set_counted`]), and keeps what its earlier local simulations
@@ -76,23 +76,41 @@ pub struct Stats {
     pub imbalance_after_repartition: f64,
     /// Wall time of this rank's local steps (forces and integration) [s].
     pub compute_seconds: f64,
+    /// Imbalance max/mean of the compute time between the last two decompositions.
+    pub time_imbalance: f64,
 }
 
-/// When to cut the sub-domains again: the load imbalance max/mean must exceed `threshold`
-/// at a decomposition, `min_interval` steps at least after the previous cut (hysteresis).
+/// When to cut the sub-domains again: the imbalance max/mean over the ranks must exceed
+/// `threshold` at a decomposition, `min_interval` steps at least after the previous cut
+/// (hysteresis). The new cuts always weigh the DEs by their counted load.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rebalance {
     /// Imbalance max/mean above which to repartition [-] (infinity: never).
     pub threshold: f64,
     /// Fewest steps between two repartitions.
     pub min_interval: u64,
+    /// What the imbalance measures.
+    pub measure: Imbalance,
+}
+
+/// The imbalance that triggers a repartition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Imbalance {
+    /// The counted load (1 + intact links + contacts per owned DE): the same run makes the
+    /// same cuts.
+    Load,
+    /// The measured compute time of the local steps since the last decomposition (what the
+    /// machine really spends; the cuts then vary from run to run, the bits do not).
+    Time,
 }
 
 impl Default for Rebalance {
+    /// Imbalance of the counted load above 1.2, at most every 100 steps.
     fn default() -> Self {
         Rebalance {
             threshold: 1.2,
             min_interval: 100,
+            measure: Imbalance::Load,
         }
     }
 }
@@ -333,6 +351,8 @@ pub struct Distributed<C: Comm> {
     r_max: f64,
     /// Longest intact link at the last decomposition (all ranks) [m].
     link_reach: f64,
+    /// `stats.compute_seconds` at the last decomposition.
+    compute_at_decomposition: f64,
     cracks: Vec<Crack>,
     cracks_seen: usize,
     id_row: HashMap<u64, u32>,
@@ -394,6 +414,7 @@ impl<C: Comm> Distributed<C> {
             skin,
             r_max,
             link_reach: 0.0,
+            compute_at_decomposition: 0.0,
             cracks: vec![],
             cracks_seen: 0,
             id_row: HashMap::new(),
@@ -789,7 +810,23 @@ impl<C: Comm> Distributed<C> {
         let mean = per.iter().sum::<f64>() / size as f64;
         self.stats.imbalance =
             per.iter().copied().fold(0.0, f64::max) / mean.max(f64::MIN_POSITIVE);
-        let cut = self.stats.imbalance > self.rebalance.threshold
+        // measured: compute time since the last decomposition
+        let spent = self.stats.compute_seconds - self.compute_at_decomposition;
+        self.compute_at_decomposition = self.stats.compute_seconds;
+        let times: Vec<f64> = self
+            .comm
+            .all_gather(spent.to_le_bytes().to_vec())
+            .iter()
+            .map(|b| f64::from_le_bytes(b[..8].try_into().expect("8 bytes")))
+            .collect();
+        let mean_t = times.iter().sum::<f64>() / size as f64;
+        self.stats.time_imbalance =
+            times.iter().copied().fold(0.0, f64::max) / mean_t.max(f64::MIN_POSITIVE);
+        let measured = match self.rebalance.measure {
+            Imbalance::Load => self.stats.imbalance,
+            Imbalance::Time => self.stats.time_imbalance,
+        };
+        let cut = measured > self.rebalance.threshold
             && self.sim.step_count() >= self.last_cut + self.rebalance.min_interval;
         if cut {
             self.repartition(&loads)?;
