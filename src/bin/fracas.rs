@@ -286,6 +286,17 @@ fn run(a: &Args) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Writes the one-line error (in one write, so that a launcher relaying several processes'
+/// output keeps it whole); returns the exit code: 2 for usage, 1 otherwise.
+fn report(f: &Failure) -> i32 {
+    let (line, code) = match f {
+        Failure::Usage(m) => (format!("fracas: error: {m}\n{USAGE}\n"), 2),
+        Failure::Run(e) => (format!("fracas: error: {e}\n"), 1),
+    };
+    let _ = std::io::stderr().write_all(line.as_bytes());
+    code
+}
+
 fn gcd(a: u64, b: u64) -> u64 {
     if b == 0 {
         a.max(1)
@@ -339,12 +350,18 @@ fn main() {
         {
             let comm = comm.expect("checked");
             let rank0 = fracas::parallel::Comm::rank(&comm) == 0;
-            let r = parse_args(it).and_then(|a| distributed::run(&a, comm));
-            if !rank0 {
-                // every rank failed with the same error; rank 0 says it
-                std::process::exit(if r.is_ok() { 0 } else { 1 });
-            }
-            r
+            let r = parse_args(it).and_then(|a| distributed::run(&a, &comm));
+            // every rank has the same outcome: rank 0 says it, and the others wait until it has
+            // (exiting first would let mpirun kill rank 0 before it writes)
+            let code = match (&r, rank0) {
+                (Ok(()), _) => 0,
+                (Err(f), true) => report(f),
+                (Err(Failure::Usage(_)), false) => 2,
+                (Err(Failure::Run(_)), false) => 1,
+            };
+            let _ = fracas::parallel::Comm::all_gather(&comm, vec![]);
+            drop(comm); // MPI_Finalize
+            std::process::exit(code)
         }
         Some("run") => parse_args(it).and_then(|a| run(&a)),
         Some("--version") | Some("-V") => {
@@ -358,17 +375,8 @@ fn main() {
         Some(other) => Err(Failure::Usage(format!("unknown command {other}"))),
         None => Err(Failure::Usage("no command given".into())),
     };
-    match result {
-        Ok(()) => {}
-        Err(Failure::Usage(m)) => {
-            eprintln!("fracas: error: {m}\n{USAGE}");
-            std::process::exit(2);
-        }
-        Err(Failure::Run(e)) => {
-            // one write, so that a launcher relaying several processes' output keeps it whole
-            let _ = std::io::stderr().write_all(format!("fracas: error: {e}\n").as_bytes());
-            std::process::exit(1);
-        }
+    if let Err(f) = result {
+        std::process::exit(report(&f));
     }
 }
 
@@ -383,14 +391,14 @@ mod distributed {
     use std::time::Instant;
 
     /// Rank 0's writes: a failure there stops every rank (the others would wait forever).
-    fn on_rank0(d: &Distributed<MpiComm>, what: impl FnOnce() -> Result<(), FracasError>) {
+    fn on_rank0(d: &Distributed<&MpiComm>, what: impl FnOnce() -> Result<(), FracasError>) {
         if let Err(e) = what() {
             eprintln!("fracas: error: {e}");
             d.comm().abort(1);
         }
     }
 
-    pub fn run(a: &Args, comm: MpiComm) -> Result<(), Failure> {
+    pub fn run(a: &Args, comm: &MpiComm) -> Result<(), Failure> {
         let steps = a
             .steps
             .ok_or_else(|| Failure::Usage("run needs --steps N".into()))?;
@@ -426,7 +434,7 @@ mod distributed {
         let energy_path = out.join("energy.csv");
         let mut energy_csv = String::from(ENERGY_HEADER);
         let track = !a.no_energy;
-        let mut frame = |d: &Distributed<MpiComm>, series: &mut Series| -> Result<(), Failure> {
+        let mut frame = |d: &Distributed<&MpiComm>, series: &mut Series| -> Result<(), Failure> {
             let r = series.write_piece(
                 d.local(),
                 &d.owned_rows(),

@@ -477,12 +477,14 @@ impl<C: Comm> Distributed<C> {
             .copied()
             .collect();
         d.stats.halo = halo;
-        d.assemble(
+        // each rank builds its own part: agree, so that a failure stops every rank
+        let r = d.assemble(
             got,
             global.walls.clone(),
             global.step_count(),
             global.time(),
-        )?;
+        );
+        d.agree(r)?;
         Ok(d)
     }
 

@@ -51,6 +51,19 @@ pub trait Comm {
     }
 }
 
+/// A borrowed communicator is one too (the caller keeps it, e.g. for a last barrier).
+impl<T: Comm + ?Sized> Comm for &T {
+    fn rank(&self) -> usize {
+        (**self).rank()
+    }
+    fn size(&self) -> usize {
+        (**self).size()
+    }
+    fn all_to_all(&self, send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        (**self).all_to_all(send)
+    }
+}
+
 /// The single-process communicator: rank 0 of 1.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SingleProcess;
