@@ -1037,23 +1037,11 @@ impl Simulation {
         self.restore_checked(step, time, dt_crit, energy, contacts, links, true)
     }
 
-    /// [`Simulation::restore`] that drops saved contacts between bodies out of reach of the
-    /// neighbour search instead of refusing them (as a list rebuild does; for the
-    /// re-decompositions of a distributed run).
-    pub fn restore_lenient(
-        &mut self,
-        step: u64,
-        time: f64,
-        dt_crit: f64,
-        energy: Energy,
-        contacts: (SavedContacts, SavedContacts),
-        links: Links,
-    ) -> Result<()> {
-        self.restore_checked(step, time, dt_crit, energy, contacts, links, false)
-    }
-
+    /// [`Simulation::restore`]; with `strict` false, saved contacts between bodies out of reach
+    /// of the neighbour search are dropped instead of refused (as a list rebuild drops them:
+    /// for the re-decompositions of a distributed run).
     #[allow(clippy::too_many_arguments)]
-    fn restore_checked(
+    pub(crate) fn restore_checked(
         &mut self,
         step: u64,
         time: f64,

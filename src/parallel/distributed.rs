@@ -527,65 +527,38 @@ impl<C: Comm> Distributed<C> {
         let owner: Vec<u32> = got.des.iter().map(|r| r.owner).collect();
         let row = |g: u32| global.binary_search(&g).ok().map(|x| x as u32);
         let map_pairs = |v: SavedContacts, wall: bool| -> SavedContacts {
-            let mut out: SavedContacts = v
-                .into_iter()
+            v.into_iter()
                 .filter_map(|([a, b], h)| {
                     let a = if wall { Some(a) } else { row(a) };
                     Some(([a?, row(b)?], h))
                 })
-                .collect();
-            out.sort_by_key(|(p, _)| *p);
-            out
+                .collect()
         };
         let contacts = map_pairs(std::mem::take(&mut got.contacts), false);
         let wall_contacts = map_pairs(std::mem::take(&mut got.wall_contacts), true);
         // links between two ghosts are not evaluated here (their owners do it; their history
         // comes back with the next decomposition)
         let mine = |r: u32| owner[r as usize] == me;
-        let mut recs: Vec<LinkRec> = got
+        let recs: Vec<LinkRec> = got
             .links
             .into_iter()
             .filter_map(|(p, a, b, c)| Some(([row(p[0])?, row(p[1])?], a, b, c)))
             .filter(|(p, ..)| mine(p[0]) || mine(p[1]))
             .collect();
-        recs.sort_by_key(|r| r.0);
-        let mut links = Links::default();
-        for (p, a, b, c) in recs {
-            links.push(p, a, b, c);
-        }
-        links.index(n);
-        for (k, r) in got.des.iter().enumerate() {
-            // counts of the whole DE (broken links whose partner is far away are not held here)
-            links.initial[k] = r.initial_links;
-            links.broken[k] = r.broken_links;
-        }
-        let mut settings = self.settings.clone();
-        settings.verlet_skin = Some(self.skin);
-        settings.dt = Some(self.dt);
-        let scene = Scene {
-            materials: self.materials.clone(),
-            spheres: sp,
-            walls,
-            settings,
-        };
-        let opts = SimOptions {
-            dt: Some(self.dt),
-            allow_unstable: true,
-            create_links: false,
-            ..self.opts.clone()
-        };
-        let mut sim = Simulation::new(scene, opts)?;
-        sim.set_counted(Some(owner.iter().map(|&o| o == me).collect()))?;
         // contacts pulled out of reach within one step (possible only with an unstable dt)
         // are dropped, as the serial list rebuild drops them
-        sim.restore_lenient(
-            step,
-            time,
-            self.dt_crit,
-            Energy::default(),
+        let mut sim = self.simulation_of(
+            &got.des,
+            sp,
             (contacts, wall_contacts),
-            links,
+            recs,
+            vec![],
+            walls,
+            (step, time),
+            Energy::default(),
+            false,
         )?;
+        sim.set_counted(Some(owner.iter().map(|&o| o == me).collect()))?;
         self.sim = sim;
         self.blocked = got.des.iter().map(|r| r.blocked).collect();
         self.id_row = got
@@ -622,29 +595,83 @@ impl<C: Comm> Distributed<C> {
         Ok(())
     }
 
+    /// A simulation of `spheres` (the DEs of `des`, in their order) with the contacts and links
+    /// given in its rows, the per-DE link counts of `des`, the crack log, at (step, time) with
+    /// `energy`; `strict`: refuse saved contacts out of the neighbour search's reach (else
+    /// they are dropped).
+    #[allow(clippy::too_many_arguments)]
+    fn simulation_of(
+        &self,
+        des: &[DeRec],
+        spheres: Spheres,
+        contacts: (SavedContacts, SavedContacts),
+        mut links_in: Vec<LinkRec>,
+        cracks: Vec<Crack>,
+        walls: Vec<Wall>,
+        (step, time): (u64, f64),
+        energy: Energy,
+        strict: bool,
+    ) -> Result<Simulation> {
+        let (mut sp, mut wp) = contacts;
+        sp.sort_by_key(|(p, _)| *p);
+        wp.sort_by_key(|(p, _)| *p);
+        links_in.sort_by_key(|r| r.0);
+        let mut links = Links::default();
+        for (p, a, b, c) in links_in {
+            links.push(p, a, b, c);
+        }
+        links.index(des.len());
+        for (k, r) in des.iter().enumerate() {
+            // counts of the whole DE (broken links whose partner is far away are not held here)
+            links.initial[k] = r.initial_links;
+            links.broken[k] = r.broken_links;
+        }
+        links.cracks = cracks;
+        let mut settings = self.settings.clone();
+        settings.verlet_skin = Some(self.skin);
+        settings.dt = Some(self.dt);
+        let scene = Scene {
+            materials: self.materials.clone(),
+            spheres,
+            walls,
+            settings,
+        };
+        let opts = SimOptions {
+            dt: Some(self.dt),
+            allow_unstable: true,
+            create_links: false,
+            ..self.opts.clone()
+        };
+        let mut sim = Simulation::new(scene, opts)?;
+        sim.restore_checked(step, time, self.dt_crit, energy, (sp, wp), links, strict)?;
+        Ok(sim)
+    }
+
     /// One step on every rank; a failure on any rank fails every rank with the same error.
     pub fn step(&mut self) -> Result<()> {
         let t0 = std::time::Instant::now();
-        let r = self.sim.run(1);
+        let stepped = self.sim.run(1);
         self.stats.compute_seconds += t0.elapsed().as_secs_f64();
-        self.agree(r)?;
-        if self.initial.is_none() && self.sim.tracks_energy() {
-            // the first step of the run: the invariant of the whole at its start
-            let mine = self.sim.energy().initial;
-            self.initial = Some(self.sum_over_ranks(&[mine])[0]);
-        }
-        let r = self.update_ghosts();
-        self.agree(r)?;
-        // the ghosts' true displacements count for the local list rebuilds
-        self.sim.refresh_max_displacement();
-        self.harvest_cracks();
+        // the ghost exchange is collective: every rank makes it, even after a failed step
+        let r = stepped.and(self.update_ghosts());
         let me = self.comm.rank() as u32;
         let half2 = 0.25 * self.decomposition_skin().powi(2);
         // `!(d² < h²)`: a non-finite displacement counts as moved
         let moved = (0..self.global.len()).any(|k| {
             self.owner[k] == me && !(norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) < half2)
         });
-        if self.comm.any(moved) {
+        // one collective for the errors and the decomposition vote
+        let (r, any_moved) = self.agree_vote(r, moved);
+        r?;
+        if self.initial.is_none() && self.sim.tracks_energy() {
+            // the first step of the run: the invariant of the whole at its start
+            let mine = self.sim.energy().initial;
+            self.initial = Some(self.sum_over_ranks(&[mine])[0]);
+        }
+        // the ghosts' true displacements count for the local list rebuilds
+        self.sim.refresh_max_displacement();
+        self.harvest_cracks();
+        if any_moved {
             // its collectives come before anything that can fail
             let r = self.redecompose();
             if self.agree(r)? {
@@ -657,20 +684,25 @@ impl<C: Comm> Distributed<C> {
     /// Makes every rank return the first (by rank) of the ranks' errors, or Ok (collective:
     /// for what every rank does, e.g. writing its output piece).
     pub fn agree<T>(&self, r: Result<T>) -> Result<T> {
-        let msg = match &r {
-            Err(e) => format!("rank {}: {e}", self.comm.rank()).into_bytes(),
-            Ok(_) => vec![],
-        };
-        match self
-            .comm
-            .all_gather(msg)
-            .into_iter()
-            .find(|m| !m.is_empty())
-        {
-            Some(first) => Err(FracasError::Rank {
-                message: String::from_utf8_lossy(&first).into_owned(),
-            }),
-            None => r,
+        self.agree_vote(r, false).0
+    }
+
+    /// [`Distributed::agree`], and whether some rank votes `vote` (one collective).
+    fn agree_vote<T>(&self, r: Result<T>, vote: bool) -> (Result<T>, bool) {
+        let mut msg = vec![vote as u8];
+        if let Err(e) = &r {
+            msg.extend_from_slice(format!("rank {}: {e}", self.comm.rank()).as_bytes());
+        }
+        let all = self.comm.all_gather(msg);
+        let any = all.iter().any(|m| m[0] != 0);
+        match all.iter().find(|m| m.len() > 1) {
+            Some(first) => (
+                Err(FracasError::Rank {
+                    message: String::from_utf8_lossy(&first[1..]).into_owned(),
+                }),
+                any,
+            ),
+            None => (r, any),
         }
     }
 
@@ -1104,46 +1136,21 @@ impl<C: Comm> Distributed<C> {
                 "the ranks do not hold every DE exactly once",
             ));
         }
-        let n = all.des.len();
         let sp = spheres_of(&all.des, |r| r.blocked);
-        let mut contacts = all.contacts;
-        contacts.sort_by_key(|(p, _)| *p);
-        let mut wall_contacts = all.wall_contacts;
-        wall_contacts.sort_by_key(|(p, _)| *p);
-        all.links.sort_by_key(|r| r.0);
-        let mut links = Links::default();
-        for (p, a, b, c) in all.links {
-            links.push(p, a, b, c);
-        }
-        links.index(n);
-        for (k, r) in all.des.iter().enumerate() {
-            links.initial[k] = r.initial_links;
-            links.broken[k] = r.broken_links;
-        }
-        links.cracks = cracks;
-        let mut settings = self.settings.clone();
-        settings.dt = Some(self.dt);
-        settings.verlet_skin = Some(self.skin);
-        let scene = Scene {
-            materials: self.materials.clone(),
-            spheres: sp,
-            walls: self.sim.walls.clone(),
-            settings,
-        };
-        let opts = SimOptions {
-            dt: Some(self.dt),
-            allow_unstable: true,
-            create_links: false,
-            ..self.opts.clone()
-        };
-        let mut sim = Simulation::new(scene, opts)?;
-        sim.restore(
-            self.sim.step_count(),
-            self.sim.time(),
-            self.dt_crit,
+        let (walls, at) = (
+            self.sim.walls.clone(),
+            (self.sim.step_count(), self.sim.time()),
+        );
+        let sim = self.simulation_of(
+            &all.des,
+            sp,
+            (all.contacts, all.wall_contacts),
+            all.links,
+            cracks,
+            walls,
+            at,
             energy,
-            (contacts, wall_contacts),
-            links,
+            true,
         )?;
         Ok(Some(sim))
     }

@@ -881,30 +881,25 @@ impl Simulation {
                 .expect("m×2")
                 .into_pyarray(py),
         )?;
-        d.set_item(
-            "d_init",
-            PyArray1::from_vec(py, l.params.iter().map(|p| p.d_init).collect()),
-        )?;
-        d.set_item(
-            "kn",
-            PyArray1::from_vec(py, l.params.iter().map(|p| p.kn).collect()),
-        )?;
-        d.set_item(
-            "ks",
-            PyArray1::from_vec(py, l.params.iter().map(|p| p.ks).collect()),
-        )?;
-        d.set_item(
-            "tension",
-            PyArray1::from_vec(py, l.params.iter().map(|p| p.tension).collect()),
-        )?;
-        d.set_item(
-            "cohesion",
-            PyArray1::from_vec(py, l.params.iter().map(|p| p.cohesion).collect()),
-        )?;
-        d.set_item(
-            "d0",
-            PyArray1::from_vec(py, l.state.iter().map(|s| s.d0).collect()),
-        )?;
+        type Field =
+            fn(&crate::laws::concrete::LinkParams, &crate::laws::concrete::LinkState) -> f64;
+        let fields: [(&str, Field); 6] = [
+            ("d_init", |p, _| p.d_init),
+            ("kn", |p, _| p.kn),
+            ("ks", |p, _| p.ks),
+            ("tension", |p, _| p.tension),
+            ("cohesion", |p, _| p.cohesion),
+            ("d0", |_, s| s.d0),
+        ];
+        for (name, get) in fields {
+            let v: Vec<f64> = l
+                .params
+                .iter()
+                .zip(&l.state)
+                .map(|(p, s)| get(p, s))
+                .collect();
+            d.set_item(name, PyArray1::from_vec(py, v))?;
+        }
         d.set_item(
             "broken",
             PyArray1::from_vec(py, l.state.iter().map(|s| s.broken).collect()),
