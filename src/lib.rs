@@ -9,6 +9,7 @@ pub mod bonds;
 pub mod error;
 pub mod integrate;
 pub mod io;
+pub mod lanes;
 pub mod laws;
 pub mod links;
 pub mod neighbour;

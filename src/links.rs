@@ -1,15 +1,236 @@
 //! The cohesive links of a scene: created once at t = 0 between concrete DEs within the
-//! interaction range, evaluated every step by [`crate::laws::concrete::cohesive_link`], never
-//! created again. A broken link stays in the list, marked (its slot then contributes an exact
-//! zero), so the per-DE sums keep their order and bits; damage per DE is broken / initial links,
-//! and every rupture is logged as a [`Crack`].
+//! interaction range, evaluated every step, never created again. A broken link stays in the
+//! list, marked (its slot then contributes an exact zero), so the per-DE sums keep their order
+//! and bits; damage per DE is broken / initial links, and every rupture is logged as a
+//! [`Crack`].
+//!
+//! The links' constants and history are stored in blocks of [`W`] links, field by field, and
+//! evaluated a block at a time by [`crate::laws::concrete::cohesive_links`] on
+//! [`crate::lanes::F8`] (SIMD; AVX2 where the CPU has it). Every lane computes the bits of the
+//! scalar law [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested
+//! below), so the results do not depend on the machine's vector width either.
 
-use crate::laws::concrete::{cohesive_link, LinkEnergy, LinkLaw, LinkParams, LinkState, Rupture};
+use crate::lanes::{Real, F8, M8, W};
+use crate::laws::concrete::{
+    cohesive_links, LinkEnergy, LinkLaw, LinkParams, LinkState, Rupture, TensionLimits,
+};
 use crate::laws::contact::{Bodies, PairForce};
-use crate::neighbour::{NeighbourList, CHUNK};
+use crate::neighbour::NeighbourList;
 use crate::scene::{ConcreteMat, Material, Spheres};
-use crate::vec3::{add, norm2, scale, sub, V3};
+use crate::vec3::{add, norm2, scale, select, sub, V3};
 use rayon::prelude::*;
+
+/// Constants and history of [`W`] consecutive links, lane by lane (link k is lane k % W of
+/// block k / W): the form the SIMD kernel loads and stores whole. Lanes past the last link are
+/// broken padding.
+#[derive(Debug, Clone, Copy, Default)]
+struct Block {
+    p: LinkParams<F8>,
+    law: LinkLaw<F8>,
+    lim: TensionLimits<F8>,
+    d0: F8,
+    fn_last: F8,
+    shear: [F8; 3],
+    normal: [F8; 3],
+    /// Lane bits of LinkState::sliding, broken, started.
+    sliding: u8,
+    broken: u8,
+    started: u8,
+}
+
+/// Blocks evaluated per parallel task (energies and ruptures are tallied per task, in order,
+/// so that nothing depends on the thread count).
+const TASK_BLOCKS: usize = 128;
+
+/// Links per task.
+const TASK_LINKS: usize = TASK_BLOCKS * W;
+
+/// Energy, links in force and ruptures of a task.
+type Tally = (LinkEnergy, u64, Vec<(u32, Rupture)>);
+
+/// Lane bits as a mask.
+#[inline(always)]
+fn lanes_of(bits: u8) -> M8 {
+    M8::from_fn(|l| bits >> l & 1 != 0)
+}
+
+/// A mask as lane bits.
+#[inline(always)]
+fn bits_of(m: M8) -> u8 {
+    (0..W).fold(0, |b, l| b | (m.get(l) as u8) << l)
+}
+
+/// Lane l of a vector of lanes.
+#[inline(always)]
+fn lane(x: &[F8; 3], l: usize) -> V3 {
+    [x[0].0[l], x[1].0[l], x[2].0[l]]
+}
+
+/// Evaluates the blocks of a task (the first is block b0) with AVX2 where the CPU has it (every
+/// path computes the same bits: see [`crate::lanes`]). AVX-512 is not used: on the development
+/// machine (a Xeon with AVX-512) the same kernel compiled for it ran 1.7–2× slower than AVX2.
+#[allow(clippy::too_many_arguments)]
+fn evaluate_blocks(
+    s: &Spheres,
+    pairs: &[[u32; 2]],
+    b0: usize,
+    blocks: &mut [Block],
+    out: &mut [PairForce],
+    dt: f64,
+    energy: bool,
+    counted: Option<&[bool]>,
+    tally: &mut Tally,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { blocks_avx2(s, pairs, b0, blocks, out, dt, energy, counted, tally) };
+        }
+    }
+    blocks_simd(s, pairs, b0, blocks, out, dt, energy, counted, tally)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn blocks_avx2(
+    s: &Spheres,
+    pairs: &[[u32; 2]],
+    b0: usize,
+    blocks: &mut [Block],
+    out: &mut [PairForce],
+    dt: f64,
+    energy: bool,
+    counted: Option<&[bool]>,
+    tally: &mut Tally,
+) {
+    blocks_simd(s, pairs, b0, blocks, out, dt, energy, counted, tally)
+}
+
+/// [`evaluate_blocks`] on the instruction set of the caller.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn blocks_simd(
+    s: &Spheres,
+    pairs: &[[u32; 2]],
+    b0: usize,
+    blocks: &mut [Block],
+    out: &mut [PairForce],
+    dt: f64,
+    energy: bool,
+    counted: Option<&[bool]>,
+    (total, active, breaks): &mut Tally,
+) {
+    let last = pairs.len() - 1;
+    let zero = F8::splat(0.0);
+    // rows clamped below n (they are, by construction) and arrays cut to n: one bounds check
+    // per row instead of one per array
+    let n = s.len();
+    let (pos, vel, ang_vel, radius) = (&s.pos[..n], &s.vel[..n], &s.ang_vel[..n], &s.radius[..n]);
+    for ((r, blk), slot) in blocks.iter_mut().enumerate().zip(out.chunks_mut(W)) {
+        let live = !blk.broken;
+        if live == 0 {
+            continue;
+        }
+        let k = (b0 + r) * W;
+        // padding lanes read the last link (and are never written)
+        let row = |l: usize, a: usize| (pairs[(k + l).min(last)][a] as usize).min(n - 1);
+        let i: [usize; W] = std::array::from_fn(|l| row(l, 0));
+        let j: [usize; W] = std::array::from_fn(|l| row(l, 1));
+        let v3 = |x: &[V3], rows: &[usize; W]| -> [F8; 3] {
+            std::array::from_fn(|a| F8::from_fn(|l| x[rows[l]][a]))
+        };
+        let dv = sub(v3(pos, &j), v3(pos, &i));
+        let d = norm2(dv).sqrt();
+        let nrm = scale(dv, F8::splat(1.0) / d);
+        let b = Bodies {
+            v1: v3(vel, &i),
+            w1: v3(ang_vel, &i),
+            v2: v3(vel, &j),
+            w2: v3(ang_vel, &j),
+        };
+        let mut st = LinkState {
+            d0: blk.d0,
+            fn_last: blk.fn_last,
+            shear: blk.shear,
+            normal: blk.normal,
+            sliding: lanes_of(blk.sliding),
+            broken: M8::default(),
+            started: lanes_of(blk.started),
+        };
+        let (pf, e, broke) = cohesive_links(
+            nrm,
+            d,
+            F8::from_fn(|l| radius[i[l]]),
+            F8::from_fn(|l| radius[j[l]]),
+            &b,
+            &blk.p,
+            &blk.law,
+            &blk.lim,
+            &mut st,
+            dt,
+            energy,
+        );
+        // broken and padding lanes keep their bits, and their force slots stay zero
+        let m = lanes_of(live);
+        if live == u8::MAX {
+            (blk.d0, blk.fn_last, blk.shear, blk.normal) = (st.d0, st.fn_last, st.shear, st.normal);
+        } else {
+            blk.d0 = F8::select(m, st.d0, blk.d0);
+            blk.fn_last = F8::select(m, st.fn_last, blk.fn_last);
+            blk.shear = select(m, st.shear, blk.shear);
+            blk.normal = select(m, st.normal, blk.normal);
+        }
+        let was_sliding = blk.sliding;
+        let merge = |new: M8, old: u8| bits_of(new) & live | old & !live;
+        blk.sliding = merge(st.sliding, blk.sliding);
+        blk.started = merge(st.started, blk.started);
+        let broke = bits_of(broke) & live;
+        blk.broken |= broke;
+        for l in (0..W).filter(|l| live >> l & 1 != 0) {
+            slot[l] = PairForce {
+                f: lane(&pf.f, l),
+                c: lane(&pf.c, l),
+                a1: pf.a1.0[l],
+                a2: pf.a2.0[l],
+            };
+        }
+        *active += (live & !broke).count_ones() as u64;
+        // energies in link order (a zero term changes no bit of the sum: skipped)
+        if energy || F8::any(e.fracture.ne(zero) | e.friction.ne(zero)) {
+            for l in (0..W).filter(|l| live >> l & 1 != 0) {
+                if counted.is_none_or(|c| c[i[l]]) {
+                    *total += LinkEnergy {
+                        elastic: e.elastic.0[l],
+                        fracture: e.fracture.0[l],
+                        friction: e.friction.0[l],
+                    };
+                }
+            }
+        }
+        for l in (0..W).filter(|l| broke >> l & 1 != 0) {
+            let mode = if was_sliding >> l & 1 != 0 {
+                Rupture::Shear
+            } else {
+                Rupture::Tension
+            };
+            breaks.push(((k + l) as u32, mode));
+        }
+    }
+}
+
+/// Sums what DE i receives as body 1 from its links `out[own]` (link indices relative to the
+/// slice), in link order (a broken link's slot is an exact zero and changes no bit).
+#[inline(always)]
+fn own_forces(out: &[PairForce], own: std::ops::Range<usize>) -> [V3; 2] {
+    let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+    for p in &out[own] {
+        f = add(f, p.f);
+        t = add(t, scale(p.c, p.a1));
+    }
+    [f, t]
+}
 
 /// One rupture.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,14 +252,11 @@ pub struct Crack {
 pub struct Links {
     /// Sphere rows (i < j), sorted.
     pub pairs: Vec<[u32; 2]>,
-    /// Constants per link.
-    pub params: Vec<LinkParams>,
-    /// Material-pair constants per link.
-    pub law: Vec<LinkLaw>,
-    /// History per link.
-    pub state: Vec<LinkState>,
-    /// Per-step force slots (what body 2 receives: −f, torque a2·c).
-    pub out: Vec<PairForce>,
+    /// Constants and history, [`W`] links per block (see [`Links::params`], [`Links::state`]).
+    blocks: Vec<Block>,
+    /// Per-step force slots (body 1 receives f and torque a1·c, body 2 −f and a2·c; zero for
+    /// a broken link).
+    out: Vec<PairForce>,
     /// Links of DE i as body 1 (pairs sorted by first row): own_start[i]..own_start[i + 1].
     pub own_start: Vec<u32>,
     /// Force and torque DE i receives from its links as body 1 at the last evaluation, summed
@@ -56,7 +274,13 @@ pub struct Links {
     pub cracks: Vec<Crack>,
     /// Intact links.
     pub intact: usize,
-    chunk: Vec<(LinkEnergy, u64, Vec<(u32, Rupture)>)>,
+    tallies: Vec<Tally>,
+    /// The DEs whose links as body 1 all lie in task t: rows task_des[t][0]..task_des[t][1]
+    /// (they sum their forces in the task, while its slots are in cache); the others are in
+    /// `straddle`.
+    task_des: Vec<[u32; 2]>,
+    /// DEs whose links as body 1 span two tasks (or lie past the last), summed after them.
+    straddle: Vec<u32>,
 }
 
 /// Mean of two concrete materials, field by field (the same material gives itself).
@@ -152,10 +376,97 @@ impl Links {
 
     /// Appends a link (call [`Links::index`] after the last).
     pub fn push(&mut self, pair: [u32; 2], p: LinkParams, law: LinkLaw, state: LinkState) {
+        let k = self.pairs.len();
         self.pairs.push(pair);
-        self.params.push(p);
-        self.law.push(law);
-        self.state.push(state);
+        if k % W == 0 {
+            self.blocks.push(Block {
+                broken: u8::MAX, // padding
+                ..Default::default()
+            });
+        }
+        self.set_params(k, p, law);
+        self.set_state(k, &state);
+    }
+
+    /// Constants of link k.
+    pub fn params(&self, k: usize) -> LinkParams {
+        let (b, l) = (&self.blocks[k / W].p, k % W);
+        LinkParams {
+            kn: b.kn.0[l],
+            ks: b.ks.0[l],
+            d_init: b.d_init.0[l],
+            tension: b.tension.0[l],
+            cohesion: b.cohesion.0[l],
+        }
+    }
+
+    /// Material-pair constants of link k.
+    pub fn law(&self, k: usize) -> LinkLaw {
+        let (b, l) = (&self.blocks[k / W].law, k % W);
+        LinkLaw {
+            tan_phi_i: b.tan_phi_i.0[l],
+            zeta: b.zeta.0[l],
+        }
+    }
+
+    /// History of link k.
+    pub fn state(&self, k: usize) -> LinkState {
+        let (b, l) = (&self.blocks[k / W], k % W);
+        let at = |x: &[F8; 3]| [x[0].0[l], x[1].0[l], x[2].0[l]];
+        LinkState {
+            d0: b.d0.0[l],
+            fn_last: b.fn_last.0[l],
+            shear: at(&b.shear),
+            normal: at(&b.normal),
+            sliding: b.sliding >> l & 1 != 0,
+            broken: b.broken >> l & 1 != 0,
+            started: b.started >> l & 1 != 0,
+        }
+    }
+
+    /// Whether link k is broken.
+    pub fn is_broken(&self, k: usize) -> bool {
+        self.blocks[k / W].broken >> (k % W) & 1 != 0
+    }
+
+    /// The constants of every link, in order.
+    pub fn all_params(&self) -> Vec<LinkParams> {
+        (0..self.len()).map(|k| self.params(k)).collect()
+    }
+
+    /// The history of every link, in order.
+    pub fn all_states(&self) -> Vec<LinkState> {
+        (0..self.len()).map(|k| self.state(k)).collect()
+    }
+
+    /// Sets the constants of link k (the per-DE views are unchanged).
+    pub fn set_params(&mut self, k: usize, p: LinkParams, law: LinkLaw) {
+        let (b, l) = (&mut self.blocks[k / W], k % W);
+        b.p.kn.0[l] = p.kn;
+        b.p.ks.0[l] = p.ks;
+        b.p.d_init.0[l] = p.d_init;
+        b.p.tension.0[l] = p.tension;
+        b.p.cohesion.0[l] = p.cohesion;
+        b.law.tan_phi_i.0[l] = law.tan_phi_i;
+        b.law.zeta.0[l] = law.zeta;
+        let lim = TensionLimits::of(&p, &law);
+        b.lim.d_max.0[l] = lim.d_max;
+        b.lim.soft_slope.0[l] = lim.soft_slope;
+    }
+
+    /// Sets the history of link k (call [`Links::index`] after changing whether it is broken).
+    pub fn set_state(&mut self, k: usize, s: &LinkState) {
+        let (b, l) = (&mut self.blocks[k / W], k % W);
+        b.d0.0[l] = s.d0;
+        b.fn_last.0[l] = s.fn_last;
+        for a in 0..3 {
+            b.shear[a].0[l] = s.shear[a];
+            b.normal[a].0[l] = s.normal[a];
+        }
+        let set = |bits: &mut u8, on: bool| *bits = *bits & !(1 << l) | (on as u8) << l;
+        set(&mut b.sliding, s.sliding);
+        set(&mut b.broken, s.broken);
+        set(&mut b.started, s.started);
     }
 
     /// Builds the per-DE views and counts for `n` DEs.
@@ -170,12 +481,13 @@ impl Links {
         self.broken = vec![0; n];
         self.own_start = vec![0; n + 1];
         self.incoming_start = vec![0; n + 1];
-        for (&[i, j], st) in self.pairs.iter().zip(&self.state) {
+        for (k, &[i, j]) in self.pairs.iter().enumerate() {
+            let broken = self.is_broken(k);
             self.own_start[i as usize + 1] += 1;
             self.incoming_start[j as usize + 1] += 1;
             for b in [i, j] {
                 self.initial[b as usize] += 1;
-                if st.broken {
+                if broken {
                     self.broken[b as usize] += 1;
                 }
             }
@@ -190,7 +502,29 @@ impl Links {
             self.incoming[fill[j as usize] as usize] = k as u32;
             fill[j as usize] += 1;
         }
-        self.intact = self.state.iter().filter(|s| !s.broken).count();
+        self.intact = (0..self.len()).filter(|&k| !self.is_broken(k)).count();
+        // which task sums each DE's forces as body 1
+        let ntasks = self.blocks.len().div_ceil(TASK_BLOCKS);
+        self.task_des = vec![[u32::MAX, 0]; ntasks];
+        self.straddle.clear();
+        for i in 0..n {
+            let (a, b) = (self.own_start[i] as usize, self.own_start[i + 1] as usize);
+            let t = a / TASK_LINKS;
+            if t < ntasks && b <= (t + 1) * TASK_LINKS {
+                let r = &mut self.task_des[t];
+                r[0] = r[0].min(i as u32);
+                r[1] = i as u32 + 1;
+            } else {
+                self.straddle.push(i as u32);
+            }
+        }
+        let mut end = 0;
+        for r in &mut self.task_des {
+            if r[0] == u32::MAX {
+                *r = [end; 2];
+            }
+            end = r[1];
+        }
     }
 
     /// Number of links (intact or broken).
@@ -215,13 +549,14 @@ impl Links {
     /// Marks link `k` broken by the user (e.g. a notch); no crack is logged, no energy counted.
     /// Returns whether it was intact.
     pub fn break_link(&mut self, k: usize) -> bool {
-        let st = &mut self.state[k];
+        let mut st = self.state(k);
         if st.broken {
             return false;
         }
         st.broken = true;
         st.fn_last = 0.0;
         st.shear = [0.0; 3];
+        self.set_state(k, &st);
         for b in self.pairs[k] {
             self.broken[b as usize] += 1;
         }
@@ -231,12 +566,12 @@ impl Links {
     }
 
     /// Evaluates every intact link; returns the energy terms and the links in force, and leaves
-    /// the ruptures of this step in order for [`Links::ruptures`]. Work is split by DE: DE i
-    /// evaluates its links as body 1 (contiguous: pairs are sorted by rows) and sums what it
-    /// receives from them (`own_sum`); what body 2 receives goes to `out`, for
-    /// [`Links::add_forces`]. Energies and ruptures are kept per chunk of CHUNK DEs, so that
-    /// nothing depends on the thread count. `counted`: the DEs whose links' energies count
-    /// (None: all).
+    /// the ruptures of this step in order for [`Links::ruptures`]. The links are evaluated
+    /// [`W`] at a time (SIMD), in tasks of [`TASK_LINKS`] links whose energies and ruptures are
+    /// tallied apart, so that nothing depends on the thread count. Each DE then sums what it
+    /// receives as body 1 (`own_sum`, in link order): within the task that holds all its links,
+    /// or after the tasks if they span two. What body 2 receives stays in `out`, for
+    /// [`Links::add_forces`]. `counted`: the DEs whose links' energies count (None: all).
     pub fn evaluate(
         &mut self,
         s: &Spheres,
@@ -244,85 +579,45 @@ impl Links {
         track_energy: bool,
         counted: Option<&[bool]>,
     ) -> (LinkEnergy, u64) {
-        let nchunks = self.own_sum.len().div_ceil(CHUNK);
-        self.chunk.resize_with(nchunks, Default::default);
-        // the links of each chunk of CHUNK DEs
-        let (mut params, mut law, mut state, mut out) = (
-            &self.params[..],
-            &self.law[..],
-            &mut self.state[..],
-            &mut self.out[..],
-        );
-        let mut work = Vec::with_capacity(nchunks);
-        for (ch, own) in self.own_sum.chunks_mut(CHUNK).enumerate() {
-            let i0 = ch * CHUNK;
-            let m = (self.own_start[i0 + own.len()] - self.own_start[i0]) as usize;
-            let (p, rest_p) = params.split_at(m);
-            let (l, rest_l) = law.split_at(m);
-            let (st, rest_s) = std::mem::take(&mut state).split_at_mut(m);
-            let (o, rest_o) = std::mem::take(&mut out).split_at_mut(m);
-            (params, law, state, out) = (rest_p, rest_l, rest_s, rest_o);
-            work.push((i0, own, p, l, st, o));
+        let ntasks = self.blocks.len().div_ceil(TASK_BLOCKS);
+        self.tallies.resize_with(ntasks, Default::default);
+        // the own sums of each task's DEs
+        let mut sums = Vec::with_capacity(ntasks);
+        let (mut rest, mut at) = (&mut self.own_sum[..], 0);
+        for &[a, b] in &self.task_des {
+            let (a, b) = (a as usize, b as usize);
+            let (_, tail) = std::mem::take(&mut rest).split_at_mut(a - at);
+            let (mine, tail) = tail.split_at_mut(b - a);
+            sums.push((a, mine));
+            (rest, at) = (tail, b);
         }
         let (pairs, own_start) = (&self.pairs[..], &self.own_start[..]);
-        work.into_par_iter()
-            .zip(self.chunk.par_iter_mut())
-            .for_each(
-                |((i0, own, params, law, state, out), (energy, active, breaks))| {
-                    *energy = LinkEnergy::default();
-                    *active = 0;
-                    breaks.clear();
-                    let k0 = own_start[i0] as usize;
-                    for (r, sum) in own.iter_mut().enumerate() {
-                        let i = i0 + r;
-                        let counts = counted.is_none_or(|c| c[i]);
-                        let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-                        for k in own_start[i] as usize..own_start[i + 1] as usize {
-                            let kl = k - k0;
-                            let st = &mut state[kl];
-                            if st.broken {
-                                continue;
-                            }
-                            let j = pairs[k][1] as usize;
-                            let dv = sub(s.pos[j], s.pos[i]);
-                            let d = norm2(dv).sqrt();
-                            let nrm = scale(dv, 1.0 / d);
-                            let b = Bodies {
-                                v1: s.vel[i],
-                                w1: s.ang_vel[i],
-                                v2: s.vel[j],
-                                w2: s.ang_vel[j],
-                            };
-                            let (pf, e, rupture) = cohesive_link(
-                                nrm,
-                                d,
-                                s.radius[i],
-                                s.radius[j],
-                                &b,
-                                &params[kl],
-                                &law[kl],
-                                st,
-                                dt,
-                                track_energy,
-                            );
-                            f = add(f, pf.f);
-                            t = add(t, scale(pf.c, pf.a1));
-                            out[kl] = pf;
-                            if counts {
-                                *energy += e;
-                            }
-                            match rupture {
-                                Some(mode) => breaks.push((k as u32, mode)),
-                                None => *active += 1,
-                            }
-                        }
-                        *sum = [f, t];
-                    }
-                },
-            );
+        self.blocks
+            .par_chunks_mut(TASK_BLOCKS)
+            .zip(self.out.par_chunks_mut(TASK_LINKS))
+            .zip(self.tallies.par_iter_mut())
+            .zip(sums)
+            .enumerate()
+            .for_each(|(t, (((blocks, out), tally), (i0, sums)))| {
+                tally.0 = LinkEnergy::default();
+                tally.1 = 0;
+                tally.2.clear();
+                let b0 = t * TASK_BLOCKS;
+                evaluate_blocks(s, pairs, b0, blocks, out, dt, track_energy, counted, tally);
+                let k0 = t * TASK_LINKS;
+                for (r, sum) in sums.iter_mut().enumerate() {
+                    let i = i0 + r;
+                    *sum = own_forces(out, own_start[i] as usize - k0..own_start[i + 1] as usize - k0);
+                }
+            });
+        for &i in &self.straddle {
+            let i = i as usize;
+            let own = self.own_start[i] as usize..self.own_start[i + 1] as usize;
+            self.own_sum[i] = own_forces(&self.out, own);
+        }
         let mut total = LinkEnergy::default();
         let mut active = 0;
-        for (e, a, _) in &self.chunk {
+        for (e, a, _) in &self.tallies {
             total += *e;
             active += a;
         }
@@ -350,7 +645,7 @@ impl Links {
     /// pairs that broken, in link order.
     pub fn ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
         out.clear();
-        for (_, _, breaks) in &self.chunk {
+        for (_, _, breaks) in &self.tallies {
             for &(k, mode) in breaks {
                 let [i, j] = self.pairs[k as usize];
                 self.broken[i as usize] += 1;
@@ -367,5 +662,178 @@ impl Links {
                 out.push([i, j]);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::concrete::cohesive_link;
+    use crate::scene::Scene;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Random DEs with random motion, and links in every state: fresh, started, sliding, on
+    /// the softening branch, past Dmax, broken; half the material pairs brittle (ζ = 0).
+    fn scene(seed: u64) -> (Spheres, Links) {
+        let mut seed = seed;
+        let mut sc = Scene::default();
+        let mat = |zeta: f64| ConcreteMat {
+            name: format!("c{zeta}"),
+            young: 30e9,
+            poisson: 0.2,
+            density: 2400.0,
+            alpha: 3.0,
+            beta: 1.0,
+            gamma: 1.0,
+            tensile_strength: 3e6,
+            cohesion: 10e6,
+            friction_angle: 0.5,
+            softening: zeta,
+            residual_friction_angle: 0.5,
+            interaction_range: 1.5,
+        };
+        let ms = [sc.add_material(mat(1.0)), sc.add_material(mat(0.0))];
+        for id in 0..300 {
+            let mut x = [0.0; 3];
+            for c in &mut x {
+                *c = 0.02 * lcg(&mut seed);
+            }
+            let m = ms[(lcg(&mut seed) < 0.3) as usize];
+            let row = sc.add_sphere(id, x, 1e-3 * (0.8 + 0.4 * lcg(&mut seed)), m);
+            for c in 0..3 {
+                sc.spheres.vel[row][c] = 20.0 * (lcg(&mut seed) - 0.5);
+                sc.spheres.ang_vel[row][c] = 2e4 * (lcg(&mut seed) - 0.5);
+            }
+        }
+        let mut links = Links::create(&sc.spheres, &sc.materials);
+        for k in 0..links.len() {
+            let (p, law) = (links.params(k), links.law(k));
+            let mut st = links.state(k);
+            let u = lcg(&mut seed);
+            // D0 from well inside compression to past Dmax
+            let lim = TensionLimits::of(&p, &law);
+            st.d0 = p.d_init - (lim.d_max - p.d_init) * (4.0 * u - 2.0);
+            if lcg(&mut seed) < 0.8 {
+                st.started = true;
+                let [i, j] = links.pairs[k];
+                let s = &sc.spheres;
+                let dv = sub(s.pos[j as usize], s.pos[i as usize]);
+                st.normal = scale(dv, 1.0 / norm2(dv).sqrt());
+                st.normal[0] += 0.01 * lcg(&mut seed);
+                let fs = p.cohesion * 2.0 * lcg(&mut seed);
+                st.shear = [fs * lcg(&mut seed), -fs * lcg(&mut seed), fs * lcg(&mut seed)];
+                st.sliding = lcg(&mut seed) < 0.3;
+                st.fn_last = p.tension * (lcg(&mut seed) - 0.5);
+            }
+            st.broken = lcg(&mut seed) < 0.1;
+            links.set_state(k, &st);
+        }
+        links.index(sc.spheres.len());
+        (sc.spheres, links)
+    }
+
+    #[test]
+    fn simd_links_give_the_scalar_laws_bits() {
+        let dt = 1e-7;
+        for energy in [true, false] {
+            let (s, mut links) = scene(7);
+            // the scalar law, link by link, in link order
+            let mut want = Vec::new();
+            let mut total = LinkEnergy::default();
+            let mut cracks = Vec::new();
+            let mut softened = 0;
+            for k in 0..links.len() {
+                let mut st = links.state(k);
+                if st.broken {
+                    want.push((st, PairForce::default()));
+                    continue;
+                }
+                let [i, j] = links.pairs[k].map(|r| r as usize);
+                let dv = sub(s.pos[j], s.pos[i]);
+                let d = norm2(dv).sqrt();
+                let b = Bodies {
+                    v1: s.vel[i],
+                    w1: s.ang_vel[i],
+                    v2: s.vel[j],
+                    w2: s.ang_vel[j],
+                };
+                let (p, law) = (links.params(k), links.law(k));
+                let (pf, e, r) = cohesive_link(
+                    scale(dv, 1.0 / d),
+                    d,
+                    s.radius[i],
+                    s.radius[j],
+                    &b,
+                    &p,
+                    &law,
+                    &mut st,
+                    dt,
+                    energy,
+                );
+                total += e;
+                if let Some(mode) = r {
+                    cracks.push((k as u32, mode));
+                } else if e.fracture > 0.0 {
+                    softened += 1;
+                }
+                want.push((st, pf));
+            }
+            let (got_e, active) = links.evaluate(&s, dt, energy, None);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            for (k, (st, pf)) in want.iter().enumerate() {
+                assert_eq!(links.state(k), *st, "state of link {k}");
+                let (a, b) = (links.out[k], *pf);
+                let flat = |p: PairForce| [p.f[0], p.f[1], p.f[2], p.c[0], p.c[1], p.c[2], p.a1, p.a2];
+                assert_eq!(bits(&flat(a)), bits(&flat(b)), "force of link {k}");
+            }
+            let e3 = |e: LinkEnergy| [e.elastic, e.fracture, e.friction];
+            assert_eq!(bits(&e3(got_e)), bits(&e3(total)));
+            let got: Vec<_> = links.tallies.iter().flat_map(|t| t.2.clone()).collect();
+            assert_eq!(got, cracks);
+            let broken = want.iter().filter(|(st, _)| st.broken).count();
+            assert_eq!(active as usize, links.len() - broken);
+            // every branch was taken
+            let n_tension = cracks.iter().filter(|c| c.1 == Rupture::Tension).count();
+            assert!(n_tension > 10 && cracks.len() > n_tension, "{cracks:?}");
+            assert!(want.iter().filter(|(st, _)| st.sliding && !st.broken).count() > 10);
+            assert!(softened > 10, "links on the softening branch: {softened}");
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let (s, mut portable) = scene(11);
+        let (_, mut dispatched) = scene(11);
+        let dt = 1e-7;
+        dispatched.evaluate(&s, dt, true, None);
+        // the portable kernel on the same links
+        let n = portable.blocks.len().div_ceil(TASK_BLOCKS);
+        portable.tallies.resize_with(n, Default::default);
+        let pairs = portable.pairs.clone();
+        for (t, ((blocks, out), tally)) in portable
+            .blocks
+            .chunks_mut(TASK_BLOCKS)
+            .zip(portable.out.chunks_mut(TASK_LINKS))
+            .zip(&mut portable.tallies)
+            .enumerate()
+        {
+            blocks_simd(&s, &pairs, t * TASK_BLOCKS, blocks, out, dt, true, None, tally);
+        }
+        assert_eq!(portable.all_states(), dispatched.all_states());
+        let bits = |l: &Links| {
+            l.out
+                .iter()
+                .flat_map(|p| [p.f, p.c, [p.a1, p.a2, 0.0]].concat())
+                .map(f64::to_bits)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&portable), bits(&dispatched));
+        assert_eq!(portable.tallies, dispatched.tallies);
     }
 }

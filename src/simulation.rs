@@ -547,8 +547,8 @@ impl Simulation {
         // pairs held by an intact link (both lists sorted: merge)
         c.bonded.clear();
         c.bonded.resize(self.nl.pairs.len(), false);
-        let (lp, ls) = (&self.links.pairs, &self.links.state);
-        mark_bonded(&self.nl.pairs, lp, |a| !ls[a].broken, &mut c.bonded);
+        let links = &self.links;
+        mark_bonded(&self.nl.pairs, &links.pairs, |a| !links.is_broken(a), &mut c.bonded);
         let (bp, bs) = (&self.beams.pairs, &self.beams.state);
         mark_bonded(&self.nl.pairs, bp, |a| !bs[a].broken, &mut c.bonded);
         let (ip, is) = (&self.interfaces.pairs, &self.interfaces.state);
@@ -902,15 +902,15 @@ impl Simulation {
         let (l, s) = (&self.links, &self.spheres);
         // a link's forces act at the contact point of ScGeom (arms r − un/2)
         let mut bonds: Vec<([u32; 2], BondStiffness)> = (0..l.len())
-            .filter(|&k| !l.state[k].broken)
+            .filter(|&k| !l.is_broken(k))
             .map(|k| {
                 let [i, j] = l.pairs[k];
                 let (ri, rj) = (s.radius[i as usize], s.radius[j as usize]);
                 let d = norm2(sub(s.pos[j as usize], s.pos[i as usize])).sqrt();
                 let un = ri + rj - d;
                 let k = BondStiffness {
-                    kn: l.params[k].kn,
-                    ks: l.params[k].ks,
+                    kn: l.params(k).kn,
+                    ks: l.params(k).ks,
                     arms: [ri - 0.5 * un, rj - 0.5 * un],
                     k_bend: 0.0,
                     k_twist: 0.0,
@@ -1062,8 +1062,9 @@ impl Simulation {
                 ));
             }
         }
-        let old = self.links.params.clone();
-        for (k, p) in self.links.params.iter_mut().enumerate() {
+        let old = self.links.all_params();
+        for (k, &was) in old.iter().enumerate() {
+            let mut p = was;
             for (v, field) in [
                 (&c.kn, &mut p.kn),
                 (&c.ks, &mut p.ks),
@@ -1074,6 +1075,8 @@ impl Simulation {
                     *field = v[k];
                 }
             }
+            let law = self.links.law(k);
+            self.links.set_params(k, p, law);
         }
         let dt_crit = self.estimate_dt_crit();
         let dt = match self.dt_auto {
@@ -1081,7 +1084,10 @@ impl Simulation {
             _ => self.dt,
         };
         if dt > dt_crit && !self.allow_unstable {
-            self.links.params = old;
+            for (k, &p) in old.iter().enumerate() {
+                let law = self.links.law(k);
+                self.links.set_params(k, p, law);
+            }
             return Err(FracasError::TimeStep { dt, dt_crit });
         }
         self.dt_crit = dt_crit;

@@ -1,33 +1,36 @@
-//! Minimal 3-vector arithmetic on `[f64; 3]`, the storage type of every per-DE field.
-//! Written out component by component so the hot loops compile to straight-line code and the
-//! operation order (hence the bits) is fixed.
+//! Minimal 3-vector arithmetic on `[f64; 3]`, the storage type of every per-DE field, and on
+//! `[F8; 3]`, eight 3-vectors side by side (any [`Real`]). Written out component by component
+//! so the hot loops compile to straight-line code and the operation order (hence the bits) is
+//! fixed.
+
+use crate::lanes::Real;
 
 /// A 3-vector.
 pub type V3 = [f64; 3];
 
 /// a + b
 #[inline(always)]
-pub fn add(a: V3, b: V3) -> V3 {
+pub fn add<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 /// a − b
 #[inline(always)]
-pub fn sub(a: V3, b: V3) -> V3 {
+pub fn sub<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 /// s·a
 #[inline(always)]
-pub fn scale(a: V3, s: f64) -> V3 {
+pub fn scale<T: Real>(a: [T; 3], s: T) -> [T; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 /// a·b
 #[inline(always)]
-pub fn dot(a: V3, b: V3) -> f64 {
+pub fn dot<T: Real>(a: [T; 3], b: [T; 3]) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 /// a × b
 #[inline(always)]
-pub fn cross(a: V3, b: V3) -> V3 {
+pub fn cross<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -36,8 +39,17 @@ pub fn cross(a: V3, b: V3) -> V3 {
 }
 /// |a|²
 #[inline(always)]
-pub fn norm2(a: V3) -> f64 {
+pub fn norm2<T: Real>(a: [T; 3]) -> T {
     dot(a, a)
+}
+/// `a` where `m`, else `b`.
+#[inline(always)]
+pub fn select<T: Real>(m: T::Mask, a: [T; 3], b: [T; 3]) -> [T; 3] {
+    [
+        T::select(m, a[0], b[0]),
+        T::select(m, a[1], b[1]),
+        T::select(m, a[2], b[2]),
+    ]
 }
 /// Every component finite.
 #[inline(always)]

@@ -136,8 +136,8 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         1,
         "linked at D_init = 1.01·(Ra + Rb) with γ_int = 1.1"
     );
-    assert_eq!(sim.links().params[0].kn, kn);
-    assert_eq!(sim.links().params[0].d_init, d_init);
+    assert_eq!(sim.links().params(0).kn, kn);
+    assert_eq!(sim.links().params(0).d_init, d_init);
     sim.spheres.vel[1] = [v, 0.0, 0.0];
 
     // ---- pull to rupture ----
@@ -226,7 +226,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
     assert_eq!(cracks[0].ids, [0, 1]);
     assert_eq!(cracks[0].step, k_r as u64);
     assert_eq!(sim.damage(), vec![1.0, 1.0]);
-    assert!(sim.links().state[0].broken && sim.links().intact == 0);
+    assert!(sim.links().state(0).broken && sim.links().intact == 0);
     // dissipated energy = area under the law less the uncrossed triangle beyond D_p
     let e = sim.energy();
     let area = 0.5 * tension * (dmax - d_init);
@@ -324,7 +324,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         "{free} free, {in_contact} contact samples"
     );
     assert_eq!(sim.cracks().len(), 1, "crack logged once");
-    assert_eq!(sim.links().state[0].broken, true);
+    assert_eq!(sim.links().state(0).broken, true);
 
     // ---- shear: |Fs| grows by Ks·α·vt·dt per step up to the cap tan Φc·Fn, then slides ----
     let vt = 1e-9 / dt;
@@ -460,7 +460,7 @@ fn sheared_link_stores_the_work_done_on_it() {
     )
     .unwrap();
     assert_eq!(sim.links().len(), 1);
-    let p = sim.links().params[0];
+    let p = sim.links().params(0);
     let alpha = 2.0 * R / d_init;
     let (mut y_last, mut fs_last) = (0.0, 0.0);
     let (mut y_mid, mut fs_mid) = (0.0, 0.0);
@@ -480,7 +480,7 @@ fn sheared_link_stores_the_work_done_on_it() {
         }
     }
     let e = sim.energy();
-    assert!(sim.cracks().is_empty() && e.friction == 0.0 && !sim.links().state[0].sliding);
+    assert!(sim.cracks().is_empty() && e.friction == 0.0 && !sim.links().state(0).sliding);
     assert!(fs_last < 0.5 * p.cohesion);
     // (slope between two samples: the first evaluation already adds Ks·α·vt·dt, the shear
     // being measured from x₋₁ as the velocity is the one of the half step before t = 0)
@@ -1016,7 +1016,7 @@ fn checkpoint_mid_fracture_restarts_bit_identically() {
     assert_eq!(bits(&full.spheres.ang_vel), bits(&resumed.spheres.ang_vel));
     assert_eq!(full.cracks(), resumed.cracks());
     assert_eq!(full.damage(), resumed.damage());
-    assert_eq!(full.links().state, resumed.links().state);
+    assert_eq!(full.links().all_states(), resumed.links().all_states());
     assert_eq!(energy_bits(&full.energy()), energy_bits(&resumed.energy()));
     assert!(full.cracks().len() > first.cracks().len());
 }
@@ -1038,7 +1038,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
         c.softening = 0.0; // brittle: rupture at tension/Kn
     }
     let mut sim = Simulation::new(scene.clone(), SimOptions::default()).unwrap();
-    let p0 = sim.links().params[0];
+    let p0 = sim.links().params(0);
     let (dt0, crit0) = (sim.dt(), sim.dt_crit());
     let (kn, tension) = (4.0 * p0.kn, 0.5 * p0.tension);
     let set = |kn: f64, tension: f64| LinkConstants {
@@ -1048,7 +1048,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
         cohesion: Some(vec![1e9]),
     };
     sim.set_link_constants(set(kn, tension)).unwrap();
-    let p = sim.links().params[0];
+    let p = sim.links().params(0);
     assert_eq!(
         (p.kn, p.ks, p.tension, p.cohesion, p.d_init),
         (kn, 0.5 * kn, tension, 1e9, d_init)
@@ -1074,7 +1074,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
     .unwrap();
     let err = fixed.set_link_constants(set(kn, tension)).unwrap_err();
     assert!(matches!(err, FracasError::TimeStep { .. }), "{err}");
-    assert_eq!(fixed.links().params[0], p0);
+    assert_eq!(fixed.links().params(0), p0);
     assert_eq!(fixed.dt_crit(), crit0);
 
     // bad arrays
@@ -1112,7 +1112,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
         let e = sim.set_link_constants(c).unwrap_err().to_string();
         assert!(e.contains(msg), "{e}");
     }
-    assert_eq!(sim.links().params[0], p);
+    assert_eq!(sim.links().params(0), p);
 
     // pull at v: the force follows the new Kn and the link breaks past tension/Kn
     let v = 1e-3;
@@ -1155,6 +1155,6 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
     fracas::io::checkpoint::write_checkpoint(&fresh, &path).unwrap();
     let back = fracas::io::checkpoint::read_checkpoint(&path, None).unwrap();
     std::fs::remove_file(&path).ok();
-    assert_eq!(back.links().params, fresh.links().params);
+    assert_eq!(back.links().all_params(), fresh.links().all_params());
     assert_eq!((back.dt(), back.dt_crit()), (fresh.dt(), fresh.dt_crit()));
 }

@@ -70,7 +70,7 @@ fn write_links(w: &mut Writer, l: &Links) {
     w.u32s("link_pairs", &l.pairs);
     let params: Vec<[f64; 7]> = (0..l.len())
         .map(|k| {
-            let (p, law) = (&l.params[k], &l.law[k]);
+            let (p, law) = (&l.params(k), &l.law(k));
             [
                 p.kn,
                 p.ks,
@@ -83,8 +83,8 @@ fn write_links(w: &mut Writer, l: &Links) {
         })
         .collect();
     w.f64_rows("link_params", &params);
-    let state: Vec<[f64; 8]> = l
-        .state
+    let states = l.all_states();
+    let state: Vec<[f64; 8]> = states
         .iter()
         .map(|s| {
             [
@@ -100,8 +100,7 @@ fn write_links(w: &mut Writer, l: &Links) {
         })
         .collect();
     w.f64_rows("link_state", &state);
-    let flags: Vec<u8> = l
-        .state
+    let flags: Vec<u8> = states
         .iter()
         .map(|s| s.sliding as u8 | (s.broken as u8) << 1 | (s.started as u8) << 2)
         .collect();

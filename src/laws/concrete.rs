@@ -31,49 +31,50 @@
 //! that ScGeom uses, no rolling resistance, as in the original model).
 
 use super::contact::{cap_shear, shear_trial, Bodies, PairForce};
-use crate::vec3::{add, cross, norm2, scale, V3};
+use crate::lanes::Real;
+use crate::vec3::{add, cross, norm2, scale, select};
 
-/// Constants of one link.
+/// Constants of one link (of `W` links side by side for `T` = [`crate::lanes::F8`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct LinkParams {
+pub struct LinkParams<T: Real = f64> {
     /// Normal stiffness Kn [N/m].
-    pub kn: f64,
+    pub kn: T,
     /// Shear stiffness Ks [N/m].
-    pub ks: f64,
+    pub ks: T,
     /// Centre distance at creation D_init [m].
-    pub d_init: f64,
+    pub d_init: T,
     /// Tensile force limit S_int·T [N].
-    pub tension: f64,
+    pub tension: T,
     /// Cohesive shear force S_int·C0 [N].
-    pub cohesion: f64,
+    pub cohesion: T,
 }
 
 /// Constants of the material pair: tan Φi and ζ.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct LinkLaw {
+pub struct LinkLaw<T: Real = f64> {
     /// tan of the internal friction angle Φi [-].
-    pub tan_phi_i: f64,
+    pub tan_phi_i: T,
     /// Softening factor ζ ≥ 0 [-].
-    pub zeta: f64,
+    pub zeta: T,
 }
 
 /// History of one link.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct LinkState {
+pub struct LinkState<T: Real = f64> {
     /// Elastic reference distance D0 (D_init plus the permanent deformation) [m].
-    pub d0: f64,
+    pub d0: T,
     /// Normal force at the last evaluation (compression positive) [N].
-    pub fn_last: f64,
+    pub fn_last: T,
     /// Shear force [N].
-    pub shear: V3,
+    pub shear: [T; 3],
     /// Normal at the previous evaluation [-].
-    pub normal: V3,
+    pub normal: [T; 3],
     /// On the Mohr–Coulomb cap at the last evaluation.
-    pub sliding: bool,
+    pub sliding: T::Mask,
     /// Broken (the pair is then a frictional contact).
-    pub broken: bool,
+    pub broken: T::Mask,
     /// Evaluated at least once (the shear kinematics needs the previous normal).
-    pub started: bool,
+    pub started: T::Mask,
 }
 
 impl LinkState {
@@ -91,14 +92,17 @@ impl LinkState {
     /// α = (Ra + Rb)/D (exactly so for translations, and for rotations of equal spheres), so
     /// the shear spring the DEs feel has stiffness α·Ks; `alpha` is that factor.
     pub fn stored(&self, p: &LinkParams, alpha: f64) -> f64 {
-        let ks = alpha * p.ks;
-        0.5 * self.fn_last * self.fn_last / p.kn
-            + if ks > 0.0 {
-                0.5 * norm2(self.shear) / ks
-            } else {
-                0.0
-            }
+        stored(self, p, alpha)
     }
+}
+
+/// [`LinkState::stored`] on any [`Real`].
+#[inline(always)]
+fn stored<T: Real>(s: &LinkState<T>, p: &LinkParams<T>, alpha: T) -> T {
+    let (zero, half) = (T::splat(0.0), T::splat(0.5));
+    let ks = alpha * p.ks;
+    half * s.fn_last * s.fn_last / p.kn
+        + T::select(ks.gt(zero), half * norm2(s.shear) / ks, zero)
 }
 
 /// How a link broke.
@@ -112,13 +116,13 @@ pub enum Rupture {
 
 /// Energy terms of one link evaluation [J].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct LinkEnergy {
+pub struct LinkEnergy<T: Real = f64> {
     /// Stored: ½Fn²/Kn + ½|Fs|²/Ks.
-    pub elastic: f64,
+    pub elastic: T,
     /// Dissipated by softening and rupture during this step.
-    pub fracture: f64,
+    pub fracture: T,
     /// Dissipated by Mohr–Coulomb sliding during this step.
-    pub friction: f64,
+    pub friction: T,
 }
 
 impl std::ops::AddAssign for LinkEnergy {
@@ -131,8 +135,30 @@ impl std::ops::AddAssign for LinkEnergy {
 
 /// Tension limit of the link: the largest distance Dmax = D_init + (1 + ζ)·S_int·T/Kn [m].
 #[inline(always)]
-pub fn d_max(p: &LinkParams, law: &LinkLaw) -> f64 {
-    p.d_init + (1.0 + law.zeta) * p.tension / p.kn
+pub fn d_max<T: Real>(p: &LinkParams<T>, law: &LinkLaw<T>) -> T {
+    p.d_init + (T::splat(1.0) + law.zeta) * p.tension / p.kn
+}
+
+/// What the tension branch of a link needs from its constants, computed once (divisions are
+/// the costliest operations of the law): Dmax ([`d_max`]) and the softening slope Kn/ζ [N/m]
+/// (infinite or NaN for ζ = 0, where no softening branch exists).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TensionLimits<T: Real = f64> {
+    /// Dmax [m].
+    pub d_max: T,
+    /// Kn/ζ [N/m].
+    pub soft_slope: T,
+}
+
+impl<T: Real> TensionLimits<T> {
+    /// The limits of a link of constants `p`, `law`.
+    #[inline(always)]
+    pub fn of(p: &LinkParams<T>, law: &LinkLaw<T>) -> Self {
+        TensionLimits {
+            d_max: d_max(p, law),
+            soft_slope: p.kn / law.zeta,
+        }
+    }
 }
 
 /// Evaluates an intact link of normal `n` (unit, from 1 to 2) at centre distance `d`; radii
@@ -142,7 +168,7 @@ pub fn d_max(p: &LinkParams, law: &LinkLaw) -> f64 {
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn cohesive_link(
-    n: V3,
+    n: [f64; 3],
     d: f64,
     r1: f64,
     r2: f64,
@@ -153,40 +179,59 @@ pub fn cohesive_link(
     dt: f64,
     energy: bool,
 ) -> (PairForce, LinkEnergy, Option<Rupture>) {
-    let mut e = LinkEnergy::default();
+    let sliding = s.sliding;
+    let lim = TensionLimits::of(p, law);
+    let (pf, e, broke) = cohesive_links(n, d, r1, r2, b, p, law, &lim, s, dt, energy);
+    let rupture = broke.then_some(if sliding {
+        Rupture::Shear
+    } else {
+        Rupture::Tension
+    });
+    (pf, e, rupture)
+}
+
+/// [`cohesive_link`] on one link (`T` = f64) or on `W` links side by side (`T` =
+/// [`crate::lanes::F8`], the links' lanes all intact), `lim` = [`TensionLimits::of`]`(p, law)`:
+/// the same operations, lane by lane, so the same bits. Returns where a link broke now (its mode: Shear where `s.sliding` was set
+/// before the call, else Tension).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn cohesive_links<T: Real>(
+    n: [T; 3],
+    d: T,
+    r1: T,
+    r2: T,
+    b: &Bodies<T>,
+    p: &LinkParams<T>,
+    law: &LinkLaw<T>,
+    lim: &TensionLimits<T>,
+    s: &mut LinkState<T>,
+    dt: f64,
+    energy: bool,
+) -> (PairForce<T>, LinkEnergy<T>, T::Mask) {
+    let (zero, half) = (T::splat(0.0), T::splat(0.5));
+    let mut e = LinkEnergy::<T>::default();
     // the shear spring the DEs feel is α·Ks (see LinkState::stored)
     let alpha = (r1 + r2) / d;
     let mut fnorm = p.kn * (s.d0 - d);
-    if fnorm < 0.0 {
-        let dmax = d_max(p, law);
-        let broken_now = if law.zeta > 0.0 {
-            d >= dmax
-        } else {
-            -fnorm > p.tension
-        };
-        if broken_now {
-            e.fracture = s.stored(p, alpha); // α of now, within (D − D_last)/D of the last evaluation's
-            s.broken = true;
-            s.fn_last = 0.0;
-            s.shear = [0.0; 3];
-            let mode = if s.sliding {
-                Rupture::Shear
-            } else {
-                Rupture::Tension
-            };
-            return (PairForce::default(), e, Some(mode));
-        }
-        if law.zeta > 0.0 {
-            let soft = p.kn / law.zeta * (d - dmax);
-            if soft > fnorm {
-                // On the softening branch, where Fn = Kn·(D0 − Dmax)/(1 + ζ) is linear in D0:
-                // the plastic work −∫Fn·dD0 is exactly the trapezoid.
-                let d0_new = d + soft / p.kn;
-                let f_old = p.kn * (s.d0 - dmax) / (1.0 + law.zeta);
-                e.fracture = -0.5 * (f_old + soft) * (d0_new - s.d0);
-                s.d0 = d0_new;
-                fnorm = soft;
-            }
+    let tension = fnorm.lt(zero);
+    let mut broken_now = T::mask(false);
+    let before = *s;
+    if T::any(tension) {
+        let dmax = lim.d_max;
+        let softens = law.zeta.gt(zero);
+        broken_now = tension & T::select_mask(softens, d.ge(dmax), (-fnorm).gt(p.tension));
+        let soft = lim.soft_slope * (d - dmax);
+        // On the softening branch, where Fn = Kn·(D0 − Dmax)/(1 + ζ) is linear in D0: the
+        // plastic work −∫Fn·dD0 is exactly the trapezoid.
+        let on_branch = tension & softens & !broken_now & soft.gt(fnorm);
+        if T::any(on_branch) {
+            let d0_new = d + soft / p.kn;
+            let f_old = p.kn * (s.d0 - dmax) / (T::splat(1.0) + law.zeta);
+            let work = T::splat(-0.5) * (f_old + soft) * (d0_new - s.d0);
+            e.fracture = T::select(on_branch, work, zero);
+            s.d0 = T::select(on_branch, d0_new, s.d0);
+            fnorm = T::select(on_branch, soft, fnorm);
         }
     }
     let un = r1 + r2 - d;
@@ -202,27 +247,50 @@ pub fn cohesive_link(
         !s.started,
         dt,
     );
-    s.started = true;
-    let cap = (p.cohesion + law.tan_phi_i * fnorm).max(0.0);
+    s.started = T::mask(true);
+    let cap = (p.cohesion + law.tan_phi_i * fnorm).max(zero);
     let (fs, slip, sliding) = cap_shear(fs, cap * cap, alpha * p.ks);
     s.shear = fs;
     s.sliding = sliding;
     s.fn_last = fnorm;
     e.friction = slip;
     if energy {
-        e.elastic = s.stored(p, alpha);
+        e.elastic = stored(s, p, alpha);
     }
-    let f = scale(add(scale(n, fnorm), fs), -1.0);
-    (
-        PairForce {
-            f,
-            c: cross(n, f),
-            a1: r1 - 0.5 * un,
-            a2: r2 - 0.5 * un,
-        },
-        e,
-        None,
-    )
+    let f = scale(add(scale(n, fnorm), fs), T::splat(-1.0));
+    let mut pf = PairForce {
+        f,
+        c: cross(n, f),
+        a1: r1 - half * un,
+        a2: r2 - half * un,
+    };
+    if T::any(broken_now) {
+        // a broken link carries nothing from now on and releases what it stored (α of now,
+        // within (D − D_last)/D of the last evaluation's)
+        let bn = broken_now;
+        let zero3 = [zero; 3];
+        e = LinkEnergy {
+            elastic: T::select(bn, zero, e.elastic),
+            fracture: T::select(bn, stored(&before, p, alpha), e.fracture),
+            friction: T::select(bn, zero, e.friction),
+        };
+        *s = LinkState {
+            d0: s.d0,
+            fn_last: T::select(bn, zero, s.fn_last),
+            shear: select(bn, zero3, s.shear),
+            normal: select(bn, before.normal, s.normal),
+            sliding: T::select_mask(bn, before.sliding, s.sliding),
+            broken: s.broken | bn,
+            started: T::select_mask(bn, before.started, s.started),
+        };
+        pf = PairForce {
+            f: select(bn, zero3, pf.f),
+            c: select(bn, zero3, pf.c),
+            a1: T::select(bn, zero, pf.a1),
+            a2: T::select(bn, zero, pf.a2),
+        };
+    }
+    (pf, e, broken_now)
 }
 
 #[cfg(test)]

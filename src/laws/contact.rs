@@ -20,7 +20,8 @@
 //! A contact is created when |x2 − x1| ≤ R1 + R2 and erased (history dropped) when u_N < 0.
 
 use crate::scene::FrictMat;
-use crate::vec3::{add, cross, dot, norm2, scale, sub, V3};
+use crate::lanes::Real;
+use crate::vec3::{add, cross, dot, norm2, scale, select, sub, V3};
 
 /// History of one contact (YADE's ScGeom + FrictPhys state).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -42,15 +43,15 @@ pub struct ContactHistory {
 /// What one contact contributes this step: force `f` on body 1 (−f on body 2), c = n × f,
 /// and the lever arms giving torques a1·c on body 1 and a2·c on body 2.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PairForce {
+pub struct PairForce<T: Real = f64> {
     /// Force on body 1 [N].
-    pub f: V3,
+    pub f: [T; 3],
     /// n × f [N].
-    pub c: V3,
+    pub c: [T; 3],
     /// Lever arm of body 1 [m].
-    pub a1: f64,
+    pub a1: T,
     /// Lever arm of body 2 [m].
-    pub a2: f64,
+    pub a2: T,
 }
 
 /// Energy terms of one evaluation [J].
@@ -85,15 +86,15 @@ pub fn frict_phys(m1: &FrictMat, r1: f64, m2: &FrictMat, r2: f64) -> (f64, f64, 
 
 /// Kinematics of the two bodies of a pair.
 #[derive(Debug, Clone, Copy)]
-pub struct Bodies {
+pub struct Bodies<T: Real = f64> {
     /// Velocity of body 1 [m/s].
-    pub v1: V3,
+    pub v1: [T; 3],
     /// Angular velocity of body 1 [rad/s].
-    pub w1: V3,
+    pub w1: [T; 3],
     /// Velocity of body 2 [m/s].
-    pub v2: V3,
+    pub v2: [T; 3],
     /// Angular velocity of body 2 [rad/s].
-    pub w2: V3,
+    pub w2: [T; 3],
 }
 
 /// YADE's ScGeom shear kinematics (`ScGeom::precompute`, `getIncidentVel`, `rotate`): carries
@@ -103,25 +104,26 @@ pub struct Bodies {
 /// by every law on sphere pairs so that all follow the same kinematics.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn shear_trial(
-    n: V3,
-    alpha: f64,
-    r1: f64,
-    r2: f64,
-    b: &Bodies,
-    normal: &mut V3,
-    shear: V3,
-    ks: f64,
-    is_new: bool,
+pub fn shear_trial<T: Real>(
+    n: [T; 3],
+    alpha: T,
+    r1: T,
+    r2: T,
+    b: &Bodies<T>,
+    normal: &mut [T; 3],
+    shear: [T; 3],
+    ks: T,
+    is_new: T::Mask,
     dt: f64,
-) -> V3 {
-    let (orth, twist) = if is_new {
-        ([0.0; 3], [0.0; 3])
-    } else {
-        let orth = cross(*normal, n);
-        let angle = dt * 0.5 * dot(*normal, add(b.w1, b.w2));
-        (orth, scale(*normal, angle))
-    };
+) -> [T; 3] {
+    let zero = [T::splat(0.0); 3];
+    let mut orth = cross(*normal, n);
+    let angle = T::splat(dt * 0.5) * dot(*normal, add(b.w1, b.w2));
+    let mut twist = scale(*normal, angle);
+    if T::any(is_new) {
+        orth = select(is_new, zero, orth);
+        twist = select(is_new, zero, twist);
+    }
     *normal = n;
     // getIncidentVel with avoidGranularRatcheting: translations scaled by
     // α = (R1 + R2)/(R1 + R2 − u_N), rotations with the full radii as lever arms
@@ -130,7 +132,7 @@ pub fn shear_trial(
         cross(b.w1, scale(n, r1)),
     );
     relv = sub(relv, scale(n, dot(n, relv)));
-    let shear_inc = scale(relv, dt);
+    let shear_inc = scale(relv, T::splat(dt));
     let mut fs = shear;
     fs = sub(fs, cross(fs, orth));
     fs = sub(fs, cross(fs, twist));
@@ -138,22 +140,24 @@ pub fn shear_trial(
 }
 
 /// Caps the shear force at `max_fs2` = |F_S|max² (YADE's order of operations); returns the
-/// capped force and the energy dissipated by the slip, ((F_trial − F_S)/ks)·F_S [J].
+/// capped force, the energy dissipated by the slip, ((F_trial − F_S)/ks)·F_S [J], and where
+/// it was capped.
 #[inline(always)]
-pub fn cap_shear(fs: V3, max_fs2: f64, ks: f64) -> (V3, f64, bool) {
+pub fn cap_shear<T: Real>(fs: [T; 3], max_fs2: T, ks: T) -> ([T; 3], T, T::Mask) {
+    let zero = T::splat(0.0);
     let fs2 = norm2(fs);
-    if fs2 > max_fs2 {
-        let ratio = max_fs2.sqrt() / fs2.sqrt();
-        let capped = scale(fs, ratio);
-        let d = if ks > 0.0 {
-            dot(scale(sub(fs, capped), 1.0 / ks), capped)
-        } else {
-            0.0
-        };
-        (capped, d.max(0.0), true)
-    } else {
-        (fs, 0.0, false)
+    let over = fs2.gt(max_fs2);
+    if !T::any(over) {
+        return (fs, zero, over);
     }
+    let ratio = max_fs2.sqrt() / fs2.sqrt();
+    let capped = scale(fs, ratio);
+    let d = T::select(
+        ks.gt(zero),
+        dot(scale(sub(fs, capped), T::splat(1.0) / ks), capped),
+        zero,
+    );
+    (select(over, capped, fs), T::select(over, d.max(zero), zero), over)
 }
 
 /// Cundall–Strack law on a contact of normal `n` (unit, from 1 to 2), penetration `un`, radii

@@ -569,7 +569,7 @@ impl<C: Comm> Distributed<C> {
         for k in 0..l.len() {
             let [a, b] = l.pairs[k];
             if take[a as usize] && take[b as usize] {
-                got.links.push(([a, b], l.params[k], l.law[k], l.state[k]));
+                got.links.push(([a, b], l.params(k), l.law(k), l.state(k)));
             }
         }
         let both = |p: [u32; 2]| take[p[0] as usize] && take[p[1] as usize];
@@ -1098,9 +1098,9 @@ impl<C: Comm> Distributed<C> {
                     &mut ob.links[d as usize].1,
                     ga,
                     gb,
-                    &l.params[k],
-                    &l.law[k],
-                    &l.state[k],
+                    &l.params(k),
+                    &l.law(k),
+                    &l.state(k),
                 );
                 ob.links[d as usize].0 += 1;
             }
@@ -1246,9 +1246,9 @@ impl<C: Comm> Distributed<C> {
                 &mut ob.links[0].1,
                 self.global[a as usize],
                 self.global[b as usize],
-                &l.params[k],
-                &l.law[k],
-                &l.state[k],
+                &l.params(k),
+                &l.law(k),
+                &l.state(k),
             );
             ob.links[0].0 += 1;
         }
@@ -1408,7 +1408,7 @@ fn de_rec(s: &Spheres, l: &Links, k: usize, global: u32, owned: bool, owner: u32
 fn longest_bond(sim: &Simulation) -> f64 {
     let (s, l) = (&sim.spheres, sim.links());
     (0..l.len())
-        .filter(|&k| !l.state[k].broken)
+        .filter(|&k| !l.is_broken(k))
         .map(|k| {
             let [a, b] = l.pairs[k];
             norm2(sub(s.pos[b as usize], s.pos[a as usize])).sqrt()

@@ -1284,18 +1284,14 @@ impl Simulation {
             ("cohesion", |p, _| p.cohesion),
             ("d0", |_, s| s.d0),
         ];
+        let (params, states) = (l.all_params(), l.all_states());
         for (name, get) in fields {
-            let v: Vec<f64> = l
-                .params
-                .iter()
-                .zip(&l.state)
-                .map(|(p, s)| get(p, s))
-                .collect();
+            let v: Vec<f64> = params.iter().zip(&states).map(|(p, s)| get(p, s)).collect();
             d.set_item(name, PyArray1::from_vec(py, v))?;
         }
         d.set_item(
             "broken",
-            PyArray1::from_vec(py, l.state.iter().map(|s| s.broken).collect()),
+            PyArray1::from_vec(py, states.iter().map(|s| s.broken).collect()),
         )?;
         Ok(d)
     }
