@@ -242,6 +242,255 @@ impl Real for F8 {
     }
 }
 
+/// [`W`] lanes held in the registers of some instruction set, loaded from and stored to the
+/// [`F8`] form that link data is kept in.
+pub trait Lanes: Real {
+    /// Lane l is f(l).
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// From memory.
+    fn load(x: &F8) -> Self;
+    /// To memory.
+    fn store(self) -> F8;
+    /// Lane l set where bit l is.
+    fn mask_of(bits: u8) -> Self::Mask;
+    /// Bit l set where lane l is.
+    fn bits(m: Self::Mask) -> u8;
+}
+
+impl Lanes for F8 {
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        F8(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn load(x: &F8) -> Self {
+        *x
+    }
+    #[inline(always)]
+    fn store(self) -> F8 {
+        self
+    }
+    #[inline(always)]
+    fn mask_of(bits: u8) -> M8 {
+        M8::from_fn(|l| bits >> l & 1 != 0)
+    }
+    #[inline(always)]
+    fn bits(m: M8) -> u8 {
+        (0..W).fold(0, |b, l| b | (m.get(l) as u8) << l)
+    }
+}
+
+/// [`F8`] in two AVX registers, with the operations written as AVX intrinsics (what LLVM
+/// makes of [`F8`]'s arrays shuffles lanes and spills more).
+///
+/// Only for code compiled with AVX2 enabled and run after detecting it: its operations are
+/// AVX instructions. The comparisons are the ordered, quiet ones of `<`, `>`, `≥` and the
+/// unordered one of `≠`, so every lane gives the scalar bits; `max` returns the other operand
+/// for a NaN as `f64::max` does (for +0 against −0 either may come back, as for `f64::max`).
+#[cfg(target_arch = "x86_64")]
+pub mod avx {
+    use super::{Lanes, Real, F8, W};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+    /// Eight f64 lanes.
+    #[derive(Clone, Copy, Debug)]
+    pub struct A8(pub [__m256d; 2]);
+
+    /// Eight lane masks (all bits set or clear).
+    #[derive(Clone, Copy, Debug)]
+    pub struct AM8(pub [__m256d; 2]);
+
+    fn as_f8(x: [__m256d; 2]) -> [f64; W] {
+        // SAFETY: two __m256d are eight f64, a plain value
+        unsafe { std::mem::transmute(x) }
+    }
+
+    macro_rules! each {
+        ($a:expr, $b:expr, $f:ident) => {
+            // SAFETY: see A8: compiled with and run on AVX2
+            unsafe { [$f($a[0], $b[0]), $f($a[1], $b[1])] }
+        };
+    }
+
+    impl Default for A8 {
+        fn default() -> Self {
+            A8::splat(0.0)
+        }
+    }
+    impl Default for AM8 {
+        fn default() -> Self {
+            A8::mask(false)
+        }
+    }
+    impl PartialEq for A8 {
+        fn eq(&self, o: &Self) -> bool {
+            as_f8(self.0) == as_f8(o.0)
+        }
+    }
+    impl PartialEq for AM8 {
+        fn eq(&self, o: &Self) -> bool {
+            as_f8(self.0).map(f64::to_bits) == as_f8(o.0).map(f64::to_bits)
+        }
+    }
+
+    macro_rules! op {
+        ($t:ident, $tr:ident, $f:ident, $intr:ident) => {
+            impl $tr for $t {
+                type Output = $t;
+                #[inline(always)]
+                fn $f(self, o: $t) -> $t {
+                    $t(each!(self.0, o.0, $intr))
+                }
+            }
+        };
+    }
+    op!(A8, Add, add, _mm256_add_pd);
+    op!(A8, Sub, sub, _mm256_sub_pd);
+    op!(A8, Mul, mul, _mm256_mul_pd);
+    op!(A8, Div, div, _mm256_div_pd);
+    op!(AM8, BitAnd, bitand, _mm256_and_pd);
+    op!(AM8, BitOr, bitor, _mm256_or_pd);
+
+    #[inline(always)]
+    fn ones() -> __m256d {
+        unsafe { _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) }
+    }
+
+    impl Neg for A8 {
+        type Output = A8;
+        #[inline(always)]
+        fn neg(self) -> A8 {
+            let s = unsafe { _mm256_set1_pd(-0.0) };
+            A8(each!(self.0, [s, s], _mm256_xor_pd))
+        }
+    }
+    impl Not for AM8 {
+        type Output = AM8;
+        #[inline(always)]
+        fn not(self) -> AM8 {
+            AM8(each!(self.0, [ones(), ones()], _mm256_xor_pd))
+        }
+    }
+
+    #[inline(always)]
+    fn cmp<const C: i32>(a: A8, b: A8) -> AM8 {
+        unsafe {
+            AM8([
+                _mm256_cmp_pd::<C>(a.0[0], b.0[0]),
+                _mm256_cmp_pd::<C>(a.0[1], b.0[1]),
+            ])
+        }
+    }
+
+    #[inline(always)]
+    fn blend(m: [__m256d; 2], a: [__m256d; 2], b: [__m256d; 2]) -> [__m256d; 2] {
+        unsafe {
+            [
+                _mm256_blendv_pd(b[0], a[0], m[0]),
+                _mm256_blendv_pd(b[1], a[1], m[1]),
+            ]
+        }
+    }
+
+    impl Real for A8 {
+        type Mask = AM8;
+        #[inline(always)]
+        fn splat(x: f64) -> Self {
+            let v = unsafe { _mm256_set1_pd(x) };
+            A8([v, v])
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            unsafe { A8([_mm256_sqrt_pd(self.0[0]), _mm256_sqrt_pd(self.0[1])]) }
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // _mm256_max_pd returns its second operand when either is NaN: put `self` back
+            // where `o` is NaN
+            let m = A8(each!(self.0, o.0, _mm256_max_pd));
+            A8::select(cmp::<_CMP_UNORD_Q>(o, o), self, m)
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> AM8 {
+            cmp::<_CMP_LT_OQ>(self, o)
+        }
+        #[inline(always)]
+        fn gt(self, o: Self) -> AM8 {
+            cmp::<_CMP_GT_OQ>(self, o)
+        }
+        #[inline(always)]
+        fn ge(self, o: Self) -> AM8 {
+            cmp::<_CMP_GE_OQ>(self, o)
+        }
+        #[inline(always)]
+        fn ne(self, o: Self) -> AM8 {
+            cmp::<_CMP_NEQ_UQ>(self, o)
+        }
+        #[inline(always)]
+        fn select(m: AM8, a: Self, b: Self) -> Self {
+            A8(blend(m.0, a.0, b.0))
+        }
+        #[inline(always)]
+        fn select_mask(m: AM8, a: AM8, b: AM8) -> AM8 {
+            AM8(blend(m.0, a.0, b.0))
+        }
+        #[inline(always)]
+        fn any(m: AM8) -> bool {
+            A8::bits(m) != 0
+        }
+        #[inline(always)]
+        fn mask(b: bool) -> AM8 {
+            let v = if b {
+                ones()
+            } else {
+                unsafe { _mm256_setzero_pd() }
+            };
+            AM8([v, v])
+        }
+    }
+
+    impl Lanes for A8 {
+        #[inline(always)]
+        fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+            let x = [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)];
+            unsafe {
+                A8([
+                    _mm256_set_pd(x[3], x[2], x[1], x[0]),
+                    _mm256_set_pd(x[7], x[6], x[5], x[4]),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn load(x: &F8) -> Self {
+            let p = x.0.as_ptr();
+            // SAFETY: eight f64 from p
+            unsafe { A8([_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(4))]) }
+        }
+        #[inline(always)]
+        fn store(self) -> F8 {
+            F8(as_f8(self.0))
+        }
+        #[inline(always)]
+        fn mask_of(bits: u8) -> AM8 {
+            unsafe {
+                let v = _mm256_set1_epi64x(bits as i64);
+                let half = |sel: __m256i| {
+                    _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(v, sel), sel))
+                };
+                AM8([
+                    half(_mm256_set_epi64x(8, 4, 2, 1)),
+                    half(_mm256_set_epi64x(128, 64, 32, 16)),
+                ])
+            }
+        }
+        #[inline(always)]
+        fn bits(m: AM8) -> u8 {
+            unsafe { (_mm256_movemask_pd(m.0[0]) | _mm256_movemask_pd(m.0[1]) << 4) as u8 }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -270,5 +519,65 @@ mod tests {
             assert_eq!(x.ne(y).get(l), a != b);
         }
         assert!(F8::any(x.gt(F8::splat(6.0))) && !F8::any(x.gt(F8::splat(f64::INFINITY))));
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_lanes_compute_the_portable_bits() {
+        use super::avx::A8;
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let xs = F8([
+            1.5,
+            -0.0,
+            3e-300,
+            f64::INFINITY,
+            7.0,
+            -2.25,
+            1e300,
+            f64::NAN,
+        ]);
+        let ys = F8([0.3, 2.0, -3e-300, 1.0, 7.0, f64::NAN, -1e-300, 0.7]);
+        let (x, y) = (A8::load(&xs), A8::load(&ys));
+        let bits = |v: F8| v.0.map(f64::to_bits);
+        for (v, s) in [
+            ((x + y).store(), xs + ys),
+            ((x - y).store(), xs - ys),
+            ((x * y).store(), xs * ys),
+            ((x / y).store(), xs / ys),
+            ((-x).store(), -xs),
+            (x.sqrt().store(), xs.sqrt()),
+            (x.max(y).store(), xs.max(ys)),
+            (
+                A8::select(x.lt(y), x, y).store(),
+                F8::select(xs.lt(ys), xs, ys),
+            ),
+            (
+                A8::select(x.ge(y), x, y).store(),
+                F8::select(xs.ge(ys), xs, ys),
+            ),
+            (
+                A8::from_fn(|l| xs.0[l] * 2.0).store(),
+                F8::from_fn(|l| xs.0[l] * 2.0),
+            ),
+        ] {
+            assert_eq!(bits(v), bits(s));
+        }
+        for (m, n) in [
+            (x.gt(y), xs.gt(ys)),
+            (x.ne(y), xs.ne(ys)),
+            (
+                !x.lt(y) & x.ge(y) | x.gt(y),
+                !xs.lt(ys) & xs.ge(ys) | xs.gt(ys),
+            ),
+        ] {
+            assert_eq!(A8::bits(m), F8::bits(n));
+        }
+        for b in [0u8, 1, 0x81, 0x5a, 0xff] {
+            assert_eq!(A8::bits(A8::mask_of(b)), b);
+            assert_eq!(F8::bits(F8::mask_of(b)), b);
+        }
+        assert!(A8::any(A8::mask(true)) && !A8::any(A8::mask(false)));
     }
 }

@@ -10,11 +10,11 @@
 //! scalar law [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested
 //! below), so the results do not depend on the machine's vector width either.
 
-use crate::lanes::{Real, F8, M8, W};
+use crate::lanes::{Lanes, F8, W};
 use crate::laws::concrete::{
     cohesive_links, LinkEnergy, LinkLaw, LinkParams, LinkState, Rupture, TensionLimits,
 };
-use crate::laws::contact::{Bodies, PairForce};
+use crate::laws::contact::Bodies;
 use crate::neighbour::NeighbourList;
 use crate::scene::{ConcreteMat, Material, Spheres};
 use crate::vec3::{add, norm2, scale, select, sub, V3};
@@ -25,7 +25,11 @@ use rayon::prelude::*;
 /// broken padding.
 #[derive(Debug, Clone, Copy, Default)]
 struct Block {
-    p: LinkParams<F8>,
+    /// Kn, Ks, S_int·T, S_int·C0 (D_init, which the kernel does not need, is kept apart).
+    kn: F8,
+    ks: F8,
+    tension: F8,
+    cohesion: F8,
     law: LinkLaw<F8>,
     lim: TensionLimits<F8>,
     d0: F8,
@@ -38,6 +42,14 @@ struct Block {
     started: u8,
 }
 
+/// What a link gives its DEs this step: body 1 receives `f` and the torque `t1` (kept only
+/// while the task sums its DEs' forces), body 2 receives −f and the torque `t2` [N, N·m].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct LinkForce {
+    f: V3,
+    t2: V3,
+}
+
 /// Blocks evaluated per parallel task (energies and ruptures are tallied per task, in order,
 /// so that nothing depends on the thread count).
 const TASK_BLOCKS: usize = 128;
@@ -45,19 +57,25 @@ const TASK_BLOCKS: usize = 128;
 /// Links per task.
 const TASK_LINKS: usize = TASK_BLOCKS * W;
 
-/// Energy, links in force and ruptures of a task.
-type Tally = (LinkEnergy, u64, Vec<(u32, Rupture)>);
-
-/// Lane bits as a mask.
-#[inline(always)]
-fn lanes_of(bits: u8) -> M8 {
-    M8::from_fn(|l| bits >> l & 1 != 0)
+/// What a task tallies: energy, links in force, ruptures.
+#[derive(Debug, Default, PartialEq)]
+struct Tally {
+    energy: LinkEnergy,
+    active: u64,
+    breaks: Vec<(u32, Rupture)>,
+    /// Torques t1 of the task's links whose DE's links span tasks (in link order: that DE
+    /// sums its forces after the tasks).
+    carried: Vec<V3>,
 }
 
-/// A mask as lane bits.
+/// Components of x[rows[l]] in lane l.
 #[inline(always)]
-fn bits_of(m: M8) -> u8 {
-    (0..W).fold(0, |b, l| b | (m.get(l) as u8) << l)
+fn gather3<T: Lanes>(x: &[V3], rows: &[usize; W]) -> [T; 3] {
+    [
+        T::from_fn(|l| x[rows[l]][0]),
+        T::from_fn(|l| x[rows[l]][1]),
+        T::from_fn(|l| x[rows[l]][2]),
+    ]
 }
 
 /// Lane l of a vector of lanes.
@@ -75,7 +93,8 @@ fn evaluate_blocks(
     pairs: &[[u32; 2]],
     b0: usize,
     blocks: &mut [Block],
-    out: &mut [PairForce],
+    out: &mut [LinkForce],
+    t1: &mut [V3],
     dt: f64,
     energy: bool,
     counted: Option<&[bool]>,
@@ -85,10 +104,12 @@ fn evaluate_blocks(
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has the features the function is compiled for.
-            return unsafe { blocks_avx2(s, pairs, b0, blocks, out, dt, energy, counted, tally) };
+            return unsafe {
+                blocks_avx2(s, pairs, b0, blocks, out, t1, dt, energy, counted, tally)
+            };
         }
     }
-    blocks_simd(s, pairs, b0, blocks, out, dt, energy, counted, tally)
+    blocks_simd::<F8>(s, pairs, b0, blocks, out, t1, dt, energy, counted, tally)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -99,35 +120,39 @@ unsafe fn blocks_avx2(
     pairs: &[[u32; 2]],
     b0: usize,
     blocks: &mut [Block],
-    out: &mut [PairForce],
+    out: &mut [LinkForce],
+    t1: &mut [V3],
     dt: f64,
     energy: bool,
     counted: Option<&[bool]>,
     tally: &mut Tally,
 ) {
-    blocks_simd(s, pairs, b0, blocks, out, dt, energy, counted, tally)
+    blocks_simd::<crate::lanes::avx::A8>(s, pairs, b0, blocks, out, t1, dt, energy, counted, tally)
 }
 
-/// [`evaluate_blocks`] on the instruction set of the caller.
+/// [`evaluate_blocks`] on lanes `T`, on the instruction set of the caller.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn blocks_simd(
+fn blocks_simd<T: Lanes>(
     s: &Spheres,
     pairs: &[[u32; 2]],
     b0: usize,
     blocks: &mut [Block],
-    out: &mut [PairForce],
+    out: &mut [LinkForce],
+    t1: &mut [V3],
     dt: f64,
     energy: bool,
     counted: Option<&[bool]>,
-    (total, active, breaks): &mut Tally,
+    tally: &mut Tally,
 ) {
     let last = pairs.len() - 1;
-    let zero = F8::splat(0.0);
+    let zero = T::splat(0.0);
     // rows clamped below n (they are, by construction) and arrays cut to n: one bounds check
     // per row instead of one per array
     let n = s.len();
     let (pos, vel, ang_vel, radius) = (&s.pos[..n], &s.vel[..n], &s.ang_vel[..n], &s.radius[..n]);
+    let ld3 = |x: &[F8; 3]| x.map(|c| T::load(&c));
+    let st3 = |x: [T; 3]| x.map(T::store);
     for ((r, blk), slot) in blocks.iter_mut().enumerate().zip(out.chunks_mut(W)) {
         let live = !blk.broken;
         if live == 0 {
@@ -138,73 +163,89 @@ fn blocks_simd(
         let row = |l: usize, a: usize| (pairs[(k + l).min(last)][a] as usize).min(n - 1);
         let i: [usize; W] = std::array::from_fn(|l| row(l, 0));
         let j: [usize; W] = std::array::from_fn(|l| row(l, 1));
-        let v3 = |x: &[V3], rows: &[usize; W]| -> [F8; 3] {
-            std::array::from_fn(|a| F8::from_fn(|l| x[rows[l]][a]))
-        };
+        let v3 = gather3::<T>;
         let dv = sub(v3(pos, &j), v3(pos, &i));
         let d = norm2(dv).sqrt();
-        let nrm = scale(dv, F8::splat(1.0) / d);
+        let nrm = scale(dv, T::splat(1.0) / d);
         let b = Bodies {
             v1: v3(vel, &i),
             w1: v3(ang_vel, &i),
             v2: v3(vel, &j),
             w2: v3(ang_vel, &j),
         };
-        let mut st = LinkState {
-            d0: blk.d0,
-            fn_last: blk.fn_last,
-            shear: blk.shear,
-            normal: blk.normal,
-            sliding: lanes_of(blk.sliding),
-            broken: M8::default(),
-            started: lanes_of(blk.started),
+        let old = LinkState {
+            d0: T::load(&blk.d0),
+            fn_last: T::load(&blk.fn_last),
+            shear: ld3(&blk.shear),
+            normal: ld3(&blk.normal),
+            sliding: T::mask_of(blk.sliding),
+            broken: T::mask(false),
+            started: T::mask_of(blk.started),
         };
+        let p = LinkParams {
+            kn: T::load(&blk.kn),
+            ks: T::load(&blk.ks),
+            d_init: zero, // not used: Dmax is in `lim`
+            tension: T::load(&blk.tension),
+            cohesion: T::load(&blk.cohesion),
+        };
+        let law = LinkLaw {
+            tan_phi_i: T::load(&blk.law.tan_phi_i),
+            zeta: T::load(&blk.law.zeta),
+        };
+        let lim = TensionLimits {
+            d_max: T::load(&blk.lim.d_max),
+            soft_slope: T::load(&blk.lim.soft_slope),
+        };
+        let mut st = old;
         let (pf, e, broke) = cohesive_links(
             nrm,
             d,
-            F8::from_fn(|l| radius[i[l]]),
-            F8::from_fn(|l| radius[j[l]]),
+            T::from_fn(|l| radius[i[l]]),
+            T::from_fn(|l| radius[j[l]]),
             &b,
-            &blk.p,
-            &blk.law,
-            &blk.lim,
+            &p,
+            &law,
+            &lim,
             &mut st,
             dt,
             energy,
         );
         // broken and padding lanes keep their bits, and their force slots stay zero
-        let m = lanes_of(live);
-        if live == u8::MAX {
-            (blk.d0, blk.fn_last, blk.shear, blk.normal) = (st.d0, st.fn_last, st.shear, st.normal);
-        } else {
-            blk.d0 = F8::select(m, st.d0, blk.d0);
-            blk.fn_last = F8::select(m, st.fn_last, blk.fn_last);
-            blk.shear = select(m, st.shear, blk.shear);
-            blk.normal = select(m, st.normal, blk.normal);
+        if live != u8::MAX {
+            let m = T::mask_of(live);
+            st.d0 = T::select(m, st.d0, old.d0);
+            st.fn_last = T::select(m, st.fn_last, old.fn_last);
+            st.shear = select(m, st.shear, old.shear);
+            st.normal = select(m, st.normal, old.normal);
         }
+        (blk.d0, blk.fn_last) = (st.d0.store(), st.fn_last.store());
+        (blk.shear, blk.normal) = (st3(st.shear), st3(st.normal));
         let was_sliding = blk.sliding;
-        let merge = |new: M8, old: u8| bits_of(new) & live | old & !live;
+        let merge = |new: T::Mask, old: u8| T::bits(new) & live | old & !live;
         blk.sliding = merge(st.sliding, blk.sliding);
         blk.started = merge(st.started, blk.started);
-        let broke = bits_of(broke) & live;
+        let broke = T::bits(broke) & live;
         blk.broken |= broke;
+        let f = st3(pf.f);
+        let (t1s, t2) = (st3(scale(pf.c, pf.a1)), st3(scale(pf.c, pf.a2)));
         for l in (0..W).filter(|l| live >> l & 1 != 0) {
-            slot[l] = PairForce {
-                f: lane(&pf.f, l),
-                c: lane(&pf.c, l),
-                a1: pf.a1.0[l],
-                a2: pf.a2.0[l],
+            slot[l] = LinkForce {
+                f: lane(&f, l),
+                t2: lane(&t2, l),
             };
+            t1[r * W + l] = lane(&t1s, l);
         }
-        *active += (live & !broke).count_ones() as u64;
+        tally.active += (live & !broke).count_ones() as u64;
         // energies in link order (a zero term changes no bit of the sum: skipped)
-        if energy || F8::any(e.fracture.ne(zero) | e.friction.ne(zero)) {
+        if energy || T::any(e.fracture.ne(zero) | e.friction.ne(zero)) {
+            let (el, fr, fi) = (e.elastic.store(), e.fracture.store(), e.friction.store());
             for l in (0..W).filter(|l| live >> l & 1 != 0) {
                 if counted.is_none_or(|c| c[i[l]]) {
-                    *total += LinkEnergy {
-                        elastic: e.elastic.0[l],
-                        fracture: e.fracture.0[l],
-                        friction: e.friction.0[l],
+                    tally.energy += LinkEnergy {
+                        elastic: el.0[l],
+                        fracture: fr.0[l],
+                        friction: fi.0[l],
                     };
                 }
             }
@@ -215,19 +256,23 @@ fn blocks_simd(
             } else {
                 Rupture::Tension
             };
-            breaks.push(((k + l) as u32, mode));
+            tally.breaks.push(((k + l) as u32, mode));
         }
     }
 }
 
 /// Sums what DE i receives as body 1 from its links `out[own]` (link indices relative to the
-/// slice), in link order (a broken link's slot is an exact zero and changes no bit).
+/// slice; `t1` their torques on body 1), in link order (a broken link's slot is an exact zero and changes no bit).
 #[inline(always)]
-fn own_forces(out: &[PairForce], own: std::ops::Range<usize>) -> [V3; 2] {
+fn own_forces<'a>(
+    out: &[LinkForce],
+    t1: impl IntoIterator<Item = &'a V3>,
+    own: std::ops::Range<usize>,
+) -> [V3; 2] {
     let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-    for p in &out[own] {
+    for (p, t1) in out[own].iter().zip(t1) {
         f = add(f, p.f);
-        t = add(t, scale(p.c, p.a1));
+        t = add(t, *t1);
     }
     [f, t]
 }
@@ -254,9 +299,10 @@ pub struct Links {
     pub pairs: Vec<[u32; 2]>,
     /// Constants and history, [`W`] links per block (see [`Links::params`], [`Links::state`]).
     blocks: Vec<Block>,
-    /// Per-step force slots (body 1 receives f and torque a1·c, body 2 −f and a2·c; zero for
-    /// a broken link).
-    out: Vec<PairForce>,
+    /// Centre distance at creation D_init per link [m].
+    d_init: Vec<f64>,
+    /// Per-step force slots (zero for a broken link).
+    out: Vec<LinkForce>,
     /// Links of DE i as body 1 (pairs sorted by first row): own_start[i]..own_start[i + 1].
     pub own_start: Vec<u32>,
     /// Force and torque DE i receives from its links as body 1 at the last evaluation, summed
@@ -279,8 +325,10 @@ pub struct Links {
     /// (they sum their forces in the task, while its slots are in cache); the others are in
     /// `straddle`.
     task_des: Vec<[u32; 2]>,
-    /// DEs whose links as body 1 span two tasks (or lie past the last), summed after them.
+    /// DEs whose links as body 1 span tasks (or lie past the last), summed after them.
     straddle: Vec<u32>,
+    /// Per task, the ranges of its links (from the task's first) that belong to `straddle` DEs.
+    carry: Vec<Vec<std::ops::Range<usize>>>,
 }
 
 /// Mean of two concrete materials, field by field (the same material gives itself).
@@ -378,7 +426,8 @@ impl Links {
     pub fn push(&mut self, pair: [u32; 2], p: LinkParams, law: LinkLaw, state: LinkState) {
         let k = self.pairs.len();
         self.pairs.push(pair);
-        if k % W == 0 {
+        self.d_init.push(p.d_init);
+        if k.is_multiple_of(W) {
             self.blocks.push(Block {
                 broken: u8::MAX, // padding
                 ..Default::default()
@@ -390,11 +439,11 @@ impl Links {
 
     /// Constants of link k.
     pub fn params(&self, k: usize) -> LinkParams {
-        let (b, l) = (&self.blocks[k / W].p, k % W);
+        let (b, l) = (&self.blocks[k / W], k % W);
         LinkParams {
             kn: b.kn.0[l],
             ks: b.ks.0[l],
-            d_init: b.d_init.0[l],
+            d_init: self.d_init[k],
             tension: b.tension.0[l],
             cohesion: b.cohesion.0[l],
         }
@@ -441,12 +490,12 @@ impl Links {
 
     /// Sets the constants of link k (the per-DE views are unchanged).
     pub fn set_params(&mut self, k: usize, p: LinkParams, law: LinkLaw) {
+        self.d_init[k] = p.d_init;
         let (b, l) = (&mut self.blocks[k / W], k % W);
-        b.p.kn.0[l] = p.kn;
-        b.p.ks.0[l] = p.ks;
-        b.p.d_init.0[l] = p.d_init;
-        b.p.tension.0[l] = p.tension;
-        b.p.cohesion.0[l] = p.cohesion;
+        b.kn.0[l] = p.kn;
+        b.ks.0[l] = p.ks;
+        b.tension.0[l] = p.tension;
+        b.cohesion.0[l] = p.cohesion;
         b.law.tan_phi_i.0[l] = law.tan_phi_i;
         b.law.zeta.0[l] = law.zeta;
         let lim = TensionLimits::of(&p, &law);
@@ -475,7 +524,7 @@ impl Links {
             self.pairs.windows(2).all(|w| w[0] < w[1]),
             "links sorted by rows"
         );
-        self.out = vec![PairForce::default(); self.pairs.len()];
+        self.out = vec![LinkForce::default(); self.pairs.len()];
         self.own_sum = vec![[[0.0; 3]; 2]; n];
         self.initial = vec![0; n];
         self.broken = vec![0; n];
@@ -516,6 +565,19 @@ impl Links {
                 r[1] = i as u32 + 1;
             } else {
                 self.straddle.push(i as u32);
+            }
+        }
+        self.carry = vec![Vec::new(); ntasks];
+        for &i in &self.straddle {
+            let (a, b) = (
+                self.own_start[i as usize] as usize,
+                self.own_start[i as usize + 1] as usize,
+            );
+            if a < b {
+                for t in a / TASK_LINKS..=(b - 1) / TASK_LINKS {
+                    let k0 = t * TASK_LINKS;
+                    self.carry[t].push(a.max(k0) - k0..b.min(k0 + TASK_LINKS) - k0);
+                }
             }
         }
         let mut end = 0;
@@ -560,7 +622,7 @@ impl Links {
         for b in self.pairs[k] {
             self.broken[b as usize] += 1;
         }
-        self.out[k] = PairForce::default();
+        self.out[k] = LinkForce::default();
         self.intact -= 1;
         true
     }
@@ -591,7 +653,7 @@ impl Links {
             sums.push((a, mine));
             (rest, at) = (tail, b);
         }
-        let (pairs, own_start) = (&self.pairs[..], &self.own_start[..]);
+        let (pairs, own_start, carry) = (&self.pairs[..], &self.own_start[..], &self.carry);
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.out.par_chunks_mut(TASK_LINKS))
@@ -599,27 +661,56 @@ impl Links {
             .zip(sums)
             .enumerate()
             .for_each(|(t, (((blocks, out), tally), (i0, sums)))| {
-                tally.0 = LinkEnergy::default();
-                tally.1 = 0;
-                tally.2.clear();
+                let mut t1 = [[0.0; 3]; TASK_LINKS];
+                tally.energy = LinkEnergy::default();
+                tally.active = 0;
+                tally.breaks.clear();
                 let b0 = t * TASK_BLOCKS;
-                evaluate_blocks(s, pairs, b0, blocks, out, dt, track_energy, counted, tally);
+                evaluate_blocks(
+                    s,
+                    pairs,
+                    b0,
+                    blocks,
+                    out,
+                    &mut t1,
+                    dt,
+                    track_energy,
+                    counted,
+                    tally,
+                );
                 let k0 = t * TASK_LINKS;
+                let own = |i: usize| own_start[i] as usize - k0..own_start[i + 1] as usize - k0;
                 for (r, sum) in sums.iter_mut().enumerate() {
-                    let i = i0 + r;
-                    *sum = own_forces(out, own_start[i] as usize - k0..own_start[i + 1] as usize - k0);
+                    let o = own(i0 + r);
+                    *sum = own_forces(out, &t1[o.clone()], o);
+                }
+                tally.carried.clear();
+                for r in &carry[t] {
+                    tally.carried.extend_from_slice(&t1[r.clone()]);
                 }
             });
+        // the DEs whose links span tasks, in order: each takes its links' torques from the
+        // tasks it spans, in order
+        let mut cursor = vec![0; self.tallies.len()];
         for &i in &self.straddle {
             let i = i as usize;
             let own = self.own_start[i] as usize..self.own_start[i + 1] as usize;
-            self.own_sum[i] = own_forces(&self.out, own);
+            let mut t1 = Vec::with_capacity(own.len());
+            let mut k = own.start;
+            while k < own.end {
+                let t = k / TASK_LINKS;
+                let m = own.end.min((t + 1) * TASK_LINKS) - k;
+                t1.extend_from_slice(&self.tallies[t].carried[cursor[t]..cursor[t] + m]);
+                cursor[t] += m;
+                k += m;
+            }
+            self.own_sum[i] = own_forces(&self.out, &t1, own);
         }
         let mut total = LinkEnergy::default();
         let mut active = 0;
-        for (e, a, _) in &self.tallies {
-            total += *e;
-            active += a;
+        for x in &self.tallies {
+            total += x.energy;
+            active += x.active;
         }
         (total, active)
     }
@@ -634,7 +725,7 @@ impl Links {
         {
             let p = &self.out[k as usize];
             fl = sub(fl, p.f);
-            tl = add(tl, scale(p.c, p.a2));
+            tl = add(tl, p.t2);
         }
         let [fo, to] = self.own_sum[i];
         *f = add(*f, add(fl, fo));
@@ -645,8 +736,8 @@ impl Links {
     /// pairs that broken, in link order.
     pub fn ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
         out.clear();
-        for (_, _, breaks) in &self.tallies {
-            for &(k, mode) in breaks {
+        for x in &self.tallies {
+            for &(k, mode) in &x.breaks {
                 let [i, j] = self.pairs[k as usize];
                 self.broken[i as usize] += 1;
                 self.broken[j as usize] += 1;
@@ -678,9 +769,11 @@ mod tests {
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
-    /// Random DEs with random motion, and links in every state: fresh, started, sliding, on
-    /// the softening branch, past Dmax, broken; half the material pairs brittle (ζ = 0).
-    fn scene(seed: u64) -> (Spheres, Links) {
+    /// `n` random DEs with random motion, and links in every state: fresh, started, sliding, on
+    /// the softening branch, past Dmax, broken; a third of the material pairs brittle (ζ = 0).
+    /// With `big`, the first DE is 20 times larger, in the middle, and linked to most DEs (its links fill
+    /// whole tasks).
+    fn scene(seed: u64, n: u64, big: bool) -> (Spheres, Links) {
         let mut seed = seed;
         let mut sc = Scene::default();
         let mat = |zeta: f64| ConcreteMat {
@@ -699,13 +792,18 @@ mod tests {
             interaction_range: 1.5,
         };
         let ms = [sc.add_material(mat(1.0)), sc.add_material(mat(0.0))];
-        for id in 0..300 {
+        let side = 0.02 * (n as f64 / 300.0).cbrt();
+        for id in 0..n {
             let mut x = [0.0; 3];
             for c in &mut x {
-                *c = 0.02 * lcg(&mut seed);
+                *c = side * lcg(&mut seed);
             }
             let m = ms[(lcg(&mut seed) < 0.3) as usize];
-            let row = sc.add_sphere(id, x, 1e-3 * (0.8 + 0.4 * lcg(&mut seed)), m);
+            let r = 1e-3 * (0.8 + 0.4 * lcg(&mut seed)) * if big && id == 0 { 20.0 } else { 1.0 };
+            if big && id == 0 {
+                x = [0.5 * side; 3];
+            }
+            let row = sc.add_sphere(id, x, r, m);
             for c in 0..3 {
                 sc.spheres.vel[row][c] = 20.0 * (lcg(&mut seed) - 0.5);
                 sc.spheres.ang_vel[row][c] = 2e4 * (lcg(&mut seed) - 0.5);
@@ -727,7 +825,11 @@ mod tests {
                 st.normal = scale(dv, 1.0 / norm2(dv).sqrt());
                 st.normal[0] += 0.01 * lcg(&mut seed);
                 let fs = p.cohesion * 2.0 * lcg(&mut seed);
-                st.shear = [fs * lcg(&mut seed), -fs * lcg(&mut seed), fs * lcg(&mut seed)];
+                st.shear = [
+                    fs * lcg(&mut seed),
+                    -fs * lcg(&mut seed),
+                    fs * lcg(&mut seed),
+                ];
                 st.sliding = lcg(&mut seed) < 0.3;
                 st.fn_last = p.tension * (lcg(&mut seed) - 0.5);
             }
@@ -741,17 +843,30 @@ mod tests {
     #[test]
     fn simd_links_give_the_scalar_laws_bits() {
         let dt = 1e-7;
-        for energy in [true, false] {
-            let (s, mut links) = scene(7);
+        for (energy, big) in [(true, false), (false, false), (true, true)] {
+            let (s, mut links) = if big {
+                scene(3, 3000, true)
+            } else {
+                scene(7, 300, false)
+            };
+            if big {
+                let own = links.own_start[1] as usize;
+                assert!(
+                    own > 2 * TASK_LINKS,
+                    "the big DE's links fill a task: {own}"
+                );
+            }
+            let mut own = vec![([0.0; 3], [0.0; 3]); s.len()];
             // the scalar law, link by link, in link order
             let mut want = Vec::new();
-            let mut total = LinkEnergy::default();
+            // energies are summed per task, then over the tasks
+            let mut per_task = vec![LinkEnergy::default(); links.len().div_ceil(TASK_LINKS)];
             let mut cracks = Vec::new();
             let mut softened = 0;
             for k in 0..links.len() {
                 let mut st = links.state(k);
                 if st.broken {
-                    want.push((st, PairForce::default()));
+                    want.push((st, LinkForce::default()));
                     continue;
                 }
                 let [i, j] = links.pairs[k].map(|r| r as usize);
@@ -776,40 +891,64 @@ mod tests {
                     dt,
                     energy,
                 );
-                total += e;
+                per_task[k / TASK_LINKS] += e;
+                own[i] = (add(own[i].0, pf.f), add(own[i].1, scale(pf.c, pf.a1)));
                 if let Some(mode) = r {
                     cracks.push((k as u32, mode));
                 } else if e.fracture > 0.0 {
                     softened += 1;
                 }
-                want.push((st, pf));
+                want.push((
+                    st,
+                    LinkForce {
+                        f: pf.f,
+                        t2: scale(pf.c, pf.a2),
+                    },
+                ));
+            }
+            let mut total = LinkEnergy::default();
+            for e in per_task {
+                total += e;
             }
             let (got_e, active) = links.evaluate(&s, dt, energy, None);
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             for (k, (st, pf)) in want.iter().enumerate() {
                 assert_eq!(links.state(k), *st, "state of link {k}");
                 let (a, b) = (links.out[k], *pf);
-                let flat = |p: PairForce| [p.f[0], p.f[1], p.f[2], p.c[0], p.c[1], p.c[2], p.a1, p.a2];
+                let flat = |p: LinkForce| [p.f, p.t2].concat();
                 assert_eq!(bits(&flat(a)), bits(&flat(b)), "force of link {k}");
+            }
+            for (i, (f, t)) in own.iter().enumerate() {
+                let [fo, to] = links.own_sum[i];
+                assert_eq!(bits(&[*f, *t].concat()), bits(&[fo, to].concat()), "DE {i}");
             }
             let e3 = |e: LinkEnergy| [e.elastic, e.fracture, e.friction];
             assert_eq!(bits(&e3(got_e)), bits(&e3(total)));
-            let got: Vec<_> = links.tallies.iter().flat_map(|t| t.2.clone()).collect();
+            let got: Vec<_> = links
+                .tallies
+                .iter()
+                .flat_map(|t| t.breaks.clone())
+                .collect();
             assert_eq!(got, cracks);
             let broken = want.iter().filter(|(st, _)| st.broken).count();
             assert_eq!(active as usize, links.len() - broken);
             // every branch was taken
             let n_tension = cracks.iter().filter(|c| c.1 == Rupture::Tension).count();
             assert!(n_tension > 10 && cracks.len() > n_tension, "{cracks:?}");
-            assert!(want.iter().filter(|(st, _)| st.sliding && !st.broken).count() > 10);
+            assert!(
+                want.iter()
+                    .filter(|(st, _)| st.sliding && !st.broken)
+                    .count()
+                    > 10
+            );
             assert!(softened > 10, "links on the softening branch: {softened}");
         }
     }
 
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
-        let (s, mut portable) = scene(11);
-        let (_, mut dispatched) = scene(11);
+        let (s, mut portable) = scene(11, 300, false);
+        let (_, mut dispatched) = scene(11, 300, false);
         let dt = 1e-7;
         dispatched.evaluate(&s, dt, true, None);
         // the portable kernel on the same links
@@ -823,13 +962,15 @@ mod tests {
             .zip(&mut portable.tallies)
             .enumerate()
         {
-            blocks_simd(&s, &pairs, t * TASK_BLOCKS, blocks, out, dt, true, None, tally);
+            let mut t1 = [[0.0; 3]; TASK_LINKS];
+            let b0 = t * TASK_BLOCKS;
+            blocks_simd::<F8>(&s, &pairs, b0, blocks, out, &mut t1, dt, true, None, tally);
         }
         assert_eq!(portable.all_states(), dispatched.all_states());
         let bits = |l: &Links| {
             l.out
                 .iter()
-                .flat_map(|p| [p.f, p.c, [p.a1, p.a2, 0.0]].concat())
+                .flat_map(|p| [p.f, p.t2].concat())
                 .map(f64::to_bits)
                 .collect::<Vec<_>>()
         };

@@ -548,7 +548,12 @@ impl Simulation {
         c.bonded.clear();
         c.bonded.resize(self.nl.pairs.len(), false);
         let links = &self.links;
-        mark_bonded(&self.nl.pairs, &links.pairs, |a| !links.is_broken(a), &mut c.bonded);
+        mark_bonded(
+            &self.nl.pairs,
+            &links.pairs,
+            |a| !links.is_broken(a),
+            &mut c.bonded,
+        );
         let (bp, bs) = (&self.beams.pairs, &self.beams.state);
         mark_bonded(&self.nl.pairs, bp, |a| !bs[a].broken, &mut c.bonded);
         let (ip, is) = (&self.interfaces.pairs, &self.interfaces.state);

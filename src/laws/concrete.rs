@@ -101,8 +101,7 @@ impl LinkState {
 fn stored<T: Real>(s: &LinkState<T>, p: &LinkParams<T>, alpha: T) -> T {
     let (zero, half) = (T::splat(0.0), T::splat(0.5));
     let ks = alpha * p.ks;
-    half * s.fn_last * s.fn_last / p.kn
-        + T::select(ks.gt(zero), half * norm2(s.shear) / ks, zero)
+    half * s.fn_last * s.fn_last / p.kn + T::select(ks.gt(zero), half * norm2(s.shear) / ks, zero)
 }
 
 /// How a link broke.

@@ -19,8 +19,8 @@
 //!   torque (R2 − u_N/2)·n × f.
 //! A contact is created when |x2 − x1| ≤ R1 + R2 and erased (history dropped) when u_N < 0.
 
-use crate::scene::FrictMat;
 use crate::lanes::Real;
+use crate::scene::FrictMat;
 use crate::vec3::{add, cross, dot, norm2, scale, select, sub, V3};
 
 /// History of one contact (YADE's ScGeom + FrictPhys state).
@@ -157,7 +157,11 @@ pub fn cap_shear<T: Real>(fs: [T; 3], max_fs2: T, ks: T) -> ([T; 3], T, T::Mask)
         dot(scale(sub(fs, capped), T::splat(1.0) / ks), capped),
         zero,
     );
-    (select(over, capped, fs), T::select(over, d.max(zero), zero), over)
+    (
+        select(over, capped, fs),
+        T::select(over, d.max(zero), zero),
+        over,
+    )
 }
 
 /// Cundall–Strack law on a contact of normal `n` (unit, from 1 to 2), penetration `un`, radii
