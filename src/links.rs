@@ -84,67 +84,64 @@ fn lane(x: &[F8; 3], l: usize) -> V3 {
     [x[0].0[l], x[1].0[l], x[2].0[l]]
 }
 
-/// Evaluates the blocks of a task (the first is block b0) with AVX2 where the CPU has it (every
-/// path computes the same bits: see [`crate::lanes`]). AVX-512 is not used: on the development
-/// machine (a Xeon with AVX-512) the same kernel compiled for it ran 1.7–2× slower than AVX2.
-#[allow(clippy::too_many_arguments)]
-fn evaluate_blocks(
-    s: &Spheres,
-    pairs: &[[u32; 2]],
-    b0: usize,
-    blocks: &mut [Block],
-    out: &mut [LinkForce],
-    t1: &mut [V3],
+/// What every task of a step reads.
+struct StepInput<'a> {
+    s: &'a Spheres,
+    pairs: &'a [[u32; 2]],
     dt: f64,
+    /// Track the elastic energy.
     energy: bool,
-    counted: Option<&[bool]>,
-    tally: &mut Tally,
-) {
+    /// The DEs whose links' energies count (None: all).
+    counted: Option<&'a [bool]>,
+}
+
+/// What one task writes: its blocks (the first is block b0), their force slots, the torques
+/// t1 of its links on body 1, its tally.
+struct Task<'a> {
+    b0: usize,
+    blocks: &'a mut [Block],
+    out: &'a mut [LinkForce],
+    t1: &'a mut [V3],
+    tally: &'a mut Tally,
+}
+
+/// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
+/// bits: see [`crate::lanes`]). AVX-512 is not used: on the development machine (a Xeon with
+/// AVX-512) the same kernel compiled for it ran 1.7–2× slower than AVX2.
+fn evaluate_blocks(x: &StepInput, task: &mut Task) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has the features the function is compiled for.
-            return unsafe {
-                blocks_avx2(s, pairs, b0, blocks, out, t1, dt, energy, counted, tally)
-            };
+            return unsafe { blocks_avx2(x, task) };
         }
     }
-    blocks_simd::<F8>(s, pairs, b0, blocks, out, t1, dt, energy, counted, tally)
+    blocks_simd::<F8>(x, task)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn blocks_avx2(
-    s: &Spheres,
-    pairs: &[[u32; 2]],
-    b0: usize,
-    blocks: &mut [Block],
-    out: &mut [LinkForce],
-    t1: &mut [V3],
-    dt: f64,
-    energy: bool,
-    counted: Option<&[bool]>,
-    tally: &mut Tally,
-) {
-    blocks_simd::<crate::lanes::avx::A8>(s, pairs, b0, blocks, out, t1, dt, energy, counted, tally)
+unsafe fn blocks_avx2(x: &StepInput, task: &mut Task) {
+    blocks_simd::<crate::lanes::avx::A8>(x, task)
 }
 
 /// [`evaluate_blocks`] on lanes `T`, on the instruction set of the caller.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn blocks_simd<T: Lanes>(
-    s: &Spheres,
-    pairs: &[[u32; 2]],
-    b0: usize,
-    blocks: &mut [Block],
-    out: &mut [LinkForce],
-    t1: &mut [V3],
-    dt: f64,
-    energy: bool,
-    counted: Option<&[bool]>,
-    tally: &mut Tally,
-) {
+fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
+    let StepInput {
+        s,
+        pairs,
+        dt,
+        energy,
+        counted,
+    } = *x;
+    let Task {
+        b0,
+        ref mut blocks,
+        ref mut out,
+        ref mut t1,
+        ref mut tally,
+    } = *task;
     let last = pairs.len() - 1;
     let zero = T::splat(0.0);
     // rows clamped below n (they are, by construction) and arrays cut to n: one bounds check
@@ -653,7 +650,14 @@ impl Links {
             sums.push((a, mine));
             (rest, at) = (tail, b);
         }
-        let (pairs, own_start, carry) = (&self.pairs[..], &self.own_start[..], &self.carry);
+        let (own_start, carry) = (&self.own_start[..], &self.carry);
+        let input = StepInput {
+            s,
+            pairs: &self.pairs,
+            dt,
+            energy: track_energy,
+            counted,
+        };
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.out.par_chunks_mut(TASK_LINKS))
@@ -665,19 +669,14 @@ impl Links {
                 tally.energy = LinkEnergy::default();
                 tally.active = 0;
                 tally.breaks.clear();
-                let b0 = t * TASK_BLOCKS;
-                evaluate_blocks(
-                    s,
-                    pairs,
-                    b0,
+                let mut task = Task {
+                    b0: t * TASK_BLOCKS,
                     blocks,
-                    out,
-                    &mut t1,
-                    dt,
-                    track_energy,
-                    counted,
-                    tally,
-                );
+                    out: &mut *out,
+                    t1: &mut t1,
+                    tally: &mut *tally,
+                };
+                evaluate_blocks(&input, &mut task);
                 let k0 = t * TASK_LINKS;
                 let own = |i: usize| own_start[i] as usize - k0..own_start[i + 1] as usize - k0;
                 for (r, sum) in sums.iter_mut().enumerate() {
@@ -771,8 +770,8 @@ mod tests {
 
     /// `n` random DEs with random motion, and links in every state: fresh, started, sliding, on
     /// the softening branch, past Dmax, broken; a third of the material pairs brittle (ζ = 0).
-    /// With `big`, the first DE is 20 times larger, in the middle, and linked to most DEs (its links fill
-    /// whole tasks).
+    /// With `big`, the first DE is 20 times larger, in the middle, and linked to most DEs (its
+    /// links fill whole tasks).
     fn scene(seed: u64, n: u64, big: bool) -> (Spheres, Links) {
         let mut seed = seed;
         let mut sc = Scene::default();
@@ -962,9 +961,21 @@ mod tests {
             .zip(&mut portable.tallies)
             .enumerate()
         {
-            let mut t1 = [[0.0; 3]; TASK_LINKS];
-            let b0 = t * TASK_BLOCKS;
-            blocks_simd::<F8>(&s, &pairs, b0, blocks, out, &mut t1, dt, true, None, tally);
+            let input = StepInput {
+                s: &s,
+                pairs: &pairs,
+                dt,
+                energy: true,
+                counted: None,
+            };
+            let mut task = Task {
+                b0: t * TASK_BLOCKS,
+                blocks,
+                out,
+                t1: &mut [[0.0; 3]; TASK_LINKS],
+                tally,
+            };
+            blocks_simd::<F8>(&input, &mut task);
         }
         assert_eq!(portable.all_states(), dispatched.all_states());
         let bits = |l: &Links| {
