@@ -625,6 +625,9 @@ impl Simulation {
             .for_each(|((((pairs, bonded), hist), out), (energy, active))| {
                 *energy = ContactEnergy::default();
                 *active = 0;
+                if bonded.iter().all(|&b| b) {
+                    return; // (a scan the compiler vectorizes: cohesive blocks are all bonded)
+                }
                 for k in 0..pairs.len() {
                     if bonded[k] {
                         continue; // the link carries this pair (its slot stays zero)

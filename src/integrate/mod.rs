@@ -128,18 +128,37 @@ impl Leapfrog {
         let v_old = *v;
         let w_old = *w;
         if blocked != DOF_ALL {
+            // the accelerations of every component first, free or not (straight-line code the
+            // compiler packs into vector divisions), then the free ones applied
+            let damped = |a0: f64, v: f64| {
+                if self.damping != 0.0 {
+                    a0 * (1.0 - self.damping * sign(a0 * (v + 0.5 * dt * a0)))
+                } else {
+                    a0
+                }
+            };
+            let a0 = [
+                f[0] / m + self.gravity[0],
+                f[1] / m + self.gravity[1],
+                f[2] / m + self.gravity[2],
+            ];
+            let al0 = [t[0] / inertia[0], t[1] / inertia[1], t[2] / inertia[2]];
+            let a = [
+                damped(a0[0], v[0]),
+                damped(a0[1], v[1]),
+                damped(a0[2], v[2]),
+            ];
+            let al = [
+                damped(al0[0], w[0]),
+                damped(al0[1], w[1]),
+                damped(al0[2], w[2]),
+            ];
             for k in 0..3 {
                 if blocked & (DOF_X << k) == 0 {
-                    let a0 = f[k] / m + self.gravity[k];
-                    let a = if self.damping != 0.0 {
-                        a0 * (1.0 - self.damping * sign(a0 * (v[k] + 0.5 * dt * a0)))
-                    } else {
-                        a0
-                    };
-                    v[k] += dt * a;
+                    v[k] += dt * a[k];
                     if track_energy {
-                        rep.damping -= m * (a - a0) * 0.5 * v_old[k] * dt;
-                        rep.damping_fwd -= m * (a - a0) * 0.5 * v[k] * dt;
+                        rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * dt;
+                        rep.damping_fwd -= m * (a[k] - a0[k]) * 0.5 * v[k] * dt;
                         rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * dt;
                         rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
                     }
@@ -148,16 +167,10 @@ impl Leapfrog {
                     rep.imposed_fwd -= 0.5 * f[k] * v[k] * dt;
                 }
                 if blocked & (DOF_X << (3 + k)) == 0 {
-                    let a0 = t[k] / inertia[k];
-                    let a = if self.damping != 0.0 {
-                        a0 * (1.0 - self.damping * sign(a0 * (w[k] + 0.5 * dt * a0)))
-                    } else {
-                        a0
-                    };
-                    w[k] += dt * a;
+                    w[k] += dt * al[k];
                     if track_energy {
-                        rep.damping -= inertia[k] * (a - a0) * 0.5 * w_old[k] * dt;
-                        rep.damping_fwd -= inertia[k] * (a - a0) * 0.5 * w[k] * dt;
+                        rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * dt;
+                        rep.damping_fwd -= inertia[k] * (al[k] - al0[k]) * 0.5 * w[k] * dt;
                     }
                 } else if track_energy && w[k] != 0.0 {
                     rep.imposed_work -= 0.5 * t[k] * w[k] * dt;
