@@ -68,6 +68,26 @@ struct Tally {
     carried: Vec<V3>,
 }
 
+/// Blocks ahead of the one evaluated whose lines are requested (a block is 17 cache lines, the
+/// kernel takes ~150 ns on it: enough for the lines to come from L3 in time).
+const PREFETCH: usize = 2;
+
+/// Asks for the cache lines of `*b` (a hint: no effect on results).
+#[inline(always)]
+fn prefetch(b: *const Block) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = b as *const i8;
+        for line in 0..std::mem::size_of::<Block>().div_ceil(64) {
+            // SAFETY: a prefetch never faults; the address is inside the block
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = b;
+}
+
 /// Components of x[rows[l]] in lane l.
 #[inline(always)]
 fn gather3<T: Lanes>(x: &[V3], rows: &[usize; W]) -> [T; 3] {
@@ -150,7 +170,13 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
     let (pos, vel, ang_vel, radius) = (&s.pos[..n], &s.vel[..n], &s.ang_vel[..n], &s.radius[..n]);
     let ld3 = |x: &[F8; 3]| x.map(|c| T::load(&c));
     let st3 = |x: [T; 3]| x.map(T::store);
+    let ahead = blocks.as_ptr();
+    let nb = blocks.len();
     for ((r, blk), slot) in blocks.iter_mut().enumerate().zip(out.chunks_mut(W)) {
+        if r + PREFETCH < nb {
+            // SAFETY: the block is inside the slice
+            prefetch(unsafe { ahead.add(r + PREFETCH) });
+        }
         let live = !blk.broken;
         if live == 0 {
             continue;
