@@ -5,10 +5,11 @@
 //! [`Crack`].
 //!
 //! The links' constants and history are stored in blocks of [`W`] links, field by field, and
-//! evaluated a block at a time by [`crate::laws::concrete::cohesive_links`] on
-//! [`crate::lanes::F8`] (SIMD; AVX2 where the CPU has it). Every lane computes the bits of the
-//! scalar law [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested
-//! below), so the results do not depend on the machine's vector width either.
+//! evaluated a block at a time by [`crate::laws::concrete::cohesive_links`] on 8 lanes (AVX2
+//! registers, [`crate::lanes::avx::A8`], where the CPU has them; [`crate::lanes::F8`] arrays
+//! elsewhere). Every lane computes the bits of the scalar law
+//! [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested below), so the
+//! results do not depend on the machine's vector width either.
 
 use crate::lanes::{Lanes, F8, W};
 use crate::laws::concrete::{
@@ -655,7 +656,7 @@ impl Links {
     /// [`W`] at a time (SIMD), in tasks of [`TASK_LINKS`] links whose energies and ruptures are
     /// tallied apart, so that nothing depends on the thread count. Each DE then sums what it
     /// receives as body 1 (`own_sum`, in link order): within the task that holds all its links,
-    /// or after the tasks if they span two. What body 2 receives stays in `out`, for
+    /// or after the tasks if they span several. What body 2 receives stays in `out`, for
     /// [`Links::add_forces`]. `counted`: the DEs whose links' energies count (None: all).
     pub fn evaluate(
         &mut self,
@@ -785,14 +786,8 @@ impl Links {
 mod tests {
     use super::*;
     use crate::laws::concrete::cohesive_link;
+    use crate::neighbour::tests::lcg;
     use crate::scene::Scene;
-
-    fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 53) as f64
-    }
 
     /// `n` random DEs with random motion, and links in every state: fresh, started, sliding, on
     /// the softening branch, past Dmax, broken; a third of the material pairs brittle (ζ = 0).
