@@ -124,11 +124,6 @@ pub struct F8(pub [f64; W]);
 pub struct M8(pub [u64; W]);
 
 impl F8 {
-    /// Lane l is f(l).
-    #[inline(always)]
-    pub fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        F8(std::array::from_fn(f))
-    }
     #[inline(always)]
     fn map2(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
         F8(std::array::from_fn(|l| f(self.0[l], o.0[l])))

@@ -288,11 +288,8 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
 /// Sums what DE i receives as body 1 from its links `out[own]` (link indices relative to the
 /// slice; `t1` their torques on body 1), in link order (a broken link's slot is an exact zero and changes no bit).
 #[inline(always)]
-fn own_forces<'a>(
-    out: &[LinkForce],
-    t1: impl IntoIterator<Item = &'a V3>,
-    own: std::ops::Range<usize>,
-) -> [V3; 2] {
+fn own_forces(out: &[LinkForce], t1: &[V3], own: std::ops::Range<usize>) -> [V3; 2] {
+    debug_assert_eq!(t1.len(), own.len(), "a torque per link");
     let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
     for (p, t1) in out[own].iter().zip(t1) {
         f = add(f, p.f);
@@ -485,12 +482,11 @@ impl Links {
     /// History of link k.
     pub fn state(&self, k: usize) -> LinkState {
         let (b, l) = (&self.blocks[k / W], k % W);
-        let at = |x: &[F8; 3]| [x[0].0[l], x[1].0[l], x[2].0[l]];
         LinkState {
             d0: b.d0.0[l],
             fn_last: b.fn_last.0[l],
-            shear: at(&b.shear),
-            normal: at(&b.normal),
+            shear: lane(&b.shear, l),
+            normal: lane(&b.normal, l),
             sliding: b.sliding >> l & 1 != 0,
             broken: b.broken >> l & 1 != 0,
             started: b.started >> l & 1 != 0,

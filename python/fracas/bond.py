@@ -208,6 +208,8 @@ STEEL = dict(
     ultimateStress=575e6,
     ruptureStrain=0.05,
 )
+
+
 def fctm(fck):
     """Mean tensile strength of concrete f_ctm [Pa] from f_ck [Pa], fib MC2010 eq. 5.1-3:
     0.3·f_ck^(2/3) [MPa] up to C50, 2.12·ln(1 + 0.1·(f_ck + 8)) beyond."""

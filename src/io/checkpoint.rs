@@ -70,7 +70,7 @@ fn write_links(w: &mut Writer, l: &Links) {
     w.u32s("link_pairs", &l.pairs);
     let params: Vec<[f64; 7]> = (0..l.len())
         .map(|k| {
-            let (p, law) = (&l.params(k), &l.law(k));
+            let (p, law) = (l.params(k), l.law(k));
             [
                 p.kn,
                 p.ks,
