@@ -43,12 +43,14 @@ struct Block {
     started: u8,
 }
 
-/// What a link gives its DEs this step: body 1 receives `f` and the torque `t1` (kept only
-/// while the task sums its DEs' forces), body 2 receives −f and the torque `t2` [N, N·m].
+/// What the [`W`] links of a block give their DEs this step, lane by lane (as the kernel
+/// computes them, stored whole): body 1 receives `f` and the torque t1 (kept only while the
+/// task sums its DEs' forces), body 2 receives −f and the torque `t2` [N, N·m]. Lanes of broken
+/// links are exact zeros.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct LinkForce {
-    f: V3,
-    t2: V3,
+struct BlockForce {
+    f: [F8; 3],
+    t2: [F8; 3],
 }
 
 /// Blocks evaluated per parallel task (energies and ruptures are tallied per task, in order,
@@ -117,12 +119,12 @@ struct StepInput<'a> {
 }
 
 /// What one task writes: its blocks (the first is block b0), their force slots, the torques
-/// t1 of its links on body 1, its tally.
+/// t1 of its links on body 1 (a block's lanes each), its tally.
 struct Task<'a> {
     b0: usize,
     blocks: &'a mut [Block],
-    out: &'a mut [LinkForce],
-    t1: &'a mut [V3],
+    out: &'a mut [BlockForce],
+    t1: &'a mut [[F8; 3]],
     tally: &'a mut Tally,
 }
 
@@ -173,7 +175,7 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
     let st3 = |x: [T; 3]| x.map(T::store);
     let ahead = blocks.as_ptr();
     let nb = blocks.len();
-    for ((r, blk), slot) in blocks.iter_mut().enumerate().zip(out.chunks_mut(W)) {
+    for (r, (blk, slot)) in blocks.iter_mut().zip(out.iter_mut()).enumerate() {
         if r + PREFETCH < nb {
             // SAFETY: the block is inside the slice
             prefetch(unsafe { ahead.add(r + PREFETCH) });
@@ -251,15 +253,20 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
         blk.started = merge(st.started, blk.started);
         let broke = T::bits(broke) & live;
         blk.broken |= broke;
-        let f = st3(pf.f);
-        let (t1s, t2) = (st3(scale(pf.c, pf.a1)), st3(scale(pf.c, pf.a2)));
-        for l in (0..W).filter(|l| live >> l & 1 != 0) {
-            slot[l] = LinkForce {
-                f: lane(&f, l),
-                t2: lane(&t2, l),
-            };
-            t1[r * W + l] = lane(&t1s, l);
-        }
+        // (zeros in the lanes of broken links: the law's are garbage there)
+        let live_lanes = T::mask_of(live);
+        let keep = |x: [T; 3]| {
+            if live == u8::MAX {
+                x
+            } else {
+                select(live_lanes, x, [zero; 3])
+            }
+        };
+        *slot = BlockForce {
+            f: st3(keep(pf.f)),
+            t2: st3(keep(scale(pf.c, pf.a2))),
+        };
+        t1[r] = st3(keep(scale(pf.c, pf.a1)));
         tally.active += (live & !broke).count_ones() as u64;
         // energies in link order (a zero term changes no bit of the sum: skipped)
         if energy || T::any(e.fracture.ne(zero) | e.friction.ne(zero)) {
@@ -285,17 +292,26 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
     }
 }
 
-/// Sums what DE i receives as body 1 from its links `out[own]` (link indices relative to the
-/// slice; `t1` their torques on body 1), in link order (a broken link's slot is an exact zero and changes no bit).
+/// Sums what a DE receives as body 1 from its links `own` (`f`, `t1`: the force and the torque
+/// of link k), in link order (a broken link's slot is an exact zero and changes no bit).
 #[inline(always)]
-fn own_forces(out: &[LinkForce], t1: &[V3], own: std::ops::Range<usize>) -> [V3; 2] {
-    debug_assert_eq!(t1.len(), own.len(), "a torque per link");
-    let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-    for (p, t1) in out[own].iter().zip(t1) {
-        f = add(f, p.f);
-        t = add(t, *t1);
+fn own_forces(
+    own: std::ops::Range<usize>,
+    f: impl Fn(usize) -> V3,
+    t1: impl Fn(usize) -> V3,
+) -> [V3; 2] {
+    let (mut fs, mut ts) = ([0.0; 3], [0.0; 3]);
+    for k in own {
+        fs = add(fs, f(k));
+        ts = add(ts, t1(k));
     }
-    [f, t]
+    [fs, ts]
+}
+
+/// Link k's lane of per-block vectors.
+#[inline(always)]
+fn lane_of(x: &[[F8; 3]], k: usize) -> V3 {
+    lane(&x[k / W], k % W)
 }
 
 /// One rupture.
@@ -322,8 +338,8 @@ pub struct Links {
     blocks: Vec<Block>,
     /// Centre distance at creation D_init per link [m].
     d_init: Vec<f64>,
-    /// Per-step force slots (zero for a broken link).
-    out: Vec<LinkForce>,
+    /// Per-step force slots, a block's links each (zero for a broken link).
+    out: Vec<BlockForce>,
     /// Links of DE i as body 1 (pairs sorted by first row): own_start[i]..own_start[i + 1].
     pub own_start: Vec<u32>,
     /// Force and torque DE i receives from its links as body 1 at the last evaluation, summed
@@ -544,7 +560,7 @@ impl Links {
             self.pairs.windows(2).all(|w| w[0] < w[1]),
             "links sorted by rows"
         );
-        self.out = vec![LinkForce::default(); self.pairs.len()];
+        self.out = vec![BlockForce::default(); self.blocks.len()];
         self.own_sum = vec![[[0.0; 3]; 2]; n];
         self.initial = vec![0; n];
         self.broken = vec![0; n];
@@ -642,7 +658,11 @@ impl Links {
         for b in self.pairs[k] {
             self.broken[b as usize] += 1;
         }
-        self.out[k] = LinkForce::default();
+        let slot = &mut self.out[k / W];
+        for c in 0..3 {
+            slot.f[c].0[k % W] = 0.0;
+            slot.t2[c].0[k % W] = 0.0;
+        }
         self.intact -= 1;
         true
     }
@@ -683,12 +703,12 @@ impl Links {
         };
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
-            .zip(self.out.par_chunks_mut(TASK_LINKS))
+            .zip(self.out.par_chunks_mut(TASK_BLOCKS))
             .zip(self.tallies.par_iter_mut())
             .zip(sums)
             .enumerate()
             .for_each(|(t, (((blocks, out), tally), (i0, sums)))| {
-                let mut t1 = [[0.0; 3]; TASK_LINKS];
+                let mut t1 = [[F8::default(); 3]; TASK_BLOCKS];
                 tally.energy = LinkEnergy::default();
                 tally.active = 0;
                 tally.breaks.clear();
@@ -702,13 +722,13 @@ impl Links {
                 evaluate_blocks(&input, &mut task);
                 let k0 = t * TASK_LINKS;
                 let own = |i: usize| own_start[i] as usize - k0..own_start[i + 1] as usize - k0;
+                let slot_f = |k: usize| lane(&out[k / W].f, k % W);
                 for (r, sum) in sums.iter_mut().enumerate() {
-                    let o = own(i0 + r);
-                    *sum = own_forces(out, &t1[o.clone()], o);
+                    *sum = own_forces(own(i0 + r), slot_f, |k| lane_of(&t1, k));
                 }
                 tally.carried.clear();
                 for r in &carry[t] {
-                    tally.carried.extend_from_slice(&t1[r.clone()]);
+                    tally.carried.extend(r.clone().map(|k| lane_of(&t1, k)));
                 }
             });
         // the DEs whose links span tasks, in order: each takes its links' torques from the
@@ -726,7 +746,8 @@ impl Links {
                 cursor[t] += m;
                 k += m;
             }
-            self.own_sum[i] = own_forces(&self.out, &t1, own);
+            let k0 = own.start;
+            self.own_sum[i] = own_forces(own, |k| self.slot(k)[0], |k| t1[k - k0]);
         }
         let mut total = LinkEnergy::default();
         let mut active = 0;
@@ -737,6 +758,13 @@ impl Links {
         (total, active)
     }
 
+    /// The force and the torque t2 of link k's slot.
+    #[inline(always)]
+    fn slot(&self, k: usize) -> [V3; 2] {
+        let p = &self.out[k / W];
+        [lane(&p.f, k % W), lane(&p.t2, k % W)]
+    }
+
     /// Adds what DE `i` received from its links at the last evaluation to `f`, `t`: as body 2
     /// (Σ −f, Σ a2·c in link order), then as body 1 (`own_sum`).
     #[inline(always)]
@@ -745,9 +773,9 @@ impl Links {
         for &k in
             &self.incoming[self.incoming_start[i] as usize..self.incoming_start[i + 1] as usize]
         {
-            let p = &self.out[k as usize];
-            fl = sub(fl, p.f);
-            tl = add(tl, p.t2);
+            let [f, t2] = self.slot(k as usize);
+            fl = sub(fl, f);
+            tl = add(tl, t2);
         }
         let [fo, to] = self.own_sum[i];
         *f = add(*f, add(fl, fo));
@@ -882,7 +910,7 @@ mod tests {
             for k in 0..links.len() {
                 let mut st = links.state(k);
                 if st.broken {
-                    want.push((st, LinkForce::default()));
+                    want.push((st, [[0.0; 3]; 2]));
                     continue;
                 }
                 let [i, j] = links.pairs[k].map(|r| r as usize);
@@ -914,13 +942,7 @@ mod tests {
                 } else if e.fracture > 0.0 {
                     softened += 1;
                 }
-                want.push((
-                    st,
-                    LinkForce {
-                        f: pf.f,
-                        t2: scale(pf.c, pf.a2),
-                    },
-                ));
+                want.push((st, [pf.f, scale(pf.c, pf.a2)]));
             }
             let mut total = LinkEnergy::default();
             for e in per_task {
@@ -930,9 +952,8 @@ mod tests {
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             for (k, (st, pf)) in want.iter().enumerate() {
                 assert_eq!(links.state(k), *st, "state of link {k}");
-                let (a, b) = (links.out[k], *pf);
-                let flat = |p: LinkForce| [p.f, p.t2].concat();
-                assert_eq!(bits(&flat(a)), bits(&flat(b)), "force of link {k}");
+                let got = links.slot(k);
+                assert_eq!(bits(&got.concat()), bits(&pf.concat()), "force of link {k}");
             }
             for (i, (f, t)) in own.iter().enumerate() {
                 let [fo, to] = links.own_sum[i];
@@ -974,7 +995,7 @@ mod tests {
         for (t, ((blocks, out), tally)) in portable
             .blocks
             .chunks_mut(TASK_BLOCKS)
-            .zip(portable.out.chunks_mut(TASK_LINKS))
+            .zip(portable.out.chunks_mut(TASK_BLOCKS))
             .zip(&mut portable.tallies)
             .enumerate()
         {
@@ -989,16 +1010,15 @@ mod tests {
                 b0: t * TASK_BLOCKS,
                 blocks,
                 out,
-                t1: &mut [[0.0; 3]; TASK_LINKS],
+                t1: &mut [[F8::default(); 3]; TASK_BLOCKS],
                 tally,
             };
             blocks_simd::<F8>(&input, &mut task);
         }
         assert_eq!(portable.all_states(), dispatched.all_states());
         let bits = |l: &Links| {
-            l.out
-                .iter()
-                .flat_map(|p| [p.f, p.t2].concat())
+            (0..l.len())
+                .flat_map(|k| l.slot(k).concat())
                 .map(f64::to_bits)
                 .collect::<Vec<_>>()
         };
