@@ -19,9 +19,8 @@ pub enum Stage {
     SteelBeams,
     /// Steel–concrete interface links (items: intact links).
     SteelConcrete,
-    /// Per-DE sum of the pair forces in a fixed order (items: DEs).
-    GatherForces,
-    /// Leapfrog of translations and rotations (items: DEs).
+    /// Per-DE sum of the pair forces in a fixed order, each DE's right before its leapfrog of
+    /// translations and rotations (items: DEs).
     Integrate,
     /// Walls moved by their imposed velocity (items: walls).
     MoveWalls,
@@ -37,7 +36,6 @@ impl Stage {
             Stage::CohesiveLinks => "cohesive links",
             Stage::SteelBeams => "steel beam links",
             Stage::SteelConcrete => "steel-concrete links",
-            Stage::GatherForces => "gather forces",
             Stage::Integrate => "integrate",
             Stage::MoveWalls => "move walls",
         }
@@ -108,9 +106,6 @@ impl Pipeline {
         }
         if f.interfaces > 0 {
             stages.push(Stage::SteelConcrete);
-        }
-        if sphere_contacts || wall_contacts || f.links + f.beams + f.interfaces > 0 {
-            stages.push(Stage::GatherForces);
         }
         if f.spheres >= 1 {
             stages.push(Stage::Integrate);
@@ -220,7 +215,7 @@ mod tests {
             interfaces: 0,
             contacts: true,
         });
-        assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::GatherForces));
+        assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::Integrate));
         let p = Pipeline::build(SceneFacts {
             spheres: 10,
             walls: 2,
@@ -231,10 +226,7 @@ mod tests {
             contacts: false,
         });
         let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
-        assert_eq!(
-            names,
-            vec![Stage::CohesiveLinks, Stage::GatherForces, Stage::Integrate]
-        );
+        assert_eq!(names, vec![Stage::CohesiveLinks, Stage::Integrate]);
         assert!(!p.has(Stage::SteelBeams) && !p.has(Stage::SteelConcrete));
     }
 
@@ -267,7 +259,6 @@ mod tests {
                 Stage::CohesiveLinks,
                 Stage::SteelBeams,
                 Stage::SteelConcrete,
-                Stage::GatherForces,
                 Stage::Integrate
             ]
         );
