@@ -1,5 +1,6 @@
 //! One number or [`W`] of them: the laws are written once over [`Real`] and run on `f64` (one
-//! pair) or on [`F8`] (eight pairs side by side, which LLVM compiles to SIMD registers).
+//! pair), on [`F8`] (eight pairs side by side, which LLVM compiles to SIMD registers) or on
+//! [`avx`] registers (four or eight pairs).
 //!
 //! Every operation of [`F8`] is the `f64` operation lane by lane: IEEE-754 rounds `+ − × ÷ √`
 //! exactly, Rust never contracts `a·b + c` into a fused multiply-add, so a lane of [`F8`]
@@ -237,15 +238,17 @@ impl Real for F8 {
     }
 }
 
-/// [`W`] lanes held in the registers of some instruction set, loaded from and stored to the
-/// [`F8`] form that link data is kept in.
+/// [`Lanes::N`] lanes held in the registers of some instruction set, loaded from and stored to
+/// lanes `at..at + N` of the [`F8`] form that link data is kept in (N divides [`W`]).
 pub trait Lanes: Real {
+    /// Lanes per value.
+    const N: usize;
     /// Lane l is f(l).
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
-    /// From memory.
-    fn load(x: &F8) -> Self;
-    /// To memory.
-    fn store(self) -> F8;
+    /// From lanes `at..at + N` of x.
+    fn load(x: &F8, at: usize) -> Self;
+    /// Into lanes `at..at + N` of x.
+    fn store(self, x: &mut F8, at: usize);
     /// Lane l set where bit l is.
     fn mask_of(bits: u8) -> Self::Mask;
     /// Bit l set where lane l is.
@@ -253,17 +256,20 @@ pub trait Lanes: Real {
 }
 
 impl Lanes for F8 {
+    const N: usize = W;
     #[inline(always)]
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
         F8(std::array::from_fn(f))
     }
     #[inline(always)]
-    fn load(x: &F8) -> Self {
+    fn load(x: &F8, at: usize) -> Self {
+        debug_assert_eq!(at, 0);
         *x
     }
     #[inline(always)]
-    fn store(self) -> F8 {
-        self
+    fn store(self, x: &mut F8, at: usize) {
+        debug_assert_eq!(at, 0);
+        *x = self;
     }
     #[inline(always)]
     fn mask_of(bits: u8) -> M8 {
@@ -275,8 +281,9 @@ impl Lanes for F8 {
     }
 }
 
-/// [`F8`] in two AVX registers, with the operations written as AVX intrinsics (what LLVM
-/// makes of [`F8`]'s arrays shuffles lanes and spills more).
+/// Lanes in AVX registers, with the operations written as AVX intrinsics (what LLVM makes of
+/// [`F8`]'s arrays shuffles lanes and spills more): [`avx::A4`] in one register, [`avx::A8`] in
+/// two.
 ///
 /// Only for code compiled with AVX2 enabled and run after detecting it: its operations are
 /// AVX instructions. The comparisons are the ordered, quiet ones of `<`, `>`, `≥` and the
@@ -284,204 +291,211 @@ impl Lanes for F8 {
 /// for a NaN as `f64::max` does (for +0 against −0 either may come back, as for `f64::max`).
 #[cfg(target_arch = "x86_64")]
 pub mod avx {
-    use super::{Lanes, Real, F8, W};
+    use super::{Lanes, Real, F8};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
-    /// Eight f64 lanes.
+    /// 4·R f64 lanes in R registers.
     #[derive(Clone, Copy, Debug)]
-    pub struct A8(pub [__m256d; 2]);
+    pub struct Av<const R: usize>(pub [__m256d; R]);
 
-    /// Eight lane masks (all bits set or clear).
+    /// 4·R lane masks (all bits set or clear).
     #[derive(Clone, Copy, Debug)]
-    pub struct AM8(pub [__m256d; 2]);
+    pub struct Am<const R: usize>(pub [__m256d; R]);
 
-    fn as_f8(x: [__m256d; 2]) -> [f64; W] {
-        // SAFETY: two __m256d are eight f64, a plain value
-        unsafe { std::mem::transmute(x) }
+    /// Four lanes.
+    pub type A4 = Av<1>;
+    /// Eight lanes.
+    pub type A8 = Av<2>;
+
+    /// The lanes as numbers, in order (lane 4·r + q is element q of register r).
+    fn lanes<const R: usize>(x: [__m256d; R]) -> Vec<f64> {
+        let mut v = Vec::with_capacity(4 * R);
+        for r in x {
+            let mut a = [0.0; 4];
+            // SAFETY: four f64 into a
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), r) };
+            v.extend_from_slice(&a);
+        }
+        v
     }
 
     macro_rules! each {
         ($a:expr, $b:expr, $f:ident) => {
-            // SAFETY: see A8: compiled with and run on AVX2
-            unsafe { [$f($a[0], $b[0]), $f($a[1], $b[1])] }
+            // SAFETY: see Av: compiled with and run on AVX2
+            std::array::from_fn(|r| unsafe { $f($a[r], $b[r]) })
         };
     }
 
-    impl Default for A8 {
+    impl<const R: usize> Default for Av<R> {
         fn default() -> Self {
-            A8::splat(0.0)
+            Av::splat(0.0)
         }
     }
-    impl Default for AM8 {
+    impl<const R: usize> Default for Am<R> {
         fn default() -> Self {
-            A8::mask(false)
+            Av::<R>::mask(false)
         }
     }
-    impl PartialEq for A8 {
+    impl<const R: usize> PartialEq for Av<R> {
         fn eq(&self, o: &Self) -> bool {
-            as_f8(self.0) == as_f8(o.0)
+            lanes(self.0) == lanes(o.0)
         }
     }
-    impl PartialEq for AM8 {
+    impl<const R: usize> PartialEq for Am<R> {
         fn eq(&self, o: &Self) -> bool {
-            as_f8(self.0).map(f64::to_bits) == as_f8(o.0).map(f64::to_bits)
+            let bits = |x: [__m256d; R]| lanes(x).into_iter().map(f64::to_bits).collect::<Vec<_>>();
+            bits(self.0) == bits(o.0)
         }
     }
 
     macro_rules! op {
         ($t:ident, $tr:ident, $f:ident, $intr:ident) => {
-            impl $tr for $t {
-                type Output = $t;
+            impl<const R: usize> $tr for $t<R> {
+                type Output = $t<R>;
                 #[inline(always)]
-                fn $f(self, o: $t) -> $t {
+                fn $f(self, o: $t<R>) -> $t<R> {
                     $t(each!(self.0, o.0, $intr))
                 }
             }
         };
     }
-    op!(A8, Add, add, _mm256_add_pd);
-    op!(A8, Sub, sub, _mm256_sub_pd);
-    op!(A8, Mul, mul, _mm256_mul_pd);
-    op!(A8, Div, div, _mm256_div_pd);
-    op!(AM8, BitAnd, bitand, _mm256_and_pd);
-    op!(AM8, BitOr, bitor, _mm256_or_pd);
+    op!(Av, Add, add, _mm256_add_pd);
+    op!(Av, Sub, sub, _mm256_sub_pd);
+    op!(Av, Mul, mul, _mm256_mul_pd);
+    op!(Av, Div, div, _mm256_div_pd);
+    op!(Am, BitAnd, bitand, _mm256_and_pd);
+    op!(Am, BitOr, bitor, _mm256_or_pd);
 
     #[inline(always)]
-    fn ones() -> __m256d {
-        unsafe { _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) }
+    fn ones<const R: usize>() -> [__m256d; R] {
+        [unsafe { _mm256_castsi256_pd(_mm256_set1_epi64x(-1)) }; R]
     }
 
-    impl Neg for A8 {
-        type Output = A8;
+    impl<const R: usize> Neg for Av<R> {
+        type Output = Av<R>;
         #[inline(always)]
-        fn neg(self) -> A8 {
-            let s = unsafe { _mm256_set1_pd(-0.0) };
-            A8(each!(self.0, [s, s], _mm256_xor_pd))
+        fn neg(self) -> Av<R> {
+            let s = [unsafe { _mm256_set1_pd(-0.0) }; R];
+            Av(each!(self.0, s, _mm256_xor_pd))
         }
     }
-    impl Not for AM8 {
-        type Output = AM8;
+    impl<const R: usize> Not for Am<R> {
+        type Output = Am<R>;
         #[inline(always)]
-        fn not(self) -> AM8 {
-            AM8(each!(self.0, [ones(), ones()], _mm256_xor_pd))
+        fn not(self) -> Am<R> {
+            Am(each!(self.0, ones::<R>(), _mm256_xor_pd))
         }
     }
 
     #[inline(always)]
-    fn cmp<const C: i32>(a: A8, b: A8) -> AM8 {
-        unsafe {
-            AM8([
-                _mm256_cmp_pd::<C>(a.0[0], b.0[0]),
-                _mm256_cmp_pd::<C>(a.0[1], b.0[1]),
-            ])
-        }
+    fn cmp<const C: i32, const R: usize>(a: Av<R>, b: Av<R>) -> Am<R> {
+        Am(std::array::from_fn(|r| unsafe {
+            _mm256_cmp_pd::<C>(a.0[r], b.0[r])
+        }))
     }
 
     #[inline(always)]
-    fn blend(m: [__m256d; 2], a: [__m256d; 2], b: [__m256d; 2]) -> [__m256d; 2] {
-        unsafe {
-            [
-                _mm256_blendv_pd(b[0], a[0], m[0]),
-                _mm256_blendv_pd(b[1], a[1], m[1]),
-            ]
-        }
+    fn blend<const R: usize>(m: [__m256d; R], a: [__m256d; R], b: [__m256d; R]) -> [__m256d; R] {
+        std::array::from_fn(|r| unsafe { _mm256_blendv_pd(b[r], a[r], m[r]) })
     }
 
-    impl Real for A8 {
-        type Mask = AM8;
+    impl<const R: usize> Real for Av<R> {
+        type Mask = Am<R>;
         #[inline(always)]
         fn splat(x: f64) -> Self {
-            let v = unsafe { _mm256_set1_pd(x) };
-            A8([v, v])
+            Av([unsafe { _mm256_set1_pd(x) }; R])
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
-            unsafe { A8([_mm256_sqrt_pd(self.0[0]), _mm256_sqrt_pd(self.0[1])]) }
+            Av(self.0.map(|r| unsafe { _mm256_sqrt_pd(r) }))
         }
         #[inline(always)]
         fn max(self, o: Self) -> Self {
             // _mm256_max_pd returns its second operand when either is NaN: put `self` back
             // where `o` is NaN
-            let m = A8(each!(self.0, o.0, _mm256_max_pd));
-            A8::select(cmp::<_CMP_UNORD_Q>(o, o), self, m)
+            let m = Av(each!(self.0, o.0, _mm256_max_pd));
+            Av::select(cmp::<_CMP_UNORD_Q, R>(o, o), self, m)
         }
         #[inline(always)]
-        fn lt(self, o: Self) -> AM8 {
-            cmp::<_CMP_LT_OQ>(self, o)
+        fn lt(self, o: Self) -> Am<R> {
+            cmp::<_CMP_LT_OQ, R>(self, o)
         }
         #[inline(always)]
-        fn gt(self, o: Self) -> AM8 {
-            cmp::<_CMP_GT_OQ>(self, o)
+        fn gt(self, o: Self) -> Am<R> {
+            cmp::<_CMP_GT_OQ, R>(self, o)
         }
         #[inline(always)]
-        fn ge(self, o: Self) -> AM8 {
-            cmp::<_CMP_GE_OQ>(self, o)
+        fn ge(self, o: Self) -> Am<R> {
+            cmp::<_CMP_GE_OQ, R>(self, o)
         }
         #[inline(always)]
-        fn ne(self, o: Self) -> AM8 {
-            cmp::<_CMP_NEQ_UQ>(self, o)
+        fn ne(self, o: Self) -> Am<R> {
+            cmp::<_CMP_NEQ_UQ, R>(self, o)
         }
         #[inline(always)]
-        fn select(m: AM8, a: Self, b: Self) -> Self {
-            A8(blend(m.0, a.0, b.0))
+        fn select(m: Am<R>, a: Self, b: Self) -> Self {
+            Av(blend(m.0, a.0, b.0))
         }
         #[inline(always)]
-        fn select_mask(m: AM8, a: AM8, b: AM8) -> AM8 {
-            AM8(blend(m.0, a.0, b.0))
+        fn select_mask(m: Am<R>, a: Am<R>, b: Am<R>) -> Am<R> {
+            Am(blend(m.0, a.0, b.0))
         }
         #[inline(always)]
-        fn any(m: AM8) -> bool {
-            A8::bits(m) != 0
+        fn any(m: Am<R>) -> bool {
+            Av::<R>::bits(m) != 0
         }
         #[inline(always)]
-        fn mask(b: bool) -> AM8 {
-            let v = if b {
-                ones()
+        fn mask(b: bool) -> Am<R> {
+            Am(if b {
+                ones::<R>()
             } else {
-                unsafe { _mm256_setzero_pd() }
-            };
-            AM8([v, v])
+                [unsafe { _mm256_setzero_pd() }; R]
+            })
         }
     }
 
-    impl Lanes for A8 {
+    impl<const R: usize> Lanes for Av<R> {
+        const N: usize = 4 * R;
         #[inline(always)]
         fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
-            let x = [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)];
-            unsafe {
-                A8([
-                    _mm256_set_pd(x[3], x[2], x[1], x[0]),
-                    _mm256_set_pd(x[7], x[6], x[5], x[4]),
-                ])
+            Av(std::array::from_fn(|r| {
+                let x = [f(4 * r), f(4 * r + 1), f(4 * r + 2), f(4 * r + 3)];
+                unsafe { _mm256_set_pd(x[3], x[2], x[1], x[0]) }
+            }))
+        }
+        #[inline(always)]
+        fn load(x: &F8, at: usize) -> Self {
+            let p = x.0[at..at + 4 * R].as_ptr();
+            // SAFETY: 4·R f64 from p (the slice above)
+            Av(std::array::from_fn(|r| unsafe {
+                _mm256_loadu_pd(p.add(4 * r))
+            }))
+        }
+        #[inline(always)]
+        fn store(self, x: &mut F8, at: usize) {
+            let p = x.0[at..at + 4 * R].as_mut_ptr();
+            for (r, v) in self.0.into_iter().enumerate() {
+                // SAFETY: 4·R f64 to p (the slice above)
+                unsafe { _mm256_storeu_pd(p.add(4 * r), v) };
             }
         }
         #[inline(always)]
-        fn load(x: &F8) -> Self {
-            let p = x.0.as_ptr();
-            // SAFETY: eight f64 from p
-            unsafe { A8([_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(4))]) }
-        }
-        #[inline(always)]
-        fn store(self) -> F8 {
-            F8(as_f8(self.0))
-        }
-        #[inline(always)]
-        fn mask_of(bits: u8) -> AM8 {
+        fn mask_of(bits: u8) -> Am<R> {
             unsafe {
                 let v = _mm256_set1_epi64x(bits as i64);
-                let half = |sel: __m256i| {
+                Am(std::array::from_fn(|r| {
+                    let q = 4 * r as i64;
+                    let sel = _mm256_set_epi64x(8 << q, 4 << q, 2 << q, 1 << q);
                     _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(v, sel), sel))
-                };
-                AM8([
-                    half(_mm256_set_epi64x(8, 4, 2, 1)),
-                    half(_mm256_set_epi64x(128, 64, 32, 16)),
-                ])
+                }))
             }
         }
         #[inline(always)]
-        fn bits(m: AM8) -> u8 {
-            unsafe { (_mm256_movemask_pd(m.0[0]) | _mm256_movemask_pd(m.0[1]) << 4) as u8 }
+        fn bits(m: Am<R>) -> u8 {
+            (0..R).fold(0, |b, r| {
+                b | (unsafe { _mm256_movemask_pd(m.0[r]) } << (4 * r)) as u8
+            })
         }
     }
 }
@@ -519,10 +533,16 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx_lanes_compute_the_portable_bits() {
-        use super::avx::A8;
         if !std::arch::is_x86_feature_detected!("avx2") {
             return;
         }
+        avx_lanes::<avx::A8>();
+        avx_lanes::<avx::A4>();
+    }
+
+    /// The operations of `A` on lanes 0..W, [`Lanes::N`] at a time, against [`F8`]'s.
+    #[cfg(target_arch = "x86_64")]
+    fn avx_lanes<A: Lanes>() {
         let xs = F8([
             1.5,
             -0.0,
@@ -534,45 +554,62 @@ mod tests {
             f64::NAN,
         ]);
         let ys = F8([0.3, 2.0, -3e-300, 1.0, 7.0, f64::NAN, -1e-300, 0.7]);
-        let (x, y) = (A8::load(&xs), A8::load(&ys));
         let bits = |v: F8| v.0.map(f64::to_bits);
+        let n = A::N;
+        let part = |b: u8, at: usize| ((b as u16 >> at) & ((1 << n) - 1)) as u8;
+        // each operation on every part of the lanes, into one F8
+        let on = |f: &dyn Fn(A, A) -> A| {
+            let mut out = F8::default();
+            for at in (0..W).step_by(n) {
+                f(A::load(&xs, at), A::load(&ys, at)).store(&mut out, at);
+            }
+            out
+        };
+        let masks = |f: &dyn Fn(A, A) -> A::Mask| {
+            (0..W).step_by(n).fold(0u8, |b, at| {
+                b | A::bits(f(A::load(&xs, at), A::load(&ys, at))) << at
+            })
+        };
         for (v, s) in [
-            ((x + y).store(), xs + ys),
-            ((x - y).store(), xs - ys),
-            ((x * y).store(), xs * ys),
-            ((x / y).store(), xs / ys),
-            ((-x).store(), -xs),
-            (x.sqrt().store(), xs.sqrt()),
-            (x.max(y).store(), xs.max(ys)),
+            (on(&|x, y| x + y), xs + ys),
+            (on(&|x, y| x - y), xs - ys),
+            (on(&|x, y| x * y), xs * ys),
+            (on(&|x, y| x / y), xs / ys),
+            (on(&|x, _| -x), -xs),
+            (on(&|x, _| x.sqrt()), xs.sqrt()),
+            (on(&|x, y| x.max(y)), xs.max(ys)),
             (
-                A8::select(x.lt(y), x, y).store(),
+                on(&|x, y| A::select(x.lt(y), x, y)),
                 F8::select(xs.lt(ys), xs, ys),
             ),
             (
-                A8::select(x.ge(y), x, y).store(),
+                on(&|x, y| A::select(x.ge(y), x, y)),
                 F8::select(xs.ge(ys), xs, ys),
-            ),
-            (
-                A8::from_fn(|l| xs.0[l] * 2.0).store(),
-                F8::from_fn(|l| xs.0[l] * 2.0),
             ),
         ] {
             assert_eq!(bits(v), bits(s));
         }
-        for (m, n) in [
-            (x.gt(y), xs.gt(ys)),
-            (x.ne(y), xs.ne(ys)),
+        let mut built = F8::default();
+        for at in (0..W).step_by(n) {
+            A::from_fn(|l| xs.0[at + l] * 2.0).store(&mut built, at);
+        }
+        assert_eq!(bits(built), bits(F8::from_fn(|l| xs.0[l] * 2.0)));
+        for (m, s) in [
+            (masks(&|x, y| x.gt(y)), xs.gt(ys)),
+            (masks(&|x, y| x.ne(y)), xs.ne(ys)),
             (
-                !x.lt(y) & x.ge(y) | x.gt(y),
+                masks(&|x, y| !x.lt(y) & x.ge(y) | x.gt(y)),
                 !xs.lt(ys) & xs.ge(ys) | xs.gt(ys),
             ),
         ] {
-            assert_eq!(A8::bits(m), F8::bits(n));
+            assert_eq!(m, F8::bits(s));
         }
         for b in [0u8, 1, 0x81, 0x5a, 0xff] {
-            assert_eq!(A8::bits(A8::mask_of(b)), b);
+            for at in (0..W).step_by(n) {
+                assert_eq!(A::bits(A::mask_of(part(b, at))), part(b, at));
+            }
             assert_eq!(F8::bits(F8::mask_of(b)), b);
         }
-        assert!(A8::any(A8::mask(true)) && !A8::any(A8::mask(false)));
+        assert!(A::any(A::mask(true)) && !A::any(A::mask(false)));
     }
 }

@@ -5,9 +5,9 @@
 //! [`Crack`].
 //!
 //! The links' constants and history are stored in blocks of [`W`] links, field by field, and
-//! evaluated a block at a time by [`crate::laws::concrete::cohesive_links`] on 8 lanes (AVX2
-//! registers, [`crate::lanes::avx::A8`], where the CPU has them; [`crate::lanes::F8`] arrays
-//! elsewhere). Every lane computes the bits of the scalar law
+//! evaluated a block at a time by [`crate::laws::concrete::cohesive_links`]: 4 lanes at a time
+//! in an AVX2 register ([`crate::lanes::avx::A4`]) where the CPU has them, all 8 as
+//! [`crate::lanes::F8`] arrays elsewhere. Every lane computes the bits of the scalar law
 //! [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested below), so the
 //! results do not depend on the machine's vector width either.
 
@@ -129,8 +129,10 @@ struct Task<'a> {
 }
 
 /// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
-/// bits: see [`crate::lanes`]). AVX-512 is not used: on the development machine (a Xeon with
-/// AVX-512) the same kernel compiled for it ran 1.7–2× slower than AVX2.
+/// bits: see [`crate::lanes`]). On the development machine (a Xeon with AVX-512) the law on a
+/// block's 8 lanes in two AVX registers ([`crate::lanes::avx::A8`]) spilled a quarter of its
+/// instructions to the stack and ran ~7 % slower than on 4 lanes at a time in one; AVX-512
+/// ran 1.7–2× slower than AVX2.
 fn evaluate_blocks(x: &StepInput, task: &mut Task) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -145,7 +147,7 @@ fn evaluate_blocks(x: &StepInput, task: &mut Task) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx")]
 unsafe fn blocks_avx2(x: &StepInput, task: &mut Task) {
-    blocks_simd::<crate::lanes::avx::A8>(x, task)
+    blocks_simd::<crate::lanes::avx::A4>(x, task)
 }
 
 /// [`evaluate_blocks`] on lanes `T`, on the instruction set of the caller.
@@ -171,8 +173,14 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
     // per row instead of one per array
     let n = s.len();
     let (pos, vel, ang_vel, radius) = (&s.pos[..n], &s.vel[..n], &s.ang_vel[..n], &s.radius[..n]);
-    let ld3 = |x: &[F8; 3]| x.map(|c| T::load(&c));
-    let st3 = |x: [T; 3]| x.map(T::store);
+    let ld3 = |x: &[F8; 3], at: usize| std::array::from_fn(|c| T::load(&x[c], at));
+    let st3 = |v: [T; 3], x: &mut [F8; 3], at: usize| {
+        for (v, x) in v.into_iter().zip(x) {
+            v.store(x, at);
+        }
+    };
+    // the bits of a part's lanes
+    let lanes = ((1u16 << T::N) - 1) as u8;
     let ahead = blocks.as_ptr();
     let nb = blocks.len();
     for (r, (blk, slot)) in blocks.iter_mut().zip(out.iter_mut()).enumerate() {
@@ -180,114 +188,130 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
             // SAFETY: the block is inside the slice
             prefetch(unsafe { ahead.add(r + PREFETCH) });
         }
-        let live = !blk.broken;
-        if live == 0 {
+        if blk.broken == u8::MAX {
             continue;
         }
-        let k = (b0 + r) * W;
-        // padding lanes read the last link (and are never written)
-        let row = |l: usize, a: usize| (pairs[(k + l).min(last)][a] as usize).min(n - 1);
-        let i: [usize; W] = std::array::from_fn(|l| row(l, 0));
-        let j: [usize; W] = std::array::from_fn(|l| row(l, 1));
-        let v3 = gather3::<T>;
-        let dv = sub(v3(pos, &j), v3(pos, &i));
-        let d = norm2(dv).sqrt();
-        let nrm = scale(dv, T::splat(1.0) / d);
-        let b = Bodies {
-            v1: v3(vel, &i),
-            w1: v3(ang_vel, &i),
-            v2: v3(vel, &j),
-            w2: v3(ang_vel, &j),
-        };
-        let old = LinkState {
-            d0: T::load(&blk.d0),
-            fn_last: T::load(&blk.fn_last),
-            shear: ld3(&blk.shear),
-            normal: ld3(&blk.normal),
-            sliding: T::mask_of(blk.sliding),
-            broken: T::mask(false),
-            started: T::mask_of(blk.started),
-        };
-        let p = LinkParams {
-            kn: T::load(&blk.kn),
-            ks: T::load(&blk.ks),
-            d_init: zero, // not used: Dmax is in `lim`
-            tension: T::load(&blk.tension),
-            cohesion: T::load(&blk.cohesion),
-        };
-        let law = LinkLaw {
-            tan_phi_i: T::load(&blk.law.tan_phi_i),
-            zeta: T::load(&blk.law.zeta),
-        };
-        let lim = TensionLimits {
-            d_max: T::load(&blk.lim.d_max),
-            soft_slope: T::load(&blk.lim.soft_slope),
-        };
-        let mut st = old;
-        let (pf, e, broke) = cohesive_links(
-            nrm,
-            d,
-            T::from_fn(|l| radius[i[l]]),
-            T::from_fn(|l| radius[j[l]]),
-            &b,
-            &p,
-            &law,
-            &lim,
-            &mut st,
-            dt,
-            energy,
-        );
-        // broken and padding lanes keep their bits, and their force slots stay zero
-        if live != u8::MAX {
-            let m = T::mask_of(live);
-            st.d0 = T::select(m, st.d0, old.d0);
-            st.fn_last = T::select(m, st.fn_last, old.fn_last);
-            st.shear = select(m, st.shear, old.shear);
-            st.normal = select(m, st.normal, old.normal);
-        }
-        (blk.d0, blk.fn_last) = (st.d0.store(), st.fn_last.store());
-        (blk.shear, blk.normal) = (st3(st.shear), st3(st.normal));
-        let was_sliding = blk.sliding;
-        let merge = |new: T::Mask, old: u8| T::bits(new) & live | old & !live;
-        blk.sliding = merge(st.sliding, blk.sliding);
-        blk.started = merge(st.started, blk.started);
-        let broke = T::bits(broke) & live;
-        blk.broken |= broke;
-        // (zeros in the lanes of broken links: the law's are garbage there)
-        let live_lanes = T::mask_of(live);
-        let keep = |x: [T; 3]| {
-            if live == u8::MAX {
-                x
-            } else {
-                select(live_lanes, x, [zero; 3])
+        // the block's lanes T::N at a time (lanes at..at + T::N: links k..k + T::N)
+        for at in (0..W).step_by(T::N) {
+            let live = !blk.broken >> at & lanes;
+            if live == 0 {
+                continue;
             }
-        };
-        *slot = BlockForce {
-            f: st3(keep(pf.f)),
-            t2: st3(keep(scale(pf.c, pf.a2))),
-        };
-        t1[r] = st3(keep(scale(pf.c, pf.a1)));
-        tally.active += (live & !broke).count_ones() as u64;
-        // energies in link order (a zero term changes no bit of the sum: skipped)
-        if energy || T::any(e.fracture.ne(zero) | e.friction.ne(zero)) {
-            let (el, fr, fi) = (e.elastic.store(), e.fracture.store(), e.friction.store());
-            for l in (0..W).filter(|l| live >> l & 1 != 0) {
-                if counted.is_none_or(|c| c[i[l]]) {
-                    tally.energy += LinkEnergy {
-                        elastic: el.0[l],
-                        fracture: fr.0[l],
-                        friction: fi.0[l],
-                    };
+            let k = (b0 + r) * W + at;
+            // padding lanes read the last link (and are never written)
+            let row = |l: usize, a: usize| (pairs[(k + l).min(last)][a] as usize).min(n - 1);
+            let i: [usize; W] = std::array::from_fn(|l| if l < T::N { row(l, 0) } else { 0 });
+            let j: [usize; W] = std::array::from_fn(|l| if l < T::N { row(l, 1) } else { 0 });
+            let v3 = gather3::<T>;
+            let dv = sub(v3(pos, &j), v3(pos, &i));
+            let d = norm2(dv).sqrt();
+            let nrm = scale(dv, T::splat(1.0) / d);
+            let b = Bodies {
+                v1: v3(vel, &i),
+                w1: v3(ang_vel, &i),
+                v2: v3(vel, &j),
+                w2: v3(ang_vel, &j),
+            };
+            let bits_of = |b: u8| b >> at & lanes;
+            let old = LinkState {
+                d0: T::load(&blk.d0, at),
+                fn_last: T::load(&blk.fn_last, at),
+                shear: ld3(&blk.shear, at),
+                normal: ld3(&blk.normal, at),
+                sliding: T::mask_of(bits_of(blk.sliding)),
+                broken: T::mask(false),
+                started: T::mask_of(bits_of(blk.started)),
+            };
+            let p = LinkParams {
+                kn: T::load(&blk.kn, at),
+                ks: T::load(&blk.ks, at),
+                d_init: zero, // not used: Dmax is in `lim`
+                tension: T::load(&blk.tension, at),
+                cohesion: T::load(&blk.cohesion, at),
+            };
+            let law = LinkLaw {
+                tan_phi_i: T::load(&blk.law.tan_phi_i, at),
+                zeta: T::load(&blk.law.zeta, at),
+            };
+            let lim = TensionLimits {
+                d_max: T::load(&blk.lim.d_max, at),
+                soft_slope: T::load(&blk.lim.soft_slope, at),
+            };
+            let mut st = old;
+            let (pf, e, broke) = cohesive_links(
+                nrm,
+                d,
+                T::from_fn(|l| radius[i[l]]),
+                T::from_fn(|l| radius[j[l]]),
+                &b,
+                &p,
+                &law,
+                &lim,
+                &mut st,
+                dt,
+                energy,
+            );
+            // broken and padding lanes keep their bits, and their force slots stay zero
+            let live_lanes = T::mask_of(live);
+            if live != lanes {
+                st.d0 = T::select(live_lanes, st.d0, old.d0);
+                st.fn_last = T::select(live_lanes, st.fn_last, old.fn_last);
+                st.shear = select(live_lanes, st.shear, old.shear);
+                st.normal = select(live_lanes, st.normal, old.normal);
+            }
+            st.d0.store(&mut blk.d0, at);
+            st.fn_last.store(&mut blk.fn_last, at);
+            st3(st.shear, &mut blk.shear, at);
+            st3(st.normal, &mut blk.normal, at);
+            let was_sliding = bits_of(blk.sliding);
+            let put = |bits: &mut u8, new: T::Mask| {
+                let merged = T::bits(new) & live | bits_of(*bits) & !live;
+                *bits = *bits & !(lanes << at) | merged << at;
+            };
+            put(&mut blk.sliding, st.sliding);
+            put(&mut blk.started, st.started);
+            let broke = T::bits(broke) & live;
+            blk.broken |= broke << at;
+            // (zeros in the lanes of broken links: the law's are garbage there)
+            let keep = |x: [T; 3]| {
+                if live == lanes {
+                    x
+                } else {
+                    select(live_lanes, x, [zero; 3])
+                }
+            };
+            st3(keep(pf.f), &mut slot.f, at);
+            st3(keep(scale(pf.c, pf.a2)), &mut slot.t2, at);
+            st3(keep(scale(pf.c, pf.a1)), &mut t1[r], at);
+            tally.active += (live & !broke).count_ones() as u64;
+            // energies in link order (a zero term changes no bit of the sum: skipped)
+            if energy || T::any(e.fracture.ne(zero) | e.friction.ne(zero)) {
+                let mut terms = [F8::default(); 3];
+                for (t, x) in [e.elastic, e.fracture, e.friction]
+                    .into_iter()
+                    .zip(&mut terms)
+                {
+                    t.store(x, 0);
+                }
+                let [el, fr, fi] = terms;
+                for l in (0..T::N).filter(|l| live >> l & 1 != 0) {
+                    if counted.is_none_or(|c| c[i[l]]) {
+                        tally.energy += LinkEnergy {
+                            elastic: el.0[l],
+                            fracture: fr.0[l],
+                            friction: fi.0[l],
+                        };
+                    }
                 }
             }
-        }
-        for l in (0..W).filter(|l| broke >> l & 1 != 0) {
-            let mode = if was_sliding >> l & 1 != 0 {
-                Rupture::Shear
-            } else {
-                Rupture::Tension
-            };
-            tally.breaks.push(((k + l) as u32, mode));
+            for l in (0..T::N).filter(|l| broke >> l & 1 != 0) {
+                let mode = if was_sliding >> l & 1 != 0 {
+                    Rupture::Shear
+                } else {
+                    Rupture::Tension
+                };
+                tally.breaks.push(((k + l) as u32, mode));
+            }
         }
     }
 }
