@@ -195,56 +195,6 @@ struct Contacts {
     spare_hist: Vec<ContactHistory>,
 }
 
-/// The pair forces of the last evaluation, summed per DE in a fixed order (contacts in pair
-/// order, then cohesive links, beams, interfaces), so that the bits of a DE's force do not
-/// depend on the thread count.
-struct ForceSum<'a> {
-    contacts: &'a Contacts,
-    links: &'a Links,
-    beams: &'a Bonds<BeamLaw>,
-    interfaces: &'a Bonds<InterfaceLaw>,
-}
-
-impl ForceSum<'_> {
-    /// Force [N] and torque [N·m] on DE i.
-    #[inline(always)]
-    fn of(&self, i: usize) -> [V3; 2] {
-        let c = self.contacts;
-        let mut f = [0.0; 3];
-        let mut t = [0.0; 3];
-        for &e in &c.csr[c.csr_start[i] as usize..c.csr_start[i + 1] as usize] {
-            let idx = (e >> 2) as usize;
-            match e & 3 {
-                0 => {
-                    let p = &c.out[idx];
-                    f = add(f, p.f);
-                    t = add(t, scale(p.c, p.a1));
-                }
-                1 => {
-                    let p = &c.out[idx];
-                    f = sub(f, p.f);
-                    t = add(t, scale(p.c, p.a2));
-                }
-                _ => {
-                    let p = &c.wall_out[idx];
-                    f = sub(f, p.f);
-                    t = add(t, scale(p.c, p.a2));
-                }
-            }
-        }
-        if !self.links.is_empty() {
-            self.links.add_forces(i, &mut f, &mut t);
-        }
-        if !self.beams.is_empty() {
-            self.beams.add_forces(i, &mut f, &mut t);
-        }
-        if !self.interfaces.is_empty() {
-            self.interfaces.add_forces(i, &mut f, &mut t);
-        }
-        [f, t]
-    }
-}
-
 /// Carries the history of pairs present in both sorted lists.
 fn carry_history(
     old: &[[u32; 2]],
@@ -279,6 +229,10 @@ pub struct Simulation {
     pub spheres: Spheres,
     /// Walls with their current positions.
     pub walls: Vec<Wall>,
+    /// Force on each DE at the last evaluation [N].
+    pub force: Vec<V3>,
+    /// Torque on each DE at the last evaluation [N·m].
+    pub torque: Vec<V3>,
     /// Force of the DEs on each wall at the last evaluation [N].
     pub wall_force: Vec<V3>,
     nl: NeighbourList,
@@ -398,6 +352,8 @@ impl Simulation {
         });
         let mut sim = Simulation {
             materials,
+            force: vec![[0.0; 3]; n],
+            torque: vec![[0.0; 3]; n],
             wall_force: vec![[0.0; 3]; walls.len()],
             spheres,
             walls,
@@ -520,6 +476,7 @@ impl Simulation {
                 Stage::CohesiveLinks => self.cohesive_links(&mut step_energy),
                 Stage::SteelBeams => self.steel_beams(&mut step_energy),
                 Stage::SteelConcrete => self.steel_concrete(&mut step_energy),
+                Stage::GatherForces => self.gather_forces(),
                 Stage::Integrate => self.integrate(&mut step_energy)?,
                 Stage::MoveWalls => {
                     for w in &mut self.walls {
@@ -851,16 +808,64 @@ impl Simulation {
         }
     }
 
-    fn integrate(&mut self, e: &mut Energy) -> Result<u64> {
+    fn gather_forces(&mut self) -> u64 {
         if self.contacts.csr_stale {
             self.index_contacts();
         }
-        let sum = ForceSum {
-            contacts: &self.contacts,
-            links: &self.links,
-            beams: &self.beams,
-            interfaces: &self.interfaces,
-        };
+        let c = &self.contacts;
+        let l = &self.links;
+        let has_links = !l.is_empty();
+        let bm = &self.beams;
+        let has_beams = !bm.is_empty();
+        let it = &self.interfaces;
+        let has_interfaces = !it.is_empty();
+        let n = self.spheres.len();
+        self.force
+            .par_chunks_mut(CHUNK)
+            .zip(self.torque.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ch, (force, torque))| {
+                for k in 0..force.len() {
+                    let i = ch * CHUNK + k;
+                    let mut f = [0.0; 3];
+                    let mut t = [0.0; 3];
+                    for &e in &c.csr[c.csr_start[i] as usize..c.csr_start[i + 1] as usize] {
+                        let idx = (e >> 2) as usize;
+                        match e & 3 {
+                            0 => {
+                                let p = &c.out[idx];
+                                f = add(f, p.f);
+                                t = add(t, scale(p.c, p.a1));
+                            }
+                            1 => {
+                                let p = &c.out[idx];
+                                f = sub(f, p.f);
+                                t = add(t, scale(p.c, p.a2));
+                            }
+                            _ => {
+                                let p = &c.wall_out[idx];
+                                f = sub(f, p.f);
+                                t = add(t, scale(p.c, p.a2));
+                            }
+                        }
+                    }
+                    if has_links {
+                        l.add_forces(i, &mut f, &mut t);
+                    }
+                    if has_beams {
+                        bm.add_forces(i, &mut f, &mut t);
+                    }
+                    if has_interfaces {
+                        it.add_forces(i, &mut f, &mut t);
+                    }
+                    force[k] = f;
+                    torque[k] = t;
+                }
+            });
+        n as u64
+    }
+
+    fn integrate(&mut self, e: &mut Energy) -> Result<u64> {
         let lf = Leapfrog {
             dt: self.dt,
             gravity: self.settings.gravity,
@@ -869,7 +874,8 @@ impl Simulation {
         };
         lf.step(
             &mut self.spheres,
-            |i| sum.of(i),
+            &self.force,
+            &self.torque,
             self.nl.reference_positions(),
             self.counted.as_deref(),
             &mut self.reports,
@@ -928,27 +934,6 @@ impl Simulation {
     /// The cohesive links (read-only).
     pub fn links(&self) -> &Links {
         &self.links
-    }
-
-    /// Force [N] and torque [N·m] on each DE at the last evaluation, summed again from the pair
-    /// forces (as the step summed them; a link broken since by [`Simulation::break_links`]
-    /// no longer counts).
-    pub fn forces(&self) -> (Vec<V3>, Vec<V3>) {
-        (0..self.spheres.len())
-            .map(|i| self.force_on(i))
-            .map(|[f, t]| (f, t))
-            .unzip()
-    }
-
-    /// [`Simulation::forces`] of the DE in row i: [force, torque].
-    pub fn force_on(&self, i: usize) -> [V3; 2] {
-        ForceSum {
-            contacts: &self.contacts,
-            links: &self.links,
-            beams: &self.beams,
-            interfaces: &self.interfaces,
-        }
-        .of(i)
     }
 
     /// The beam links of the bars (read-only), in the order of [`Scene::beams`] sorted.
@@ -1033,9 +1018,6 @@ impl Simulation {
                     self.contacts.csr_stale = true;
                 }
             }
-        }
-        if self.contacts.csr_stale {
-            self.index_contacts(); // fresh entries between steps, for Simulation::forces
         }
         Ok(count)
     }

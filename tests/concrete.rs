@@ -46,7 +46,7 @@ const R: f64 = 0.01;
 
 /// Two DEs of radius R at D_init = 2R·1.01 along x (linked: γ_int = 1.1, not touching), both
 /// fully blocked: DE 0 fixed, DE 1 moved by its imposed velocity. A blocked DE keeps its
-/// velocity and still receives its force (`sim.force_on`).
+/// velocity and still receives its force in `sim.force`.
 fn pair() -> (Scene, ConcreteMat, f64) {
     let mat = concrete(1.1);
     let d_init = 2.0 * R * 1.01;
@@ -89,7 +89,7 @@ impl Switches {
     /// After a step whose forces were evaluated with the normal `n`.
     fn stepped(&mut self, sim: &Simulation, row: usize, n: V3) {
         if let Some(dv) = self.pending.take() {
-            let f = sim.force_on(row)[0];
+            let f = sim.force[row];
             let fn_ = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
             self.total += 0.5 * fn_ * (dv[0] * n[0] + dv[1] * n[1] + dv[2] * n[2]) * sim.dt();
         }
@@ -99,7 +99,7 @@ impl Switches {
 /// Pulls the pair at v·dt per step along the link: the force on the fixed DE against the
 /// law, rupture, dissipated energy; then pushes it back (contact after rupture) and shears it.
 ///
-/// Force samples: `sim.force_on` after a step is the force at the positions before it, so each
+/// Force samples: `sim.force` after a step is the force at the positions before it, so each
 /// sample pairs the distance D read before `step()` with the force read after.
 ///
 /// Tolerances. Along the pull the library evaluates Fn = Kn·(D0 − D) or (Kn/ζ)·(D − Dmax)
@@ -149,9 +149,9 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         let (d, _) = geometry(&sim);
         let before = sim.energy();
         sim.step().unwrap();
-        let f = sim.force_on(0)[0];
+        let f = sim.force[0];
         assert_eq!([f[1], f[2]], [0.0, 0.0], "force along the link");
-        assert_eq!(sim.force_on(1)[0], [-f[0], 0.0, 0.0], "equal and opposite");
+        assert_eq!(sim.force[1], [-f[0], 0.0, 0.0], "equal and opposite");
         if !sim.cracks().is_empty() {
             rupture = Some((k, d));
             energy_before = before;
@@ -298,7 +298,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         }
         sim.step().unwrap();
         switches.stepped(&sim, 1, n);
-        let f = sim.force_on(0)[0];
+        let f = sim.force[0];
         if d > rs {
             assert_eq!(f, [0.0; 3], "broken, apart by {:e} m: no force", d - rs);
             assert_eq!(sim.contact_count(), (0, 0));
@@ -349,7 +349,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         sim.step().unwrap();
         switches.stepped(&sim, 1, n);
         let fnv = [n[0] * kn_c * un, n[1] * kn_c * un, n[2] * kn_c * un];
-        let f = sim.force_on(0)[0];
+        let f = sim.force[0];
         let fs = norm([-f[0] - fnv[0], -f[1] - fnv[1], -f[2] - fnv[2]]);
         let cap = tan_c * kn_c * un;
         let friction = sim.energy().friction;
@@ -468,7 +468,7 @@ fn sheared_link_stores_the_work_done_on_it() {
         let (_, n) = geometry(&sim);
         y_last = sim.spheres.pos[1][1];
         sim.step().unwrap();
-        let f = sim.force_on(0)[0];
+        let f = sim.force[0];
         let fnorm = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
         fs_last = norm([
             f[0] - fnorm * n[0],
@@ -1125,7 +1125,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
             broke_at = Some(d - d_init);
             break;
         }
-        let f = sim.force_on(0)[0][0];
+        let f = sim.force[0][0];
         assert!(
             (f - kn * (d - d_init)).abs() <= 1e-6 * tension,
             "F = Kn·(D − D_init): {f} vs {}",

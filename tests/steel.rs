@@ -56,7 +56,7 @@ fn cantilever_deflection_follows_euler_bernoulli() {
     run(&mut sim, ramp);
     sim.spheres.vel[tip][1] = 0.0;
     run(&mut sim, 60000);
-    let p = sim.force_on(tip)[0][1]; // the bar pushes the support up: P > 0 holds it down
+    let p = sim.force[tip][1]; // the bar pushes the support up: P > 0 holds it down
     let (ei, _) = ei_gj();
     let tip_eb = p * l.powi(3) / (3.0 * ei);
     let moved = -(sim.spheres.pos[tip][1]);
@@ -74,7 +74,7 @@ fn cantilever_deflection_follows_euler_bernoulli() {
         assert!((v / v_eb - 1.0).abs() < 0.02, "x {x}: {v} vs {v_eb}");
     }
     // the clamp carries P and the moment P·L
-    let m_clamp = sim.force_on(rows[0])[1][2];
+    let m_clamp = sim.torque[rows[0]][2];
     assert!(
         (m_clamp.abs() / (p * l) - 1.0).abs() < 0.02,
         "clamp moment {m_clamp} vs P·L {}",
@@ -141,7 +141,7 @@ fn twist_of_a_clamped_bar_follows_t_l_over_g_j() {
     let imposed = w * ramp as f64 * sim.dt();
     sim.spheres.ang_vel[tip][0] = 0.0;
     run(&mut sim, 40000);
-    let t = -sim.force_on(tip)[1][0];
+    let t = -sim.torque[tip][0];
     let (_, gj) = ei_gj();
     let l = n as f64 * D;
     let theta_eb = t * l / gj;
@@ -151,7 +151,7 @@ fn twist_of_a_clamped_bar_follows_t_l_over_g_j() {
     );
     assert!((theta_eb / imposed - 1.0).abs() < 0.02);
     assert!(
-        (sim.force_on(rows[0])[1][0] / t - 1.0).abs() < 0.02,
+        (sim.torque[rows[0]][0] / t - 1.0).abs() < 0.02,
         "the clamp carries it"
     );
 }
@@ -180,7 +180,7 @@ fn pull(sim: &mut Simulation, end: usize, v: f64, target: f64) -> Vec<(f64, f64)
     loop {
         run(sim, 20);
         let eps = (sim.spheres.pos[end][0] - l) / l;
-        let sigma = sim.force_on(end)[0][0] / -a;
+        let sigma = sim.force[end][0] / -a;
         out.push((eps, sigma));
         if (v > 0.0 && eps >= target) || (v < 0.0 && eps <= target) {
             break;
@@ -217,7 +217,7 @@ fn tension_test_is_bilinear_and_breaks_at_eps_max() {
     let eps_r = curve[broke - 1].0;
     // the broken bar unloads: after a while no stress is left at the support
     run(&mut sim, 20000);
-    let left = sim.force_on(end)[0][0].abs() / (std::f64::consts::PI * 0.25 * D * D);
+    let left = sim.force[end][0].abs() / (std::f64::consts::PI * 0.25 * D * D);
     let e = sim.energy();
     println!(
         "tension: {} samples, largest |σ − σ_bilinear|/σy {worst:.3e}; rupture between ε {eps_r:.6} and {:.6} (εmax {}); peak {:.1} MPa; plastic work {:.4e} J, balance error {:.3e}; breaks {:?}",
@@ -252,7 +252,7 @@ fn cyclic_test_leaves_the_plastic_strain() {
     let zero = loop {
         run(&mut sim, 20);
         let eps = (sim.spheres.pos[end][0] - l) / l;
-        let sigma = sim.force_on(end)[0][0] / -a;
+        let sigma = sim.force[end][0] / -a;
         unload.push((eps, sigma));
         if sigma <= 0.0 {
             let (e0, s0) = unload[unload.len() - 2];
@@ -400,14 +400,14 @@ fn a_rigid_bar_pulled_through_held_concrete_follows_the_bond_slip_law() {
         run(&mut sim, 50);
         let slip = sim.time() * v; // displacement of the bar at the last force evaluation
         let slip = slip - v * sim.dt();
-        let pull: f64 = bar.iter().map(|&r| -sim.force_on(r)[0][0]).sum();
+        let pull: f64 = bar.iter().map(|&r| -sim.force[r][0]).sum();
         let tau = bond_stress(&law, slip);
         worst = worst.max((pull - area * tau).abs() / (area * law.peak_stress));
         peak = peak.max(pull);
         samples += 1;
     }
     let e = sim.energy();
-    let residual = bar.iter().map(|&r| -sim.force_on(r)[0][0]).sum::<f64>();
+    let residual = bar.iter().map(|&r| -sim.force[r][0]).sum::<f64>();
     println!(
         "rigid pull-out: ΣS {area:.4e} m², {samples} samples to {:.1} mm: largest |F − ΣS·τ(s)| {worst:.2e}·ΣS·τ_max; peak {:.1} N (ΣS·τ_max {:.1} N), residual {residual:.1} N (ΣS·τ_res {:.1} N); slip work {:.4e} J, balance error {:.2e}",
         slip_end * 1e3,

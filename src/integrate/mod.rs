@@ -64,13 +64,13 @@ fn sign(x: f64) -> f64 {
 }
 
 impl Leapfrog {
-    /// Advances every sphere by one step under the force and torque `forces(i)` of DE i, each
-    /// summed when its DE is integrated (no per-DE arrays of them); fills one report per chunk
-    /// of [`CHUNK`] DEs, with the energy terms of the `counted` DEs (None: all).
+    /// Advances every sphere by one step; fills one report per chunk of [`CHUNK`] DEs, with the
+    /// energy terms of the `counted` DEs (None: all).
     pub fn step(
         &self,
         s: &mut Spheres,
-        forces: impl Fn(usize) -> [V3; 2] + Sync,
+        force: &[V3],
+        torque: &[V3],
         ref_pos: &[V3],
         counted: Option<&[bool]>,
         reports: &mut Vec<ChunkReport>,
@@ -89,7 +89,6 @@ impl Leapfrog {
                 let o = ch * CHUNK;
                 for k in 0..pos.len() {
                     let i = o + k;
-                    let [force, torque] = forces(i);
                     me.one(
                         i,
                         &mut pos[k],
@@ -98,8 +97,8 @@ impl Leapfrog {
                         s.mass[i],
                         s.inertia[i],
                         s.blocked[i],
-                        force,
-                        torque,
+                        force[i],
+                        torque[i],
                         ref_pos.get(i),
                         me.track_energy && counted.is_none_or(|c| c[i]),
                         rep,

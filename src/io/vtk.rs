@@ -266,7 +266,7 @@ impl Series {
             3,
             v3_bytes(&pick(&s.ang_vel)),
         );
-        pd.array("Float64", "force", 3, v3_bytes(&pick(&sim.forces().0)));
+        pd.array("Float64", "force", 3, v3_bytes(&pick(&sim.force)));
         pd.array(
             "UInt64",
             "id",

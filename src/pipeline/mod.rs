@@ -19,8 +19,9 @@ pub enum Stage {
     SteelBeams,
     /// Steel–concrete interface links (items: intact links).
     SteelConcrete,
-    /// Per-DE sum of the pair forces in a fixed order, each DE's right before its leapfrog of
-    /// translations and rotations (items: DEs).
+    /// Per-DE sum of the pair forces in a fixed order (items: DEs).
+    GatherForces,
+    /// Leapfrog of translations and rotations (items: DEs).
     Integrate,
     /// Walls moved by their imposed velocity (items: walls).
     MoveWalls,
@@ -36,6 +37,7 @@ impl Stage {
             Stage::CohesiveLinks => "cohesive links",
             Stage::SteelBeams => "steel beam links",
             Stage::SteelConcrete => "steel-concrete links",
+            Stage::GatherForces => "gather forces",
             Stage::Integrate => "integrate",
             Stage::MoveWalls => "move walls",
         }
@@ -106,6 +108,9 @@ impl Pipeline {
         }
         if f.interfaces > 0 {
             stages.push(Stage::SteelConcrete);
+        }
+        if sphere_contacts || wall_contacts || f.links + f.beams + f.interfaces > 0 {
+            stages.push(Stage::GatherForces);
         }
         if f.spheres >= 1 {
             stages.push(Stage::Integrate);
@@ -215,7 +220,7 @@ mod tests {
             interfaces: 0,
             contacts: true,
         });
-        assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::Integrate));
+        assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::GatherForces));
         let p = Pipeline::build(SceneFacts {
             spheres: 10,
             walls: 2,
@@ -226,7 +231,10 @@ mod tests {
             contacts: false,
         });
         let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
-        assert_eq!(names, vec![Stage::CohesiveLinks, Stage::Integrate]);
+        assert_eq!(
+            names,
+            vec![Stage::CohesiveLinks, Stage::GatherForces, Stage::Integrate]
+        );
         assert!(!p.has(Stage::SteelBeams) && !p.has(Stage::SteelConcrete));
     }
 
@@ -259,6 +267,7 @@ mod tests {
                 Stage::CohesiveLinks,
                 Stage::SteelBeams,
                 Stage::SteelConcrete,
+                Stage::GatherForces,
                 Stage::Integrate
             ]
         );

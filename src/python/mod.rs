@@ -1023,12 +1023,12 @@ impl Simulation {
     /// Forces of the last step (n,3) [N].
     #[getter]
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.forces().0)
+        v3_out(py, &self.inner.force)
     }
     /// Torques of the last step (n,3) [N·m].
     #[getter]
     fn torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.forces().1)
+        v3_out(py, &self.inner.torque)
     }
     /// Forces of the DEs on each wall (n_walls,3) [N].
     #[getter]

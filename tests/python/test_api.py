@@ -40,7 +40,7 @@ def test_pipeline_has_contact_stages_and_counters(scene):
     sim = fracas.Simulation(scene)
     sim.run(100)
     p = {s["stage"]: s for s in sim.pipeline()}
-    assert list(p) == ["neighbour search", "sphere contacts", "wall contacts", "integrate"]
+    assert list(p) == ["neighbour search", "sphere contacts", "wall contacts", "gather forces", "integrate"]
     assert p["integrate"]["calls"] == 100 and p["integrate"]["items"] == 100 * scene.num_spheres
     assert all(s["seconds"] >= 0 for s in p.values())
     assert "total" in sim.pipeline_report()
