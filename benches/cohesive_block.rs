@@ -1,12 +1,13 @@
 //! µs per DE-step of a cohesive concrete block (~12 links per DE), 1 and 2 threads side by side.
 //!
-//!     cargo bench --bench cohesive_block -- [N_DES] [STEPS] [REPEATS] [--one-thread]
+//!     cargo bench --bench cohesive_block -- [N_DES] [STEPS] [REPEATS] [--one-thread] [--damping=λ]
 //!
 //! The block is the one of `benches/cohesive_vs_yade.py`: an FCC lattice (nearest-neighbour
 //! distance 2 mm, coordinates jittered by ±1.5 %), radii uniform in [0.9, 1.0] mm, interaction
 //! range 1.2, so that interior DEs have exactly their 12 nearest neighbours as links; a quarter
 //! of the DEs get random velocities (±0.05 m/s) so the links work (no rupture at these
-//! amplitudes). Prints, per variant, the median over the repeats of the wall time and of the
+//! amplitudes); no damping unless `--damping=λ` (YADE-style numerical damping, as in
+//! `benches/cohesive_vs_yade.py`, which uses 0.2). Prints, per variant, the median over the repeats of the wall time and of the
 //! process CPU time per DE-step (the CPU time is the robust figure on a shared machine: it
 //! does not count the time other jobs hold the cores), and the per-stage report of the last run.
 
@@ -66,14 +67,22 @@ fn main() {
     let steps: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(200);
     let repeats: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(3);
     let one_thread = std::env::args().any(|a| a == "--one-thread");
-    let with_contacts = block(n);
+    let damping: f64 = std::env::args()
+        .find_map(|a| {
+            a.strip_prefix("--damping=")
+                .map(|v| v.parse().expect("--damping=λ: a number"))
+        })
+        .unwrap_or(0.0);
+    let mut with_contacts = block(n);
+    with_contacts.settings.damping = damping;
     let mut links_only = with_contacts.clone();
     links_only.settings.contacts = false;
     println!(
-        "cohesive block: {} DEs, {} steps, {} repeats",
+        "cohesive block: {} DEs, {} steps, {} repeats, damping {}",
         with_contacts.spheres.len(),
         steps,
-        repeats
+        repeats,
+        damping
     );
     let mut variants = vec![("links + contact law", &with_contacts, 1usize)];
     if !one_thread {
