@@ -39,11 +39,14 @@ track_energy=False) makes its links at construction (t = 0; contacts between unl
 Timing, REPS times, interleaved (for J in --threads: fracas, CPM, JCFpm; then the next repetition):
   - YADE in a fresh subprocess `yade -n -jJ` (OpenMP threads): build from the .npz, O.step() (links),
     reset the factors, --warmup more steps, then K timed steps by O.run(K, True);
-  - fracas in this process: Simulation(...) (links), sim.run(--warmup + 1), then K timed sim.run(K).
-  µs/DE-step = wall time of the K steps / (N·K). Reported: the median over the repetitions, the
+  - fracas in this process: Simulation(...) (links), sim.run(--warmup + 1), then KF timed sim.run(KF),
+    KF = --fracas-steps (default 10·K: fracas is ~20× faster, so that its samples last about as long
+    as YADE's; a 1-s sample can fall wholly into one of the host's slow spells, a 15-s one averages
+    over them like YADE's).
+  µs/DE-step = wall time of the timed steps / (N·steps). Reported: the median over the repetitions, the
   min–max spread, the ratio to fracas at the same thread count; links per DE (2·links/N) after the
   warm-up and intact links / damaged links at the end of each run (nothing should break).
-Then fracas' per-stage report (sim.pipeline_report(), last repetition, warm-up + K steps) for every
+Then fracas' per-stage report (sim.pipeline_report(), last repetition, warm-up + KF steps) for every
 thread count, and with --yade-timing YADE's per-engine times of the K steps (O.timingEnabled, one
 extra run each).
 
@@ -88,6 +91,8 @@ def parse():
     p.add_argument("REPS", nargs="?", type=int, default=3, help="repetitions (default 3)")
     p.add_argument("--threads", default="1,2", help="thread counts, comma-separated (default 1,2)")
     p.add_argument("--codes", default="fracas,cpm,jcfpm", help="codes to time (default fracas,cpm,jcfpm)")
+    p.add_argument("--fracas-steps", type=int, default=None,
+                   help="timed fracas steps per sample (default 10·K, see the docstring)")
     p.add_argument("--warmup", type=int, default=5, help="untimed steps after the link-making one (default 5)")
     p.add_argument("--packing", default=None, help="packing file (.npz, default /tmp/cohesive_vs_yade_N.npz)")
     p.add_argument("--yade-timing", action="store_true", help="also YADE's per-engine times (extra runs)")
@@ -157,7 +162,7 @@ def fracas_run(args, scene, dt, j):
     sim.run(args.warmup + 1)
     links0 = sim.num_links
     b0 = sim.neighbour_builds
-    (_, wall), foreign = measured(lambda: timed(lambda: sim.run(args.K)))
+    (_, wall), foreign = measured(lambda: timed(lambda: sim.run(args.fracas_steps)))
     intact, total = sim.num_links
     ln = sim.links()
     softened = int(np.sum(np.abs(ln["d0"] - ln["d_init"]) > 0))
@@ -286,6 +291,8 @@ def main():
         return
     if args.json is None:
         args.json = f"/tmp/cohesive_vs_yade_{args.N}.json"
+    if args.fracas_steps is None:
+        args.fracas_steps = 10 * args.K
     threads = [int(t) for t in args.threads.split(",")]
     codes = args.codes.split(",")
     cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "?")
@@ -308,8 +315,8 @@ def main():
     print(f"dt = {dt:.4e} s (fracas dt_crit {probe.dt_crit:.4e} s, smallest p-wave step {float(pk['dt_pwave']):.4e} s); "
           f"fracas links at t = 0: {probe.num_links[1]}")
     del probe
-    print(f"timing: 1 link step + {args.warmup} warm-up steps, then K = {args.K} steps, {args.REPS} repetitions, "
-          f"threads {threads}, codes {codes}", flush=True)
+    print(f"timing: 1 link step + {args.warmup} warm-up steps, then K = {args.K} steps (fracas {args.fracas_steps}), "
+          f"{args.REPS} repetitions, threads {threads}, codes {codes}", flush=True)
 
     configs = [(c, j) for j in threads for c in codes]
     samples = {c: [] for c in configs}
@@ -332,7 +339,7 @@ def main():
                 sim = None
             if code == "fracas":
                 last_sims[j] = sim
-            us = 1e6 * r["wall"] / (n * args.K)
+            us = 1e6 * r["wall"] / (n * (args.fracas_steps if code == "fracas" else args.K))
             samples[cfg].append(us)
             extra[cfg].append(r)
             info = (f"links {r['links']} ({2 * r['links'] / n:.3f}/DE), intact at end {r['intact_end']}, damaged {r['damaged']}")
@@ -366,7 +373,8 @@ def main():
         table.append(f"| {NAME[code]} | {LAW[code]} | {j} | {lpd:.3f} | {med[cfg]:.4f} | {min(v):.4f}–{max(v):.4f} | "
                      f"{ratio} | {fl:.2f} | {q} |")
     print()
-    print(f"Cohesive FCC block, {n} DEs, K = {args.K} steps, {args.REPS} repetitions, dt = {dt:.4e} s "
+    print(f"Cohesive FCC block, {n} DEs, K = {args.K} steps (fracas {args.fracas_steps}), {args.REPS} repetitions, "
+          f"dt = {dt:.4e} s "
           "(ratio = code / fracas at the same thread count: > 1 means slower than fracas; uncontended: samples "
           f"during which other processes kept <= CPUs - threads + {args.max_foreign} CPUs busy)")
     print("\n".join(table))
@@ -382,7 +390,7 @@ def main():
             continue
         rep = sim.pipeline_report()
         profiles[f"fracas threads={j}"] = rep
-        print(f"\nfracas per-stage report, threads={j} (last repetition, {args.warmup + 1} + K steps):")
+        print(f"\nfracas per-stage report, threads={j} (last repetition, {args.warmup + 1} + {args.fracas_steps} steps):")
         print(rep)
     if args.yade_timing:
         for code in codes:
@@ -397,7 +405,7 @@ def main():
                 print(f"\nYADE {code} per-engine time, -j{j} (O.timingEnabled, the K steps, one extra run):")
                 print("\n".join(lines))
     with open(args.json, "w") as f:
-        json.dump(dict(cpu=cpu, fracas=core, head=head, n=n, K=args.K, reps=args.REPS, warmup=args.warmup, dt=dt,
+        json.dump(dict(cpu=cpu, fracas=core, head=head, n=n, K=args.K, fracas_steps=args.fracas_steps, reps=args.REPS, warmup=args.warmup, dt=dt,
                        expected_links=int(pk["expected_links"]), table=table, max_foreign=args.max_foreign,
                        samples={f"{c[0]} j{c[1]}": v for c, v in samples.items()},
                        extra={f"{c[0]} j{c[1]}": v for c, v in extra.items()}, profiles=profiles), f, indent=1)
