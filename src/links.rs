@@ -338,6 +338,13 @@ fn lane_of(x: &[[F8; 3]], k: usize) -> V3 {
     lane(&x[k / W], k % W)
 }
 
+/// The force and the torque t2 of link k's slot in `out` (the slots of blocks 0..).
+#[inline(always)]
+fn slot_of(out: &[BlockForce], k: usize) -> [V3; 2] {
+    let p = &out[k / W];
+    [lane(&p.f, k % W), lane(&p.t2, k % W)]
+}
+
 /// One rupture.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Crack {
@@ -746,9 +753,8 @@ impl Links {
                 evaluate_blocks(&input, &mut task);
                 let k0 = t * TASK_LINKS;
                 let own = |i: usize| own_start[i] as usize - k0..own_start[i + 1] as usize - k0;
-                let slot_f = |k: usize| lane(&out[k / W].f, k % W);
                 for (r, sum) in sums.iter_mut().enumerate() {
-                    *sum = own_forces(own(i0 + r), slot_f, |k| lane_of(&t1, k));
+                    *sum = own_forces(own(i0 + r), |k| slot_of(out, k)[0], |k| lane_of(&t1, k));
                 }
                 tally.carried.clear();
                 for r in &carry[t] {
@@ -771,7 +777,7 @@ impl Links {
                 k += m;
             }
             let k0 = own.start;
-            self.own_sum[i] = own_forces(own, |k| self.slot(k)[0], |k| t1[k - k0]);
+            self.own_sum[i] = own_forces(own, |k| slot_of(&self.out, k)[0], |k| t1[k - k0]);
         }
         let mut total = LinkEnergy::default();
         let mut active = 0;
@@ -782,13 +788,6 @@ impl Links {
         (total, active)
     }
 
-    /// The force and the torque t2 of link k's slot.
-    #[inline(always)]
-    fn slot(&self, k: usize) -> [V3; 2] {
-        let p = &self.out[k / W];
-        [lane(&p.f, k % W), lane(&p.t2, k % W)]
-    }
-
     /// Adds what DE `i` received from its links at the last evaluation to `f`, `t`: as body 2
     /// (Σ −f, Σ a2·c in link order), then as body 1 (`own_sum`).
     #[inline(always)]
@@ -797,7 +796,7 @@ impl Links {
         for &k in
             &self.incoming[self.incoming_start[i] as usize..self.incoming_start[i + 1] as usize]
         {
-            let [f, t2] = self.slot(k as usize);
+            let [f, t2] = slot_of(&self.out, k as usize);
             fl = sub(fl, f);
             tl = add(tl, t2);
         }
@@ -976,7 +975,7 @@ mod tests {
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             for (k, (st, pf)) in want.iter().enumerate() {
                 assert_eq!(links.state(k), *st, "state of link {k}");
-                let got = links.slot(k);
+                let got = slot_of(&links.out, k);
                 assert_eq!(bits(&got.concat()), bits(&pf.concat()), "force of link {k}");
             }
             for (i, (f, t)) in own.iter().enumerate() {
@@ -1042,7 +1041,7 @@ mod tests {
         assert_eq!(portable.all_states(), dispatched.all_states());
         let bits = |l: &Links| {
             (0..l.len())
-                .flat_map(|k| l.slot(k).concat())
+                .flat_map(|k| slot_of(&l.out, k).concat())
                 .map(f64::to_bits)
                 .collect::<Vec<_>>()
         };
