@@ -178,6 +178,13 @@ only, and the calibrated ζ is that of the 20-transit Gf. The
 identified C0 belongs to the λ of the tests that produced it (C0 = 15.3, 12.1 and 10.2 MPa
 at λ = 0.1, 0.15, 0.2 for the same σc): simulations with the calibrated material should use
 the same damping.
+
+With the code of 25720e9, whose forces differ from those of the run above in their last bits
+(the same code as f99efdb: the 1500-DE identification of the tests is identical on both), the
+same command identifies C0 = 11.66 MPa, T = 2.693 MPa, ζ = 4.764 (E +0.04 %, ν −0.08 %, σt
+−0.01 %, σc −2.62 %, Gf −0.36 %), and its rate check gives z 38.95 → 36.74 MPa (−5.69 %):
+the scatter of a single pair described above, not resolved by the 2 % criterion
+(docs/calibration/RESULTS.md).
 """
 
 from __future__ import annotations
