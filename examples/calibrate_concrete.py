@@ -1,20 +1,22 @@
 """Calibrates the cohesive concrete model on a 10 000-DE packing for an ordinary concrete.
 
-    python examples/calibrate_concrete.py --threads 1     # 10 000 DEs, r_mean 5 mm (~20 min, 1 thread)
-    python examples/calibrate_concrete.py --n 2000 --out /tmp/cal   # a quick look (~2 min)
+    python examples/calibrate_concrete.py --threads 2     # 10 000 DEs, r_mean 5 mm (~40 min on 2 threads)
+    python examples/calibrate_concrete.py --n 2000 --out /tmp/cal   # a quick look (a few minutes)
 
 Steps: a dense packing (fracas.pack.dense_box), the identification (fracas.calibrate.identify:
 α, β, γ from elastic tests, then T, C0, ζ from tension and compression tests with Φi = Φc =
-30°, damping λ = fracas.calibrate.DAMPING), a quasi-static check (the compression test of the
-identified material at the calibration's strain rate and ten times slower; the same for
-tension, σt and Gf, unless --no-tension-check), plots and a results page:
+30°, damping λ = fracas.calibrate.DAMPING), a quasi-static check (fracas.calibrate.rate_check:
+the compression test of the identified material at the calibration's strain rate and ten
+times slower, along each of the three axes of the cube, the peak being the mean over the
+three; the tension test along z at both rates, σt and Gf, unless --no-tension-check), plots
+and a results page:
 ``<out>/tension.png``, ``compression.png``, ``elastic_fit.png``, ``rate_check.png``,
 ``RESULTS.md`` (default out: docs/calibration/).
 
 Target: E = 30 GPa, ν = 0.2, σc = 40 MPa, σt = 3.5 MPa, Gf = 100 N/m; E, ν within 3 % and σt,
-σc within 5 % are the acceptance thresholds, and compression peaks within 2 % at the two
-rates the quasi-static criterion; both are printed PASS/FAIL at the end (exit status 1 on a
-FAIL).
+σc within 5 % are the acceptance thresholds, and compression peaks (means over the three
+axes) within 2 % at the two rates the quasi-static criterion; both are printed PASS/FAIL at
+the end (exit status 1 on a FAIL).
 """
 
 import argparse
@@ -41,6 +43,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "calibration"))
     ap.add_argument("--slow-factor", type=float, default=10.0, help="rate ratio of the quasi-static check")
+    ap.add_argument("--check-axes", default="0,1,2", help="loading axes of the compression rate check (default 0,1,2)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--no-tension-check", dest="tension_check", action="store_false",
                     help="skip the tension test at slow_factor times slower")
@@ -70,15 +73,16 @@ def main(argv=None):
     print(cal.report())
     print(f"identification: {t_id:.1f} s")
 
-    # 3. quasi-static check: compression at the calibration's rate and slow_factor times slower
+    # 3. quasi-static check: compression at the calibration's rate and slow_factor times slower, along each
+    # axis (the identification's own test is the one along z)
     rc = cal.curves["compression"]
     t0 = time.perf_counter()
-    slow = calibrate.uniaxial(pos, radius, cal.params, "compression", strain_rate=rc.strain_rate / args.slow_factor,
-                              threads=args.threads)
+    axes = tuple(int(a) for a in args.check_axes.split(","))
+    check = calibrate.rate_check(pos, radius, cal.params, "compression", factor=args.slow_factor, axes=axes,
+                                 done={rc.axis: rc}, verbose=True, threads=args.threads)
     t_slow = time.perf_counter() - t0
-    rate_diff = slow.peak_stress / rc.peak_stress - 1.0
-    print(f"quasi-static check: compression peak {rc.peak_stress / 1e6:.3f} MPa at {rc.strain_rate:.3g} 1/s, "
-          f"{slow.peak_stress / 1e6:.3f} MPa at {slow.strain_rate:.3g} 1/s: {100 * rate_diff:+.2f} % ({t_slow:.1f} s)")
+    print(check.report())
+    print(f"rate check: {t_slow:.1f} s")
 
     # tension at the calibration's rate and slow_factor times slower (σt, and Gf, the most damping- and
     # rate-sensitive quantity)
@@ -94,20 +98,19 @@ def main(argv=None):
               f"({100 * (slow_t.Gf / rt.Gf - 1):+.2f} %) at {rt.strain_rate:.3g} / {slow_t.strain_rate:.3g} 1/s "
               f"({t_slow_t:.1f} s)")
 
-    plots(cal, slow, args.out)
+    plots(cal, check, args.out)
     t_total = time.perf_counter() - t_all
     ok = (abs(cal.residuals["young"]) <= 0.03 and abs(cal.residuals["poisson"]) <= 0.03
           and abs(cal.residuals["sigma_t"]) <= 0.05 and abs(cal.residuals["sigma_c"]) <= 0.05)
-    write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok, slow_t, t_slow_t)
-    rate_ok = abs(rate_diff) <= 0.02
+    write_results(args, info, t_pack, cal, t_id, check, t_slow, t_total, ok, slow_t, t_slow_t)
     print(f"total {t_total:.1f} s; targets {'met' if ok else 'NOT met'} (E, nu within 3 %, sigma_t, sigma_c within 5 %)")
     print(f"targets: {'PASS' if ok else 'FAIL'}")
-    print(f"quasi-static rate check (compression peaks at two rates a decade apart within 2 %): "
-          f"{'PASS' if rate_ok else 'FAIL'} ({100 * rate_diff:+.2f} %)")
-    return 0 if ok and rate_ok else 1
+    print(f"quasi-static rate check (compression peaks, mean over {len(axes)} axes, at two rates a decade apart within "
+          f"2 %): {'PASS' if check.passed else 'FAIL'} ({100 * check.difference:+.2f} %)")
+    return 0 if ok and check.passed else 1
 
 
-def plots(cal, slow, out):
+def plots(cal, check, out):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -162,20 +165,23 @@ def plots(cal, slow, out):
     fig.savefig(os.path.join(out, "elastic_fit.png"), dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(rc.strain * 1e3, rc.stress / 1e6, label=f"ε̇ = {rc.strain_rate:.3g} 1/s (calibration)")
-    ax.plot(slow.strain * 1e3, slow.stress / 1e6, "--", label=f"ε̇ = {slow.strain_rate:.3g} 1/s")
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for k, (a, f, s) in enumerate(zip(check.axes, check.fast, check.slow)):
+        ax.plot(f.strain * 1e3, f.stress / 1e6, f"C{k}", label=f"{'xyz'[a]}, ε̇ = {f.strain_rate:.3g} 1/s (calibration)")
+        ax.plot(s.strain * 1e3, s.stress / 1e6, f"C{k}--", label=f"{'xyz'[a]}, ε̇ = {s.strain_rate:.3g} 1/s")
     ax.set_xlabel("axial strain [‰]")
     ax.set_ylabel("stress [MPa]")
-    ax.set_title(f"compression at two rates: peaks {100 * (slow.peak_stress / rc.peak_stress - 1):+.2f} %")
-    ax.legend(fontsize=8)
+    ax.set_title(f"compression at two rates: mean peaks {check.peak_fast / 1e6:.2f} → {check.peak_slow / 1e6:.2f} MPa "
+                 f"({100 * check.difference:+.2f} %)", fontsize=10)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "rate_check.png"), dpi=110)
     plt.close(fig)
 
 
-def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_total, ok, slow_t=None, t_slow_t=0.0):
+def write_results(args, info, t_pack, cal, t_id, check, t_slow, t_total, ok, slow_t=None, t_slow_t=0.0):
     st, raw = info.stats, info.stats_compressed
+    rc = cal.curves["compression"]
     p = cal.params
     rt = cal.curves["tension"]
     cmd = "python examples/calibrate_concrete.py" + "".join(f" {a}" for a in sys.argv[1:])
@@ -241,28 +247,33 @@ def write_results(args, info, t_pack, cal, t_id, rc, slow, t_slow, rate_diff, t_
     for h in cal.history:
         L.append(f"| {h['iter']} | {h['T'] / 1e6:.4f} | {h['C0'] / 1e6:.4f} | {h['zeta']:.3f} | {h['sigma_t'] / 1e6:.4f} | "
                  f"{h['sigma_c'] / 1e6:.4f} | {h['Gf']:.1f} | {h['qs_t']:.1e} | {h['qs_c']:.1e} | {h['seconds']:.0f} |")
-    L.append("\n## Quasi-static control\n")
+    L.append("\n## Quasi-static control (`fracas.calibrate.rate_check`)\n")
     lam = rc.damping_coefficient
-    L.append(f"Same packing, axis and parameters, YADE non-viscous damping λ = {lam:g}; the calibration's rates and "
-             f"{args.slow_factor:g}× slower. Criterion: compression peaks within 2 %.\n")
-    L.append("| test | ε̇ [1/s] | peak [MPa] | Gf [N/m] | K/W before the peak | steps | s |")
-    L.append("|---|---|---|---|---|---|---|")
-    rows = [("compression (calibration)", rc), (f"compression, {args.slow_factor:g}× slower", slow),
-            ("tension (calibration)", rt)]
+    L.append(f"Same packing and parameters, YADE non-viscous damping λ = {lam:g}; the calibration's rates and "
+             f"{args.slow_factor:g}× slower. Compression along each of the {len(check.axes)} axes of the cube (one specimen "
+             f"per axis; the identification's test is the one along {'xyz'[rc.axis]}); the peak of the ensemble is the mean "
+             f"over the axes. Criterion: mean compression peaks within 2 %. Tension along {'xyz'[rc.axis]} only.\n")
+    L.append("| test | axis | ε̇ [1/s] | peak [MPa] | Gf [N/m] | K/W before the peak | steps | s |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    rows = []
+    for f, s in zip(check.fast, check.slow):
+        rows += [("compression (calibration)", f), (f"compression, {args.slow_factor:g}× slower", s)]
+    rows.append(("tension (calibration)", rt))
     if slow_t is not None:
         rows.append((f"tension, {args.slow_factor:g}× slower", slow_t))
     for name, r in rows:
         gf = f"{r.Gf:.1f}" if r.mode == "tension" else "–"
-        L.append(f"| {name} | {r.strain_rate:.4g} | {r.peak_stress / 1e6:.3f} | {gf} | {r.quasi_static:.1e} | "
-                 f"{r.steps} | {r.seconds:.0f} |")
+        L.append(f"| {name} | {'xyz'[r.axis]} | {r.strain_rate:.4g} | {r.peak_stress / 1e6:.3f} | {gf} | "
+                 f"{r.quasi_static:.1e} | {r.steps} | {r.seconds:.0f} |")
     L.append("")
-    verdict = "PASS" if abs(rate_diff) <= 0.02 else "FAIL"
-    txt = (f"Compression: {rc.peak_stress / 1e6:.3f} MPa → {slow.peak_stress / 1e6:.3f} MPa, {100 * rate_diff:+.2f} %: "
-           f"**{verdict}** (2 %).")
+    per_axis = ", ".join(f"{'xyz'[a]} {100 * d:+.2f} %" for a, d in zip(check.axes, check.paired))
+    txt = (f"Compression, mean over the axes: {check.peak_fast / 1e6:.3f} MPa → {check.peak_slow / 1e6:.3f} MPa, "
+           f"{100 * check.difference:+.2f} %: **{'PASS' if check.passed else 'FAIL'}** (2 %). Per axis: {per_axis} "
+           f"(standard error of their mean {100 * check.standard_error:.2f} %). Rate check {t_slow:.0f} s.")
     if slow_t is not None:
         txt += (f" Tension: σt {100 * (slow_t.peak_stress / rt.peak_stress - 1):+.2f} %, "
                 f"Gf {100 * (slow_t.Gf / rt.Gf - 1):+.2f} %.")
-    txt += (" The rate × damping map behind the choice of λ and rates is in the `fracas.calibrate` module doc "
+    txt += (" The rate × damping study behind the choice of λ and rates is in the `fracas.calibrate` module doc "
             "(\"Quasi-static control\").\n")
     L.append(txt)
     L.append("## Curves\n")

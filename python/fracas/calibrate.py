@@ -26,7 +26,7 @@ Uniaxial test (:func:`uniaxial`)
   quasi-static instead of sending a wave from the grips. Default rate: the time to reach the
   expected strain ε_ref (tension: T/E, compression: (C0 + T)/E, elastic tests: the
   ``max_strain``) takes ``transits`` times the longitudinal transit time L0/√(E/ρ) (default
-  20 in tension, 30 in compression, 5 in elastic tests). YADE non-viscous damping λ =
+  20 in tension, 100 in compression, 5 in elastic tests). YADE non-viscous damping λ =
   ``damping`` (default ``DAMPING`` = 0.15; why: "Quasi-static control" below). The time step is ``dt_safety`` (0.8)
   × fracas' dt_crit (a Gershgorin bound, below the true limit).
 * **Packing**: it should have no overlaps (``fracas.pack.dense_box`` removes them): a broken
@@ -166,25 +166,56 @@ Readings:
   plateau whose maximum jumps by up to 20 % between rates or axes, so the map is made on the
   calibration's own packing.
 
-Hence the default λ = ``DAMPING`` = 0.15, the flattest row, with 30 transits in compression
-and 20 in tension; ``examples/calibrate_concrete.py`` checks both against tests 10× slower.
-With the parameters it identifies at λ = 0.15 (C0 = 12.07 MPa, T = 2.687 MPa, ζ = 4.797):
-compression 30 → 300 transits (0.343 → 0.0343 1/s) z 39.80 → 40.31 MPa (+1.26 %), x 39.58 →
-39.76 MPa (+0.45 %), both within 2 %; the slow curves are still serrated before the peak (drops
-of 2–4 MPa at single rupture cascades) where the calibration-rate curves are smooth, so the
-peak, not the whole curve, is what is rate-independent to 2 %. Tension at 20 → 200 transits:
-σt −0.28 %, Gf −5.7 % (100.7 → 94.9 N/m): Gf, the post-peak area, is converged to about 6 %
-only, and the calibrated ζ is that of the 20-transit Gf. The
-identified C0 belongs to the λ of the tests that produced it (C0 = 15.3, 12.1 and 10.2 MPa
-at λ = 0.1, 0.15, 0.2 for the same σc): simulations with the calibrated material should use
-the same damping.
+Hence the default λ = ``DAMPING`` = 0.15, the flattest row. The identified C0 belongs to the
+λ of the tests that produced it (C0 = 15.3, 12.1 and 10.2 MPa at λ = 0.1, 0.15, 0.2 for the
+same σc): simulations with the calibrated material should use the same damping.
 
-With the code of 25720e9, whose forces differ from those of the run above in their last bits
-(the same code as f99efdb: the 1500-DE identification of the tests is identical on both), the
-same command identifies C0 = 11.66 MPa, T = 2.693 MPa, ζ = 4.764 (E +0.04 %, ν −0.08 %, σt
-−0.01 %, σc −2.62 %, Gf −0.36 %), and its rate check gives z 38.95 → 36.74 MPa (−5.69 %):
-the scatter of a single pair described above, not resolved by the 2 % criterion
-(docs/calibration/RESULTS.md).
+The rates. With the parameters of the first λ = 0.15 identification (C0 = 12.07 MPa, T =
+2.687 MPa, ζ = 4.797), compression 30 → 300 transits gave z 39.80 → 40.31 MPa (+1.26 %), x
+39.58 → 39.76 MPa (+0.45 %). With those that the code of 25720e9 identifies by the same
+command (its forces differ in their last bits; C0 = 11.66 MPa, T = 2.693 MPa, ζ = 4.764), 30
+transits are too fast. Compression peak [MPa] per loading axis, λ = 0.15, rigid grips:
+
+================  =====  =====  =====  =====
+transits (ε̇)      x      y      z      mean
+================  =====  =====  =====  =====
+30 (0.333 1/s)    41.02  40.29  38.95  40.09
+100 (0.100 1/s)   41.35  35.95  37.19  38.16
+300 (0.0333 1/s)  39.48  38.25  36.74  38.16
+1000 (0.010 1/s)  39.63  –      39.17  –
+================  =====  =====  =====  =====
+
+* 30 → 300 transits every axis falls (−3.75, −5.06, −5.69 %; mean −4.8 %, standard error of
+  the three 0.6 %): a rate effect; the faster tests hold a smoother and higher plateau.
+* From 100 to 300 transits the mean did not move (38.16 MPa both) while single axes moved by
+  up to 6 %: each curve is a serrated plateau (drops of 2–4 MPa at rupture cascades;
+  ``rate_check.png``) whose maximum, the peak, moves by ±3.4 % from one rate to another on the
+  same axis (standard deviation over 100, 300, 1000 transits), and by more between axes: two
+  single tests differ by ~5 % (one standard deviation) at the slow rates, so no single pair of
+  tests can show 2 %.
+* Hence compression at 100 transits by default (20 in tension), and :func:`rate_check`, the
+  check of ``examples/calibrate_concrete.py``: one specimen per axis of the cube, at the
+  calibration's rate and 10× slower, the peak at each rate being the mean over the three (as a
+  laboratory strength is the mean over several specimens), with the standard error of the
+  three paired differences.
+* Tension hardly depends on the rate: 20 → 200 transits, σt −0.28 %, Gf −5.7 % (100.7 → 94.9
+  N/m) with the first parameters; Gf, the post-peak area, is converged to about 6 % only,
+  and the calibrated ζ is that of the 20-transit Gf.
+
+With that protocol the code of this commit identifies C0 = 12.24 MPa, T = 2.704 MPa, ζ = 4.684
+(E +0.04 %, ν −0.08 %, σt −0.02 %, σc +0.66 %, Gf −1.07 %; docs/calibration/RESULTS.md), and
+the rate check **fails**: 100 → 1000 transits (0.104 → 0.0104 1/s), x 39.97 → 38.76, y 39.53 →
+37.02, z 40.27 → 39.49 MPa, mean 39.92 → 38.42 MPa, −3.76 % (standard error 1.33 %): every
+axis falls again, so the compression peak at λ = 0.15 is still rate-dependent at 100
+transits (about −10 % per decade from 30 to 100 transits, −4 % per decade from 100 to 1000),
+and no calibration rate that the identification can afford (a 1000-transit test is ≈ 450 000
+steps, 13 min single-threaded on 10 000 DEs) meets the 2 % criterion. The slow curves show
+why: stick–slip, elastic reloading segments (at ≈ 19 GPa) ended by sudden drops of 3–8 MPa,
+where the calibration-rate curves are smooth; a slip needs time to nucleate, so a faster
+test loads past the threshold at which a slower one slips. Open: a loading control that
+reaches the rate → 0 limit at a bearable cost (strain increments each followed by
+relaxation to a kinetic-energy tolerance, the usual DEM servo), or a damping under which
+the peak converges at faster rates.
 """
 
 from __future__ import annotations
@@ -196,7 +227,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["uniaxial", "identify", "Uniaxial", "Calibration", "default_params", "range_for_links", "micro_macro_fit",
+__all__ = ["uniaxial", "identify", "rate_check", "Uniaxial", "Calibration", "RateCheck", "default_params", "range_for_links", "micro_macro_fit",
            "IDENTIFIED"]
 
 DAMPING = 0.15  #: default YADE non-viscous damping λ of :func:`uniaxial` (module doc, "Quasi-static control")
@@ -210,9 +241,9 @@ IDENTIFIED = dict(
     alpha=3.99838,
     beta=3.31486,
     gamma=4.83711,
-    tensileStrength=2.68747e6,
-    cohesion=1.20745e7,
-    softening=4.79715,
+    tensileStrength=2.70446e6,
+    cohesion=1.22438e7,
+    softening=4.68406,
     interactionRange=1.345,
 )
 
@@ -399,7 +430,7 @@ def uniaxial(
     else:
         eps_ref = _eps_ref(p, mode)
     if transits is None:
-        transits = 5.0 if elastic else (20.0 if mode == "tension" else 30.0)
+        transits = 5.0 if elastic else (20.0 if mode == "tension" else 100.0)
     if strain_rate is None:
         t_tr = L0 / math.sqrt(E / rho)
         strain_rate = eps_ref / (transits * t_tr)
@@ -598,6 +629,77 @@ class Calibration:
             if k in self.measured:
                 lines.append(f"  {k:8s} {self.measured[k]:.6g} / {self.target[k]:.6g} / {100 * self.residuals[k]:+.2f} %")
         return "\n".join(lines)
+
+
+@dataclass
+class RateCheck:
+    """Result of :func:`rate_check`: the same test at ``strain_rate`` and ``factor`` times
+    slower, on each loading axis in ``axes``.
+
+    fast, slow: the :class:`Uniaxial` results, one per axis; peak_fast, peak_slow: the mean
+    peak stress over the axes [Pa]; difference: peak_slow/peak_fast − 1; paired: the per-axis
+    differences slow_k/fast_k − 1; standard_error: their standard deviation / √n (how well
+    the ensemble resolves a rate effect; nan for one axis); tolerance: the criterion on
+    |difference|.
+    """
+
+    mode: str
+    axes: tuple
+    factor: float
+    fast: list
+    slow: list
+    peak_fast: float
+    peak_slow: float
+    difference: float
+    paired: list
+    standard_error: float
+    tolerance: float
+
+    @property
+    def passed(self):
+        return abs(self.difference) <= self.tolerance
+
+    def report(self):
+        lines = [f"{self.mode} rate check ({len(self.axes)} axes, {self.factor:g}x slower):"]
+        for a, f, s, d in zip(self.axes, self.fast, self.slow, self.paired):
+            lines.append(f"  axis {'xyz'[a]}: peak {f.peak_stress / 1e6:.3f} MPa at {f.strain_rate:.3g} 1/s, "
+                         f"{s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({100 * d:+.2f} %)")
+        lines.append(f"  mean: {self.peak_fast / 1e6:.3f} -> {self.peak_slow / 1e6:.3f} MPa, {100 * self.difference:+.2f} % "
+                     f"(paired standard error {100 * self.standard_error:.2f} %; criterion {100 * self.tolerance:g} %): "
+                     f"{'PASS' if self.passed else 'FAIL'}")
+        return "\n".join(lines)
+
+
+def rate_check(pos, radius, params, mode="compression", *, strain_rate=None, factor=10.0, axes=(0, 1, 2),
+               done=None, tolerance=0.02, verbose=False, **test_kw):
+    """Quasi-static control (module doc): the :func:`uniaxial` test ``mode`` of ``params`` at
+    ``strain_rate`` (default: :func:`uniaxial`'s, from ``transits`` in ``test_kw``) and at
+    ``strain_rate``/``factor``, on each loading axis of ``axes``; the peak of the ensemble is
+    the mean over the axes (one specimen per axis, as a laboratory strength is the mean over
+    several specimens: a single test's peak scatters by several % in compression). ``done``:
+    results already run at the fast rate, by axis (e.g. ``{2: cal.curves['compression']}``),
+    reused when their mode and axis match (and their rate, when ``strain_rate`` is given). Returns a :class:`RateCheck`."""
+    done = dict(done or {})
+    fast, slow = [], []
+    for a in axes:
+        r = done.get(a)
+        ok = r is not None and r.mode == mode and r.axis == a and (strain_rate is None or r.strain_rate == strain_rate)
+        if not ok:
+            kw = dict(test_kw)
+            if strain_rate is not None:
+                kw["strain_rate"] = strain_rate
+            r = uniaxial(pos, radius, params, mode, axis=a, **kw)
+        fast.append(r)
+        kw = {k: v for k, v in test_kw.items() if k != "transits"}
+        s = uniaxial(pos, radius, params, mode, axis=a, strain_rate=r.strain_rate / factor, **kw)
+        slow.append(s)
+        _log(verbose, f"rate_check: axis {'xyz'[a]}: {r.peak_stress / 1e6:.3f} MPa at {r.strain_rate:.3g} 1/s "
+                      f"({r.seconds:.0f} s), {s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({s.seconds:.0f} s)")
+    pf = float(np.mean([r.peak_stress for r in fast]))
+    ps = float(np.mean([r.peak_stress for r in slow]))
+    d = [s.peak_stress / r.peak_stress - 1.0 for r, s in zip(fast, slow)]
+    se = float(np.std(d, ddof=1) / math.sqrt(len(d))) if len(d) > 1 else float("nan")
+    return RateCheck(mode, tuple(axes), factor, fast, slow, pf, ps, ps / pf - 1.0, d, se, tolerance)
 
 
 def micro_macro_fit(r, nu, e_over_k):

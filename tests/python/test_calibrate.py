@@ -115,6 +115,27 @@ def test_identify_elastic_part(elastic_params):
     assert abs(pos_res.E / 30e9 - 1.0) < 0.03 and abs(pos_res.nu / 0.2 - 1.0) < 0.03
 
 
+def test_rate_check_means_over_axes_and_reuses_done_tests(specimen, elastic_params):
+    """rate_check runs the test along each axis at the rate and factor× slower, reuses a test
+    already run, and compares the means; an elastic test is rate-independent (the mean of the
+    two grips' forces cancels most inertia), so its check passes by a wide margin."""
+    pos, radius, _ = specimen
+    p = elastic_params.params
+    kw = dict(elastic=True, transits=5.0)
+    z = calibrate.uniaxial(pos, radius, p, "tension", axis=2, **kw)
+    chk = calibrate.rate_check(pos, radius, p, "tension", factor=4.0, axes=(0, 2), done={2: z}, **kw)
+    assert chk.fast[1] is z and chk.fast[0].axis == 0 and [s.axis for s in chk.slow] == [0, 2]
+    for f, s in zip(chk.fast, chk.slow):
+        assert s.strain_rate == f.strain_rate / 4.0 and s.steps > 3.5 * f.steps
+    assert chk.peak_fast == np.mean([f.peak_stress for f in chk.fast])
+    assert chk.peak_slow == np.mean([s.peak_stress for s in chk.slow])
+    assert chk.difference == chk.peak_slow / chk.peak_fast - 1.0
+    assert chk.paired == [s.peak_stress / f.peak_stress - 1.0 for f, s in zip(chk.fast, chk.slow)]
+    assert np.isfinite(chk.standard_error) and chk.standard_error >= 0.0
+    assert abs(chk.difference) < 0.005 and chk.passed, chk.report()
+    assert "PASS" in chk.report() and "axis z" in chk.report()
+
+
 def test_micro_macro_fit_recovers_exact_form():
     r = np.array([0.05, 0.1, 0.2, 0.3, 0.5])
     a, b, g = 3.2, 2.5, 4.0
