@@ -202,20 +202,34 @@ transits (ε̇)      x      y      z      mean
   N/m) with the first parameters; Gf, the post-peak area, is converged to about 6 % only,
   and the calibrated ζ is that of the 20-transit Gf.
 
-With that protocol the code of this commit identifies C0 = 12.24 MPa, T = 2.704 MPa, ζ = 4.684
+With that protocol the code of eb48133 identifies C0 = 12.24 MPa, T = 2.704 MPa, ζ = 4.684
 (E +0.04 %, ν −0.08 %, σt −0.02 %, σc +0.66 %, Gf −1.07 %; docs/calibration/RESULTS.md), and
-the rate check **fails**: 100 → 1000 transits (0.104 → 0.0104 1/s), x 39.97 → 38.76, y 39.53 →
-37.02, z 40.27 → 39.49 MPa, mean 39.92 → 38.42 MPa, −3.76 % (standard error 1.33 %): every
-axis falls again, so the compression peak at λ = 0.15 is still rate-dependent at 100
-transits (about −10 % per decade from 30 to 100 transits, −4 % per decade from 100 to 1000),
-and no calibration rate that the identification can afford (a 1000-transit test is ≈ 450 000
-steps, 13 min single-threaded on 10 000 DEs) meets the 2 % criterion. The slow curves show
-why: stick–slip, elastic reloading segments (at ≈ 19 GPa) ended by sudden drops of 3–8 MPa,
-where the calibration-rate curves are smooth; a slip needs time to nucleate, so a faster
-test loads past the threshold at which a slower one slips. Open: a loading control that
-reaches the rate → 0 limit at a bearable cost (strain increments each followed by
-relaxation to a kinetic-energy tolerance, the usual DEM servo), or a damping under which
-the peak converges at faster rates.
+the rate check **fails**: 100 → 1000 transits (0.104 → 0.0104 1/s), mean 39.92 → 38.42 MPa,
+−3.76 % (standard error 1.33 %), every axis falling. The same parameters at 300 transits
+(rounded to 6 digits) place the mean in between:
+
+================  =====  =====  =====  =====
+transits (ε̇)      x      y      z      mean
+================  =====  =====  =====  =====
+100 (0.104 1/s)   39.97  39.53  40.27  39.92
+300 (0.0347 1/s)  38.79  37.84  40.20  38.94
+1000 (0.0104)     38.76  37.02  39.49  38.42
+================  =====  =====  =====  =====
+
+So the compression peak at λ = 0.15 is still rate-dependent at 100 transits, and the
+dependence fades slowly: −2.5 % from 100 to 300 transits, −1.3 % from 300 to 1000 (halving
+per half decade, if it goes on so: about −2 % from 300 to 3000 transits and −1 % from 1000
+to 10 000, a rate → 0 limit near 38 MPa). A calibration meeting the 2 % criterion would thus
+have to run its compression tests at ≳ 500 transits (a 1000-transit test is ≈ 450 000 steps,
+13 min single-threaded on 10 000 DEs, its 10× slower check two hours). The slow curves show
+the mechanism: stick–slip, elastic reloading segments (at ≈ 19 GPa) ended by sudden drops of
+3–8 MPa (``rate_check.png``), where the calibration-rate curves are smooth; a slip needs time
+to nucleate, so a faster test loads past the stress at which a slower one slips. More damping
+does not remove it: at λ = 0.3 the z peak goes from 45.17 to 43.22 MPa (−4.3 %) from 100 to
+1000 transits. Open: either the compute for a calibration at ≳ 500 transits and its 10×
+slower check (≈ 3 h on this project's 2-core machines), or a loading control that reaches the
+rate → 0 limit more cheaply; a servo that pauses the grips while K/W exceeds a tolerance is
+not obviously one, since a nucleating slip creeps at small K before it runs.
 """
 
 from __future__ import annotations
