@@ -214,22 +214,23 @@ transits (ε̇)      x      y      z      mean
 100 (0.104 1/s)   39.97  39.53  40.27  39.92
 300 (0.0347 1/s)  38.79  37.84  40.20  38.94
 1000 (0.0104)     38.76  37.02  39.49  38.42
+3000 (0.00347)    39.61  –      42.65  –
 ================  =====  =====  =====  =====
 
-So the compression peak at λ = 0.15 is still rate-dependent at 100 transits, and the
-dependence fades slowly: −2.5 % from 100 to 300 transits, −1.3 % from 300 to 1000 (halving
-per half decade, if it goes on so: about −2 % from 300 to 3000 transits and −1 % from 1000
-to 10 000, a rate → 0 limit near 38 MPa). A calibration meeting the 2 % criterion would thus
-have to run its compression tests at ≳ 500 transits (a 1000-transit test is ≈ 450 000 steps,
-13 min single-threaded on 10 000 DEs, its 10× slower check two hours). The slow curves show
-the mechanism: stick–slip, elastic reloading segments (at ≈ 19 GPa) ended by sudden drops of
-3–8 MPa (``rate_check.png``), where the calibration-rate curves are smooth; a slip needs time
-to nucleate, so a faster test loads past the stress at which a slower one slips. More damping
+So the compression peak at λ = 0.15 is still rate-dependent at 100 transits, and not
+monotonically: the mean falls by 2.5 % from 100 to 300 transits and by 1.3 % from 300 to 1000,
+then x and z rise at 3000 transits (their mean 39.50 → 41.13 MPa from 300 to 3000, +4.1 %).
+No pair of rates a decade apart between 100 and 3000 transits is within 2 % on these data,
+and where the rate → 0 limit lies is not known (a 3000-transit test is 1.3 million steps,
+42–48 min single-threaded on 10 000 DEs). The slow curves show stick–slip: elastic
+reloading segments (at ≈ 19 GPa) ended by sudden drops of 3–8 MPa (``rate_check.png``), where
+the calibration-rate curves are smooth; the slow peak is the top of one such sawtooth, set by
+when a single slip event starts, so it moves with the rate in both directions. More damping
 does not remove it: at λ = 0.3 the z peak goes from 45.17 to 43.22 MPa (−4.3 %) from 100 to
-1000 transits. Open: either the compute for a calibration at ≳ 500 transits and its 10×
-slower check (≈ 3 h on this project's 2-core machines), or a loading control that reaches the
-rate → 0 limit more cheaply; a servo that pauses the grips while K/W exceeds a tolerance is
-not obviously one, since a nucleating slip creeps at small K before it runs.
+1000 transits. Open: a loading control that reaches the rate → 0 limit at a bearable cost
+(a servo that pauses the grips while K/W exceeds a tolerance is not obviously one, since a
+nucleating slip creeps at small K before it runs), or a compressive peak less dominated by
+single slip events (a larger specimen, or an ensemble of packings).
 """
 
 from __future__ import annotations
