@@ -693,20 +693,18 @@ def rate_check(pos, radius, params, mode="compression", *, strain_rate=None, fac
     the mean over the axes (one specimen per axis, as a laboratory strength is the mean over
     several specimens: a single test's peak scatters by several % in compression). ``done``:
     results already run at the fast rate, by axis (e.g. ``{2: cal.curves['compression']}``),
-    reused when their mode and axis match (and their rate, when ``strain_rate`` is given). Returns a :class:`RateCheck`."""
+    reused when their mode and axis match (and their rate, when ``strain_rate`` is given).
+    Returns a :class:`RateCheck`."""
     done = dict(done or {})
     fast, slow = [], []
     for a in axes:
         r = done.get(a)
         ok = r is not None and r.mode == mode and r.axis == a and (strain_rate is None or r.strain_rate == strain_rate)
         if not ok:
-            kw = dict(test_kw)
-            if strain_rate is not None:
-                kw["strain_rate"] = strain_rate
-            r = uniaxial(pos, radius, params, mode, axis=a, **kw)
+            r = uniaxial(pos, radius, params, mode, axis=a, strain_rate=strain_rate, **test_kw)
         fast.append(r)
-        kw = {k: v for k, v in test_kw.items() if k != "transits"}
-        s = uniaxial(pos, radius, params, mode, axis=a, strain_rate=r.strain_rate / factor, **kw)
+        # a given strain_rate overrides test_kw's transits (uniaxial)
+        s = uniaxial(pos, radius, params, mode, axis=a, strain_rate=r.strain_rate / factor, **test_kw)
         slow.append(s)
         _log(verbose, f"rate_check: axis {'xyz'[a]}: {r.peak_stress / 1e6:.3f} MPa at {r.strain_rate:.3g} 1/s "
                       f"({r.seconds:.0f} s), {s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({s.seconds:.0f} s)")
