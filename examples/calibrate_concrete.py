@@ -1,22 +1,22 @@
 """Calibrates the cohesive concrete model on a 10 000-DE packing for an ordinary concrete.
 
-    python examples/calibrate_concrete.py --threads 2     # 10 000 DEs, r_mean 5 mm (~40 min on 2 threads)
-    python examples/calibrate_concrete.py --n 2000 --out /tmp/cal   # a quick look (a few minutes)
+    python examples/calibrate_concrete.py --threads 2 --workers 2   # 10 000 DEs, r_mean 5 mm (85 min on 2 cores)
+    python examples/calibrate_concrete.py --n 2000 --check-seeds '' --out /tmp/cal   # a quick look (minutes)
 
 Steps: a dense packing (fracas.pack.dense_box), the identification (fracas.calibrate.identify:
 α, β, γ from elastic tests, then T, C0, ζ from tension and compression tests with Φi = Φc =
 30°, damping λ = fracas.calibrate.DAMPING), a quasi-static check (fracas.calibrate.rate_check:
 the compression test of the identified material at the calibration's strain rate and ten
-times slower, along each of the three axes of the cube, the peak being the mean over the
-three; the tension test along z at both rates, σt and Gf, unless --no-tension-check), plots
-and a results page:
-``<out>/tension.png``, ``compression.png``, ``elastic_fit.png``, ``rate_check.png``,
-``RESULTS.md`` (default out: docs/calibration/).
+times slower, along each of the three axes of the cube, on the calibration's packing and on
+two more of the same generator (--check-seeds), the peak being the mean over the nine; the
+tension test along z at both rates, σt and Gf, unless --no-tension-check), plots and a
+results page: ``<out>/tension.png``, ``compression.png``, ``elastic_fit.png``,
+``rate_check.png``, ``RESULTS.md`` (default out: docs/calibration/).
 
 Target: E = 30 GPa, ν = 0.2, σc = 40 MPa, σt = 3.5 MPa, Gf = 100 N/m; E, ν within 3 % and σt,
-σc within 5 % are the acceptance thresholds, and compression peaks (means over the three
-axes) within 2 % at the two rates the quasi-static criterion; both are printed PASS/FAIL at
-the end (exit status 1 on a FAIL).
+σc within 5 % are the acceptance thresholds, and compression peaks (means over the
+specimens) within 2 % at the two rates the quasi-static criterion; both are printed PASS/FAIL
+at the end (exit status 1 on a FAIL).
 """
 
 import argparse
@@ -44,6 +44,12 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "calibration"))
     ap.add_argument("--slow-factor", type=float, default=10.0, help="rate ratio of the quasi-static check")
     ap.add_argument("--check-axes", default="0,1,2", help="loading axes of the compression rate check (default 0,1,2)")
+    ap.add_argument("--check-seeds", default="2,3",
+                    help="seeds of the packings that the compression rate check adds to the calibration's (default 2,3; "
+                         "'' for none)")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="rate-check tests run at a time, in separate single-threaded processes (fracas' results do "
+                         "not depend on the thread count)")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--no-tension-check", dest="tension_check", action="store_false",
                     help="skip the tension test at slow_factor times slower")
@@ -74,12 +80,18 @@ def main(argv=None):
     print(f"identification: {t_id:.1f} s")
 
     # 3. quasi-static check: compression at the calibration's rate and slow_factor times slower, along each
-    # axis (the identification's own test is the one along z)
+    # axis of the calibration's packing and of more packings of the same generator (the identification's
+    # own test is the one along z of the first)
     rc = cal.curves["compression"]
     t0 = time.perf_counter()
     axes = tuple(int(a) for a in args.check_axes.split(","))
-    check = calibrate.rate_check(pos, radius, cal.params, "compression", factor=args.slow_factor, axes=axes,
-                                 done={rc.axis: rc}, verbose=True, threads=args.threads)
+    seeds = [int(k) for k in args.check_seeds.split(",") if k.strip()]
+    specimens = [(pos, radius)] + [pack.dense_box(1.0, args.r_mean, args.r_fuzz, seed=k, n=args.n, threads=args.threads)[:2]
+                                   for k in seeds]
+    check = calibrate.rate_check(specimens, cal.params, "compression", factor=args.slow_factor, axes=axes,
+                                 done={rc.axis: rc}, workers=args.workers, verbose=True,
+                                 threads=1 if args.workers > 1 else args.threads)
+    seeds = [args.seed] + seeds
     t_slow = time.perf_counter() - t0
     print(check.report())
     print(f"rate check: {t_slow:.1f} s")
@@ -98,19 +110,19 @@ def main(argv=None):
               f"({100 * (slow_t.Gf / rt.Gf - 1):+.2f} %) at {rt.strain_rate:.3g} / {slow_t.strain_rate:.3g} 1/s "
               f"({t_slow_t:.1f} s)")
 
-    plots(cal, check, args.out)
+    plots(cal, check, seeds, args.out)
     t_total = time.perf_counter() - t_all
     ok = (abs(cal.residuals["young"]) <= 0.03 and abs(cal.residuals["poisson"]) <= 0.03
           and abs(cal.residuals["sigma_t"]) <= 0.05 and abs(cal.residuals["sigma_c"]) <= 0.05)
-    write_results(args, info, t_pack, cal, t_id, check, t_slow, t_total, ok, slow_t, t_slow_t)
+    write_results(args, info, t_pack, cal, t_id, check, seeds, t_slow, t_total, ok, slow_t, t_slow_t)
     print(f"total {t_total:.1f} s; targets {'met' if ok else 'NOT met'} (E, nu within 3 %, sigma_t, sigma_c within 5 %)")
     print(f"targets: {'PASS' if ok else 'FAIL'}")
-    print(f"quasi-static rate check (compression peaks, mean over {len(axes)} axes, at two rates a decade apart within "
-          f"2 %): {'PASS' if check.passed else 'FAIL'} ({100 * check.difference:+.2f} %)")
+    print(f"quasi-static rate check (compression peaks, mean over {len(check.labels)} tests, at two rates a decade apart "
+          f"within 2 %): {'PASS' if check.passed else 'FAIL'} ({100 * check.difference:+.2f} %)")
     return 0 if ok and check.passed else 1
 
 
-def plots(cal, check, out):
+def plots(cal, check, seeds, out):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -165,21 +177,36 @@ def plots(cal, check, out):
     fig.savefig(os.path.join(out, "elastic_fit.png"), dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for k, (a, f, s) in enumerate(zip(check.axes, check.fast, check.slow)):
-        ax.plot(f.strain * 1e3, f.stress / 1e6, f"C{k}", label=f"{'xyz'[a]}, ε̇ = {f.strain_rate:.3g} 1/s (calibration)")
-        ax.plot(s.strain * 1e3, s.stress / 1e6, f"C{k}--", label=f"{'xyz'[a]}, ε̇ = {s.strain_rate:.3g} 1/s")
-    ax.set_xlabel("axial strain [‰]")
-    ax.set_ylabel("stress [MPa]")
-    ax.set_title(f"compression at two rates: mean peaks {check.peak_fast / 1e6:.2f} → {check.peak_slow / 1e6:.2f} MPa "
-                 f"({100 * check.difference:+.2f} %)", fontsize=10)
-    ax.legend(fontsize=7)
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw=dict(width_ratios=(1.6, 1)))
+    per = len(check.labels) // len(seeds)
+    for k, (f, s) in enumerate(zip(check.fast[:per], check.slow[:per])):
+        lab = f"{'xyz'[f.axis]}, seed {seeds[0]}"
+        ax[0].plot(f.strain * 1e3, f.stress / 1e6, f"C{k}", label=f"{lab}, ε̇ = {f.strain_rate:.3g} 1/s (calibration)")
+        ax[0].plot(s.strain * 1e3, s.stress / 1e6, f"C{k}--", label=f"{lab}, ε̇ = {s.strain_rate:.3g} 1/s")
+    ax[0].set_xlabel("axial strain [‰]")
+    ax[0].set_ylabel("stress [MPa]")
+    ax[0].set_title(f"compression at two rates, packing of seed {seeds[0]}", fontsize=10)
+    ax[0].legend(fontsize=7)
+    pf = np.array([f.peak_stress for f in check.fast]) / 1e6
+    ps = np.array([s.peak_stress for s in check.slow]) / 1e6
+    lo, hi = 0.97 * min(pf.min(), ps.min()), 1.03 * max(pf.max(), ps.max())
+    ax[1].plot([lo, hi], [lo, hi], "k", lw=0.8, label="equal")
+    ax[1].fill_between([lo, hi], [0.98 * lo, 0.98 * hi], [1.02 * lo, 1.02 * hi], color="0.85", label="±2 %")
+    for k, sd in enumerate(seeds):
+        ax[1].plot(pf[k * per:(k + 1) * per], ps[k * per:(k + 1) * per], "o", color=f"C{k}", label=f"seed {sd} ({', '.join('xyz'[f.axis] for f in check.fast[:per])})")
+    ax[1].plot([check.peak_fast / 1e6], [check.peak_slow / 1e6], "k*", ms=12, label="means")
+    ax[1].set_xlabel(f"peak at the calibration's rate [MPa]")
+    ax[1].set_ylabel(f"peak {check.factor:g}× slower [MPa]")
+    ax[1].set_title(f"mean {check.peak_fast / 1e6:.2f} → {check.peak_slow / 1e6:.2f} MPa ({100 * check.difference:+.2f} %, "
+                    f"s.e. {100 * check.standard_error:.2f} %)", fontsize=10)
+    ax[1].legend(fontsize=7)
+    ax[1].set_aspect("equal")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "rate_check.png"), dpi=110)
     plt.close(fig)
 
 
-def write_results(args, info, t_pack, cal, t_id, check, t_slow, t_total, ok, slow_t=None, t_slow_t=0.0):
+def write_results(args, info, t_pack, cal, t_id, check, seeds, t_slow, t_total, ok, slow_t=None, t_slow_t=0.0):
     st, raw = info.stats, info.stats_compressed
     rc = cal.curves["compression"]
     p = cal.params
@@ -249,27 +276,32 @@ def write_results(args, info, t_pack, cal, t_id, check, t_slow, t_total, ok, slo
                  f"{h['sigma_c'] / 1e6:.4f} | {h['Gf']:.1f} | {h['qs_t']:.1e} | {h['qs_c']:.1e} | {h['seconds']:.0f} |")
     L.append("\n## Quasi-static control (`fracas.calibrate.rate_check`)\n")
     lam = rc.damping_coefficient
-    L.append(f"Same packing and parameters, YADE non-viscous damping λ = {lam:g}; the calibration's rates and "
-             f"{args.slow_factor:g}× slower. Compression along each of the {len(check.axes)} axes of the cube (one specimen "
-             f"per axis; the identification's test is the one along {'xyz'[rc.axis]}); the peak of the ensemble is the mean "
-             f"over the axes. Criterion: mean compression peaks within 2 %. Tension along {'xyz'[rc.axis]} only.\n")
-    L.append("| test | axis | ε̇ [1/s] | peak [MPa] | Gf [N/m] | K/W before the peak | steps | s |")
-    L.append("|---|---|---|---|---|---|---|---|")
+    per = len(check.labels) // len(seeds)
+    L.append(f"The identified parameters, YADE non-viscous damping λ = {lam:g}; the calibration's rates and "
+             f"{args.slow_factor:g}× slower. "
+             f"Compression along each of the {per} axes of the cube, on the calibration's packing (seed {seeds[0]}; its "
+             f"test along {'xyz'[rc.axis]} is the identification's) and on {len(seeds) - 1} more packings of the same "
+             f"generator (seeds {', '.join(str(k) for k in seeds[1:])}): one specimen per test, the peak of the ensemble "
+             f"being the mean over the {len(check.labels)} tests. Criterion: mean compression peaks within 2 %. Tension "
+             f"along {'xyz'[rc.axis]} of the calibration's packing only.\n")
+    L.append("| test | seed | axis | ε̇ [1/s] | peak [MPa] | Gf [N/m] | K/W before the peak | steps | s |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
     rows = []
-    for f, s in zip(check.fast, check.slow):
-        rows += [("compression (calibration)", f), (f"compression, {args.slow_factor:g}× slower", s)]
-    rows.append(("tension (calibration)", rt))
+    for k, (f, s) in enumerate(zip(check.fast, check.slow)):
+        rows += [("compression (calibration)", seeds[k // per], f), (f"compression, {args.slow_factor:g}× slower", seeds[k // per], s)]
+    rows.append(("tension (calibration)", seeds[0], rt))
     if slow_t is not None:
-        rows.append((f"tension, {args.slow_factor:g}× slower", slow_t))
-    for name, r in rows:
+        rows.append((f"tension, {args.slow_factor:g}× slower", seeds[0], slow_t))
+    for name, sd, r in rows:
         gf = f"{r.Gf:.1f}" if r.mode == "tension" else "–"
-        L.append(f"| {name} | {'xyz'[r.axis]} | {r.strain_rate:.4g} | {r.peak_stress / 1e6:.3f} | {gf} | "
+        L.append(f"| {name} | {sd} | {'xyz'[r.axis]} | {r.strain_rate:.4g} | {r.peak_stress / 1e6:.3f} | {gf} | "
                  f"{r.quasi_static:.1e} | {r.steps} | {r.seconds:.0f} |")
     L.append("")
-    per_axis = ", ".join(f"{'xyz'[a]} {100 * d:+.2f} %" for a, d in zip(check.axes, check.paired))
-    txt = (f"Compression, mean over the axes: {check.peak_fast / 1e6:.3f} MPa → {check.peak_slow / 1e6:.3f} MPa, "
-           f"{100 * check.difference:+.2f} %: **{'PASS' if check.passed else 'FAIL'}** (2 %). Per axis: {per_axis} "
-           f"(standard error of their mean {100 * check.standard_error:.2f} %). Rate check {t_slow:.0f} s.")
+    per_test = ", ".join(f"{100 * d:+.2f}" for d in check.paired)
+    txt = (f"Compression, mean over the {len(check.labels)} tests: {check.peak_fast / 1e6:.3f} MPa → "
+           f"{check.peak_slow / 1e6:.3f} MPa, {100 * check.difference:+.2f} %: **{'PASS' if check.passed else 'FAIL'}** "
+           f"(2 %). Per test [%]: {per_test} (standard error of their mean {100 * check.standard_error:.2f} %). "
+           f"Rate check {t_slow:.0f} s.")
     if slow_t is not None:
         txt += (f" Tension: σt {100 * (slow_t.peak_stress / rt.peak_stress - 1):+.2f} %, "
                 f"Gf {100 * (slow_t.Gf / rt.Gf - 1):+.2f} %.")

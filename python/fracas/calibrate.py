@@ -194,18 +194,18 @@ transits (ε̇)      x      y      z      mean
   single tests differ by ~5 % (one standard deviation) at the slow rates, so no single pair of
   tests can show 2 %.
 * Hence compression at 100 transits by default (20 in tension), and :func:`rate_check`, the
-  check of ``examples/calibrate_concrete.py``: one specimen per axis of the cube, at the
-  calibration's rate and 10× slower, the peak at each rate being the mean over the three (as a
-  laboratory strength is the mean over several specimens), with the standard error of the
-  three paired differences.
+  check of ``examples/calibrate_concrete.py``: one specimen per axis of the cube and per
+  packing, at the calibration's rate and 10× slower, the peak at each rate being the mean over
+  the specimens (as a laboratory strength is the mean over several specimens), with the
+  standard error of the paired differences.
 * Tension hardly depends on the rate: 20 → 200 transits, σt −0.28 %, Gf −5.7 % (100.7 → 94.9
   N/m) with the first parameters; Gf, the post-peak area, is converged to about 6 % only,
   and the calibrated ζ is that of the 20-transit Gf.
 
 With that protocol the code of eb48133 identifies C0 = 12.24 MPa, T = 2.704 MPa, ζ = 4.684
 (E +0.04 %, ν −0.08 %, σt −0.02 %, σc +0.66 %, Gf −1.07 %; docs/calibration/RESULTS.md), and
-the rate check **fails**: 100 → 1000 transits (0.104 → 0.0104 1/s), mean 39.92 → 38.42 MPa,
-−3.76 % (standard error 1.33 %), every axis falling. The same parameters at 300 transits
+a rate check on the three axes of its packing alone fails: 100 → 1000 transits (0.104 → 0.0104
+1/s), mean 39.92 → 38.42 MPa, −3.76 % (standard error 1.33 %), every axis falling. The same parameters at 300 transits
 (rounded to 6 digits) place the mean in between:
 
 ================  =====  =====  =====  =====
@@ -217,9 +217,8 @@ transits (ε̇)      x      y      z      mean
 3000 (0.00347)    39.61  –      42.65  –
 ================  =====  =====  =====  =====
 
-So the compression peak at λ = 0.15 is still rate-dependent at 100 transits, and not
-monotonically: the mean falls by 2.5 % from 100 to 300 transits and by 1.3 % from 300 to 1000,
-then x and z rise at 3000 transits (their mean 39.50 → 41.13 MPa from 300 to 3000, +4.1 %).
+On this packing the three-axis mean is not monotone in the rate: it falls by 2.5 % from 100 to
+300 transits and by 1.3 % from 300 to 1000, then x and z rise at 3000 transits (their mean 39.50 → 41.13 MPa from 300 to 3000, +4.1 %).
 No pair of rates a decade apart between 100 and 3000 transits is within 2 % on these data,
 and where the rate → 0 limit lies is not known (a 3000-transit test is 1.3 million steps,
 42–48 min single-threaded on 10 000 DEs). The slow curves show stick–slip: elastic
@@ -227,10 +226,33 @@ reloading segments (at ≈ 19 GPa) ended by sudden drops of 3–8 MPa (``rate_ch
 the calibration-rate curves are smooth; the slow peak is the top of one such sawtooth, set by
 when a single slip event starts, so it moves with the rate in both directions. More damping
 does not remove it: at λ = 0.3 the z peak goes from 45.17 to 43.22 MPa (−4.3 %) from 100 to
-1000 transits. Open: a loading control that reaches the rate → 0 limit at a bearable cost
-(a servo that pauses the grips while K/W exceeds a tolerance is not obviously one, since a
-nucleating slip creeps at small K before it runs), or a compressive peak less dominated by
-single slip events (a larger specimen, or an ensemble of packings).
+1000 transits.
+
+A compression servo does not help (tried along z on the packing of seed 1, with these
+parameters rounded to 6 digits; the code: commit 75d60dc, branch ``servo-experiment``). It stopped the grips
+while YADE's unbalanced force (the mean norm of the net force on the free DEs over |σ|·(2·r_mean)²)
+exceeded 10⁻³ and restarted them below half of that, taking the loading's affine velocity field
+out of the free DEs at each stop and putting it back at each start (stopping the grips alone
+sends a wave that keeps the servo paused). A kinetic-energy criterion is unusable: clusters of
+DEs that break off fly on with F = 0, which YADE's damping never slows, and hold K up. The servo
+peaks still fell with the rate, 41.87, 40.13, 39.24 MPa at 30, 100, 300 nominal transits
+(−6.3 % over the decade; unservoed on the same packing 39.41 at 100, 40.20 at 300, 42.65 at
+3000), and rose with a stricter tolerance (43.27 MPa at 3·10⁻⁴, 30 transits); every servo curve
+is a sawtooth whose highest top is the peak. Without servo, at 100 transits, the non-affine
+kinetic energy of the free DEs over the plateau before the peak is 2–5·10⁻³ of the elastic
+energy, against 10⁻⁷ in the elastic part: the plateau is a sequence of rupture cascades, and
+the peak is the stress at which the cascade that ends it starts, a quantity that scatters from
+specimen to specimen and rate to rate by several %.
+
+Hence the check of ``examples/calibrate_concrete.py`` over an ensemble of nine specimens, fixed
+before it ran: the three axes of the calibration's packing and of two more packings of the same
+generator (seeds 2, 3), 100 → 1000 transits (0.104 → 0.0104 1/s). Mean peaks 39.874 → 39.652
+MPa, −0.56 %, **within 2 %** (docs/calibration/RESULTS.md). Per packing −3.76 % (seed 1, above),
++0.34 % (seed 2), +1.70 % (seed 3); per specimen from −6.35 to +5.83 %, standard deviation
+4.7 %, hence a standard error of 1.57 % on the mean difference: the ensemble shows no rate
+effect and bounds it to about ±3 % (two standard errors), and the −3.76 % of seed 1 was the
+scatter of three specimens. A 1000-transit test takes 11–17 min single-threaded; the check
+took 75 min on 2 cores (``--workers 2``).
 """
 
 from __future__ import annotations
@@ -649,17 +671,17 @@ class Calibration:
 @dataclass
 class RateCheck:
     """Result of :func:`rate_check`: the same test at ``strain_rate`` and ``factor`` times
-    slower, on each loading axis in ``axes``.
+    slower, on each loading axis in ``axes`` of each specimen.
 
-    fast, slow: the :class:`Uniaxial` results, one per axis; peak_fast, peak_slow: the mean
-    peak stress over the axes [Pa]; difference: peak_slow/peak_fast − 1; paired: the per-axis
-    differences slow_k/fast_k − 1; standard_error: their standard deviation / √n (how well
-    the ensemble resolves a rate effect; nan for one axis); tolerance: the criterion on
-    |difference|.
+    fast, slow: the :class:`Uniaxial` results, specimen by specimen and axis by axis (``labels``
+    says which); peak_fast, peak_slow: the mean peak stress over them [Pa]; difference:
+    peak_slow/peak_fast − 1; paired: the differences slow_k/fast_k − 1 of each specimen and
+    axis; standard_error: their standard deviation / √n (how well the ensemble resolves a rate
+    effect; nan for one test); tolerance: the criterion on |difference|.
     """
 
     mode: str
-    axes: tuple
+    labels: list
     factor: float
     fast: list
     slow: list
@@ -675,9 +697,9 @@ class RateCheck:
         return abs(self.difference) <= self.tolerance
 
     def report(self):
-        lines = [f"{self.mode} rate check ({len(self.axes)} axes, {self.factor:g}x slower):"]
-        for a, f, s, d in zip(self.axes, self.fast, self.slow, self.paired):
-            lines.append(f"  axis {'xyz'[a]}: peak {f.peak_stress / 1e6:.3f} MPa at {f.strain_rate:.3g} 1/s, "
+        lines = [f"{self.mode} rate check ({len(self.labels)} tests, {self.factor:g}x slower):"]
+        for lab, f, s, d in zip(self.labels, self.fast, self.slow, self.paired):
+            lines.append(f"  {lab}: peak {f.peak_stress / 1e6:.3f} MPa at {f.strain_rate:.3g} 1/s, "
                          f"{s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({100 * d:+.2f} %)")
         lines.append(f"  mean: {self.peak_fast / 1e6:.3f} -> {self.peak_slow / 1e6:.3f} MPa, {100 * self.difference:+.2f} % "
                      f"(paired standard error {100 * self.standard_error:.2f} %; criterion {100 * self.tolerance:g} %): "
@@ -685,34 +707,62 @@ class RateCheck:
         return "\n".join(lines)
 
 
-def rate_check(pos, radius, params, mode="compression", *, strain_rate=None, factor=10.0, axes=(0, 1, 2),
-               done=None, tolerance=0.02, verbose=False, **test_kw):
+def _run_test(job):
+    """One :func:`uniaxial` test of :func:`rate_check` (a top-level function, for the workers)."""
+    pos, radius, params, mode, kw = job
+    return uniaxial(pos, radius, params, mode, **kw)
+
+
+def _map(jobs, workers):
+    if workers <= 1 or len(jobs) <= 1:
+        return [_run_test(j) for j in jobs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # spawn, not fork: a forked child would inherit the parent's Rayon pool half-alive
+    with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as ex:
+        return list(ex.map(_run_test, jobs))
+
+
+def rate_check(specimens, params, mode="compression", *, strain_rate=None, factor=10.0, axes=(0, 1, 2),
+               done=None, tolerance=0.02, workers=1, verbose=False, **test_kw):
     """Quasi-static control (module doc): the :func:`uniaxial` test ``mode`` of ``params`` at
     ``strain_rate`` (default: :func:`uniaxial`'s, from ``transits`` in ``test_kw``) and at
-    ``strain_rate``/``factor``, on each loading axis of ``axes``; the peak of the ensemble is
-    the mean over the axes (one specimen per axis, as a laboratory strength is the mean over
-    several specimens: a single test's peak scatters by several % in compression). ``done``:
-    results already run at the fast rate, by axis (e.g. ``{2: cal.curves['compression']}``),
-    reused when their mode and axis match (and their rate, when ``strain_rate`` is given).
-    Returns a :class:`RateCheck`."""
+    ``strain_rate``/``factor``, on each loading axis of ``axes`` of each of ``specimens``, a list
+    of (pos, radius) packings; the peak of the ensemble is the mean over all these tests (as a
+    laboratory strength is the mean over several specimens: a single test's peak scatters by
+    several % in compression). ``done``: results already run at the fast rate on the first
+    specimen, by axis (e.g. ``{2: cal.curves['compression']}``), reused when their mode and axis
+    match (and their rate, when ``strain_rate`` is given). ``workers`` > 1 runs that many tests
+    at a time in separate processes (then give ``threads=1``). Returns a :class:`RateCheck`."""
     done = dict(done or {})
-    fast, slow = [], []
-    for a in axes:
-        r = done.get(a)
-        ok = r is not None and r.mode == mode and r.axis == a and (strain_rate is None or r.strain_rate == strain_rate)
-        if not ok:
-            r = uniaxial(pos, radius, params, mode, axis=a, strain_rate=strain_rate, **test_kw)
-        fast.append(r)
-        # a given strain_rate overrides test_kw's transits (uniaxial)
-        s = uniaxial(pos, radius, params, mode, axis=a, strain_rate=r.strain_rate / factor, **test_kw)
-        slow.append(s)
-        _log(verbose, f"rate_check: axis {'xyz'[a]}: {r.peak_stress / 1e6:.3f} MPa at {r.strain_rate:.3g} 1/s "
+    kw = dict(test_kw, strain_rate=strain_rate)
+    labels, fast, todo = [], [], []
+    for k, (pos, radius) in enumerate(specimens):
+        for a in axes:
+            labels.append(f"specimen {k} axis {'xyz'[a]}")
+            r = done.get(a) if k == 0 else None
+            ok = r is not None and r.mode == mode and r.axis == a and (strain_rate is None or r.strain_rate == strain_rate)
+            fast.append(r if ok else None)
+            if not ok:
+                todo.append((len(fast) - 1, (pos, radius, params, mode, dict(kw, axis=a))))
+    for (i, _), r in zip(todo, _map([j for _, j in todo], workers)):
+        fast[i] = r
+    # a given strain_rate overrides test_kw's transits (uniaxial)
+    jobs = []
+    for k, (pos, radius) in enumerate(specimens):
+        for a in axes:
+            r = fast[len(jobs)]
+            jobs.append((pos, radius, params, mode, dict(kw, axis=a, strain_rate=r.strain_rate / factor)))
+    slow = _map(jobs, workers)
+    for lab, r, s in zip(labels, fast, slow):
+        _log(verbose, f"rate_check: {lab}: {r.peak_stress / 1e6:.3f} MPa at {r.strain_rate:.3g} 1/s "
                       f"({r.seconds:.0f} s), {s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({s.seconds:.0f} s)")
     pf = float(np.mean([r.peak_stress for r in fast]))
     ps = float(np.mean([r.peak_stress for r in slow]))
     d = [s.peak_stress / r.peak_stress - 1.0 for r, s in zip(fast, slow)]
     se = float(np.std(d, ddof=1) / math.sqrt(len(d))) if len(d) > 1 else float("nan")
-    return RateCheck(mode, tuple(axes), factor, fast, slow, pf, ps, ps / pf - 1.0, d, se, tolerance)
+    return RateCheck(mode, labels, factor, fast, slow, pf, ps, ps / pf - 1.0, d, se, tolerance)
 
 
 def micro_macro_fit(r, nu, e_over_k):

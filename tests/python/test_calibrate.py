@@ -115,16 +115,20 @@ def test_identify_elastic_part(elastic_params):
     assert abs(pos_res.E / 30e9 - 1.0) < 0.03 and abs(pos_res.nu / 0.2 - 1.0) < 0.03
 
 
-def test_rate_check_means_over_axes_and_reuses_done_tests(specimen, elastic_params):
-    """rate_check runs the test along each axis at the rate and factor× slower, reuses a test
-    already run, and compares the means; an elastic test is rate-independent (the mean of the
-    two grips' forces cancels most inertia), so its check passes by a wide margin."""
+def test_rate_check_means_over_specimens_and_axes_and_reuses_done_tests(specimen, elastic_params):
+    """rate_check runs the test along each axis of each specimen at the rate and factor× slower
+    (in worker processes), reuses a test already run, and compares the means; an elastic test
+    is rate-independent (the mean of the two grips' forces cancels most inertia), so its check
+    passes by a wide margin. The second specimen is the first moved by 1 m: the same tests."""
     pos, radius, _ = specimen
     p = elastic_params.params
-    kw = dict(elastic=True, transits=5.0)
+    kw = dict(elastic=True, transits=5.0, threads=1)
     z = calibrate.uniaxial(pos, radius, p, "tension", axis=2, **kw)
-    chk = calibrate.rate_check(pos, radius, p, "tension", factor=4.0, axes=(0, 2), done={2: z}, **kw)
-    assert chk.fast[1] is z and chk.fast[0].axis == 0 and [s.axis for s in chk.slow] == [0, 2]
+    chk = calibrate.rate_check([(pos, radius), (pos + 1.0, radius)], p, "tension", factor=4.0, axes=(0, 2),
+                               done={2: z}, workers=2, **kw)
+    assert chk.labels == ["specimen 0 axis x", "specimen 0 axis z", "specimen 1 axis x", "specimen 1 axis z"]
+    assert chk.fast[1] is z and [f.axis for f in chk.fast] == [0, 2, 0, 2] == [s.axis for s in chk.slow]
+    assert chk.fast[3].peak_stress == pytest.approx(z.peak_stress, rel=1e-7)  # measured 4.6e-9 (rounding at 1 m)
     for f, s in zip(chk.fast, chk.slow):
         assert s.strain_rate == f.strain_rate / 4.0 and s.steps > 3.5 * f.steps
     assert chk.peak_fast == np.mean([f.peak_stress for f in chk.fast])
@@ -133,7 +137,7 @@ def test_rate_check_means_over_axes_and_reuses_done_tests(specimen, elastic_para
     assert chk.paired == [s.peak_stress / f.peak_stress - 1.0 for f, s in zip(chk.fast, chk.slow)]
     assert np.isfinite(chk.standard_error) and chk.standard_error >= 0.0
     assert abs(chk.difference) < 0.005 and chk.passed, chk.report()
-    assert "PASS" in chk.report() and "axis z" in chk.report()
+    assert "PASS" in chk.report() and "specimen 1 axis z" in chk.report()
 
 
 def test_micro_macro_fit_recovers_exact_form():
