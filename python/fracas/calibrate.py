@@ -714,6 +714,7 @@ def _run_test(job):
 
 
 def _map(jobs, workers):
+    """The results of :func:`_run_test` on ``jobs``, in order, ``workers`` at a time."""
     if workers <= 1 or len(jobs) <= 1:
         return [_run_test(j) for j in jobs]
     import multiprocessing
@@ -735,6 +736,12 @@ def rate_check(specimens, params, mode="compression", *, strain_rate=None, facto
     specimen, by axis (e.g. ``{2: cal.curves['compression']}``), reused when their mode and axis
     match (and their rate, when ``strain_rate`` is given). ``workers`` > 1 runs that many tests
     at a time in separate processes (then give ``threads=1``). Returns a :class:`RateCheck`."""
+    specimens = list(specimens)
+    if not specimens or any(len(sp) != 2 for sp in specimens):
+        raise ValueError(f"rate_check: specimens: expected a non-empty list of (pos, radius) packings, got "
+                         f"{len(specimens)} item(s) of lengths {[len(sp) for sp in specimens][:4]}")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"rate_check: workers {workers!r}: expected an integer >= 1")
     done = dict(done or {})
     kw = dict(test_kw, strain_rate=strain_rate)
     labels, fast, todo = [], [], []

@@ -156,6 +156,10 @@ def test_bad_arguments(specimen):
         calibrate.uniaxial(pos, radius, p, grip_dofs="some")
     with pytest.raises(ValueError, match="r_fuzz"):
         pack.dense_box(1.0, R, r_fuzz=1.5)
+    with pytest.raises(ValueError, match="specimens: expected a non-empty list of"):
+        calibrate.rate_check((pos, radius), p)  # one packing, not a list of them
+    with pytest.raises(ValueError, match="workers 0"):
+        calibrate.rate_check([(pos, radius)], p, workers=0)
 
 
 @pytest.mark.skipif(not os.environ.get("FRACAS_SLOW_TESTS"), reason="strength identification takes ~3 min; FRACAS_SLOW_TESTS=1")
