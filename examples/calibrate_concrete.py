@@ -85,13 +85,13 @@ def main(argv=None):
     rc = cal.curves["compression"]
     t0 = time.perf_counter()
     axes = tuple(int(a) for a in args.check_axes.split(","))
-    seeds = [int(k) for k in args.check_seeds.split(",") if k.strip()]
+    extra = [int(k) for k in args.check_seeds.split(",") if k.strip()]
     specimens = [(pos, radius)] + [pack.dense_box(1.0, args.r_mean, args.r_fuzz, seed=k, n=args.n, threads=args.threads)[:2]
-                                   for k in seeds]
+                                   for k in extra]
     check = calibrate.rate_check(specimens, cal.params, "compression", factor=args.slow_factor, axes=axes,
                                  done={rc.axis: rc}, workers=args.workers, verbose=True,
                                  threads=1 if args.workers > 1 else args.threads)
-    seeds = [args.seed] + seeds
+    seeds = [args.seed] + extra
     t_slow = time.perf_counter() - t0
     print(check.report())
     print(f"rate check: {t_slow:.1f} s")

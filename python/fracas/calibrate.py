@@ -744,24 +744,20 @@ def rate_check(specimens, params, mode="compression", *, strain_rate=None, facto
         raise ValueError(f"rate_check: workers {workers!r}: expected an integer >= 1")
     done = dict(done or {})
     kw = dict(test_kw, strain_rate=strain_rate)
-    labels, fast, todo = [], [], []
-    for k, (pos, radius) in enumerate(specimens):
-        for a in axes:
-            labels.append(f"specimen {k} axis {'xyz'[a]}")
-            r = done.get(a) if k == 0 else None
-            ok = r is not None and r.mode == mode and r.axis == a and (strain_rate is None or r.strain_rate == strain_rate)
-            fast.append(r if ok else None)
-            if not ok:
-                todo.append((len(fast) - 1, (pos, radius, params, mode, dict(kw, axis=a))))
-    for (i, _), r in zip(todo, _map([j for _, j in todo], workers)):
+    tests = [(k, pos, radius, a) for k, (pos, radius) in enumerate(specimens) for a in axes]
+    labels = [f"specimen {k} axis {'xyz'[a]}" for k, _, _, a in tests]
+
+    def reusable(r, a):
+        return r is not None and r.mode == mode and r.axis == a and (strain_rate is None or r.strain_rate == strain_rate)
+
+    fast = [done.get(a) if k == 0 and reusable(done.get(a), a) else None for k, _, _, a in tests]
+    todo = [i for i, r in enumerate(fast) if r is None]
+    runs = _map([(tests[i][1], tests[i][2], params, mode, dict(kw, axis=tests[i][3])) for i in todo], workers)
+    for i, r in zip(todo, runs):
         fast[i] = r
     # a given strain_rate overrides test_kw's transits (uniaxial)
-    jobs = []
-    for k, (pos, radius) in enumerate(specimens):
-        for a in axes:
-            r = fast[len(jobs)]
-            jobs.append((pos, radius, params, mode, dict(kw, axis=a, strain_rate=r.strain_rate / factor)))
-    slow = _map(jobs, workers)
+    slow = _map([(pos, radius, params, mode, dict(kw, axis=a, strain_rate=r.strain_rate / factor))
+                 for (_, pos, radius, a), r in zip(tests, fast)], workers)
     for lab, r, s in zip(labels, fast, slow):
         _log(verbose, f"rate_check: {lab}: {r.peak_stress / 1e6:.3f} MPa at {r.strain_rate:.3g} 1/s "
                       f"({r.seconds:.0f} s), {s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({s.seconds:.0f} s)")
