@@ -16,9 +16,9 @@
 //! Prints, per variant, the medians of the wall and CPU time per DE-step and the per-stage
 //! report of the last run.
 
+use fracas::core::vec3::{norm2, sub, V3};
 use fracas::laws::interface::InterfaceMat;
 use fracas::scene::{InterfaceSpec, Scene};
-use fracas::vec3::{norm2, sub, V3};
 use fracas::{SimOptions, Simulation};
 use std::time::Instant;
 

@@ -5,24 +5,22 @@
 //! files, VTK output and checkpoints.
 #![warn(missing_docs)]
 
-pub mod bonds;
-pub mod error;
+pub mod core;
+pub mod de;
 pub mod integrate;
 pub mod io;
-pub mod lanes;
 pub mod laws;
-pub mod links;
 pub mod neighbour;
 pub mod parallel;
 pub mod pipeline;
-pub mod rebar;
 pub mod scene;
 pub mod simulation;
-pub mod vec3;
+pub mod state;
 
 #[cfg(feature = "python")]
 mod python;
 
-pub use error::{FracasError, Result};
+pub use crate::core::error::{FracasError, Result};
 pub use scene::Scene;
-pub use simulation::{Energy, LinkConstants, SimOptions, Simulation};
+pub use simulation::{LinkConstants, SimOptions, Simulation};
+pub use state::energy::Energy;

@@ -7,19 +7,25 @@
 //! depend on the number of threads, nor on when the Verlet lists were rebuilt (a pair out of
 //! contact adds an exact zero), which also makes a restart from a checkpoint bit-identical.
 
-use crate::bonds::{BondLaw, BondStiffness, Bonds};
-use crate::error::{FracasError, Result};
-use crate::integrate::{critical::critical_dt, ChunkReport, Leapfrog};
+use crate::core::error::{FracasError, Result};
+use crate::core::par::CHUNK;
+use crate::core::vec3::{add, norm2, scale, sub, V3};
+use crate::de::bonds::Bonds;
+use crate::de::critical::critical_dt;
+use crate::de::links::{Crack, Links};
+use crate::de::rebar;
+use crate::integrate::{ChunkReport, Leapfrog};
 use crate::laws::contact::{cundall_strack, Bodies, ContactEnergy, ContactHistory, PairForce};
 use crate::laws::interface::InterfaceLaw;
 use crate::laws::pair_contact;
 use crate::laws::steel::BeamLaw;
-use crate::links::{Crack, Links};
-use crate::neighbour::{NeighbourList, CHUNK};
+use crate::laws::Material;
+use crate::laws::{BondLaw, BondStiffness};
+use crate::neighbour::NeighbourList;
 use crate::pipeline::{Pipeline, SceneFacts, Stage};
-use crate::rebar;
-use crate::scene::{InterfaceSpec, Material, Scene, Settings, Spheres, Wall};
-use crate::vec3::{add, norm2, scale, sub, V3};
+use crate::scene::{InterfaceSpec, Scene, Settings};
+use crate::state::energy::Energy;
+use crate::state::spheres::{Spheres, Wall};
 use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
@@ -51,126 +57,6 @@ impl Default for SimOptions {
             threads: None,
             create_links: true,
         }
-    }
-}
-
-/// Energy bookkeeping [J]. Kinetic and elastic energies are those at the time of the last force
-/// evaluation t_n (the kinetic energy in the leapfrog's conserved form ½·m·v_{n−½}·v_{n+½});
-/// the others are accumulated from the start. The balance reads
-/// kinetic + elastic + friction + fracture + plastic + damping − gravity_work − imposed_work =
-/// constant.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Energy {
-    /// Translational kinetic energy.
-    pub kinetic_trans: f64,
-    /// Rotational kinetic energy.
-    pub kinetic_rot: f64,
-    /// Elastic energy stored in contacts.
-    pub elastic: f64,
-    /// Dissipated by Coulomb slip (contacts), Mohr–Coulomb sliding (links) and bond slip
-    /// (steel–concrete links).
-    pub friction: f64,
-    /// Dissipated by link softening and rupture.
-    pub fracture: f64,
-    /// Dissipated by plastic flow: the steel of the bars (beam links) and the crushing of the
-    /// steel–concrete interface in compression.
-    pub plastic: f64,
-    /// Dissipated by non-viscous damping.
-    pub damping: f64,
-    /// Work done by gravity.
-    pub gravity_work: f64,
-    /// Work done by supports imposing velocities (blocked DOFs, moving walls).
-    pub imposed_work: f64,
-    /// kinetic + elastic + friction + damping − works at the first evaluation.
-    pub initial: f64,
-    /// Whether `initial` is set (a step has run).
-    pub started: bool,
-    /// Forward halves (gravity, damping, imposed) of the last step's works, which belong to
-    /// the next balance (trapezoidal work, see `Simulation::account_energy`).
-    pub carried: [f64; 3],
-}
-
-impl Energy {
-    /// Every field as one row (checkpoints, sums over ranks): kinetic trans, rot, elastic,
-    /// friction, fracture, damping, gravity work, imposed work, initial, started (0/1),
-    /// carried ×3, plastic.
-    pub fn to_row(&self) -> [f64; 14] {
-        let c = self.carried;
-        [
-            self.kinetic_trans,
-            self.kinetic_rot,
-            self.elastic,
-            self.friction,
-            self.fracture,
-            self.damping,
-            self.gravity_work,
-            self.imposed_work,
-            self.initial,
-            self.started as u8 as f64,
-            c[0],
-            c[1],
-            c[2],
-            self.plastic,
-        ]
-    }
-
-    /// The inverse of [`Energy::to_row`].
-    pub fn from_row(e: &[f64; 14]) -> Energy {
-        Energy {
-            kinetic_trans: e[0],
-            kinetic_rot: e[1],
-            elastic: e[2],
-            friction: e[3],
-            fracture: e[4],
-            damping: e[5],
-            gravity_work: e[6],
-            imposed_work: e[7],
-            initial: e[8],
-            started: e[9] != 0.0,
-            carried: [e[10], e[11], e[12]],
-            plastic: e[13],
-        }
-    }
-
-    /// Adds a bond stage's terms.
-    fn add_bonds(&mut self, b: &crate::laws::BondEnergy) {
-        self.elastic += b.elastic;
-        self.plastic += b.plastic;
-        self.fracture += b.fracture;
-        self.friction += b.friction;
-    }
-
-    /// kinetic + elastic + dissipated − external work: constant in an exact integration.
-    pub fn invariant(&self) -> f64 {
-        self.kinetic_trans
-            + self.kinetic_rot
-            + self.elastic
-            + self.friction
-            + self.fracture
-            + self.plastic
-            + self.damping
-            - self.gravity_work
-            - self.imposed_work
-    }
-
-    /// |invariant − initial| relative to the largest energy term, kinetic + elastic included.
-    pub fn balance_error(&self) -> f64 {
-        if !self.started {
-            return 0.0;
-        }
-        let scale = [
-            self.kinetic_trans + self.kinetic_rot + self.elastic,
-            self.initial.abs(),
-            self.friction,
-            self.fracture,
-            self.plastic,
-            self.damping,
-            self.gravity_work.abs(),
-            self.imposed_work.abs(),
-        ]
-        .into_iter()
-        .fold(f64::MIN_POSITIVE, f64::max);
-        (self.invariant() - self.initial).abs() / scale
     }
 }
 

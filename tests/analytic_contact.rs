@@ -13,7 +13,9 @@
 //! leapfrog's invariant by ½·kn·u_n·u_{n+1}, |u| ≤ |v|·dt, i.e. by at most (ω·dt)²/4 of the
 //! kinetic energy at each of the two crossings. Every tolerance below is written from these.
 
-use fracas::scene::{FrictMat, Scene, Wall};
+use fracas::laws::contact::FrictMat;
+use fracas::scene::Scene;
+use fracas::state::spheres::Wall;
 use fracas::{SimOptions, Simulation};
 use std::f64::consts::PI;
 

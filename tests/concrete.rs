@@ -20,8 +20,11 @@
 
 mod common;
 use common::{concrete, impact_scene, lcg, steel, R0};
+use fracas::laws::concrete::ConcreteMat;
 use fracas::laws::concrete::Rupture;
-use fracas::scene::{ConcreteMat, Material, Scene, Wall, DOF_ALL};
+use fracas::laws::Material;
+use fracas::scene::Scene;
+use fracas::state::spheres::{Wall, DOF_ALL};
 use fracas::{Energy, FracasError, SimOptions, Simulation};
 use std::f64::consts::PI;
 use std::time::Instant;

@@ -2,7 +2,9 @@
 //! rebuilt (src/simulation.rs: per-pair slots gathered per DE in a fixed order, reductions over
 //! fixed chunks, a pair out of contact adds an exact zero).
 
-use fracas::scene::{FrictMat, Scene, Wall};
+use fracas::laws::contact::FrictMat;
+use fracas::scene::Scene;
+use fracas::state::spheres::Wall;
 use fracas::{SimOptions, Simulation};
 
 fn lcg(seed: &mut u64) -> f64 {

@@ -5,10 +5,10 @@
 
 mod common;
 use common::impact_scene;
-use fracas::links::Crack;
+use fracas::de::links::Crack;
 use fracas::parallel::distributed::{Distributed, Stats};
 use fracas::parallel::ThreadComm;
-use fracas::scene::Spheres;
+use fracas::state::spheres::Spheres;
 use fracas::{SimOptions, Simulation};
 
 const STEPS: u64 = 1200;
@@ -219,7 +219,7 @@ fn checkpoint_written_on_2_ranks_resumes_on_3_bit_identical() {
 /// them collide) crosses the first RCB cut: every DE ends on one side.
 fn drifting_cloud() -> fracas::Scene {
     let mut sc = fracas::Scene::default();
-    let m = sc.add_material(fracas::scene::FrictMat {
+    let m = sc.add_material(fracas::laws::contact::FrictMat {
         name: "glass".into(),
         young: 1e8,
         poisson: 0.3,
@@ -434,7 +434,7 @@ fn reinforced_impact_is_bit_identical_on_1_to_3_ranks() {
         sim.dt(),
         serial.3,
         serial.4,
-        serial.2.iter().map(|s| fracas::vec3::norm2(s.law.shear).sqrt()).fold(0.0, f64::max)
+        serial.2.iter().map(|s| fracas::core::vec3::norm2(s.law.shear).sqrt()).fold(0.0, f64::max)
     );
     let stress = serial.1.iter().map(|s| s.stress.abs()).fold(0.0, f64::max);
     eprintln!("  largest bar stress {:.1} MPa", stress / 1e6);

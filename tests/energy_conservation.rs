@@ -12,7 +12,9 @@
 //! `balance_residual_is_the_leapfrog_switching_defect` checks that the residual the library
 //! reports is exactly this sum, to round-off.
 
-use fracas::scene::{FrictMat, Scene, Wall};
+use fracas::laws::contact::FrictMat;
+use fracas::scene::Scene;
+use fracas::state::spheres::Wall;
 use fracas::{SimOptions, Simulation};
 
 const R0: f64 = 0.005;

@@ -4,7 +4,9 @@
 
 mod common;
 use common::rebar;
-use fracas::scene::{FrictMat, Scene, Wall, DOF_ALL};
+use fracas::laws::contact::FrictMat;
+use fracas::scene::Scene;
+use fracas::state::spheres::{Wall, DOF_ALL};
 use fracas::{FracasError, SimOptions, Simulation};
 
 fn scene() -> Scene {
@@ -198,7 +200,7 @@ fn named(e: FracasError) -> (String, String, String) {
 
 #[test]
 fn bad_steel_and_bars_are_named() {
-    use fracas::scene::SteelMat;
+    use fracas::laws::steel::SteelMat;
     let bad: [(fn(&mut SteelMat), &str); 5] = [
         (|m| m.yield_stress = 700e6, "steel.ultimate_stress"),
         (|m| m.tangent_modulus = 250e9, "steel.tangent_modulus"),

@@ -8,7 +8,8 @@
 mod common;
 
 use common::rebar;
-use fracas::scene::{Scene, DOF_ALL, DOF_X};
+use fracas::scene::Scene;
+use fracas::state::spheres::{DOF_ALL, DOF_X};
 use fracas::{SimOptions, Simulation};
 
 const D: f64 = 0.01; // bar diameter [m]

@@ -2,7 +2,7 @@
 //! random draw, the process CPU time and medians.
 #![allow(dead_code)]
 
-use fracas::scene::ConcreteMat;
+use fracas::laws::concrete::ConcreteMat;
 
 /// The concrete of `benches/cohesive_vs_yade.py` (interaction range 1.2: the 12 nearest FCC
 /// neighbours are linked).
@@ -25,8 +25,8 @@ pub fn concrete() -> ConcreteMat {
 }
 
 /// Reinforcing steel B500 (E 200 GPa, σy 500 MPa, Et = E/100, σr 620 MPa, εmax 5 %).
-pub fn steel() -> fracas::scene::SteelMat {
-    fracas::scene::SteelMat {
+pub fn steel() -> fracas::laws::steel::SteelMat {
+    fracas::laws::steel::SteelMat {
         name: "B500".into(),
         young: 200e9,
         poisson: 0.3,

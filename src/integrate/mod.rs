@@ -6,11 +6,9 @@
 //! is how motion is imposed); non-viscous damping a_k ← a_k·(1 − λ·sign(a_k·(v_k + a_k·dt/2)))
 //! (YADE `cundallDamp2nd`); v ← v + a·dt, ω ← ω + α·dt, x ← x + v·dt.
 
-pub mod critical;
-
-use crate::neighbour::CHUNK;
-use crate::scene::{Spheres, DOF_ALL, DOF_X};
-use crate::vec3::{norm2, sub, V3};
+use crate::core::par::CHUNK;
+use crate::core::vec3::{norm2, sub, V3};
+use crate::state::spheres::{Spheres, DOF_ALL, DOF_X};
 use rayon::prelude::*;
 
 /// What one chunk of DEs reports from an integration step.

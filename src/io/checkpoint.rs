@@ -15,14 +15,16 @@
 
 use super::container::{Kind, Reader, Writer};
 use super::scene_file::{read_scene_parts, scene_meta, write_spheres};
-use crate::bonds::{BondBreak, BondLaw, Bonds};
-use crate::error::Result;
+use crate::core::error::Result;
+use crate::de::bonds::{BondBreak, Bonds};
+use crate::de::links::{Crack, Links};
 use crate::laws::concrete::{LinkLaw, LinkParams, LinkState, Rupture};
 use crate::laws::contact::ContactHistory;
 use crate::laws::interface::InterfaceLaw;
 use crate::laws::steel::BeamLaw;
-use crate::links::{Crack, Links};
-use crate::simulation::{Energy, SavedContacts, SimOptions, Simulation};
+use crate::laws::BondLaw;
+use crate::simulation::{SavedContacts, SimOptions, Simulation};
+use crate::state::energy::Energy;
 use std::path::Path;
 
 #[derive(serde::Serialize, serde::Deserialize)]

@@ -20,7 +20,7 @@
 //! array's dtype, shape and bounds, and name what is wrong. A million DEs (~90 MB) load in
 //! well under a second: the payload is read in one call and decoded with `from_le_bytes`.
 
-use crate::error::{FracasError, Result};
+use crate::core::error::{FracasError, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -5,8 +5,10 @@
 //! `beam_pairs` (u32 n×2, sphere rows).
 
 use super::container::{Kind, Reader, Writer};
-use crate::error::Result;
-use crate::scene::{Material, Scene, Settings, Spheres, Wall};
+use crate::core::error::Result;
+use crate::laws::Material;
+use crate::scene::{Scene, Settings};
+use crate::state::spheres::{Spheres, Wall};
 use std::path::Path;
 
 pub(crate) fn scene_meta(scene: &Scene) -> serde_json::Value {

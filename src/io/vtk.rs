@@ -9,9 +9,9 @@
 //! contacts), which the `.pvd` index. The `.pvd` files are rewritten (atomically) after
 //! every frame, so a run stopped at any point leaves a readable series.
 
-use crate::error::{FracasError, Result};
+use crate::core::error::{FracasError, Result};
+use crate::core::vec3::{dot, V3};
 use crate::simulation::Simulation;
-use crate::vec3::{dot, V3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -326,7 +326,7 @@ impl Series {
         let mut fnorm = Vec::with_capacity(sp.len());
         for ([i, j], h) in sp.iter().filter(|(p, _)| first[p[0] as usize]) {
             let (i, j) = (*i as usize, *j as usize);
-            let d = crate::vec3::sub(s.pos[j], s.pos[i]);
+            let d = crate::core::vec3::sub(s.pos[j], s.pos[i]);
             let un = s.radius[i] + s.radius[j] - dot(d, d).sqrt();
             lines.extend([i as i64, j as i64]);
             fnorm.push(h.kn * un.max(0.0));

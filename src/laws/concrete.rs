@@ -30,11 +30,67 @@
 //! micro–macro Kn, Ks with D_init = Ra + Rb); torques (forces act at the point between the DEs
 //! that ScGeom uses, no rolling resistance, as in the original model).
 
-use super::contact::{cap_shear, shear_trial, Bodies, PairForce};
-use crate::lanes::Real;
-use crate::vec3::{add, cross, norm2, scale, select};
+use super::contact::{cap_shear, shear_trial, Bodies, FrictMat, PairForce};
+use crate::core::lanes::Real;
+use crate::core::vec3::{add, cross, norm2, scale, select};
 
-/// Constants of one link (of `W` links side by side for `T` = [`crate::lanes::F8`]).
+/// Cohesive concrete (Hentz et al. 2004, see this module): DEs of this material
+/// within `interaction_range`·(Ra + Rb) of each other at t = 0 are joined by cohesive links.
+/// Names follow YADE's JCFpmMat where it has one.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConcreteMat {
+    /// Name, for messages.
+    pub name: String,
+    /// Macroscopic Young's modulus E [Pa].
+    pub young: f64,
+    /// Macroscopic Poisson ratio ν; must stay below 1/α [-].
+    pub poisson: f64,
+    /// Density [kg/m³].
+    pub density: f64,
+    /// Micro–macro coefficient α of the packing [-].
+    pub alpha: f64,
+    /// Micro–macro coefficient β of the packing [-].
+    pub beta: f64,
+    /// Micro–macro coefficient γ of the packing [-].
+    pub gamma: f64,
+    /// Local tensile strength T [Pa].
+    pub tensile_strength: f64,
+    /// Local cohesion C0 [Pa].
+    pub cohesion: f64,
+    /// Internal friction angle Φi of the Mohr–Coulomb criterion [rad].
+    pub friction_angle: f64,
+    /// Softening factor ζ ≥ 0 (0: brittle) [-].
+    pub softening: f64,
+    /// Friction angle Φc of contacts after rupture and of new contacts [rad].
+    pub residual_friction_angle: f64,
+    /// Interaction-range factor γ_int ≥ 1 for the links made at t = 0 [-].
+    pub interaction_range: f64,
+}
+
+impl ConcreteMat {
+    /// Micro–macro stiffnesses (Kn, Ks) [N/m] of a link of section `s_int` [m²] and length
+    /// `d_init` [m]: Kn = E·S/D·(1 + α)/(β(1 + ν) + γ(1 − αν)), Ks = Kn·(1 − αν)/(1 + ν).
+    pub fn stiffness(&self, s_int: f64, d_init: f64) -> (f64, f64) {
+        let (a, nu) = (self.alpha, self.poisson);
+        let kn = self.young * s_int / d_init * (1.0 + a)
+            / (self.beta * (1.0 + nu) + self.gamma * (1.0 - a * nu));
+        (kn, kn * (1.0 - a * nu) / (1.0 + nu))
+    }
+
+    /// The FrictMat this concrete behaves as against non-concrete bodies: young E,
+    /// ks/kn = (1 − αν)/(1 + ν), friction angle Φc.
+    pub fn as_frict(&self) -> FrictMat {
+        FrictMat {
+            name: self.name.clone(),
+            young: self.young,
+            poisson: (1.0 - self.alpha * self.poisson) / (1.0 + self.poisson),
+            friction_angle: self.residual_friction_angle,
+            density: self.density,
+        }
+    }
+}
+
+/// Constants of one link (of `W` links side by side for `T` = [`crate::core::lanes::F8`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LinkParams<T: Real = f64> {
     /// Normal stiffness Kn [N/m].
@@ -190,7 +246,7 @@ pub fn cohesive_link(
 }
 
 /// [`cohesive_link`] on one link (`T` = f64) or on `W` links side by side (`T` =
-/// [`crate::lanes::F8`], the links' lanes all intact), `lim` = [`TensionLimits::of`]`(p, law)`:
+/// [`crate::core::lanes::F8`], the links' lanes all intact), `lim` = [`TensionLimits::of`]`(p, law)`:
 /// the same operations, lane by lane, so the same bits. Returns where a link broke now (its mode: Shear where `s.sliding` was set
 /// before the call, else Tension).
 #[allow(clippy::too_many_arguments)]

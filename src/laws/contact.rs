@@ -19,9 +19,23 @@
 //!   torque (R2 − u_N/2)·n × f.
 //! A contact is created when |x2 − x1| ≤ R1 + R2 and erased (history dropped) when u_N < 0.
 
-use crate::lanes::Real;
-use crate::scene::FrictMat;
-use crate::vec3::{add, cross, dot, norm2, scale, select, sub, V3};
+use crate::core::lanes::Real;
+use crate::core::vec3::{add, cross, dot, norm2, scale, select, sub, V3};
+
+/// YADE `FrictMat`: elastic-frictional material of the Cundall–Strack contact law.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrictMat {
+    /// Name, for messages and the YADE bridge.
+    pub name: String,
+    /// Young's modulus giving kn = 2·Ea·Ra·Eb·Rb/(Ea·Ra + Eb·Rb) [Pa].
+    pub young: f64,
+    /// Ratio ks/kn of the contact (YADE's `poisson`, not the Poisson ratio of the solid) [-].
+    pub poisson: f64,
+    /// Friction angle; a contact uses the smaller of its two materials' [rad].
+    pub friction_angle: f64,
+    /// Density, used when masses are derived from radii [kg/m³].
+    pub density: f64,
+}
 
 /// History of one contact (YADE's ScGeom + FrictPhys state).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

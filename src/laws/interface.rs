@@ -96,9 +96,10 @@
 //! (≥ Rs + 3·Rc) stays beyond it for Rc > Rs/7.
 
 use super::contact::Bodies;
-use super::{BondEnergy, BondForce};
-use crate::error::{FracasError, Result};
-use crate::vec3::{add, cross, dot, norm2, scale, sub, V3};
+use super::BondForce;
+use crate::core::error::{FracasError, Result};
+use crate::core::vec3::{add, cross, dot, norm2, scale, sub, V3};
+use crate::state::energy::BondEnergy;
 
 /// Interface material: the per-area law of [`interface_link`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -495,7 +496,7 @@ pub struct InterfaceBondState {
     pub axis: V3,
 }
 
-/// The steel–concrete links in a [`crate::bonds::Bonds`] store. The pair is seen in the bar's
+/// The steel–concrete links in a [`crate::de::bonds::Bonds`] store. The pair is seen in the bar's
 /// frame: with a the bar axis at the steel DE (its tangent at t = 0, turned with the DE's spin
 /// a ← a + dt·ω × a) and z the axial offset of the concrete DE, the law gets the radial
 /// normal n_r and radial distance D_r = |Δx − z·a|, so that slip along the bar is tangential
@@ -512,7 +513,7 @@ pub struct InterfaceBondState {
 /// pull-out diverged within 0.5 mm of slip.)
 pub struct InterfaceLaw;
 
-impl crate::bonds::BondLaw for InterfaceLaw {
+impl crate::laws::BondLaw for InterfaceLaw {
     type Params = InterfaceBond;
     type State = InterfaceBondState;
     type Mode = InterfaceRupture;
@@ -568,8 +569,8 @@ impl crate::bonds::BondLaw for InterfaceLaw {
         (f, e, r)
     }
 
-    fn stiffness(p: &InterfaceBond, d: f64, r1: f64, r2: f64) -> crate::bonds::BondStiffness {
-        crate::bonds::BondStiffness {
+    fn stiffness(p: &InterfaceBond, d: f64, r1: f64, r2: f64) -> crate::laws::BondStiffness {
+        crate::laws::BondStiffness {
             kn: p.law.kn,
             ks: p.law.kt,
             arms: [d * r1 / (r1 + r2), d * r2 / (r1 + r2)],
@@ -578,8 +579,8 @@ impl crate::bonds::BondLaw for InterfaceLaw {
         }
     }
 
-    fn joins(m1: u32, m2: u32, mats: &[crate::scene::Material], p: &InterfaceBond) -> bool {
-        use crate::scene::Material;
+    fn joins(m1: u32, m2: u32, mats: &[super::Material], p: &InterfaceBond) -> bool {
+        use super::Material;
         let (st, co) = if p.steel_first { (m1, m2) } else { (m2, m1) };
         matches!(mats[st as usize], Material::Steel(_))
             && matches!(mats[co as usize], Material::Concrete(_))
@@ -1017,7 +1018,7 @@ mod tests {
         // axis): elastic all along, the work of the forces and torques on the two bodies is
         // the stored energy, in either numbering. Before the normal force's moment went to the
         // steel DE, the concrete spin did work z·Fn·ω with nothing stored (error ~ 25 %).
-        use crate::bonds::BondLaw;
+        use crate::laws::BondLaw;
         let m = mat();
         let dt = 1e-6;
         let (vs, ws) = ([0.0, 0.0, 0.0], [0.3, -0.5, 0.2]);

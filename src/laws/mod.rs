@@ -6,8 +6,129 @@ pub mod contact;
 pub mod interface;
 pub mod steel;
 
-use crate::scene::Material;
-use crate::vec3::V3;
+use concrete::ConcreteMat;
+use contact::{Bodies, FrictMat};
+use steel::SteelMat;
+
+use crate::core::vec3::V3;
+use crate::state::energy::BondEnergy;
+
+/// A material: YADE's FrictMat, cohesive concrete or reinforcing steel.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind")]
+pub enum Material {
+    /// Elastic-frictional (Cundall–Strack contacts).
+    FrictMat(FrictMat),
+    /// Cohesive concrete (links at t = 0, frictional contacts after).
+    Concrete(ConcreteMat),
+    /// Reinforcing steel (beam links along bars, frictional contacts otherwise).
+    Steel(SteelMat),
+}
+
+impl Material {
+    /// Name of the material.
+    pub fn name(&self) -> &str {
+        match self {
+            Material::FrictMat(m) => &m.name,
+            Material::Concrete(m) => &m.name,
+            Material::Steel(m) => &m.name,
+        }
+    }
+    /// Density [kg/m³].
+    pub fn density(&self) -> f64 {
+        match self {
+            Material::FrictMat(m) => m.density,
+            Material::Concrete(m) => m.density,
+            Material::Steel(m) => m.density,
+        }
+    }
+
+    /// The FrictMat this material behaves as in contacts with other materials.
+    pub fn as_frict(&self) -> FrictMat {
+        match self {
+            Material::FrictMat(m) => m.clone(),
+            Material::Concrete(m) => m.as_frict(),
+            Material::Steel(m) => m.as_frict(),
+        }
+    }
+}
+
+impl From<SteelMat> for Material {
+    fn from(m: SteelMat) -> Self {
+        Material::Steel(m)
+    }
+}
+
+impl From<FrictMat> for Material {
+    fn from(m: FrictMat) -> Self {
+        Material::FrictMat(m)
+    }
+}
+
+impl From<ConcreteMat> for Material {
+    fn from(m: ConcreteMat) -> Self {
+        Material::Concrete(m)
+    }
+}
+
+/// A pair law with history, evaluated by a bond store (`crate::de::bonds::Bonds`).
+pub trait BondLaw {
+    /// Constants of one bond.
+    type Params: Copy + Send + Sync + std::fmt::Debug;
+    /// History of one bond.
+    type State: Copy + Send + Sync + std::fmt::Debug;
+    /// How a bond broke.
+    type Mode: Copy + Send + Sync + std::fmt::Debug + PartialEq;
+    /// Name of the stage, for reports ("steel beam links", …).
+    const NAME: &'static str;
+    /// Whether the bond is broken.
+    fn broken(s: &Self::State) -> bool;
+    /// Evaluates an intact bond of unit normal `n` (from 1 to 2) at centre distance `d`,
+    /// radii `r1`, `r2`.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate(
+        n: V3,
+        d: f64,
+        r1: f64,
+        r2: f64,
+        b: &Bodies,
+        p: &Self::Params,
+        s: &mut Self::State,
+        dt: f64,
+    ) -> (BondForce, BondEnergy, Option<Self::Mode>);
+    /// Translational stiffnesses (normal, shear) [N/m] and lever arms of the shear force on
+    /// each body [m], and the rotational stiffnesses (bending, twist) [N·m/rad], for the
+    /// critical time step.
+    fn stiffness(p: &Self::Params, d: f64, r1: f64, r2: f64) -> BondStiffness;
+    /// Whether a bond of constants `p` may join DEs of materials `m1`, `m2` (indices into
+    /// `mats`): the check of bonds installed from a checkpoint or a migration.
+    fn joins(m1: u32, m2: u32, mats: &[Material], p: &Self::Params) -> bool;
+    /// Floats per bond written by [`BondLaw::pack`] (checkpoints, migration).
+    const FLOATS: usize;
+    /// Appends the constants and history of one bond as FLOATS floats; returns its flags.
+    fn pack(p: &Self::Params, s: &Self::State, out: &mut Vec<f64>) -> u8;
+    /// The inverse of [`BondLaw::pack`].
+    fn unpack(x: &[f64], flags: u8) -> (Self::Params, Self::State);
+    /// A rupture mode as a small integer, and back.
+    fn mode_code(m: Self::Mode) -> u8;
+    /// See [`BondLaw::mode_code`] (an unknown code gives None).
+    fn mode_from(c: u8) -> Option<Self::Mode>;
+}
+
+/// Stiffnesses of one bond for [`crate::de::critical`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondStiffness {
+    /// Normal and shear stiffness [N/m].
+    pub kn: f64,
+    /// See `kn`.
+    pub ks: f64,
+    /// Lever arms of the shear force on bodies 1, 2 [m].
+    pub arms: [f64; 2],
+    /// Relative-rotation stiffness across and along the normal [N·m/rad].
+    pub k_bend: f64,
+    /// See `k_bend`.
+    pub k_twist: f64,
+}
 
 /// Force and torques of one bonded pair (a beam or interface link): `f` on body 1 (−f on
 /// body 2), the torque on each body [N, N·m].
@@ -21,36 +142,13 @@ pub struct BondForce {
     pub t2: V3,
 }
 
-/// Energy terms of one bond evaluation [J]: what it stores now, and what it dissipated during
-/// this step by plastic flow (steel), sliding (friction) and damage or rupture (fracture).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct BondEnergy {
-    /// Stored elastic energy.
-    pub elastic: f64,
-    /// Plastic work of this step.
-    pub plastic: f64,
-    /// Sliding work of this step.
-    pub friction: f64,
-    /// Damage and rupture work of this step (including what a breaking bond still stored).
-    pub fracture: f64,
-}
-
-impl std::ops::AddAssign for BondEnergy {
-    fn add_assign(&mut self, o: Self) {
-        self.elastic += o.elastic;
-        self.plastic += o.plastic;
-        self.friction += o.friction;
-        self.fracture += o.fracture;
-    }
-}
-
 /// Contact stiffnesses and friction (kn [N/m], ks [N/m], tan φ) of two bodies of radii r1, r2 [m]
 /// (a wall takes the sphere's radius), by material pair:
 /// - FrictMat–FrictMat: YADE's `Ip2_FrictMat_FrictMat_FrictPhys`;
 /// - concrete–concrete: the micro–macro stiffnesses of a link of length r1 + r2 and section
 ///   π·min(r1, r2)² (the harmonic mean of each material's if they differ), friction angle Φc;
 /// - any other pair (concrete–FrictMat, steel with anything): YADE's formula with each side's
-///   FrictMat equivalent ([`crate::scene::Material::as_frict`]); steel DEs joined by a beam
+///   FrictMat equivalent ([`Material::as_frict`]); steel DEs joined by a beam
 ///   link, and steel–concrete pairs joined by an interface link, have no contact while bonded.
 pub fn pair_contact(m1: &Material, r1: f64, m2: &Material, r2: f64) -> (f64, f64, f64) {
     match (m1, m2) {

@@ -3,7 +3,7 @@
 //! compression, shear, bending and twist, with stiffnesses from the steel's E, ν and beam
 //! theory, bilinear elasto-plastic with linear hardening, broken past the ultimate stress σr
 //! or the rupture strain εmax. Bars are built by
-//! [`crate::scene::Scene::add_bar`] and evaluated by [`crate::bonds::Bonds`].
+//! `Scene::add_bar` and evaluated by [`crate::de::bonds::Bonds`].
 //!
 //! A link of length L0 (centre distance at creation) and circular section of radius r:
 //! A = π·r², I = π·r⁴/4, J = 2·I, G = E/(2(1 + ν)) [m², m⁴, Pa], and
@@ -24,8 +24,47 @@
 //! about n_old).
 
 use super::contact::Bodies;
-use super::BondEnergy;
-use crate::vec3::{add, cross, dot, norm2, scale, sub, V3};
+use super::contact::FrictMat;
+use crate::core::vec3::{add, cross, dot, norm2, scale, sub, V3};
+use crate::state::energy::BondEnergy;
+/// Reinforcing steel (this module): the DEs of a bar are joined
+/// by the scene's beam links ([`Scene::beams`], made by [`Scene::add_bar`]); against other
+/// bodies a steel DE is a frictional sphere of Young's modulus E.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SteelMat {
+    /// Name, for messages.
+    pub name: String,
+    /// Young's modulus E [Pa].
+    pub young: f64,
+    /// Poisson ratio ν (shear modulus G = E/(2(1 + ν)) of the twist stiffness) [-].
+    pub poisson: f64,
+    /// Density ρ [kg/m³] ([`Scene::add_bar`] lumps ρ·A·L per DE, the bar's own mass).
+    pub density: f64,
+    /// Yield stress σy [Pa].
+    pub yield_stress: f64,
+    /// Tangent (hardening) modulus Et after yield, 0 ≤ Et < E [Pa].
+    pub tangent_modulus: f64,
+    /// Ultimate stress σr ≥ σy: a link breaks when its axial stress reaches it [Pa].
+    pub ultimate_stress: f64,
+    /// Rupture strain εmax > 0: a link breaks past D_init·(1 + εmax) [-].
+    pub rupture_strain: f64,
+    /// Friction angle of steel contacts (with anything but its own bar neighbours) [rad].
+    pub friction_angle: f64,
+}
+
+impl SteelMat {
+    /// The FrictMat a steel DE behaves as in contacts: Young's modulus E, YADE's default
+    /// ks/kn = 0.25 (`ElastMat.poisson`), the steel's friction angle.
+    pub fn as_frict(&self) -> FrictMat {
+        FrictMat {
+            name: self.name.clone(),
+            young: self.young,
+            poisson: 0.25,
+            friction_angle: self.friction_angle,
+            density: self.density,
+        }
+    }
+}
 
 /// Constants of one beam link.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -242,10 +281,10 @@ pub enum BeamRupture {
     Strain,
 }
 
-/// The beam links of the bars, for a [`crate::bonds::Bonds`] store.
+/// The beam links of the bars, for a [`crate::de::bonds::Bonds`] store.
 pub struct BeamLaw;
 
-impl crate::bonds::BondLaw for BeamLaw {
+impl crate::laws::BondLaw for BeamLaw {
     type Params = BeamParams;
     type State = BeamState;
     type Mode = BeamRupture;
@@ -277,8 +316,8 @@ impl crate::bonds::BondLaw for BeamLaw {
         )
     }
 
-    fn stiffness(p: &BeamParams, d: f64, _r1: f64, _r2: f64) -> crate::bonds::BondStiffness {
-        crate::bonds::BondStiffness {
+    fn stiffness(p: &BeamParams, d: f64, _r1: f64, _r2: f64) -> crate::laws::BondStiffness {
+        crate::laws::BondStiffness {
             kn: p.kn(),
             ks: p.ks,
             arms: [0.5 * d, 0.5 * d],
@@ -287,8 +326,8 @@ impl crate::bonds::BondLaw for BeamLaw {
         }
     }
 
-    fn joins(m1: u32, m2: u32, mats: &[crate::scene::Material], _: &BeamParams) -> bool {
-        m1 == m2 && matches!(mats[m1 as usize], crate::scene::Material::Steel(_))
+    fn joins(m1: u32, m2: u32, mats: &[super::Material], _: &BeamParams) -> bool {
+        m1 == m2 && matches!(mats[m1 as usize], super::Material::Steel(_))
     }
 
     const FLOATS: usize = 36;

@@ -6,12 +6,10 @@
 //! sort of the DEs into cells of side ≥ the longest candidate distance, then the 27 cells around
 //! each DE. Lists come out sorted by (i, j), whatever the thread count.
 
-use crate::scene::Wall;
-use crate::vec3::{norm2, sub, V3};
+use crate::core::par::CHUNK;
+use crate::core::vec3::{norm2, sub, V3};
+use crate::state::spheres::Wall;
 use rayon::prelude::*;
-
-/// DEs handled by one parallel task (fixed, so results never depend on the thread count).
-pub const CHUNK: usize = 1024;
 
 /// Verlet lists and the grid scratch they are built with.
 #[derive(Debug, Default)]

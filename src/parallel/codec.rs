@@ -1,7 +1,7 @@
 //! Little-endian byte buffers for what ranks exchange (DE state, contact and link histories).
 
-use crate::error::{FracasError, Result};
-use crate::vec3::V3;
+use crate::core::error::{FracasError, Result};
+use crate::core::vec3::V3;
 
 /// A growing buffer.
 #[derive(Debug, Default, Clone)]

@@ -38,16 +38,20 @@
 use super::codec::{In, Out};
 use super::rcb::Partition;
 use super::Comm;
-use crate::bonds::{BondBreak, BondLaw, BondRec, Bonds};
-use crate::error::{FracasError, Result};
+use crate::core::error::{FracasError, Result};
+use crate::core::vec3::{norm2, sub, V3};
+use crate::de::bonds::{BondBreak, BondRec, Bonds};
+use crate::de::links::{Crack, Links};
 use crate::laws::concrete::{LinkLaw, LinkParams, LinkState, Rupture};
 use crate::laws::contact::ContactHistory;
 use crate::laws::interface::InterfaceLaw;
 use crate::laws::steel::BeamLaw;
-use crate::links::{Crack, Links};
-use crate::scene::{Material, Scene, Settings, Spheres, Wall};
-use crate::simulation::{Energy, SavedContacts, SimOptions, Simulation};
-use crate::vec3::{norm2, sub, V3};
+use crate::laws::BondLaw;
+use crate::laws::Material;
+use crate::scene::{Scene, Settings};
+use crate::simulation::{SavedContacts, SimOptions, Simulation};
+use crate::state::energy::Energy;
+use crate::state::spheres::{Spheres, Wall};
 use std::collections::HashMap;
 
 /// All six DOFs blocked (ghosts move only by their owners' updates).

@@ -4,7 +4,7 @@
 //! until every part is one rank. The cuts form a tree, so that any point (a DE that moved) has
 //! an owner and every rank a box (its sub-domain: unbounded on the outer sides).
 
-use crate::vec3::V3;
+use crate::core::vec3::V3;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Node {

@@ -4,13 +4,16 @@
 //! `SceneError(FracasError, ValueError)` ⊃ `TimeStepError`, `FormatError(FracasError, ValueError)`,
 //! `FracasIOError(FracasError, OSError)`, `NumericError(FracasError, ArithmeticError)`.
 
-use crate::error::FracasError as RErr;
+use crate::core::error::FracasError as RErr;
 use crate::io::{checkpoint, scene_file, vtk::Series};
+use crate::laws::concrete::ConcreteMat;
+use crate::laws::contact::FrictMat;
 use crate::laws::interface::InterfaceMat;
-use crate::scene::{
-    ConcreteMat, FrictMat, InterfaceSpec, Material, Scene as RScene, SteelMat, Wall, DOF_ALL,
-};
+use crate::laws::steel::SteelMat;
+use crate::laws::Material;
+use crate::scene::{InterfaceSpec, Scene as RScene};
 use crate::simulation::{LinkConstants, SimOptions, Simulation as RSim};
+use crate::state::spheres::{Wall, DOF_ALL};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
@@ -1234,7 +1237,7 @@ impl Simulation {
         let w = angVel.map(|a| v3_array(a, "angVel", Some(k))).transpose()?;
         for (field, vals) in [("vel", &v), ("angVel", &w)] {
             if let Some(vals) = vals {
-                if let Some(n) = vals.iter().position(|x| !crate::vec3::is_finite(*x)) {
+                if let Some(n) = vals.iter().position(|x| !crate::core::vec3::is_finite(*x)) {
                     return Err(to_py(RErr::scene(
                         field,
                         Some(s.id[rows[n]]),

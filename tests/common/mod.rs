@@ -1,7 +1,9 @@
 //! Scenes shared by the integration tests.
 #![allow(dead_code)]
 
-use fracas::scene::{ConcreteMat, FrictMat, Scene};
+use fracas::laws::concrete::ConcreteMat;
+use fracas::laws::contact::FrictMat;
+use fracas::scene::Scene;
 
 /// Mean DE radius of the test blocks [m].
 pub const R0: f64 = 0.005;
@@ -92,8 +94,8 @@ pub fn impact_scene(v_impact: f64, spread: f64) -> (Scene, usize) {
 
 /// Reinforcing steel B500 (ductility class B): E 200 GPa, ν 0.3, σy 500 MPa, Et = E/100,
 /// σr 620 MPa, εmax 5 % (σ reaches 595 MPa there: bars break by strain).
-pub fn rebar() -> fracas::scene::SteelMat {
-    fracas::scene::SteelMat {
+pub fn rebar() -> fracas::laws::steel::SteelMat {
+    fracas::laws::steel::SteelMat {
         name: "B500".into(),
         young: 200e9,
         poisson: 0.3,

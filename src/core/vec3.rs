@@ -3,7 +3,7 @@
 //! so the hot loops compile to straight-line code and the operation order (hence the bits) is
 //! fixed.
 
-use crate::lanes::Real;
+use crate::core::lanes::Real;
 
 /// A 3-vector.
 pub type V3 = [f64; 3];

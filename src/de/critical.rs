@@ -9,10 +9,11 @@
 //! are covered by a floor: every DE is also given its stiffest single contact (with its own
 //! twin, and with each wall), so a loose packing does not get an unbounded estimate.
 
-use crate::bonds::BondStiffness;
+use crate::core::vec3::{norm2, sub, V3};
 use crate::laws::pair_contact;
-use crate::scene::{Material, Spheres, Wall, DOF_X};
-use crate::vec3::{norm2, sub, V3};
+use crate::laws::BondStiffness;
+use crate::laws::Material;
+use crate::state::spheres::{Spheres, Wall, DOF_X};
 
 /// Mass, principal inertia and blocked-DOF bits of one body.
 type Body = (f64, V3, u8);
@@ -46,8 +47,8 @@ fn rows_of(sp: &Spring) -> [[f64; 6]; 2] {
     }
     // B as 3×12 and the scaling of each of its 12 columns (1/√m or 1/√I; 0 when blocked/absent)
     let mut b = [[0.0; 12]; 3];
-    let s1 = skew(crate::vec3::scale(sp.n, sp.a1));
-    let s2 = skew(crate::vec3::scale(sp.n, sp.a2));
+    let s1 = skew(crate::core::vec3::scale(sp.n, sp.a1));
+    let s2 = skew(crate::core::vec3::scale(sp.n, sp.a2));
     for r in 0..3 {
         b[r][r] = -1.0;
         b[r][6 + r] = 1.0;
@@ -157,7 +158,7 @@ pub fn critical_dt(
         if dist == 0.0 {
             continue;
         }
-        let nrm = crate::vec3::scale(d, 1.0 / dist);
+        let nrm = crate::core::vec3::scale(d, 1.0 / dist);
         let sp = Spring {
             b1: body(i),
             b2: Some(body(j)),
@@ -223,7 +224,8 @@ pub fn critical_dt(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{FrictMat, Scene};
+    use crate::laws::contact::FrictMat;
+    use crate::scene::Scene;
 
     #[test]
     fn two_spheres_head_on_matches_the_exact_limit_without_rotation() {

@@ -6,19 +6,21 @@
 //!
 //! The links' constants and history are stored in blocks of [`W`] links, field by field, and
 //! evaluated a block at a time by [`crate::laws::concrete::cohesive_links`]: 4 lanes at a time
-//! in an AVX2 register ([`crate::lanes::avx::A4`]) where the CPU has them, all 8 as
-//! [`crate::lanes::F8`] arrays elsewhere. Every lane computes the bits of the scalar law
+//! in an AVX2 register ([`crate::core::lanes::avx::A4`]) where the CPU has them, all 8 as
+//! [`crate::core::lanes::F8`] arrays elsewhere. Every lane computes the bits of the scalar law
 //! [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested below), so the
 //! results do not depend on the machine's vector width either.
 
-use crate::lanes::{Lanes, F8, W};
+use crate::core::lanes::{Lanes, F8, W};
+use crate::core::vec3::{add, norm2, scale, select, sub, V3};
+use crate::laws::concrete::ConcreteMat;
 use crate::laws::concrete::{
     cohesive_links, LinkEnergy, LinkLaw, LinkParams, LinkState, Rupture, TensionLimits,
 };
 use crate::laws::contact::Bodies;
+use crate::laws::Material;
 use crate::neighbour::NeighbourList;
-use crate::scene::{ConcreteMat, Material, Spheres};
-use crate::vec3::{add, norm2, scale, select, sub, V3};
+use crate::state::spheres::Spheres;
 use rayon::prelude::*;
 
 /// Constants and history of [`W`] consecutive links, lane by lane (link k is lane k % W of
@@ -129,8 +131,8 @@ struct Task<'a> {
 }
 
 /// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
-/// bits: see [`crate::lanes`]). On the development machine (a Xeon with AVX-512) the law on a
-/// block's 8 lanes in two AVX registers ([`crate::lanes::avx::A8`]) spilled a quarter of its
+/// bits: see [`crate::core::lanes`]). On the development machine (a Xeon with AVX-512) the law on a
+/// block's 8 lanes in two AVX registers ([`crate::core::lanes::avx::A8`]) spilled a quarter of its
 /// instructions to the stack and ran ~7 % slower than on 4 lanes at a time in one; AVX-512
 /// ran 1.7–2× slower than AVX2.
 fn evaluate_blocks(x: &StepInput, task: &mut Task) {
@@ -147,7 +149,7 @@ fn evaluate_blocks(x: &StepInput, task: &mut Task) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx")]
 unsafe fn blocks_avx2(x: &StepInput, task: &mut Task) {
-    blocks_simd::<crate::lanes::avx::A4>(x, task)
+    blocks_simd::<crate::core::lanes::avx::A4>(x, task)
 }
 
 /// [`evaluate_blocks`] on lanes `T`, on the instruction set of the caller.

@@ -2,14 +2,16 @@
 //! ([`crate::laws::steel`]) and the steel–concrete interface links around it
 //! ([`crate::laws::interface`]).
 
-use crate::bonds::Bonds;
+use crate::core::vec3::{dot, norm2, scale, sub, V3};
+use crate::de::bonds::Bonds;
 use crate::laws::interface::{
     InterfaceBond, InterfaceBondState, InterfaceLaw, InterfaceParams, InterfaceState,
 };
 use crate::laws::steel::{BeamLaw, BeamParams, BeamState};
+use crate::laws::Material;
 use crate::neighbour::NeighbourList;
-use crate::scene::{InterfaceSpec, Material, Spheres};
-use crate::vec3::{dot, norm2, scale, sub, V3};
+use crate::scene::InterfaceSpec;
+use crate::state::spheres::Spheres;
 
 /// The beam links of the scene's bars (rows validated by [`Scene::validate`]): constants of the
 /// pair's steel, bar radius the smaller of the two DEs', length the centre distance at t = 0.

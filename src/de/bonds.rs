@@ -2,79 +2,21 @@
 //! ([`crate::laws::steel`]) and the steel–concrete interface links. A store holds one law's
 //! bonds, made once at t = 0, sorted by rows, evaluated every step in a fixed order; a broken
 //! bond stays in the list, marked, so that the per-DE sums keep their order and bits (as
-//! [`crate::links::Links`] does for concrete). Work is split by DE: DE i evaluates the bonds
+//! [`crate::de::links::Links`] does for concrete). Work is split by DE: DE i evaluates the bonds
 //! where it is body 1 and sums them on the spot; body 2's share goes through a per-bond slot.
 //! Bars are a few per cent of the DEs: every per-DE array covers only the DEs that have bonds,
 //! so a step costs what the bonds cost.
 
+use crate::core::par::CHUNK;
+use crate::core::vec3::{add, norm2, scale, sub, V3};
 use crate::laws::contact::Bodies;
-use crate::laws::{BondEnergy, BondForce};
-use crate::neighbour::CHUNK;
-use crate::scene::{Material, Spheres};
-use crate::vec3::{add, norm2, scale, sub, V3};
+use crate::laws::{BondLaw, BondStiffness};
+use crate::state::energy::BondEnergy;
+use crate::state::spheres::Spheres;
 use rayon::prelude::*;
-
-/// A pair law with history, evaluated by a [`Bonds`] store.
-pub trait BondLaw {
-    /// Constants of one bond.
-    type Params: Copy + Send + Sync + std::fmt::Debug;
-    /// History of one bond.
-    type State: Copy + Send + Sync + std::fmt::Debug;
-    /// How a bond broke.
-    type Mode: Copy + Send + Sync + std::fmt::Debug + PartialEq;
-    /// Name of the stage, for reports ("steel beam links", …).
-    const NAME: &'static str;
-    /// Whether the bond is broken.
-    fn broken(s: &Self::State) -> bool;
-    /// Evaluates an intact bond of unit normal `n` (from 1 to 2) at centre distance `d`,
-    /// radii `r1`, `r2`.
-    #[allow(clippy::too_many_arguments)]
-    fn evaluate(
-        n: V3,
-        d: f64,
-        r1: f64,
-        r2: f64,
-        b: &Bodies,
-        p: &Self::Params,
-        s: &mut Self::State,
-        dt: f64,
-    ) -> (BondForce, BondEnergy, Option<Self::Mode>);
-    /// Translational stiffnesses (normal, shear) [N/m] and lever arms of the shear force on
-    /// each body [m], and the rotational stiffnesses (bending, twist) [N·m/rad], for the
-    /// critical time step.
-    fn stiffness(p: &Self::Params, d: f64, r1: f64, r2: f64) -> BondStiffness;
-    /// Whether a bond of constants `p` may join DEs of materials `m1`, `m2` (indices into
-    /// `mats`): the check of bonds installed from a checkpoint or a migration.
-    fn joins(m1: u32, m2: u32, mats: &[Material], p: &Self::Params) -> bool;
-    /// Floats per bond written by [`BondLaw::pack`] (checkpoints, migration).
-    const FLOATS: usize;
-    /// Appends the constants and history of one bond as FLOATS floats; returns its flags.
-    fn pack(p: &Self::Params, s: &Self::State, out: &mut Vec<f64>) -> u8;
-    /// The inverse of [`BondLaw::pack`].
-    fn unpack(x: &[f64], flags: u8) -> (Self::Params, Self::State);
-    /// A rupture mode as a small integer, and back.
-    fn mode_code(m: Self::Mode) -> u8;
-    /// See [`BondLaw::mode_code`] (an unknown code gives None).
-    fn mode_from(c: u8) -> Option<Self::Mode>;
-}
 
 /// One bond with its two DEs (sphere rows or global rows): pair, constants, history.
 pub type BondRec<L> = ([u32; 2], <L as BondLaw>::Params, <L as BondLaw>::State);
-
-/// Stiffnesses of one bond for [`crate::integrate::critical`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BondStiffness {
-    /// Normal and shear stiffness [N/m].
-    pub kn: f64,
-    /// See `kn`.
-    pub ks: f64,
-    /// Lever arms of the shear force on bodies 1, 2 [m].
-    pub arms: [f64; 2],
-    /// Relative-rotation stiffness across and along the normal [N·m/rad].
-    pub k_bend: f64,
-    /// See `k_bend`.
-    pub k_twist: f64,
-}
 
 /// One rupture of a bond.
 #[derive(Debug, Clone, Copy, PartialEq)]

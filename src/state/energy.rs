@@ -1,0 +1,144 @@
+//! Energy bookkeeping: the accounts of a run and the terms one evaluation of a pair contributes.
+
+/// Energy bookkeeping [J]. Kinetic and elastic energies are those at the time of the last force
+/// evaluation t_n (the kinetic energy in the leapfrog's conserved form ½·m·v_{n−½}·v_{n+½});
+/// the others are accumulated from the start. The balance reads
+/// kinetic + elastic + friction + fracture + plastic + damping − gravity_work − imposed_work =
+/// constant.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energy {
+    /// Translational kinetic energy.
+    pub kinetic_trans: f64,
+    /// Rotational kinetic energy.
+    pub kinetic_rot: f64,
+    /// Elastic energy stored in contacts.
+    pub elastic: f64,
+    /// Dissipated by Coulomb slip (contacts), Mohr–Coulomb sliding (links) and bond slip
+    /// (steel–concrete links).
+    pub friction: f64,
+    /// Dissipated by link softening and rupture.
+    pub fracture: f64,
+    /// Dissipated by plastic flow: the steel of the bars (beam links) and the crushing of the
+    /// steel–concrete interface in compression.
+    pub plastic: f64,
+    /// Dissipated by non-viscous damping.
+    pub damping: f64,
+    /// Work done by gravity.
+    pub gravity_work: f64,
+    /// Work done by supports imposing velocities (blocked DOFs, moving walls).
+    pub imposed_work: f64,
+    /// kinetic + elastic + friction + damping − works at the first evaluation.
+    pub initial: f64,
+    /// Whether `initial` is set (a step has run).
+    pub started: bool,
+    /// Forward halves (gravity, damping, imposed) of the last step's works, which belong to
+    /// the next balance (trapezoidal work, see `crate::model`).
+    pub carried: [f64; 3],
+}
+
+impl Energy {
+    /// Every field as one row (checkpoints, sums over ranks): kinetic trans, rot, elastic,
+    /// friction, fracture, damping, gravity work, imposed work, initial, started (0/1),
+    /// carried ×3, plastic.
+    pub fn to_row(&self) -> [f64; 14] {
+        let c = self.carried;
+        [
+            self.kinetic_trans,
+            self.kinetic_rot,
+            self.elastic,
+            self.friction,
+            self.fracture,
+            self.damping,
+            self.gravity_work,
+            self.imposed_work,
+            self.initial,
+            self.started as u8 as f64,
+            c[0],
+            c[1],
+            c[2],
+            self.plastic,
+        ]
+    }
+
+    /// The inverse of [`Energy::to_row`].
+    pub fn from_row(e: &[f64; 14]) -> Energy {
+        Energy {
+            kinetic_trans: e[0],
+            kinetic_rot: e[1],
+            elastic: e[2],
+            friction: e[3],
+            fracture: e[4],
+            damping: e[5],
+            gravity_work: e[6],
+            imposed_work: e[7],
+            initial: e[8],
+            started: e[9] != 0.0,
+            carried: [e[10], e[11], e[12]],
+            plastic: e[13],
+        }
+    }
+
+    /// Adds a bond stage's terms.
+    pub fn add_bonds(&mut self, b: &BondEnergy) {
+        self.elastic += b.elastic;
+        self.plastic += b.plastic;
+        self.fracture += b.fracture;
+        self.friction += b.friction;
+    }
+
+    /// kinetic + elastic + dissipated − external work: constant in an exact integration.
+    pub fn invariant(&self) -> f64 {
+        self.kinetic_trans
+            + self.kinetic_rot
+            + self.elastic
+            + self.friction
+            + self.fracture
+            + self.plastic
+            + self.damping
+            - self.gravity_work
+            - self.imposed_work
+    }
+
+    /// |invariant − initial| relative to the largest energy term, kinetic + elastic included.
+    pub fn balance_error(&self) -> f64 {
+        if !self.started {
+            return 0.0;
+        }
+        let scale = [
+            self.kinetic_trans + self.kinetic_rot + self.elastic,
+            self.initial.abs(),
+            self.friction,
+            self.fracture,
+            self.plastic,
+            self.damping,
+            self.gravity_work.abs(),
+            self.imposed_work.abs(),
+        ]
+        .into_iter()
+        .fold(f64::MIN_POSITIVE, f64::max);
+        (self.invariant() - self.initial).abs() / scale
+    }
+}
+
+/// Energy terms of one bond evaluation [J]: what it stores now, and what it dissipated during
+/// this step by plastic flow (steel), sliding (friction) and damage or rupture (fracture).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BondEnergy {
+    /// Stored elastic energy.
+    pub elastic: f64,
+    /// Plastic work of this step.
+    pub plastic: f64,
+    /// Sliding work of this step.
+    pub friction: f64,
+    /// Damage and rupture work of this step (including what a breaking bond still stored).
+    pub fracture: f64,
+}
+
+impl std::ops::AddAssign for BondEnergy {
+    fn add_assign(&mut self, o: Self) {
+        self.elastic += o.elastic;
+        self.plastic += o.plastic;
+        self.friction += o.friction;
+        self.fracture += o.fracture;
+    }
+}

@@ -1,0 +1,61 @@
+//! The DEs and walls as the engine holds them: field-per-array spheres (YADE's conventions:
+//! each sphere carries its own mass and principal inertia; blocked DOFs keep their velocity)
+//! and YADE's infinite axis-aligned walls.
+
+use crate::core::vec3::V3;
+
+/// Bit of a blocked translational DOF along x (YADE `blockedDOFs='x'`); y, z, rx, ry, rz follow.
+pub const DOF_X: u8 = 1;
+/// All six DOFs blocked (YADE `dynamic=False`).
+pub const DOF_ALL: u8 = 0b11_1111;
+
+/// YADE `utils.wall`: an infinite plane normal to `axis` at coordinate `position`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Wall {
+    /// Global body id (YADE body id for scenes from YADE).
+    pub id: u64,
+    /// Normal axis: 0 = x, 1 = y, 2 = z.
+    pub axis: u8,
+    /// Side that is in contact: +1 the positive side, −1 the negative, 0 both (YADE `sense`).
+    pub sense: i8,
+    /// Coordinate of the plane along `axis` [m].
+    pub position: f64,
+    /// Imposed velocity along `axis` [m/s].
+    pub velocity: f64,
+    /// Index into [`Scene::materials`].
+    pub material: u32,
+}
+
+/// Spheres, one entry per DE in every array (field-per-array).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Spheres {
+    /// Global body id (YADE body id for scenes from YADE); unique.
+    pub id: Vec<u64>,
+    /// Centre position [m].
+    pub pos: Vec<V3>,
+    /// Velocity [m/s]; for the leapfrog it is the velocity half a step before t = 0 (as in YADE).
+    pub vel: Vec<V3>,
+    /// Angular velocity [rad/s].
+    pub ang_vel: Vec<V3>,
+    /// Radius [m].
+    pub radius: Vec<f64>,
+    /// Mass [kg].
+    pub mass: Vec<f64>,
+    /// Principal moments of inertia [kg·m²].
+    pub inertia: Vec<V3>,
+    /// Index into [`Scene::materials`].
+    pub material: Vec<u32>,
+    /// Blocked DOFs, bit k for x, y, z, rx, ry, rz ([`DOF_X`] << k); a blocked DOF keeps its velocity.
+    pub blocked: Vec<u8>,
+}
+
+impl Spheres {
+    /// Number of spheres.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    /// No sphere at all.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
