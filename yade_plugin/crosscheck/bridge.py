@@ -1,5 +1,5 @@
-"""The YADE bridge: from_yade/to_yade round trip, the two-line Driver, fixed and moving bodies,
-and the errors for what fracas cannot represent.
+"""The YADE bridge: from_yade/to_yade round trip, the Engine, fixed
+and moving bodies, and the errors for what fracas cannot represent.
 
 Run with:  .venv/bin/yade -n -x yade_plugin/crosscheck/bridge.py      (prints PASS, exit 0)
 """
@@ -75,15 +75,17 @@ back = np.array([tuple(O.bodies[int(i)].state.pos) for i in sim.ids])
 expect(np.array_equal(back, sim.positions), "to_yade: positions written into O.bodies")
 expect(abs(O.bodies[piston].state.pos[2] - sim.wall_positions[1]) == 0, "to_yade: wall positions written")
 
-# the two-line driver
+# the Engine: fracas in NewtonIntegrator's slot, on YADE's clock
 build()
-drv = fracas_yade.Driver(O, steps=100)
-O.engines = [PyRunner(command="drv()", iterPeriod=1, initRun=True)]
-O.run(10, True)
-expect(drv.sim.step == 1000, "Driver: 10 YADE iterations = 1000 fracas steps")
-expect(abs(O.time - drv.sim.time) < 1e-12, "Driver: O.time follows the simulated time")
-expect(np.array_equal(np.array([tuple(O.bodies[int(i)].state.pos) for i in drv.sim.ids]), drv.sim.positions),
-       "Driver: O.bodies synced")
+O.run(300, True)
+ref = np.array([tuple(b.state.pos) for b in O.bodies])
+build()
+fe = fracas_yade.Engine(O)
+O.run(300, True)
+expect(O.iter == fe.sim.step == 300 and abs(O.time - fe.sim.time) <= 1e-12 * O.time,
+       "Engine: 300 YADE iterations = 300 fracas steps of O.dt")
+dx = np.abs(np.array([tuple(b.state.pos) for b in O.bodies]) - ref).max() / 0.005
+expect(dx < 1e-9, f"Engine: bodies and walls as in YADE (max |dx|/R = {dx:.2e})")
 
 # damage of a concrete simulation is synced to YADE (shape colour, normDmg where it exists)
 build()

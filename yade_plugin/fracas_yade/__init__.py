@@ -7,11 +7,12 @@
   ``O.bodies`` so that YADE's own tools (VTKExporter, utils, plots) work on fracas results;
 - :mod:`fracas_yade.rc` builds reinforced-concrete beams (packing, bars, stirrups, supports,
   loading device; presets ``paper_beam``, ``small_beam``) and runs quasi-static 3-point bending;
-- :class:`Driver` hands the stepping to fracas in two lines of a YADE script::
+- :class:`Engine` hands YADE's physics to fracas and keeps YADE's clock (``O.dt``, ``O.iter``,
+  ``O.time``) and the user's engines (recorders) as they are::
 
-      drv = fracas_yade.Driver(O, steps=100)           # built from the current O
-      O.engines = [PyRunner(command='drv()', iterPeriod=1, initRun=True)]
-      O.run(50, True)                                   # 5000 fracas steps, synced back
+      fe = fracas_yade.Engine(O)         # after O.bodies, O.engines, O.dt; takes NewtonIntegrator's slot
+      O.run(1000, True)                  # 1000 fracas steps of O.dt; PyRunner recorders as in YADE
+      fe.sim.energy()                    # the fracas Simulation
 
 Conventions are YADE's (body ids, ``young``, ``poisson``, ``frictionAngle``, ``density``);
 arrays of a Simulation built by :func:`from_yade` are in increasing YADE body-id order.
@@ -43,6 +44,7 @@ distances differ. What stays different: JCFpm breaks a bond on the Mohr–Coulom
 overlap (fracas pushes from D = Ra + Rb with the micro–macro stiffness and Φc).
 """
 
+import numbers
 import warnings
 
 import numpy as np
@@ -51,7 +53,7 @@ import fracas
 
 from . import rc  # noqa: E402  (RC beams: fracas_yade.rc)
 
-__all__ = ["from_yade", "to_yade", "link_constants_from_yade", "Driver", "YadeBridgeError", "rc"]
+__all__ = ["from_yade", "to_yade", "link_constants_from_yade", "Engine", "YadeBridgeError", "rc"]
 
 JCFPM_LAW = "Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM"
 #: Laws whose behaviour fracas reproduces (FrictMat scenes; JCFpm scenes up to the differences
@@ -338,20 +340,112 @@ def to_yade(sim, O=None, *, damage_colors=True):
         b.state.pos = p
 
 
-class Driver:
-    """Runs ``steps`` fracas steps per call and writes the state back into ``O``. Built from
-    the current ``O`` (see :func:`from_yade`); extra keyword arguments go to
-    :class:`fracas.Simulation`. Sets ``O.dt`` to ``steps`` × the fracas time step so that
-    ``O.time`` keeps the simulated time when the driver is the only engine."""
+#: YADE engines (and their subclasses) whose physics fracas computes: :class:`Engine` switches them off.
+REPLACED = ("ForceResetter", "Collider", "InteractionLoop", "NewtonIntegrator")
+#: Engines :class:`Engine` leaves running where they are (recorders and output: they read the bodies).
+OBSERVERS = ("PyRunner", "VTKRecorder", "SnapshotEngine")
+_ENGINES = []  # every Engine built: its PyRunner's command calls it by index; the list keeps it alive
 
-    def __init__(self, O=None, steps=1, **simulation_kwargs):
-        if int(steps) < 1:
-            raise fracas.SceneError(f"invalid scene: steps is {steps}; expected an integer >= 1")
-        self.O = _omega(O)
-        self.steps = int(steps)
-        self.sim = fracas.Simulation(from_yade(self.O), **simulation_kwargs)
-        self.O.dt = self.steps * self.sim.dt
+
+class Engine:
+    """fracas as an engine of ``O.engines``: YADE's clock and the user's engines stay as they are.
+
+    Build it once ``O.bodies``, ``O.engines`` and ``O.dt`` are set as for pure YADE, before the
+    first step (contacts already in ``O`` are not carried over, see :func:`from_yade`); it puts
+    itself in ``O.engines`` (do not append it)::
+
+        O.engines = [ForceResetter(), InsertionSortCollider(...), InteractionLoop(...),
+                     NewtonIntegrator(damping=0.2, gravity=(0, 0, -9.81)),
+                     PyRunner(command='addPlotData()', iterPeriod=100)]
+        O.dt = 0.5 * PWaveTimeStep()
+        fe = fracas_yade.Engine(O)       # every=1
+        O.run(10000, True)               # addPlotData runs as in YADE and sees fracas's state
+
+    How it works. The constructor builds ``self.sim``, a :class:`fracas.Simulation` of the scene
+    (:func:`from_yade`; keyword arguments such as ``threads`` go to it), switches off
+    (``dead = True``) the engines whose physics fracas computes, listed in ``self.replaced``:
+    ForceResetter, the collider (any Collider), InteractionLoop and NewtonIntegrator, and puts
+    ``self.runner``, a PyRunner with ``iterPeriod = every`` and ``initRun = True``, right after
+    NewtonIntegrator. Each time it runs, in iteration ``O.iter``, fracas steps to the state YADE
+    would have at the end of that iteration (``O.iter + 1`` steps of ``O.dt`` since the Engine
+    was built) and writes positions, velocities, angular velocities and wall positions into
+    ``O.bodies`` (:func:`to_yade`).
+
+    Where it sits. YADE runs the engines in list order within an iteration, and NewtonIntegrator
+    is where the bodies move: recorders after it (where YADE scripts put them) see the new
+    state, those before it the old one. In NewtonIntegrator's slot the Engine keeps that; at the
+    end of the list it would run after the recorders, which would see the state of one step
+    earlier than in YADE.
+
+    Clock. ``O.dt`` [s] stays the user's and is the fracas time step: it must not exceed fracas's
+    critical time step (:class:`fracas.TimeStepError`) unless ``allow_unstable`` is true, and
+    must not change afterwards (the Engine's next run raises YadeBridgeError, which ``O.run``
+    reports as a "PyRunner error"). ``O.iter`` advances by one and ``O.time`` by ``O.dt`` per
+    iteration, as in YADE.
+
+    What an engine sees. With ``every = 1``, every engine sees at each ``O.iter`` the positions
+    and velocities of the pure YADE run (up to the round-off the cross-checks measure). With
+    ``every = N`` [iterations] the Engine runs at its first iteration and every N after it (one
+    fracas step the first time, N after that): the engines after it that run at those iterations
+    (PyRunner recorders whose ``iterPeriod`` is a multiple of N, started with it) see the current
+    state; elsewhere, and after ``O.run``, the bodies hold the state of the Engine's last run,
+    so use ``every = 1`` where that matters. ``every = N`` saves N − 1 of N write-backs (Python
+    work proportional to the number of bodies).
+
+    What stays YADE's. ``O.forces`` and ``O.interactions`` are not updated (fracas keeps its own
+    contacts: read ``self.sim``: ``forces``, ``num_contacts``, ``energy()``), nor are
+    orientations; changes that engines make to ``O.bodies`` are not seen by fracas and are
+    overwritten at the Engine's next run.
+
+    Refused, with ``O.engines`` left unchanged: ``every`` not an integer >= 1, and a ``dt``
+    keyword (:class:`fracas.SceneError`); with YadeBridgeError: not exactly one live
+    NewtonIntegrator (also when an Engine is already attached), a live TimeStepper (e.g.
+    GlobalStiffnessTimeStepper: it would change ``O.dt`` during the run), any other live engine
+    that is neither replaced nor one of :data:`OBSERVERS` (force, gravity, kinematic, servo
+    engines…: fracas would not apply them), and what :func:`from_yade` refuses. Dead engines are
+    ignored.
+    """
+
+    def __init__(self, O=None, every=1, *, allow_unstable=False, **simulation_kwargs):
+        from yade import PyRunner
+
+        if isinstance(every, bool) or not isinstance(every, numbers.Integral) or every < 1:
+            raise fracas.SceneError(f"invalid scene: every is {every!r}; expected an integer >= 1")
+        if "dt" in simulation_kwargs:
+            raise fracas.SceneError("invalid scene: dt given; the fracas time step is O.dt")
+        self.O = O = _omega(O)
+        engines = list(O.engines)
+        self.replaced, newton = [], []
+        for k, e in enumerate(engines):
+            name, kinds = type(e).__name__, {c.__name__ for c in type(e).__mro__}
+            if e.dead or name in OBSERVERS:
+                continue
+            if "TimeStepper" in kinds:
+                raise YadeBridgeError(f"O.engines[{k}] is {name}, which changes O.dt during the run; "
+                                      "expected none (the fracas time step is O.dt, fixed when the Engine is built)")
+            if not kinds & set(REPLACED):
+                raise YadeBridgeError(f"O.engines[{k}] is {name}; fracas cannot represent it (it replaces {REPLACED} "
+                                      f"and leaves {OBSERVERS} running): remove it or set its dead = True")
+            self.replaced.append(e)
+            if name == "NewtonIntegrator":
+                newton.append(k)
+        if len(newton) != 1:
+            raise YadeBridgeError(f"O.engines has {len(newton)} live NewtonIntegrators; expected 1 "
+                                  "(the Engine takes its slot; is an Engine already attached?)")
+        self.sim = fracas.Simulation(from_yade(O), allow_unstable=allow_unstable, **simulation_kwargs)
+        self.iter0 = O.iter
+        _ENGINES.append(self)
+        self.runner = PyRunner(command=f"__import__('fracas_yade')._ENGINES[{len(_ENGINES) - 1}]()",
+                               iterPeriod=int(every), initRun=True)
+        for e in self.replaced:
+            e.dead = True
+        O.engines = engines[: newton[0] + 1] + [self.runner] + engines[newton[0] + 1 :]
 
     def __call__(self):
-        self.sim.run(self.steps)
+        """Steps fracas to the end of the current YADE iteration and writes the state back."""
+        if self.O.dt != self.sim.dt:
+            raise YadeBridgeError(f"fracas_yade.Engine: O.dt changed from {self.sim.dt!r} s to {self.O.dt!r} s; "
+                                  "expected the O.dt the Engine was built with (the fracas time step)")
+        self.sim.run(self.O.iter + 1 - self.iter0 - self.sim.step)
         to_yade(self.sim, self.O)
+
