@@ -103,19 +103,19 @@ fn main() {
             )
             .expect("valid block");
             sim.run(5).expect("warm-up");
-            let per = 1e6 / (steps as f64 * sim.spheres.len() as f64);
+            let per = 1e6 / (steps as f64 * sim.de().spheres.len() as f64);
             let (t0, c0) = (Instant::now(), cpu_seconds());
             sim.run(steps).expect("run");
             wall.push(t0.elapsed().as_secs_f64() * per);
             cpu.push((cpu_seconds() - c0) * per / threads as f64);
-            let l = sim.links();
+            let l = sim.de().links();
             report = format!(
                 "links per DE {:.2}, intact {}/{}\n{}",
-                2.0 * l.len() as f64 / sim.spheres.len() as f64,
+                2.0 * l.len() as f64 / sim.de().spheres.len() as f64,
                 l.intact,
                 l.len(),
                 sim.pipeline()
-                    .report((steps + 5) as f64 * sim.spheres.len() as f64)
+                    .report((steps + 5) as f64 * sim.de().spheres.len() as f64)
             );
         }
         println!(

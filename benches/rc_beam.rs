@@ -170,25 +170,31 @@ fn main() {
             };
             let mut sim = Simulation::new(sc.clone(), opts).expect("a valid beam");
             sim.run(5).expect("warm-up");
-            let per = 1e6 / (steps as f64 * sim.spheres.len() as f64);
+            let per = 1e6 / (steps as f64 * sim.de().spheres.len() as f64);
             let (t0, c0) = (Instant::now(), cpu_seconds());
             sim.run(steps).expect("run");
             wall[v].push(t0.elapsed().as_secs_f64() * per);
             cpu[v].push((cpu_seconds() - c0) * per);
-            let steel = sim.spheres.material.iter().filter(|&&m| m == 1).count();
+            let steel = sim
+                .de()
+                .spheres
+                .material
+                .iter()
+                .filter(|&&m| m == 1)
+                .count();
             reports[v] = format!(
                 "{} DEs ({steel} steel), dt {:.3e} s; concrete links {} ({:.2} per concrete DE), beam links {}, steel-concrete links {} ({:.1} per steel DE); intact {}/{}/{}\n{}",
-                sim.spheres.len(),
+                sim.de().spheres.len(),
                 sim.dt(),
-                sim.links().len(),
-                2.0 * sim.links().len() as f64 / (sim.spheres.len() - steel) as f64,
-                sim.beams().len(),
-                sim.interfaces().len(),
-                sim.interfaces().len() as f64 / steel.max(1) as f64,
-                sim.links().intact,
-                sim.beams().intact,
-                sim.interfaces().intact,
-                sim.pipeline().report((steps + 5) as f64 * sim.spheres.len() as f64)
+                sim.de().links().len(),
+                2.0 * sim.de().links().len() as f64 / (sim.de().spheres.len() - steel) as f64,
+                sim.de().beams().len(),
+                sim.de().interfaces().len(),
+                sim.de().interfaces().len() as f64 / steel.max(1) as f64,
+                sim.de().links().intact,
+                sim.de().beams().intact,
+                sim.de().interfaces().intact,
+                sim.pipeline().report((steps + 5) as f64 * sim.de().spheres.len() as f64)
             );
         }
     }

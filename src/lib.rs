@@ -10,12 +10,14 @@ pub mod de;
 pub mod integrate;
 pub mod io;
 pub mod laws;
+pub mod model;
 pub mod neighbour;
 pub mod parallel;
 pub mod pipeline;
 pub mod scene;
 pub mod simulation;
 pub mod state;
+pub mod system;
 
 #[cfg(feature = "python")]
 mod python;

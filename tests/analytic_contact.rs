@@ -160,8 +160,8 @@ fn head_on_equal_spheres_duration_and_restitution() {
     let kn = 2.0 * YOUNG * R * YOUNG * R / (YOUNG * R + YOUNG * R);
     assert_eq!(kn, YOUNG * R);
     let omega = (kn / (0.5 * mass)).sqrt();
-    let gap = |s: &Simulation| s.spheres.pos[1][0] - s.spheres.pos[0][0] - 2.0 * R;
-    let vrel = |s: &Simulation| s.spheres.vel[0][0] - s.spheres.vel[1][0];
+    let gap = |s: &Simulation| s.de().spheres.pos[1][0] - s.de().spheres.pos[0][0] - 2.0 * R;
+    let vrel = |s: &Simulation| s.de().spheres.vel[0][0] - s.de().spheres.vel[1][0];
     let c = collide(sc.clone(), omega, gap, vrel);
     check(&c, "sphere-sphere");
     // equal masses exchange their velocities; momentum is conserved to round-off
@@ -174,7 +174,7 @@ fn head_on_equal_spheres_duration_and_restitution() {
     )
     .unwrap();
     sim.run((2.0 * PI / omega / sim.dt()) as u64 + 400).unwrap();
-    let (v0, v1) = (sim.spheres.vel[0], sim.spheres.vel[1]);
+    let (v0, v1) = (sim.de().spheres.vel[0], sim.de().spheres.vel[1]);
     assert!(
         (v0[0] + v1[0] - 1.0).abs() < 1e-14,
         "momentum {}",
@@ -192,7 +192,7 @@ fn head_on_equal_spheres_duration_and_restitution() {
         "head-on stays on the line of centres"
     );
     assert_eq!(
-        sim.spheres.ang_vel,
+        sim.de().spheres.ang_vel,
         vec![[0.0; 3]; 2],
         "no tangential force, no spin"
     );
@@ -211,8 +211,8 @@ fn sphere_on_wall_duration_and_restitution() {
     let c = collide(
         sc,
         omega,
-        |s| s.spheres.pos[0][2] - R,
-        |s| -s.spheres.vel[0][2],
+        |s| s.de().spheres.pos[0][2] - R,
+        |s| -s.de().spheres.vel[0][2],
     );
     check(&c, "sphere-wall");
 }
@@ -246,15 +246,15 @@ fn block_sliding_decelerates_at_mu_g() {
     let n = (0.8 * t_stop / dt) as usize;
     let mut vx = Vec::with_capacity(n);
     let mut zmax: f64 = 0.0;
-    let z0 = sim.spheres.pos[0][2];
+    let z0 = sim.de().spheres.pos[0][2];
     let mut friction_0 = 0.0;
     for k in 0..n {
         sim.step().unwrap();
         if k == 0 {
             friction_0 = sim.energy().friction;
         }
-        vx.push(sim.spheres.vel[0][0]);
-        zmax = zmax.max((sim.spheres.pos[0][2] - z0).abs());
+        vx.push(sim.de().spheres.vel[0][0]);
+        zmax = zmax.max((sim.de().spheres.pos[0][2] - z0).abs());
     }
     // the shear spring loads in μ·m·g/(ks·v0·dt) steps; measure well after it
     let ks = 0.3 * kn;
@@ -271,8 +271,8 @@ fn block_sliding_decelerates_at_mu_g() {
     // (round-off on u_N = R − z: ε·R/u_N ≈ 2e-12).
     assert!(rel.abs() < 1e-9, "deceleration off by {rel:e}");
     assert!(zmax < 1e-15, "static overlap kept: |dz| = {zmax:e}");
-    assert_eq!(sim.spheres.ang_vel[0], [0.0; 3]);
-    assert_eq!(sim.spheres.vel[0][1], 0.0);
+    assert_eq!(sim.de().spheres.ang_vel[0], [0.0; 3]);
+    assert_eq!(sim.de().spheres.vel[0][1], 0.0);
     // Energy: each capped step dissipates (F_trial − F_S)/(α·ks)·F_S = v·dt·μ·m·g (YADE's
     // anti-ratcheting factor α = (R1 + R2)/(R1 + R2 − u_N) scales the slip increment, and the
     // dissipation divides it out), exactly the work μ·m·g·v·dt the kinetic energy loses: the
@@ -340,8 +340,8 @@ fn rolling_without_slip_down_a_slope() {
     let mut slip_max: f64 = 0.0;
     for k in 1..=n {
         sim.step().unwrap();
-        let v = sim.spheres.vel[0][0];
-        let w = sim.spheres.ang_vel[0][1];
+        let v = sim.de().spheres.vel[0][0];
+        let w = sim.de().spheres.ang_vel[0][1];
         slip_max = slip_max.max((v - w * arm).abs());
         // v is the mid-step velocity v_{k−½}
         let t = (k as f64 - 0.5) * dt;
@@ -354,7 +354,7 @@ fn rolling_without_slip_down_a_slope() {
     let accel = (nf * stv - st * sv) / (nf * stt - st * st);
     let rel_ideal = accel / a_ideal - 1.0;
     let rel_model = accel / a_model - 1.0;
-    let v_end = sim.spheres.vel[0][0];
+    let v_end = sim.de().spheres.vel[0][0];
     println!(
         "rolling: dt {dt:.3e} s, {n} steps, omega_t*T = {:.1}, a = {accel:.10} vs 5/7 g sin(theta) = {a_ideal:.10} (rel {rel_ideal:+.3e}), vs lever-arm model {a_model:.10} (rel {rel_model:+.3e}); max |v - w*a| = {slip_max:.4e} m/s vs g sin(theta)/omega_t = {slip_amp:.4e} (v_end {v_end:.4e})",
         omega_t * t_end

@@ -24,7 +24,8 @@ use fracas::laws::concrete::ConcreteMat;
 use fracas::laws::concrete::Rupture;
 use fracas::laws::Material;
 use fracas::scene::Scene;
-use fracas::state::spheres::{Wall, DOF_ALL};
+use fracas::state::kinematics::DOF_ALL;
+use fracas::state::spheres::Wall;
 use fracas::{Energy, FracasError, SimOptions, Simulation};
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -49,7 +50,7 @@ const R: f64 = 0.01;
 
 /// Two DEs of radius R at D_init = 2R·1.01 along x (linked: γ_int = 1.1, not touching), both
 /// fully blocked: DE 0 fixed, DE 1 moved by its imposed velocity. A blocked DE keeps its
-/// velocity and still receives its force in `sim.force`.
+/// velocity and still receives its force in `sim.de().force`.
 fn pair() -> (Scene, ConcreteMat, f64) {
     let mat = concrete(1.1);
     let d_init = 2.0 * R * 1.01;
@@ -64,7 +65,7 @@ fn pair() -> (Scene, ConcreteMat, f64) {
 /// Centre distance and unit normal 0 → 1, computed as the contact law does
 /// (src/simulation.rs, `sphere_contacts`) so that both see the same bits.
 fn geometry(sim: &Simulation) -> (f64, V3) {
-    let d = sub(sim.spheres.pos[1], sim.spheres.pos[0]);
+    let d = sub(sim.de().spheres.pos[1], sim.de().spheres.pos[0]);
     let dist = norm2(d).sqrt();
     (dist, [d[0] / dist, d[1] / dist, d[2] / dist])
 }
@@ -84,15 +85,15 @@ struct Switches {
 
 impl Switches {
     fn impose(&mut self, sim: &mut Simulation, row: usize, v: V3) {
-        let (old, m) = (sim.spheres.vel[row], sim.spheres.mass[row]);
+        let (old, m) = (sim.de().spheres.vel[row], sim.de().spheres.mass[row]);
         self.total += 0.5 * m * (norm2(v) - norm2(old));
         self.pending = Some(sub(v, old));
-        sim.spheres.vel[row] = v;
+        sim.de_mut().spheres.vel[row] = v;
     }
     /// After a step whose forces were evaluated with the normal `n`.
     fn stepped(&mut self, sim: &Simulation, row: usize, n: V3) {
         if let Some(dv) = self.pending.take() {
-            let f = sim.force[row];
+            let f = sim.de().force[row];
             let fn_ = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
             self.total += 0.5 * fn_ * (dv[0] * n[0] + dv[1] * n[1] + dv[2] * n[2]) * sim.dt();
         }
@@ -102,7 +103,7 @@ impl Switches {
 /// Pulls the pair at v·dt per step along the link: the force on the fixed DE against the
 /// law, rupture, dissipated energy; then pushes it back (contact after rupture) and shears it.
 ///
-/// Force samples: `sim.force` after a step is the force at the positions before it, so each
+/// Force samples: `sim.de().force` after a step is the force at the positions before it, so each
 /// sample pairs the distance D read before `step()` with the force read after.
 ///
 /// Tolerances. Along the pull the library evaluates Fn = Kn·(D0 − D) or (Kn/ζ)·(D − Dmax)
@@ -135,13 +136,13 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
     )
     .unwrap();
     assert_eq!(
-        sim.links().len(),
+        sim.de().links().len(),
         1,
         "linked at D_init = 1.01·(Ra + Rb) with γ_int = 1.1"
     );
-    assert_eq!(sim.links().params(0).kn, kn);
-    assert_eq!(sim.links().params(0).d_init, d_init);
-    sim.spheres.vel[1] = [v, 0.0, 0.0];
+    assert_eq!(sim.de().links().params(0).kn, kn);
+    assert_eq!(sim.de().links().params(0).d_init, d_init);
+    sim.de_mut().spheres.vel[1] = [v, 0.0, 0.0];
 
     // ---- pull to rupture ----
     let mut samples: Vec<(f64, f64)> = Vec::new(); // (D, tension force on the fixed DE)
@@ -152,10 +153,10 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         let (d, _) = geometry(&sim);
         let before = sim.energy();
         sim.step().unwrap();
-        let f = sim.force[0];
+        let f = sim.de().force[0];
         assert_eq!([f[1], f[2]], [0.0, 0.0], "force along the link");
-        assert_eq!(sim.force[1], [-f[0], 0.0, 0.0], "equal and opposite");
-        if !sim.cracks().is_empty() {
+        assert_eq!(sim.de().force[1], [-f[0], 0.0, 0.0], "equal and opposite");
+        if !sim.de().links().cracks.is_empty() {
             rupture = Some((k, d));
             energy_before = before;
             assert_eq!(f[0], 0.0, "a link that breaks carries no force");
@@ -223,13 +224,13 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         -kn / zeta
     );
     // rupture: logged once, in tension, both DEs fully damaged
-    let cracks = sim.cracks().to_vec();
+    let cracks = sim.de().links().cracks.to_vec();
     assert_eq!(cracks.len(), 1);
     assert_eq!(cracks[0].mode, Rupture::Tension);
     assert_eq!(cracks[0].ids, [0, 1]);
     assert_eq!(cracks[0].step, k_r as u64);
-    assert_eq!(sim.damage(), vec![1.0, 1.0]);
-    assert!(sim.links().state(0).broken && sim.links().intact == 0);
+    assert_eq!(sim.de().damage(), vec![1.0, 1.0]);
+    assert!(sim.de().links().state(0).broken && sim.de().links().intact == 0);
     // dissipated energy = area under the law less the uncrossed triangle beyond D_p
     let e = sim.energy();
     let area = 0.5 * tension * (dmax - d_init);
@@ -293,7 +294,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
     let mut fn_max = 0.0;
     loop {
         let (d, n) = geometry(&sim);
-        if d < rs + 3e-7 && sim.spheres.vel[1][0] != -v_slow {
+        if d < rs + 3e-7 && sim.de().spheres.vel[1][0] != -v_slow {
             switches.impose(&mut sim, 1, [-v_slow, 0.0, 0.0]);
         }
         if rs - d >= un0 {
@@ -301,10 +302,10 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         }
         sim.step().unwrap();
         switches.stepped(&sim, 1, n);
-        let f = sim.force[0];
+        let f = sim.de().force[0];
         if d > rs {
             assert_eq!(f, [0.0; 3], "broken, apart by {:e} m: no force", d - rs);
-            assert_eq!(sim.contact_count(), (0, 0));
+            assert_eq!(sim.de().contact_count(), (0, 0));
             free += 1;
         } else {
             let fn_expected = kn_c * (rs - d);
@@ -316,7 +317,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
                 fn_expected
             );
             assert_eq!([f[1], f[2]], [0.0, 0.0]);
-            assert_eq!(sim.contact_count(), (1, 0));
+            assert_eq!(sim.de().contact_count(), (1, 0));
             in_contact += 1;
             fn_max = -f[0];
         }
@@ -326,8 +327,8 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         free > 1000 && in_contact > 100,
         "{free} free, {in_contact} contact samples"
     );
-    assert_eq!(sim.cracks().len(), 1, "crack logged once");
-    assert_eq!(sim.links().state(0).broken, true);
+    assert_eq!(sim.de().links().cracks.len(), 1, "crack logged once");
+    assert_eq!(sim.de().links().state(0).broken, true);
 
     // ---- shear: |Fs| grows by Ks·α·vt·dt per step up to the cap tan Φc·Fn, then slides ----
     let vt = 1e-9 / dt;
@@ -352,7 +353,7 @@ fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact(
         sim.step().unwrap();
         switches.stepped(&sim, 1, n);
         let fnv = [n[0] * kn_c * un, n[1] * kn_c * un, n[2] * kn_c * un];
-        let f = sim.force[0];
+        let f = sim.de().force[0];
         let fs = norm([-f[0] - fnv[0], -f[1] - fnv[1], -f[2] - fnv[2]]);
         let cap = tan_c * kn_c * un;
         let friction = sim.energy().friction;
@@ -462,16 +463,16 @@ fn sheared_link_stores_the_work_done_on_it() {
         },
     )
     .unwrap();
-    assert_eq!(sim.links().len(), 1);
-    let p = sim.links().params(0);
+    assert_eq!(sim.de().links().len(), 1);
+    let p = sim.de().links().params(0);
     let alpha = 2.0 * R / d_init;
     let (mut y_last, mut fs_last) = (0.0, 0.0);
     let (mut y_mid, mut fs_mid) = (0.0, 0.0);
     for k in 0..3000 {
         let (_, n) = geometry(&sim);
-        y_last = sim.spheres.pos[1][1];
+        y_last = sim.de().spheres.pos[1][1];
         sim.step().unwrap();
-        let f = sim.force[0];
+        let f = sim.de().force[0];
         let fnorm = f[0] * n[0] + f[1] * n[1] + f[2] * n[2];
         fs_last = norm([
             f[0] - fnorm * n[0],
@@ -483,7 +484,11 @@ fn sheared_link_stores_the_work_done_on_it() {
         }
     }
     let e = sim.energy();
-    assert!(sim.cracks().is_empty() && e.friction == 0.0 && !sim.links().state(0).sliding);
+    assert!(
+        sim.de().links().cracks.is_empty()
+            && e.friction == 0.0
+            && !sim.de().links().state(0).sliding
+    );
     assert!(fs_last < 0.5 * p.cohesion);
     // (slope between two samples: the first evaluation already adds Ks·α·vt·dt, the shear
     // being measured from x₋₁ as the velocity is the one of the half step before t = 0)
@@ -588,9 +593,9 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
     let t0 = Instant::now();
     let probe = Simulation::new(small_block(), SimOptions::default()).unwrap();
     let dt = probe.dt(); // 0.5·dt_crit with the links, the stiffer of the two scenes
-    let nlinks = probe.links().len();
+    let nlinks = probe.de().links().len();
     assert!(
-        probe.links().initial.iter().all(|&n| n >= 3),
+        probe.de().links().initial.iter().all(|&n| n >= 3),
         "every DE is bonded"
     );
     drop(probe);
@@ -602,26 +607,30 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
     let mut a = Simulation::new(small_block(), opts(false)).unwrap();
     let mut b = Simulation::new(small_block(), opts(true)).unwrap();
     let mut c = Simulation::new(small_block(), opts(true)).unwrap();
-    assert!(a.links().is_empty());
-    let all: Vec<usize> = (0..b.links().len()).collect();
+    assert!(a.de().links().is_empty());
+    let all: Vec<usize> = (0..b.de().links().len()).collect();
     assert_eq!(b.break_links(&all).unwrap(), nlinks);
-    assert!(b.damage().iter().all(|&d| d == 1.0) && b.links().intact == 0);
+    assert!(b.de().damage().iter().all(|&d| d == 1.0) && b.de().links().intact == 0);
     let mut max_contacts = (0, 0);
     let mut contact_steps = (0, 0);
     for k in 1..=500 {
         a.step().unwrap();
         b.step().unwrap();
         c.step().unwrap();
-        assert_eq!(a.contact_count(), b.contact_count(), "step {k}");
-        let (cs, cw) = a.contact_count();
+        assert_eq!(a.de().contact_count(), b.de().contact_count(), "step {k}");
+        let (cs, cw) = a.de().contact_count();
         max_contacts = (max_contacts.0.max(cs), max_contacts.1.max(cw));
         contact_steps = (contact_steps.0 + cs, contact_steps.1 + cw);
         if k % 100 == 0 || k == 1 {
-            for i in 0..a.spheres.len() {
+            for i in 0..a.de().spheres.len() {
                 for (what, x, y) in [
-                    ("pos", a.spheres.pos[i], b.spheres.pos[i]),
-                    ("vel", a.spheres.vel[i], b.spheres.vel[i]),
-                    ("ang_vel", a.spheres.ang_vel[i], b.spheres.ang_vel[i]),
+                    ("pos", a.de().spheres.pos[i], b.de().spheres.pos[i]),
+                    ("vel", a.de().spheres.vel[i], b.de().spheres.vel[i]),
+                    (
+                        "ang_vel",
+                        a.de().spheres.ang_vel[i],
+                        b.de().spheres.ang_vel[i],
+                    ),
                 ] {
                     assert_eq!(
                         x.map(f64::to_bits),
@@ -640,14 +649,14 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
         }
     }
     let (ea, ec) = (a.energy(), c.energy());
-    assert!(b.cracks().is_empty() && ea.fracture == 0.0);
+    assert!(b.de().links().cracks.is_empty() && ea.fracture == 0.0);
     // not vacuous: the same block with its links intact moves differently
-    let moved: f64 = (0..a.spheres.len())
-        .map(|i| norm(sub(a.spheres.pos[i], c.spheres.pos[i])))
+    let moved: f64 = (0..a.de().spheres.len())
+        .map(|i| norm(sub(a.de().spheres.pos[i], c.de().spheres.pos[i])))
         .fold(0.0, f64::max);
     println!(
         "broken-at-0: {} DEs, {nlinks} links, dt {dt:.4e} s, 500 steps, up to {:?} contacts (sphere, wall), {:?} contact-steps; energies bit-identical: kinetic {:.6e} J, elastic {:.6e} J, friction {:.6e} J, gravity work {:.6e} J; intact links instead: max |Δx| {moved:.3e} m, elastic {:.6e} J, {} links broke; {:.2} s",
-        a.spheres.len(),
+        a.de().spheres.len(),
         max_contacts,
         contact_steps,
         ea.kinetic_trans + ea.kinetic_rot,
@@ -655,7 +664,7 @@ fn links_broken_before_the_first_step_run_bit_identical_to_no_links() {
         ea.friction,
         ea.gravity_work,
         ec.elastic,
-        c.cracks().len(),
+        c.de().links().cracks.len(),
         t0.elapsed().as_secs_f64()
     );
     assert!(
@@ -683,7 +692,7 @@ fn momentum(sim: &Simulation) -> V3 {
     let mut out = [0.0; 3];
     for (c, o) in out.iter_mut().enumerate() {
         let (mut s, mut comp) = (0.0f64, 0.0f64);
-        for (v, m) in sim.spheres.vel.iter().zip(&sim.spheres.mass) {
+        for (v, m) in sim.de().spheres.vel.iter().zip(&sim.de().spheres.mass) {
             let x = m * v[c];
             let t = s + x;
             comp += if s.abs() >= x.abs() {
@@ -719,7 +728,7 @@ fn impact(dt_safety: f64, max_steps: u64) -> (Simulation, usize, Impact) {
     .unwrap();
     let p0 = momentum(&sim);
     let p0n = norm(p0);
-    let z0 = sim.spheres.pos[proj][2];
+    let z0 = sim.de().spheres.pos[proj][2];
     let mut out = Impact {
         depth: 0.0,
         steps: 0,
@@ -734,7 +743,7 @@ fn impact(dt_safety: f64, max_steps: u64) -> (Simulation, usize, Impact) {
         out.max_momentum = out.max_momentum.max(norm(sub(momentum(&sim), p0)) / p0n);
         let e = sim.energy();
         out.max_balance = out.max_balance.max(e.balance_error());
-        let vz = sim.spheres.vel[proj][2];
+        let vz = sim.de().spheres.vel[proj][2];
         every += 1;
         if every == 500 || vz >= 0.0 {
             every = 0;
@@ -742,12 +751,12 @@ fn impact(dt_safety: f64, max_steps: u64) -> (Simulation, usize, Impact) {
                 "  step {:>5} (t {:.3e} s): projectile vz {vz:+.2} m/s, z {:.4} m; kinetic {:.2} J, elastic {:.3} J, friction {:.3} J, fracture {:.4} J; {} links broken; balance error {:.3e}\n",
                 out.steps,
                 sim.time(),
-                sim.spheres.pos[proj][2],
+                sim.de().spheres.pos[proj][2],
                 e.kinetic_trans + e.kinetic_rot,
                 e.elastic,
                 e.friction,
                 e.fracture,
-                sim.cracks().len(),
+                sim.de().links().cracks.len(),
                 e.balance_error()
             );
         }
@@ -756,16 +765,16 @@ fn impact(dt_safety: f64, max_steps: u64) -> (Simulation, usize, Impact) {
         }
     }
     // the projectile started 0.5·R0 above the top face
-    out.depth = z0 - sim.spheres.pos[proj][2] - 0.5 * R0;
+    out.depth = z0 - sim.de().spheres.pos[proj][2] - 0.5 * R0;
     (sim, proj, out)
 }
 
 fn report_impact(sim: &Simulation, proj: usize, out: &Impact, secs: f64, dt_crit_free: f64) {
-    let n = sim.spheres.len() - 1;
-    let links = sim.links();
+    let n = sim.de().spheres.len() - 1;
+    let links = sim.de().links();
     let broken = links.len() - links.intact;
     let mut hist = [0usize; 6];
-    for &d in &sim.damage()[..n] {
+    for &d in &sim.de().damage()[..n] {
         let b = if d == 0.0 {
             0
         } else if d == 1.0 {
@@ -776,7 +785,9 @@ fn report_impact(sim: &Simulation, proj: usize, out: &Impact, secs: f64, dt_crit
         hist[b] += 1;
     }
     let shear = sim
-        .cracks()
+        .de()
+        .links()
+        .cracks
         .iter()
         .filter(|c| c.mode == Rupture::Shear)
         .count();
@@ -791,10 +802,10 @@ fn report_impact(sim: &Simulation, proj: usize, out: &Impact, secs: f64, dt_crit
         sim.dt_crit() / dt_crit_free,
         out.steps,
         out.log,
-        sim.spheres.vel[proj][2],
+        sim.de().spheres.vel[proj][2],
         1e3 * out.depth,
-        sim.cracks().first().map_or(0, |c| c.step),
-        sim.cracks().len(),
+        sim.de().links().cracks.first().map_or(0, |c| c.step),
+        sim.de().links().cracks.len(),
         out.max_momentum,
         out.max_balance,
         e.invariant() - e.initial,
@@ -830,25 +841,29 @@ fn projectile_impact_breaks_links_and_conserves_momentum() {
         sim.dt_crit() < dt_crit_free,
         "the links stiffen the scene: dt_crit must include them"
     );
-    let links = sim.links();
+    let links = sim.de().links();
     let broken = links.len() - links.intact;
     assert!(
-        links.len() > 4 * (sim.spheres.len() - 1),
+        links.len() > 4 * (sim.de().spheres.len() - 1),
         "coordination above 8"
     );
     assert!(broken > 100, "links broke: {broken}");
-    assert_eq!(sim.cracks().len(), broken, "every rupture logged once");
+    assert_eq!(
+        sim.de().links().cracks.len(),
+        broken,
+        "every rupture logged once"
+    );
     // nothing breaks before the projectile arrives (0.5·R0 at 200 m/s)
     let arrival = (0.5 * R0 / (200.0 * sim.dt())).floor() as u64;
     assert!(
-        sim.cracks()[0].step >= arrival,
+        sim.de().links().cracks[0].step >= arrival,
         "first rupture at step {} before contact at {arrival}",
-        sim.cracks()[0].step
+        sim.de().links().cracks[0].step
     );
     let e = sim.energy();
     assert!(e.fracture > 0.0 && e.friction > 0.0);
     assert!(
-        sim.spheres.vel[proj][2] > -200.0 * 0.5,
+        sim.de().spheres.vel[proj][2] > -200.0 * 0.5,
         "the block slowed the projectile"
     );
     assert!(
@@ -1000,28 +1015,40 @@ fn checkpoint_mid_fracture_restarts_bit_identically() {
     let mut first = Simulation::new(scene, opts()).unwrap();
     first.run(300).unwrap();
     assert!(
-        !first.cracks().is_empty(),
+        !first.de().links().cracks.is_empty(),
         "links are breaking when the checkpoint is written"
     );
     let path = std::env::temp_dir().join(format!("fracas_ck_{}.fracas", std::process::id()));
     fracas::io::checkpoint::write_checkpoint(&first, &path).unwrap();
     let mut resumed = fracas::io::checkpoint::read_checkpoint(&path, Some(1)).unwrap();
     std::fs::remove_file(&path).ok();
-    assert_eq!(resumed.links().intact, first.links().intact);
+    assert_eq!(resumed.de().links().intact, first.de().links().intact);
     resumed.run(300).unwrap();
     let bits = |v: &[V3]| {
         v.iter()
             .flat_map(|x| x.map(f64::to_bits))
             .collect::<Vec<_>>()
     };
-    assert_eq!(bits(&full.spheres.pos), bits(&resumed.spheres.pos));
-    assert_eq!(bits(&full.spheres.vel), bits(&resumed.spheres.vel));
-    assert_eq!(bits(&full.spheres.ang_vel), bits(&resumed.spheres.ang_vel));
-    assert_eq!(full.cracks(), resumed.cracks());
-    assert_eq!(full.damage(), resumed.damage());
-    assert_eq!(full.links().all_states(), resumed.links().all_states());
+    assert_eq!(
+        bits(&full.de().spheres.pos),
+        bits(&resumed.de().spheres.pos)
+    );
+    assert_eq!(
+        bits(&full.de().spheres.vel),
+        bits(&resumed.de().spheres.vel)
+    );
+    assert_eq!(
+        bits(&full.de().spheres.ang_vel),
+        bits(&resumed.de().spheres.ang_vel)
+    );
+    assert_eq!(full.de().links().cracks, resumed.de().links().cracks);
+    assert_eq!(full.de().damage(), resumed.de().damage());
+    assert_eq!(
+        full.de().links().all_states(),
+        resumed.de().links().all_states()
+    );
     assert_eq!(energy_bits(&full.energy()), energy_bits(&resumed.energy()));
-    assert!(full.cracks().len() > first.cracks().len());
+    assert!(full.de().links().cracks.len() > first.de().links().cracks.len());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1041,7 +1068,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
         c.softening = 0.0; // brittle: rupture at tension/Kn
     }
     let mut sim = Simulation::new(scene.clone(), SimOptions::default()).unwrap();
-    let p0 = sim.links().params(0);
+    let p0 = sim.de().links().params(0);
     let (dt0, crit0) = (sim.dt(), sim.dt_crit());
     let (kn, tension) = (4.0 * p0.kn, 0.5 * p0.tension);
     let set = |kn: f64, tension: f64| LinkConstants {
@@ -1051,7 +1078,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
         cohesion: Some(vec![1e9]),
     };
     sim.set_link_constants(set(kn, tension)).unwrap();
-    let p = sim.links().params(0);
+    let p = sim.de().links().params(0);
     assert_eq!(
         (p.kn, p.ks, p.tension, p.cohesion, p.d_init),
         (kn, 0.5 * kn, tension, 1e9, d_init)
@@ -1077,7 +1104,7 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
     .unwrap();
     let err = fixed.set_link_constants(set(kn, tension)).unwrap_err();
     assert!(matches!(err, FracasError::TimeStep { .. }), "{err}");
-    assert_eq!(fixed.links().params(0), p0);
+    assert_eq!(fixed.de().links().params(0), p0);
     assert_eq!(fixed.dt_crit(), crit0);
 
     // bad arrays
@@ -1115,20 +1142,20 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
         let e = sim.set_link_constants(c).unwrap_err().to_string();
         assert!(e.contains(msg), "{e}");
     }
-    assert_eq!(sim.links().params(0), p);
+    assert_eq!(sim.de().links().params(0), p);
 
     // pull at v: the force follows the new Kn and the link breaks past tension/Kn
     let v = 1e-3;
-    sim.spheres.vel[1] = [v, 0.0, 0.0];
+    sim.de_mut().spheres.vel[1] = [v, 0.0, 0.0];
     let mut broke_at = None;
     for _ in 0..100_000 {
         let (d, _) = geometry(&sim);
         sim.step().unwrap();
-        if sim.links().intact == 0 {
+        if sim.de().links().intact == 0 {
             broke_at = Some(d - d_init);
             break;
         }
-        let f = sim.force[0][0];
+        let f = sim.de().force[0][0];
         assert!(
             (f - kn * (d - d_init)).abs() <= 1e-6 * tension,
             "F = Kn·(D − D_init): {f} vs {}",
@@ -1158,6 +1185,9 @@ fn link_constants_replace_the_micro_macro_ones_before_the_first_step() {
     fracas::io::checkpoint::write_checkpoint(&fresh, &path).unwrap();
     let back = fracas::io::checkpoint::read_checkpoint(&path, None).unwrap();
     std::fs::remove_file(&path).ok();
-    assert_eq!(back.links().all_params(), fresh.links().all_params());
+    assert_eq!(
+        back.de().links().all_params(),
+        fresh.de().links().all_params()
+    );
     assert_eq!((back.dt(), back.dt_crit()), (fresh.dt(), fresh.dt_crit()));
 }

@@ -93,7 +93,7 @@ fn run(sc: Scene, threads: usize) -> Outcome {
     let mut contact_steps = (0, 0);
     for _ in 0..STEPS {
         sim.step().unwrap();
-        let (c, w) = sim.contact_count();
+        let (c, w) = sim.de().contact_count();
         contact_steps = (contact_steps.0 + c, contact_steps.1 + w);
     }
     Outcome { sim, contact_steps }
@@ -107,9 +107,13 @@ fn assert_same_bits(a: &Simulation, b: &Simulation, what: &str) {
     assert_eq!(a.step_count(), b.step_count());
     assert_eq!(a.dt().to_bits(), b.dt().to_bits(), "{what}: dt");
     for (name, x, y) in [
-        ("position", &a.spheres.pos, &b.spheres.pos),
-        ("velocity", &a.spheres.vel, &b.spheres.vel),
-        ("angular velocity", &a.spheres.ang_vel, &b.spheres.ang_vel),
+        ("position", &a.de().spheres.pos, &b.de().spheres.pos),
+        ("velocity", &a.de().spheres.vel, &b.de().spheres.vel),
+        (
+            "angular velocity",
+            &a.de().spheres.ang_vel,
+            &b.de().spheres.ang_vel,
+        ),
     ] {
         let (bx, by) = (bits(x), bits(y));
         if let Some(i) = (0..bx.len()).find(|&i| bx[i] != by[i]) {
@@ -125,11 +129,11 @@ fn check_scene_is_exercised(o: &Outcome) {
     let e = o.sim.energy();
     println!(
         "{} DEs, {STEPS} steps, dt {:.3e} s: contact-steps {:?} (sphere, wall), now {:?}, neighbour builds {}, friction dissipated {:.3e} J",
-        o.sim.spheres.len(),
+        o.sim.de().spheres.len(),
         o.sim.dt(),
         o.contact_steps,
-        o.sim.contact_count(),
-        o.sim.neighbour_builds(),
+        o.sim.de().contact_count(),
+        o.sim.de().neighbour_builds(),
         e.friction
     );
     // on average at least ~3 % of the DEs in a sphere contact and ~1 % on the floor
@@ -179,7 +183,7 @@ fn bits_do_not_depend_on_when_the_verlet_list_is_rebuilt() {
     large.settings.verlet_skin = Some(0.03); // more than the largest displacement of the run x 2: built once
     let a = run(small, 2);
     let b = run(large, 2);
-    let (na, nb) = (a.sim.neighbour_builds(), b.sim.neighbour_builds());
+    let (na, nb) = (a.sim.de().neighbour_builds(), b.sim.de().neighbour_builds());
     println!("neighbour builds: skin 2e-5 m -> {na}, skin 0.03 m -> {nb}");
     assert!(na >= STEPS / 2, "small skin rebuilt only {na} times");
     assert!(nb <= 2, "large skin rebuilt {nb} times");

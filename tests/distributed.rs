@@ -25,9 +25,9 @@ fn serial() -> (Spheres, Vec<Crack>) {
     let (sc, _) = impact_scene(200.0, 0.2);
     let mut sim = Simulation::new(sc, opts()).unwrap();
     sim.run(STEPS).unwrap();
-    let mut cracks = sim.cracks().to_vec();
+    let mut cracks = sim.de().links().cracks.to_vec();
     cracks.sort_by_key(|c| (c.step, c.ids));
-    (sim.spheres.clone(), cracks)
+    (sim.de().spheres.clone(), cracks)
 }
 
 fn distributed(np: usize) -> (Spheres, Vec<Crack>, Vec<Stats>) {
@@ -49,9 +49,9 @@ fn distributed_with(
                 drop(global);
                 d.run(STEPS).unwrap();
                 let g = d.gather_simulation().unwrap().map(|sim| {
-                    let mut cracks = sim.cracks().to_vec();
+                    let mut cracks = sim.de().links().cracks.to_vec();
                     cracks.sort_by_key(|c| (c.step, c.ids));
-                    (sim.spheres.clone(), cracks)
+                    (sim.de().spheres.clone(), cracks)
                 });
                 (g, d.stats())
             })
@@ -152,9 +152,9 @@ fn leg(
                     if let Some(p) = &save {
                         fracas::io::checkpoint::write_checkpoint(&sim, p).unwrap();
                     }
-                    let mut cracks = sim.cracks().to_vec();
+                    let mut cracks = sim.de().links().cracks.to_vec();
                     cracks.sort_by_key(|c| (c.step, c.ids));
-                    (sim.spheres.clone(), cracks)
+                    (sim.de().spheres.clone(), cracks)
                 })
             })
         })
@@ -258,7 +258,10 @@ fn drift(
                 d.set_rebalance(rebalance);
                 d.run(steps).unwrap();
                 let imb = d.imbalance();
-                let g = d.gather_simulation().unwrap().map(|s| s.spheres.clone());
+                let g = d
+                    .gather_simulation()
+                    .unwrap()
+                    .map(|s| s.de().spheres.clone());
                 (g, (d.stats(), imb))
             })
         })
@@ -280,7 +283,7 @@ fn rebalancing_follows_a_drifting_cloud_and_keeps_the_bits() {
     let steps = 1500;
     let mut sim = Simulation::new(drifting_cloud(), opts()).unwrap();
     sim.run(steps).unwrap();
-    let contacts = sim.contact_count().0;
+    let contacts = sim.de().contact_count().0;
     let never = Rebalance {
         threshold: f64::INFINITY,
         ..Default::default()
@@ -310,8 +313,16 @@ fn rebalancing_follows_a_drifting_cloud_and_keeps_the_bits() {
         (&s_bal, "rebalanced"),
         (&s_timed, "rebalanced on time"),
     ] {
-        assert_eq!(bits(&s.pos), bits(&sim.spheres.pos), "{what}: positions");
-        assert_eq!(bits(&s.vel), bits(&sim.spheres.vel), "{what}: velocities");
+        assert_eq!(
+            bits(&s.pos),
+            bits(&sim.de().spheres.pos),
+            "{what}: positions"
+        );
+        assert_eq!(
+            bits(&s.vel),
+            bits(&sim.de().spheres.vel),
+            "{what}: velocities"
+        );
     }
     let (imb_fixed, imb_bal) = (st_fixed[0].1, st_bal[0].1);
     let owned = |st: &[(Stats, f64)]| st.iter().map(|s| s.0.owned).collect::<Vec<_>>();
@@ -407,11 +418,11 @@ type BarRun = (
 
 fn bar_run(sim: &Simulation) -> BarRun {
     (
-        sim.spheres.clone(),
-        sim.beams().state.clone(),
-        sim.interfaces().state.clone(),
-        sim.beams().breaks.len(),
-        sim.interfaces().breaks.len(),
+        sim.de().spheres.clone(),
+        sim.de().beams().state.clone(),
+        sim.de().interfaces().state.clone(),
+        sim.de().beams().breaks.len(),
+        sim.de().interfaces().breaks.len(),
     )
 }
 
@@ -420,7 +431,7 @@ fn reinforced_impact_is_bit_identical_on_1_to_3_ranks() {
     let steps = 1500;
     let (sc, _) = common::reinforced_impact_scene(200.0);
     let mut sim = Simulation::new(sc, opts()).unwrap();
-    let (n_beams, n_interfaces) = (sim.beams().len(), sim.interfaces().len());
+    let (n_beams, n_interfaces) = (sim.de().beams().len(), sim.de().interfaces().len());
     sim.run(steps).unwrap();
     let serial = bar_run(&sim);
     let plastic = serial

@@ -109,7 +109,7 @@ fn sample(sim: &mut Simulation, steps: u64) -> Samples {
         sim.run(1000).unwrap();
         let e = sim.energy();
         s.max_error = s.max_error.max(e.balance_error());
-        let (c, w) = sim.contact_count();
+        let (c, w) = sim.de().contact_count();
         if c + w > 0 {
             s.with_contacts += 1;
         }
@@ -239,7 +239,7 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
     )
     .unwrap();
     sim.run(1).unwrap();
-    let first = sim.contact_count();
+    let first = sim.de().contact_count();
     let s = sample(&mut sim, 100_000);
     println!(
         "{} spheres, dt = 0.5 dt_crit = {:.4e} s, contacts {:?}, max balance error {:.3e}\n{}",
@@ -249,7 +249,11 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
         s.max_error,
         s.log
     );
-    assert_eq!(sim.contact_count(), first, "no contact opened or closed");
+    assert_eq!(
+        sim.de().contact_count(),
+        first,
+        "no contact opened or closed"
+    );
     assert!(
         first.0 > 4 * id as usize && first.1 > 0,
         "coordination {:?}",
@@ -398,12 +402,12 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
         },
     )
     .unwrap();
-    let rad = sim.spheres.radius.clone();
-    let walls = sim.walls.clone();
+    let rad = sim.de().spheres.radius.clone();
+    let walls = sim.de().walls.clone();
     // After the k-th call of step(), positions are x_k and the balance is that of t_{k−1}.
-    let mut prev = sim.spheres.pos.clone(); // x_0
+    let mut prev = sim.de().spheres.pos.clone(); // x_0
     sim.step().unwrap();
-    let mut cur = sim.spheres.pos.clone(); // x_1
+    let mut cur = sim.de().spheres.pos.clone(); // x_1
     let mut d = Defects {
         closing: 0.0,
         opening: 0.0,
@@ -417,7 +421,7 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
     for k in 1..steps {
         sim.step().unwrap(); // balance of t_k
         add_defects(&mut d, &prev, &cur, &rad, &walls);
-        prev = std::mem::replace(&mut cur, sim.spheres.pos.clone());
+        prev = std::mem::replace(&mut cur, sim.de().spheres.pos.clone());
         let e = sim.energy();
         let drift = e.invariant() - e.initial;
         let total = d.closing + d.opening + d.closed;

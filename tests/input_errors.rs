@@ -6,7 +6,8 @@ mod common;
 use common::rebar;
 use fracas::laws::contact::FrictMat;
 use fracas::scene::Scene;
-use fracas::state::spheres::{Wall, DOF_ALL};
+use fracas::state::kinematics::DOF_ALL;
+use fracas::state::spheres::Wall;
 use fracas::{FracasError, SimOptions, Simulation};
 
 fn scene() -> Scene {

@@ -62,7 +62,7 @@ fn bar_in_concrete(speed: f64) -> Scene {
 fn a_bar_and_its_concrete_vibrating_elastically_keep_their_energy() {
     let sc = bar_in_concrete(1e-3);
     let mut sim = Simulation::new(sc, SimOptions::default()).unwrap();
-    let links = sim.interfaces().len();
+    let links = sim.de().interfaces().len();
     assert!(
         links >= 9,
         "every concrete DE linked to several steel DEs: {links}"
@@ -77,7 +77,12 @@ fn a_bar_and_its_concrete_vibrating_elastically_keep_their_energy() {
         let total = e.kinetic_trans + e.kinetic_rot + e.elastic;
         worst = worst.max((total / e0 - 1.0).abs());
     }
-    let slipped = sim.interfaces().state.iter().any(|s| s.law.kappa > 0.0);
+    let slipped = sim
+        .de()
+        .interfaces()
+        .state
+        .iter()
+        .any(|s| s.law.kappa > 0.0);
     println!(
         "{links} interface links, 20000 steps: total energy {e0:.4e} J at the start, largest relative change {worst:.3e}"
     );

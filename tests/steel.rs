@@ -9,7 +9,7 @@ mod common;
 
 use common::rebar;
 use fracas::scene::Scene;
-use fracas::state::spheres::{DOF_ALL, DOF_X};
+use fracas::state::kinematics::{DOF_ALL, DOF_X};
 use fracas::{SimOptions, Simulation};
 
 const D: f64 = 0.01; // bar diameter [m]
@@ -53,14 +53,14 @@ fn cantilever_deflection_follows_euler_bernoulli() {
     let l = n as f64 * D;
     let delta = l / 500.0;
     let ramp = 5000;
-    sim.spheres.vel[tip][1] = -delta / (ramp as f64 * sim.dt());
+    sim.de_mut().spheres.vel[tip][1] = -delta / (ramp as f64 * sim.dt());
     run(&mut sim, ramp);
-    sim.spheres.vel[tip][1] = 0.0;
+    sim.de_mut().spheres.vel[tip][1] = 0.0;
     run(&mut sim, 60000);
-    let p = sim.force[tip][1]; // the bar pushes the support up: P > 0 holds it down
+    let p = sim.de().force[tip][1]; // the bar pushes the support up: P > 0 holds it down
     let (ei, _) = ei_gj();
     let tip_eb = p * l.powi(3) / (3.0 * ei);
-    let moved = -(sim.spheres.pos[tip][1]);
+    let moved = -(sim.de().spheres.pos[tip][1]);
     println!(
         "cantilever L = {l} m: tip moved {moved:.6e} m, reaction {p:.6e} N, Euler–Bernoulli tip deflection under it {tip_eb:.6e} m (rel {:+.3e})",
         tip_eb / moved - 1.0
@@ -70,12 +70,12 @@ fn cantilever_deflection_follows_euler_bernoulli() {
     for k in [5, 10, 15] {
         let x = k as f64 * D;
         let v_eb = p * x * x * (3.0 * l - x) / (6.0 * ei);
-        let v = -sim.spheres.pos[rows[k]][1];
+        let v = -sim.de().spheres.pos[rows[k]][1];
         println!("  x = {x:.3} m: v {v:.6e} m, Euler–Bernoulli {v_eb:.6e} m");
         assert!((v / v_eb - 1.0).abs() < 0.02, "x {x}: {v} vs {v_eb}");
     }
     // the clamp carries P and the moment P·L
-    let m_clamp = sim.torque[rows[0]][2];
+    let m_clamp = sim.de().torque[rows[0]][2];
     assert!(
         (m_clamp.abs() / (p * l) - 1.0).abs() < 0.02,
         "clamp moment {m_clamp} vs P·L {}",
@@ -107,14 +107,14 @@ fn axial_wave_travels_at_the_bar_speed() {
     let steps = (700e-6 / dt) as u64;
     for k in 0..steps {
         let t = k as f64 * dt;
-        sim.spheres.vel[rows[0]][0] = if t < tau {
+        sim.de_mut().spheres.vel[rows[0]][0] = if t < tau {
             (std::f64::consts::PI * t / tau).sin()
         } else {
             0.0
         };
         run(&mut sim, 1);
-        v1.push(sim.spheres.vel[s1][0]);
-        v2.push(sim.spheres.vel[s2][0]);
+        v1.push(sim.de().spheres.vel[s1][0]);
+        v2.push(sim.de().spheres.vel[s2][0]);
     }
     let c = 1.5 / ((peak_time(&v2) - peak_time(&v1)) * dt);
     let s = rebar();
@@ -137,12 +137,12 @@ fn twist_of_a_clamped_bar_follows_t_l_over_g_j() {
     let theta = 0.01; // rad, elastic (yield at ~0.05 rad over 0.2 m)
     let ramp = 5000;
     let w = theta / (ramp as f64 * sim.dt());
-    sim.spheres.ang_vel[tip][0] = w;
+    sim.de_mut().spheres.ang_vel[tip][0] = w;
     run(&mut sim, ramp);
     let imposed = w * ramp as f64 * sim.dt();
-    sim.spheres.ang_vel[tip][0] = 0.0;
+    sim.de_mut().spheres.ang_vel[tip][0] = 0.0;
     run(&mut sim, 40000);
-    let t = -sim.torque[tip][0];
+    let t = -sim.de().torque[tip][0];
     let (_, gj) = ei_gj();
     let l = n as f64 * D;
     let theta_eb = t * l / gj;
@@ -152,7 +152,7 @@ fn twist_of_a_clamped_bar_follows_t_l_over_g_j() {
     );
     assert!((theta_eb / imposed - 1.0).abs() < 0.02);
     assert!(
-        (sim.torque[rows[0]][0] / t - 1.0).abs() < 0.02,
+        (sim.de().torque[rows[0]][0] / t - 1.0).abs() < 0.02,
         "the clamp carries it"
     );
 }
@@ -177,20 +177,20 @@ fn pull(sim: &mut Simulation, end: usize, v: f64, target: f64) -> Vec<(f64, f64)
     let l = 10.0 * D;
     let a = std::f64::consts::PI * 0.25 * D * D;
     let mut out = Vec::new();
-    sim.spheres.vel[end][0] = v;
+    sim.de_mut().spheres.vel[end][0] = v;
     loop {
         run(sim, 20);
-        let eps = (sim.spheres.pos[end][0] - l) / l;
-        let sigma = sim.force[end][0] / -a;
+        let eps = (sim.de().spheres.pos[end][0] - l) / l;
+        let sigma = sim.de().force[end][0] / -a;
         out.push((eps, sigma));
         if (v > 0.0 && eps >= target) || (v < 0.0 && eps <= target) {
             break;
         }
-        if sim.beams().intact < sim.beams().len() {
+        if sim.de().beams().intact < sim.de().beams().len() {
             break; // a link broke during the last 20 steps
         }
     }
-    sim.spheres.vel[end][0] = 0.0;
+    sim.de_mut().spheres.vel[end][0] = 0.0;
     out
 }
 
@@ -218,7 +218,7 @@ fn tension_test_is_bilinear_and_breaks_at_eps_max() {
     let eps_r = curve[broke - 1].0;
     // the broken bar unloads: after a while no stress is left at the support
     run(&mut sim, 20000);
-    let left = sim.force[end][0].abs() / (std::f64::consts::PI * 0.25 * D * D);
+    let left = sim.de().force[end][0].abs() / (std::f64::consts::PI * 0.25 * D * D);
     let e = sim.energy();
     println!(
         "tension: {} samples, largest |σ − σ_bilinear|/σy {worst:.3e}; rupture between ε {eps_r:.6} and {:.6} (εmax {}); peak {:.1} MPa; plastic work {:.4e} J, balance error {:.3e}; breaks {:?}",
@@ -228,13 +228,13 @@ fn tension_test_is_bilinear_and_breaks_at_eps_max() {
         curve.iter().map(|c| c.1).fold(0.0, f64::max) / 1e6,
         e.plastic,
         e.balance_error(),
-        sim.beams().breaks.iter().map(|b| b.mode).collect::<Vec<_>>()
+        sim.de().beams().breaks.iter().map(|b| b.mode).collect::<Vec<_>>()
     );
     println!("  stress left at the support after the rupture: {left:.3e} Pa");
     assert!(worst < 0.02, "the curve follows the bilinear law");
     assert!(left < 1e-3 * s.yield_stress);
     assert!((eps_r / s.rupture_strain - 1.0).abs() < 0.02);
-    assert_eq!(sim.beams().breaks.len(), 1, "one link breaks");
+    assert_eq!(sim.de().beams().breaks.len(), 1, "one link breaks");
     assert!(e.plastic > 0.0 && e.balance_error() < 0.01);
 }
 
@@ -249,11 +249,11 @@ fn cyclic_test_leaves_the_plastic_strain() {
     let mut unload = Vec::new();
     let l = 10.0 * D;
     let a = std::f64::consts::PI * 0.25 * D * D;
-    sim.spheres.vel[end][0] = -0.02;
+    sim.de_mut().spheres.vel[end][0] = -0.02;
     let zero = loop {
         run(&mut sim, 20);
-        let eps = (sim.spheres.pos[end][0] - l) / l;
-        let sigma = sim.force[end][0] / -a;
+        let eps = (sim.de().spheres.pos[end][0] - l) / l;
+        let sigma = sim.de().force[end][0] / -a;
         unload.push((eps, sigma));
         if sigma <= 0.0 {
             let (e0, s0) = unload[unload.len() - 2];
@@ -275,7 +275,7 @@ fn cyclic_test_leaves_the_plastic_strain() {
     assert!((zero / plastic - 1.0).abs() < 0.02);
     assert!((slope / s.young - 1.0).abs() < 0.02);
     // reloading: elastic up to the hardened stress, then on the hardening line again
-    sim.spheres.vel[end][0] = 0.0;
+    sim.de_mut().spheres.vel[end][0] = 0.0;
     let again = pull(&mut sim, end, 0.02, 6.0 * ey);
     let worst = again
         .iter()
@@ -305,7 +305,10 @@ fn checkpoint_of_a_yielding_bar_resumes_bit_identically() {
     };
     let mut a = Simulation::new(sc, opts).unwrap();
     run(&mut a, 10000);
-    assert!(a.beams().state.iter().any(|s| s.eps_p > 0.0), "it yielded");
+    assert!(
+        a.de().beams().state.iter().any(|s| s.eps_p > 0.0),
+        "it yielded"
+    );
     let dir = std::env::temp_dir().join(format!("fracas-steel-ckpt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("bar.fracas");
@@ -313,10 +316,10 @@ fn checkpoint_of_a_yielding_bar_resumes_bit_identically() {
     let mut b = fracas::io::checkpoint::read_checkpoint(&path, None).unwrap();
     run(&mut a, 3000);
     run(&mut b, 3000);
-    assert_eq!(a.spheres.pos, b.spheres.pos);
-    assert_eq!(a.spheres.vel, b.spheres.vel);
-    assert_eq!(a.spheres.ang_vel, b.spheres.ang_vel);
-    assert_eq!(a.beams().state, b.beams().state);
+    assert_eq!(a.de().spheres.pos, b.de().spheres.pos);
+    assert_eq!(a.de().spheres.vel, b.de().spheres.vel);
+    assert_eq!(a.de().spheres.ang_vel, b.de().spheres.ang_vel);
+    assert_eq!(a.de().beams().state, b.de().beams().state);
     assert_eq!(a.energy().plastic.to_bits(), b.energy().plastic.to_bits());
     println!(
         "checkpoint at step 10000, resumed: bit-identical at step 13000 (plastic work {:.4e} J)",
@@ -387,7 +390,7 @@ fn a_rigid_bar_pulled_through_held_concrete_follows_the_bond_slip_law() {
         ..Default::default()
     };
     let mut sim = Simulation::new(sc, opts).unwrap();
-    let links = sim.interfaces();
+    let links = sim.de().interfaces();
     let area: f64 = links.params.iter().map(|p| p.law.area).sum();
     let expected_area = std::f64::consts::PI * d * n as f64 * d;
     assert!(
@@ -401,14 +404,14 @@ fn a_rigid_bar_pulled_through_held_concrete_follows_the_bond_slip_law() {
         run(&mut sim, 50);
         let slip = sim.time() * v; // displacement of the bar at the last force evaluation
         let slip = slip - v * sim.dt();
-        let pull: f64 = bar.iter().map(|&r| -sim.force[r][0]).sum();
+        let pull: f64 = bar.iter().map(|&r| -sim.de().force[r][0]).sum();
         let tau = bond_stress(&law, slip);
         worst = worst.max((pull - area * tau).abs() / (area * law.peak_stress));
         peak = peak.max(pull);
         samples += 1;
     }
     let e = sim.energy();
-    let residual = bar.iter().map(|&r| -sim.force[r][0]).sum::<f64>();
+    let residual = bar.iter().map(|&r| -sim.de().force[r][0]).sum::<f64>();
     println!(
         "rigid pull-out: ΣS {area:.4e} m², {samples} samples to {:.1} mm: largest |F − ΣS·τ(s)| {worst:.2e}·ΣS·τ_max; peak {:.1} N (ΣS·τ_max {:.1} N), residual {residual:.1} N (ΣS·τ_res {:.1} N); slip work {:.4e} J, balance error {:.2e}",
         slip_end * 1e3,

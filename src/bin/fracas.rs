@@ -82,27 +82,27 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, Failure> {
 }
 
 fn summary(sim: &Simulation) -> String {
-    let (c, w) = sim.contact_count();
+    let (c, w) = sim.de().contact_count();
     let stages: Vec<&str> = sim
         .pipeline()
         .stages
         .iter()
         .map(|s| s.stage.name())
         .collect();
-    let l = sim.links();
+    let l = sim.de().links();
     format!(
         "DEs: {}  walls: {}  materials: {}  contacts: {} + {} with walls  cohesive links: {} intact of {} ({:.2} per DE)\n\
          gravity: {:?} m/s2  damping: {}\n\
          dt = {:.6e} s  dt_crit = {:.6e} s  dt/dt_crit = {:.4}\n\
          pipeline: {}",
-        sim.spheres.len(),
-        sim.walls.len(),
-        sim.materials().len(),
+        sim.de().spheres.len(),
+        sim.de().walls.len(),
+        sim.de().materials().len(),
         c,
         w,
         l.intact,
         l.len(),
-        2.0 * l.len() as f64 / sim.spheres.len().max(1) as f64,
+        2.0 * l.len() as f64 / sim.de().spheres.len().max(1) as f64,
         sim.settings().gravity,
         sim.settings().damping,
         sim.dt(),
@@ -216,7 +216,7 @@ fn run(a: &Args) -> Result<(), Failure> {
     let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
     let ck_every = a.checkpoint_every.unwrap_or(0);
     let first = sim.step_count();
-    series.write(&sim)?;
+    series.write_frame(&sim)?;
     let mut progress = Progress {
         tty: std::io::stderr().is_terminal(),
         start: Instant::now(),
@@ -238,7 +238,7 @@ fn run(a: &Args) -> Result<(), Failure> {
     let result = sim.run_with(steps, every, |s| {
         let done = s.step_count() - first;
         if done % vtk_every == 0 || done == steps {
-            series.write(s)?;
+            series.write_frame(s)?;
             energy_csv.push_str(&energy_line(s.step_count(), s.time(), &s.energy()));
             std::fs::write(&energy_path, &energy_csv)
                 .map_err(|e| FracasError::io(&energy_path, e))?;
@@ -269,14 +269,14 @@ fn run(a: &Args) -> Result<(), Failure> {
     }
     let last = out.join("final.fracas");
     checkpoint::write_checkpoint(&sim, &last)?;
-    let de_steps = (sim.spheres.len() as f64) * steps as f64;
+    let de_steps = (sim.de().spheres.len() as f64) * steps as f64;
     println!("{}", sim.pipeline().report(de_steps));
     let e = sim.energy();
     println!(
         "ran {steps} steps in {wall:.3} s ({:.4} us per DE-step), t = {:.6e} s, neighbour builds: {}",
         1e6 * wall / de_steps.max(1.0),
         sim.time(),
-        sim.neighbour_builds()
+        sim.de().neighbour_builds()
     );
     if sim.tracks_energy() {
         println!(
@@ -413,7 +413,7 @@ mod distributed {
         if rank0 {
             println!("{}", summary(&global));
         }
-        let n = global.spheres.len();
+        let n = global.de().spheres.len();
         let opts = SimOptions {
             threads: a.threads,
             track_energy: !a.no_energy,
@@ -430,21 +430,18 @@ mod distributed {
         let ck_every = a.checkpoint_every.unwrap_or(0);
         // VTK: one piece per rank and frame, joined by rank 0's .pvtu files
         let mut series = Series::new(&out)?;
-        let fields = fracas::io::vtk::Fields {
-            damage: d.comm().any(!d.local().links().is_empty()),
-            steel: d.comm().any(!d.local().beams().is_empty()),
-        };
         // energies (collective), written by rank 0 to energy.csv as the serial run does
         let energy_path = out.join("energy.csv");
         let mut energy_csv = String::from(ENERGY_HEADER);
         let track = !a.no_energy;
         let mut frame = |d: &Distributed<&MpiComm>, series: &mut Series| -> Result<(), Failure> {
-            let r = series.write_piece(
-                d.local(),
-                &d.owned_rows(),
+            let sim = d.local();
+            let r = series.write_ranks(
+                sim.step_count(),
+                sim.time(),
+                &sim.output(Some(&d.owned_rows())),
                 d.comm().rank(),
                 d.comm().size(),
-                fields,
             );
             d.agree(r)?;
             if track {

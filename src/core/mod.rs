@@ -2,6 +2,7 @@
 //! nothing from the crate.
 
 pub mod error;
+pub mod incidence;
 pub mod lanes;
 pub mod par;
 pub mod vec3;

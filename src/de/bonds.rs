@@ -7,6 +7,8 @@
 //! Bars are a few per cent of the DEs: every per-DE array covers only the DEs that have bonds,
 //! so a step costs what the bonds cost.
 
+use super::store::{Bonded, PairStore, StoreCtx};
+use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::par::CHUNK;
 use crate::core::vec3::{add, norm2, scale, sub, V3};
 use crate::laws::contact::Bodies;
@@ -57,10 +59,9 @@ pub struct Bonds<L: BondLaw> {
     /// The DEs of any bond (increasing); `slot[i]` is DE i's index in it (NONE: no bond).
     touched: Vec<u32>,
     slot: Vec<u32>,
-    /// Per touched DE: its bonds as body 2, `incoming[incoming_start[t]..incoming_start[t + 1]]`
-    /// in bond order, its index in `own_rows` (NONE: none), and the total it received.
-    incoming_start: Vec<u32>,
-    incoming: Vec<u32>,
+    /// Per touched DE: its bonds as body 2 in bond order, its index in `own_rows` (NONE: none),
+    /// and the total it received.
+    incoming: Incidence,
     own_of: Vec<u32>,
     total: Vec<[V3; 2]>,
     chunk: Vec<(BondEnergy, u64, Vec<(u32, L::Mode)>)>,
@@ -82,8 +83,7 @@ impl<L: BondLaw> Default for Bonds<L> {
             own_sum: Vec::new(),
             touched: Vec::new(),
             slot: Vec::new(),
-            incoming_start: Vec::new(),
-            incoming: Vec::new(),
+            incoming: Incidence::default(),
             own_of: Vec::new(),
             total: Vec::new(),
             chunk: Vec::new(),
@@ -125,20 +125,12 @@ impl<L: BondLaw> Bonds<L> {
         for (r, &i) in self.own_rows.iter().enumerate() {
             self.own_of[self.slot[i as usize] as usize] = r as u32;
         }
-        self.incoming_start = vec![0; m + 1];
-        for &[_, j] in &self.pairs {
-            self.incoming_start[self.slot[j as usize] as usize + 1] += 1;
-        }
-        for t in 0..m {
-            self.incoming_start[t + 1] += self.incoming_start[t];
-        }
-        self.incoming = vec![0; self.pairs.len()];
-        let mut fill: Vec<u32> = self.incoming_start[..m].to_vec();
-        for (k, &[_, j]) in self.pairs.iter().enumerate() {
-            let t = self.slot[j as usize] as usize;
-            self.incoming[fill[t] as usize] = k as u32;
-            fill[t] += 1;
-        }
+        let (pairs, slot) = (&self.pairs, &self.slot);
+        self.incoming.build(m, |visit| {
+            for (k, &[_, j]) in pairs.iter().enumerate() {
+                visit(slot[j as usize], k as u32);
+            }
+        });
         self.total = vec![[[0.0; 3]; 2]; m];
         self.touched = touched;
         self.intact = self.state.iter().filter(|s| !L::broken(s)).count();
@@ -165,17 +157,6 @@ impl<L: BondLaw> Bonds<L> {
         (0..self.len()).map(|k| (self.pairs[k], self.params[k], self.state[k]))
     }
 
-    /// Longest intact bond (centre distance) [m].
-    pub fn longest(&self, s: &Spheres) -> f64 {
-        (0..self.len())
-            .filter(|&k| !L::broken(&self.state[k]))
-            .map(|k| {
-                let [a, b] = self.pairs[k];
-                norm2(sub(s.pos[b as usize], s.pos[a as usize])).sqrt()
-            })
-            .fold(0.0, f64::max)
-    }
-
     /// Number of bonds (intact or broken).
     pub fn len(&self) -> usize {
         self.pairs.len()
@@ -189,13 +170,8 @@ impl<L: BondLaw> Bonds<L> {
     /// Evaluates every intact bond; returns the energy terms (those of DEs `counted` only, all
     /// if None) and the bonds in force. Energies and ruptures are kept per chunk of CHUNK
     /// bond-holding DEs, so nothing depends on the thread count; the ruptures wait for
-    /// [`Bonds::ruptures`]. Then sums what each DE received, for [`Bonds::add_forces`].
-    pub fn evaluate(
-        &mut self,
-        s: &Spheres,
-        dt: f64,
-        counted: Option<&[bool]>,
-    ) -> (BondEnergy, u64) {
+    /// `Bonds::log_ruptures`. Then sums what each DE received, for the gather.
+    fn compute(&mut self, s: &Spheres, dt: f64, counted: Option<&[bool]>) -> (BondEnergy, u64) {
         let nchunks = self.own_rows.len().div_ceil(CHUNK);
         self.chunk
             .resize_with(nchunks, || (BondEnergy::default(), 0, Vec::new()));
@@ -268,17 +244,13 @@ impl<L: BondLaw> Bonds<L> {
             );
         // per DE: as body 2 (in bond order), then as body 1
         let (out, own_sum) = (&self.out[..], &self.own_sum[..]);
-        let (incoming, incoming_start, own_of) = (
-            &self.incoming[..],
-            &self.incoming_start[..],
-            &self.own_of[..],
-        );
+        let (incoming, own_of) = (&self.incoming, &self.own_of[..]);
         self.total
             .par_iter_mut()
             .enumerate()
             .for_each(|(t, total)| {
                 let (mut fb, mut tb) = ([0.0; 3], [0.0; 3]);
-                for &k in &incoming[incoming_start[t] as usize..incoming_start[t + 1] as usize] {
+                for &k in incoming.row(t) {
                     let [fo, to] = out[k as usize];
                     fb = add(fb, fo);
                     tb = add(tb, to);
@@ -298,20 +270,9 @@ impl<L: BondLaw> Bonds<L> {
         (total, active)
     }
 
-    /// Adds what DE `i` received from its bonds at the last evaluation to `f`, `t`.
-    #[inline(always)]
-    pub fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
-        let slot = self.slot[i];
-        if slot != NONE {
-            let [fo, to] = self.total[slot as usize];
-            *f = add(*f, fo);
-            *t = add(*t, to);
-        }
-    }
-
     /// Logs the ruptures of the last [`Bonds::evaluate`]; `out` receives the pairs that broke,
     /// in bond order.
-    pub fn ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
+    fn log_ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
         out.clear();
         for (_, _, breaks) in &self.chunk {
             for &(k, mode) in breaks {
@@ -329,20 +290,56 @@ impl<L: BondLaw> Bonds<L> {
             }
         }
     }
+}
 
-    /// The intact bonds' stiffnesses, for the critical time step.
-    pub fn stiffnesses(&self, s: &Spheres) -> Vec<([u32; 2], BondStiffness)> {
-        (0..self.len())
-            .filter(|&k| !L::broken(&self.state[k]))
-            .map(|k| {
-                let [i, j] = self.pairs[k];
-                let (iu, ju) = (i as usize, j as usize);
-                let d = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
-                (
-                    [i, j],
-                    L::stiffness(&self.params[k], d, s.radius[iu], s.radius[ju]),
-                )
-            })
-            .collect()
+impl<L: BondLaw> Bonded for Bonds<L> {
+    fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+    fn is_broken(&self, k: usize) -> bool {
+        L::broken(&self.state[k])
+    }
+}
+
+impl<L: BondLaw> ForceSource for Bonds<L> {
+    fn active(&self) -> bool {
+        !self.is_empty()
+    }
+
+    /// Adds what DE `i` received from its bonds at the last evaluation to `f`, `t`.
+    #[inline(always)]
+    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+        let slot = self.slot[i];
+        if slot != NONE {
+            let [fo, to] = self.total[slot as usize];
+            *f = add(*f, fo);
+            *t = add(*t, to);
+        }
+    }
+}
+
+impl<L: BondLaw> PairStore for Bonds<L> {
+    const NAME: &'static str = L::NAME;
+
+    fn intact(&self) -> usize {
+        self.intact
+    }
+
+    fn evaluate(
+        &mut self,
+        s: &Spheres,
+        ctx: &StoreCtx,
+        broke: &mut Vec<[u32; 2]>,
+    ) -> (BondEnergy, u64) {
+        let r = self.compute(s, ctx.dt, ctx.counted);
+        self.log_ruptures(s, ctx.step, ctx.time, broke);
+        r
+    }
+
+    fn stiffness(&self, k: usize, s: &Spheres) -> BondStiffness {
+        let [i, j] = self.pairs[k];
+        let (iu, ju) = (i as usize, j as usize);
+        let d = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
+        L::stiffness(&self.params[k], d, s.radius[iu], s.radius[ju])
     }
 }

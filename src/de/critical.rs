@@ -13,7 +13,8 @@ use crate::core::vec3::{norm2, sub, V3};
 use crate::laws::pair_contact;
 use crate::laws::BondStiffness;
 use crate::laws::Material;
-use crate::state::spheres::{Spheres, Wall, DOF_X};
+use crate::state::kinematics::DOF_X;
+use crate::state::spheres::{Spheres, Wall};
 
 /// Mass, principal inertia and blocked-DOF bits of one body.
 type Body = (f64, V3, u8);

@@ -11,6 +11,8 @@
 //! [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested below), so the
 //! results do not depend on the machine's vector width either.
 
+use super::store::{Bonded, PairStore, StoreCtx};
+use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::lanes::{Lanes, F8, W};
 use crate::core::vec3::{add, norm2, scale, select, sub, V3};
 use crate::laws::concrete::ConcreteMat;
@@ -18,8 +20,10 @@ use crate::laws::concrete::{
     cohesive_links, LinkEnergy, LinkLaw, LinkParams, LinkState, Rupture, TensionLimits,
 };
 use crate::laws::contact::Bodies;
+use crate::laws::BondStiffness;
 use crate::laws::Material;
 use crate::neighbour::NeighbourList;
+use crate::state::energy::BondEnergy;
 use crate::state::spheres::Spheres;
 use rayon::prelude::*;
 
@@ -378,10 +382,8 @@ pub struct Links {
     /// Force and torque DE i receives from its links as body 1 at the last evaluation, summed
     /// in link order.
     pub own_sum: Vec<[V3; 2]>,
-    /// Links of DE i as body 2, in link order: incoming[incoming_start[i]..incoming_start[i + 1]].
-    pub incoming_start: Vec<u32>,
-    /// See `incoming_start`.
-    pub incoming: Vec<u32>,
+    /// Links of DE i as body 2, in link order.
+    incoming: Incidence,
     /// Links per DE at t = 0.
     pub initial: Vec<u32>,
     /// Broken links per DE.
@@ -598,11 +600,9 @@ impl Links {
         self.initial = vec![0; n];
         self.broken = vec![0; n];
         self.own_start = vec![0; n + 1];
-        self.incoming_start = vec![0; n + 1];
         for (k, &[i, j]) in self.pairs.iter().enumerate() {
             let broken = self.is_broken(k);
             self.own_start[i as usize + 1] += 1;
-            self.incoming_start[j as usize + 1] += 1;
             for b in [i, j] {
                 self.initial[b as usize] += 1;
                 if broken {
@@ -612,14 +612,13 @@ impl Links {
         }
         for i in 0..n {
             self.own_start[i + 1] += self.own_start[i];
-            self.incoming_start[i + 1] += self.incoming_start[i];
         }
-        self.incoming = vec![0; self.pairs.len()];
-        let mut fill: Vec<u32> = self.incoming_start[..n].to_vec();
-        for (k, &[_, j]) in self.pairs.iter().enumerate() {
-            self.incoming[fill[j as usize] as usize] = k as u32;
-            fill[j as usize] += 1;
-        }
+        let pairs = &self.pairs;
+        self.incoming.build(n, |visit| {
+            for (k, &[_, j]) in pairs.iter().enumerate() {
+                visit(j, k as u32);
+            }
+        });
         self.intact = (0..self.len()).filter(|&k| !self.is_broken(k)).count();
         // which task sums each DE's forces as body 1
         let ntasks = self.blocks.len().div_ceil(TASK_BLOCKS);
@@ -707,7 +706,7 @@ impl Links {
     /// receives as body 1 (`own_sum`, in link order): within the task that holds all its links,
     /// or after the tasks if they span several. What body 2 receives stays in `out`, for
     /// [`Links::add_forces`]. `counted`: the DEs whose links' energies count (None: all).
-    pub fn evaluate(
+    fn compute(
         &mut self,
         s: &Spheres,
         dt: f64,
@@ -793,11 +792,9 @@ impl Links {
     /// Adds what DE `i` received from its links at the last evaluation to `f`, `t`: as body 2
     /// (Σ −f, Σ a2·c in link order), then as body 1 (`own_sum`).
     #[inline(always)]
-    pub fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+    fn add_own_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
         let (mut fl, mut tl) = ([0.0; 3], [0.0; 3]);
-        for &k in
-            &self.incoming[self.incoming_start[i] as usize..self.incoming_start[i + 1] as usize]
-        {
+        for &k in self.incoming.row(i) {
             let [f, t2] = slot_of(&self.out, k as usize);
             fl = sub(fl, f);
             tl = add(tl, t2);
@@ -807,9 +804,9 @@ impl Links {
         *t = add(*t, add(tl, to));
     }
 
-    /// Records the ruptures of the last [`Links::evaluate`] (counts, crack log); returns the
-    /// pairs that broken, in link order.
-    pub fn ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
+    /// Records the ruptures of the last evaluation (counts, crack log); `out` receives the
+    /// pairs that broke, in link order.
+    fn log_ruptures(&mut self, s: &Spheres, step: u64, time: f64, out: &mut Vec<[u32; 2]>) {
         out.clear();
         for x in &self.tallies {
             for &(k, mode) in &x.breaks {
@@ -827,6 +824,66 @@ impl Links {
                 });
                 out.push([i, j]);
             }
+        }
+    }
+}
+
+impl Bonded for Links {
+    fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+    fn is_broken(&self, k: usize) -> bool {
+        Links::is_broken(self, k)
+    }
+}
+
+impl ForceSource for Links {
+    fn active(&self) -> bool {
+        !self.is_empty()
+    }
+    #[inline(always)]
+    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+        self.add_own_forces(i, f, t)
+    }
+}
+
+impl PairStore for Links {
+    const NAME: &'static str = "cohesive links";
+
+    fn intact(&self) -> usize {
+        self.intact
+    }
+
+    fn evaluate(
+        &mut self,
+        s: &Spheres,
+        ctx: &StoreCtx,
+        broke: &mut Vec<[u32; 2]>,
+    ) -> (BondEnergy, u64) {
+        let (e, active) = self.compute(s, ctx.dt, ctx.track_energy, ctx.counted);
+        self.log_ruptures(s, ctx.step, ctx.time, broke);
+        let e = BondEnergy {
+            elastic: e.elastic,
+            plastic: 0.0,
+            friction: e.friction,
+            fracture: e.fracture,
+        };
+        (e, active)
+    }
+
+    /// Kn, Ks of the link, its forces acting at the contact point of ScGeom (arms r − un/2).
+    fn stiffness(&self, k: usize, s: &Spheres) -> BondStiffness {
+        let [i, j] = self.pairs[k];
+        let (ri, rj) = (s.radius[i as usize], s.radius[j as usize]);
+        let d = norm2(sub(s.pos[j as usize], s.pos[i as usize])).sqrt();
+        let un = ri + rj - d;
+        let p = self.params(k);
+        BondStiffness {
+            kn: p.kn,
+            ks: p.ks,
+            arms: [ri - 0.5 * un, rj - 0.5 * un],
+            k_bend: 0.0,
+            k_twist: 0.0,
         }
     }
 }
@@ -973,7 +1030,7 @@ mod tests {
             for e in per_task {
                 total += e;
             }
-            let (got_e, active) = links.evaluate(&s, dt, energy, None);
+            let (got_e, active) = links.compute(&s, dt, energy, None);
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             for (k, (st, pf)) in want.iter().enumerate() {
                 assert_eq!(links.state(k), *st, "state of link {k}");
@@ -1012,7 +1069,7 @@ mod tests {
         let (s, mut portable) = scene(11, 300, false);
         let (_, mut dispatched) = scene(11, 300, false);
         let dt = 1e-7;
-        dispatched.evaluate(&s, dt, true, None);
+        dispatched.compute(&s, dt, true, None);
         // the portable kernel on the same links
         let n = portable.blocks.len().div_ceil(TASK_BLOCKS);
         portable.tallies.resize_with(n, Default::default);

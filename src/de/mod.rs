@@ -1,6 +1,708 @@
-//! The discrete-element subsystem.
+//! The discrete-element subsystem: rigid spheres with rotations, walls, frictional contacts
+//! from Verlet lists ([`contacts`]), and the stores of bonded pairs ([`store`]): the cohesive
+//! links of concrete ([`links`]), the beam links of the bars and the steel–concrete links
+//! ([`bonds`], made at t = 0 by [`rebar`]). Its force stages are [`DeStage`]; which of them a
+//! scene runs is decided once from [`DeFacts`] by the pipeline's rules.
+//!
+//! Determinism: pair forces are computed in parallel into per-pair slots, then every DE sums
+//! its pairs in a fixed order (the gather, [`crate::core::incidence`]: contact partners by
+//! increasing row, then walls; then the stores in the order of [`DeSystem::visit_stores`], each
+//! by increasing pair index), and every reduction is made over fixed chunks of
+//! [`crate::core::par::CHUNK`] items summed in chunk order. The bits therefore do not depend on
+//! the number of threads, nor on when the Verlet lists were rebuilt (a pair out of contact
+//! adds an exact zero), which also makes a restart from a checkpoint bit-identical.
 
 pub mod bonds;
+pub mod contacts;
 pub mod critical;
 pub mod links;
 pub mod rebar;
+pub mod store;
+
+use crate::core::error::{FracasError, Result};
+use crate::core::incidence::gather;
+use crate::core::vec3::{norm2, sub, V3};
+use crate::integrate::{ChunkReport, Leapfrog};
+use crate::laws::interface::InterfaceLaw;
+use crate::laws::steel::BeamLaw;
+use crate::laws::{BondStiffness, Material};
+use crate::scene::{InterfaceSpec, Settings};
+use crate::state::energy::Energy;
+use crate::state::spheres::{Spheres, Wall};
+use crate::system::{Field, Phase, Piece, StepCtx, Subsystem, Values};
+use bonds::Bonds;
+use contacts::{Contacts, SavedContacts};
+use links::Links;
+use store::{Bonded, PairStore, StoreCtx};
+
+/// The force stages of the DE subsystem, in the order a step runs them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeStage {
+    /// Verlet-list rebuild when the skin may have closed (items: rebuilds).
+    NeighbourSearch,
+    /// Sphere–sphere frictional contacts, Cundall–Strack (items: contacts in force).
+    SphereContacts,
+    /// Sphere–wall frictional contacts (items: contacts in force).
+    WallContacts,
+    /// Cohesive concrete links (items: intact links).
+    CohesiveLinks,
+    /// Beam links of the steel bars (items: intact links).
+    SteelBeams,
+    /// Steel–concrete interface links (items: intact links).
+    SteelConcrete,
+    /// Per-DE sum of the pair forces in a fixed order (items: DEs).
+    Gather,
+    /// Walls moved by their imposed velocity (items: walls).
+    MoveWalls,
+}
+
+impl DeStage {
+    /// Name used in reports and in Python.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeStage::NeighbourSearch => "neighbour search",
+            DeStage::SphereContacts => "sphere contacts",
+            DeStage::WallContacts => "wall contacts",
+            DeStage::CohesiveLinks => Links::NAME,
+            DeStage::SteelBeams => Bonds::<BeamLaw>::NAME,
+            DeStage::SteelConcrete => Bonds::<InterfaceLaw>::NAME,
+            DeStage::Gather => "gather forces",
+            DeStage::MoveWalls => "move walls",
+        }
+    }
+}
+
+/// What the pipeline's rules read of the DE subsystem.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DeFacts {
+    /// Number of spheres.
+    pub spheres: usize,
+    /// Number of walls.
+    pub walls: usize,
+    /// Some wall has a non-zero imposed velocity.
+    pub moving_walls: bool,
+    /// Number of cohesive links made at t = 0.
+    pub links: usize,
+    /// Number of beam links of the bars.
+    pub beams: usize,
+    /// Number of steel–concrete interface links made at t = 0.
+    pub interfaces: usize,
+    /// Contacts enabled (`Settings::contacts`).
+    pub contacts: bool,
+}
+
+/// Something done to every pair store in turn (the order of the gather).
+pub trait StoreVisitor {
+    /// Called once per store.
+    fn visit<S: PairStore>(&mut self, store: &S);
+}
+
+/// The DE subsystem.
+#[derive(Debug)]
+pub struct DeSystem {
+    materials: Vec<Material>,
+    /// DE state (positions, velocities, … in scene row order).
+    pub spheres: Spheres,
+    /// Walls with their current positions.
+    pub walls: Vec<Wall>,
+    /// Force on each DE at the last gather [N].
+    pub force: Vec<V3>,
+    /// Torque on each DE at the last gather [N·m].
+    pub torque: Vec<V3>,
+    contacts: Contacts,
+    links: Links,
+    beams: Bonds<BeamLaw>,
+    interfaces: Bonds<InterfaceLaw>,
+    interface_specs: Vec<InterfaceSpec>,
+    gravity: V3,
+    damping: f64,
+    contacts_on: bool,
+    broken_now: Vec<[u32; 2]>,
+    reports: Vec<ChunkReport>,
+    max_disp2: f64,
+    /// Rows whose energy terms count (None: all).
+    counted: Option<Vec<bool>>,
+}
+
+impl DeSystem {
+    /// The DEs of a validated scene with their bonds made at t = 0 (cohesive and interface
+    /// links only if `create_links`; the bars' beam links always) and the contact lists built.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        materials: Vec<Material>,
+        spheres: Spheres,
+        walls: Vec<Wall>,
+        settings: &Settings,
+        bars: &[[u32; 2]],
+        interface_specs: Vec<InterfaceSpec>,
+        create_links: bool,
+    ) -> DeSystem {
+        let n = spheres.len();
+        let mean_r = if n > 0 {
+            spheres.radius.iter().sum::<f64>() / n as f64
+        } else {
+            1.0
+        };
+        let skin = settings.verlet_skin.unwrap_or(0.25 * mean_r);
+        let links = Links::create(&spheres, if create_links { &materials } else { &[] });
+        let beams = rebar::beam_links(&spheres, &materials, bars);
+        let specs: &[InterfaceSpec] = if create_links { &interface_specs } else { &[] };
+        let interfaces = rebar::interface_links(&spheres, &materials, &beams, specs);
+        let mut de = DeSystem {
+            materials,
+            force: vec![[0.0; 3]; n],
+            torque: vec![[0.0; 3]; n],
+            contacts: Contacts::new(skin, walls.len()),
+            spheres,
+            walls,
+            links,
+            beams,
+            interfaces,
+            interface_specs,
+            gravity: settings.gravity,
+            damping: settings.damping,
+            contacts_on: settings.contacts,
+            broken_now: Vec::new(),
+            reports: Vec::new(),
+            max_disp2: 0.0,
+            counted: None,
+        };
+        de.rebuild_neighbours();
+        de
+    }
+
+    /// Visits every pair store, in the order of the gather: the one list of the stores.
+    pub fn visit_stores(&self, v: &mut impl StoreVisitor) {
+        v.visit(&self.links);
+        v.visit(&self.beams);
+        v.visit(&self.interfaces);
+    }
+
+    /// What the pipeline's rules read.
+    pub fn facts(&self) -> DeFacts {
+        DeFacts {
+            spheres: self.spheres.len(),
+            walls: self.walls.len(),
+            moving_walls: self.walls.iter().any(|w| w.velocity != 0.0),
+            links: self.links.len(),
+            beams: self.beams.len(),
+            interfaces: self.interfaces.len(),
+            contacts: self.contacts_on,
+        }
+    }
+
+    /// Runs one force stage; adds its energy terms to `e`; returns the items it processed.
+    pub fn run(&mut self, stage: DeStage, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
+        let counted = self.counted.as_deref();
+        let store_ctx = StoreCtx {
+            dt: ctx.dt,
+            track_energy: ctx.track_energy,
+            counted,
+            step: ctx.step,
+            time: ctx.time,
+        };
+        let (s, c, broke) = (&self.spheres, &mut self.contacts, &mut self.broken_now);
+        Ok(match stage {
+            DeStage::NeighbourSearch => {
+                if self.contacts.needs_rebuild(self.max_disp2, &self.walls) {
+                    self.rebuild_neighbours();
+                    self.max_disp2 = 0.0;
+                    1
+                } else {
+                    0
+                }
+            }
+            DeStage::SphereContacts => c.spheres(s, &self.materials, ctx.dt, counted, e),
+            DeStage::WallContacts => c.walls(s, &self.materials, &self.walls, ctx.dt, counted, e),
+            DeStage::CohesiveLinks => bond_stage(&mut self.links, s, c, &store_ctx, broke, e),
+            DeStage::SteelBeams => bond_stage(&mut self.beams, s, c, &store_ctx, broke, e),
+            DeStage::SteelConcrete => bond_stage(&mut self.interfaces, s, c, &store_ctx, broke, e),
+            DeStage::Gather => {
+                c.refresh(s.len());
+                let sources = (&*c, &self.links, &self.beams, &self.interfaces);
+                gather(&sources, &mut self.force, &mut self.torque)
+            }
+            DeStage::MoveWalls => {
+                for w in &mut self.walls {
+                    w.position += w.velocity * ctx.dt;
+                }
+                self.walls.len() as u64
+            }
+        })
+    }
+
+    fn rebuild_neighbours(&mut self) {
+        let bonded: [&dyn Bonded; 3] = [&self.links, &self.beams, &self.interfaces];
+        self.contacts.rebuild(&self.spheres, &self.walls, &bonded);
+    }
+
+    /// Critical time step of the DEs with their current contacts and intact bonds [s].
+    pub fn dt_crit(&self) -> f64 {
+        struct Springs<'a>(&'a Spheres, Vec<([u32; 2], BondStiffness)>);
+        impl StoreVisitor for Springs<'_> {
+            fn visit<S: PairStore>(&mut self, store: &S) {
+                for (k, &p) in store.pairs().iter().enumerate() {
+                    if !store.is_broken(k) {
+                        self.1.push((p, store.stiffness(k, self.0)));
+                    }
+                }
+            }
+        }
+        let mut springs = Springs(&self.spheres, Vec::new());
+        self.visit_stores(&mut springs);
+        critical::critical_dt(
+            &self.spheres,
+            &self.walls,
+            &self.materials,
+            self.contacts.candidates(),
+            &springs.1,
+        )
+    }
+
+    /// Longest intact bond of any store (centre distance) [m].
+    pub fn longest_bond(&self) -> f64 {
+        struct Longest<'a>(&'a Spheres, f64);
+        impl StoreVisitor for Longest<'_> {
+            fn visit<S: PairStore>(&mut self, store: &S) {
+                self.1 = self.1.max(store.longest(self.0));
+            }
+        }
+        let mut l = Longest(&self.spheres, 0.0);
+        self.visit_stores(&mut l);
+        l.1
+    }
+
+    /// Intact bonds of each DE, all stores together.
+    pub fn intact_bonds_per_de(&self) -> Vec<u32> {
+        struct Count(Vec<u32>);
+        impl StoreVisitor for Count {
+            fn visit<S: PairStore>(&mut self, store: &S) {
+                for (k, &[a, b]) in store.pairs().iter().enumerate() {
+                    if !store.is_broken(k) {
+                        self.0[a as usize] += 1;
+                        self.0[b as usize] += 1;
+                    }
+                }
+            }
+        }
+        let mut c = Count(vec![0; self.spheres.len()]);
+        self.visit_stores(&mut c);
+        c.0
+    }
+
+    /// The materials.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The steel–concrete interface laws of the scene.
+    pub fn interface_specs(&self) -> &[InterfaceSpec] {
+        &self.interface_specs
+    }
+
+    /// The cohesive links (read-only).
+    pub fn links(&self) -> &Links {
+        &self.links
+    }
+
+    /// The beam links of the bars (read-only).
+    pub fn beams(&self) -> &Bonds<BeamLaw> {
+        &self.beams
+    }
+
+    /// The steel–concrete interface links (read-only).
+    pub fn interfaces(&self) -> &Bonds<InterfaceLaw> {
+        &self.interfaces
+    }
+
+    /// The cohesive links, to change their constants (see `Simulation::set_link_constants`).
+    pub(crate) fn links_mut(&mut self) -> &mut Links {
+        &mut self.links
+    }
+
+    /// Force of the DEs on each wall at the last evaluation [N].
+    pub fn wall_force(&self) -> &[V3] {
+        &self.contacts.wall_force
+    }
+
+    /// Verlet skin in use [m].
+    pub fn verlet_skin(&self) -> f64 {
+        self.contacts.skin()
+    }
+
+    /// Number of neighbour-list builds.
+    pub fn neighbour_builds(&self) -> u64 {
+        self.contacts.builds()
+    }
+
+    /// Number of contacts in force (sphere–sphere, sphere–wall).
+    pub fn contact_count(&self) -> (usize, usize) {
+        self.contacts.count()
+    }
+
+    /// Contacts in force with their history: (sphere pairs, (wall, sphere) pairs).
+    pub fn saved_contacts(&self) -> (SavedContacts, SavedContacts) {
+        self.contacts.saved()
+    }
+
+    /// Damage per DE: broken / initial links.
+    pub fn damage(&self) -> Vec<f64> {
+        self.links.damage()
+    }
+
+    /// Breaks the links `indices` (into [`Links::pairs`]) before or during a run, e.g. to cut a
+    /// notch; a broken pair then follows the contact law. Returns how many were intact.
+    pub fn break_links(&mut self, indices: &[usize]) -> Result<usize> {
+        let n = self.links.len();
+        if let Some(&bad) = indices.iter().find(|&&k| k >= n) {
+            return Err(FracasError::scene(
+                "link index",
+                Some(bad as u64),
+                bad,
+                format!("an index below {n} (the number of links)"),
+            ));
+        }
+        let mut broke = Vec::new();
+        for &k in indices {
+            if self.links.break_link(k) {
+                broke.push(self.links.pairs[k]);
+            }
+        }
+        self.contacts.unbond(&broke);
+        Ok(broke.len())
+    }
+
+    /// Counts the energy terms of these rows only (and the pairs whose first row is one of
+    /// them, and their wall forces); None: all rows. For the ranks of a distributed run, whose
+    /// energies then add up to the whole simulation's.
+    pub fn set_counted(&mut self, counted: Option<Vec<bool>>) -> Result<()> {
+        if let Some(c) = &counted {
+            if c.len() != self.spheres.len() {
+                return Err(FracasError::scene(
+                    "counted rows",
+                    None,
+                    c.len(),
+                    format!("one flag per sphere ({})", self.spheres.len()),
+                ));
+            }
+        }
+        self.counted = counted;
+        Ok(())
+    }
+
+    /// Recomputes the largest displacement since the last list build from the current
+    /// positions (after positions were set from outside, e.g. ghost updates).
+    pub fn refresh_max_displacement(&mut self) {
+        let r = self.contacts.reference_positions();
+        if r.len() == self.spheres.len() {
+            self.max_disp2 = self
+                .spheres
+                .pos
+                .iter()
+                .zip(r)
+                .map(|(p, q)| norm2(sub(*p, *q)))
+                .fold(0.0, f64::max);
+        }
+    }
+
+    /// Installs the beam links of a running simulation (constants, history, rupture log: from
+    /// a checkpoint or a migration) in one built without them. Their geometry is not checked
+    /// again (a bar may have yielded or broken since t = 0); each must join two DEs of one
+    /// steel material.
+    pub(crate) fn replace_beams(&mut self, beams: Bonds<BeamLaw>) -> Result<()> {
+        self.check_saved(
+            &beams,
+            "saved beam link",
+            "rows i < j of two DEs of one steel material",
+        )?;
+        self.beams = beams;
+        Ok(())
+    }
+
+    /// Installs the interface links of a running simulation (from a checkpoint or a migration)
+    /// in one built without them; each must join a steel and a concrete DE, the steel on the
+    /// side its flag says.
+    pub(crate) fn replace_interfaces(&mut self, links: Bonds<InterfaceLaw>) -> Result<()> {
+        self.check_saved(
+            &links,
+            "saved interface link",
+            "rows i < j of a steel and a concrete DE",
+        )?;
+        self.interfaces = links;
+        Ok(())
+    }
+
+    /// Refuses saved bonds whose rows are not i < j of this scene's DEs of materials the law
+    /// joins.
+    fn check_saved<L: crate::laws::BondLaw>(
+        &self,
+        b: &Bonds<L>,
+        what: &str,
+        expected: &str,
+    ) -> Result<()> {
+        let mat = |i: u32| self.spheres.material.get(i as usize).copied();
+        for (k, &[a, c]) in b.pairs.iter().enumerate() {
+            let ok = a < c
+                && match (mat(a), mat(c)) {
+                    (Some(x), Some(y)) => L::joins(x, y, &self.materials, &b.params[k]),
+                    _ => false,
+                };
+            if !ok {
+                return Err(FracasError::scene(
+                    what,
+                    None,
+                    format!("rows [{a}, {c}]"),
+                    expected,
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Installs saved links and contacts (a checkpoint or a re-decomposition) in a system
+    /// freshly built without them: the lists are rebuilt and the contacts' history re-attached.
+    /// With `strict`, saved contacts between bodies out of the lists' reach are refused; else
+    /// dropped (as a list rebuild drops them).
+    pub(crate) fn restore_links_and_contacts(
+        &mut self,
+        links: Links,
+        contacts: (SavedContacts, SavedContacts),
+        strict: bool,
+    ) -> Result<()> {
+        let n = self.spheres.len() as u32;
+        let nw = self.walls.len() as u32;
+        let (sp, wp) = &contacts;
+        for (p, _) in sp {
+            if p[0] >= p[1] || p[1] >= n {
+                return Err(FracasError::scene(
+                    "checkpoint contact",
+                    None,
+                    format!("{p:?}"),
+                    "a pair i < j of sphere rows",
+                ));
+            }
+        }
+        for (p, _) in wp {
+            if p[0] >= nw || p[1] >= n {
+                return Err(FracasError::scene(
+                    "checkpoint wall contact",
+                    None,
+                    format!("{p:?}"),
+                    "a (wall, sphere) pair",
+                ));
+            }
+        }
+        let sorted = |v: &SavedContacts| v.windows(2).all(|w| w[0].0 < w[1].0);
+        if !sorted(sp) || !sorted(wp) {
+            return Err(FracasError::scene(
+                "checkpoint contacts",
+                None,
+                "unsorted",
+                "pairs sorted by (i, j)",
+            ));
+        }
+        if links.initial.len() != self.spheres.len() {
+            return Err(FracasError::scene(
+                "checkpoint links",
+                None,
+                links.initial.len(),
+                "links indexed for every sphere",
+            ));
+        }
+        let saved = sp.len() + wp.len();
+        self.links = links;
+        self.rebuild_neighbours();
+        let kept = self.contacts.reattach(contacts);
+        if strict && kept != saved {
+            return Err(FracasError::scene(
+                "checkpoint contacts",
+                None,
+                format!("{saved} saved, {kept} between bodies within reach"),
+                "contacts only between touching bodies",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A store's stage: evaluates it, books its energy terms and makes the pairs that broke
+/// frictional contacts.
+fn bond_stage<S: PairStore>(
+    store: &mut S,
+    s: &Spheres,
+    contacts: &mut Contacts,
+    ctx: &StoreCtx,
+    broke: &mut Vec<[u32; 2]>,
+    e: &mut Energy,
+) -> u64 {
+    let (be, active) = store.evaluate(s, ctx, broke);
+    e.add_bonds(&be);
+    contacts.unbond(broke);
+    active
+}
+
+impl Subsystem for DeSystem {
+    fn name(&self) -> &'static str {
+        "DEs"
+    }
+
+    fn points(&self) -> usize {
+        self.spheres.len()
+    }
+
+    fn dt_crit(&self) -> f64 {
+        DeSystem::dt_crit(self)
+    }
+
+    fn integrate(&mut self, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
+        let lf = Leapfrog {
+            dt: ctx.dt,
+            gravity: self.gravity,
+            damping: self.damping,
+            track_energy: ctx.track_energy,
+        };
+        lf.step(
+            phase,
+            self.spheres.points(&self.force, &self.torque),
+            self.contacts.reference_positions(),
+            self.counted.as_deref(),
+            &mut self.reports,
+        );
+        if phase != Phase::Predict {
+            if let Some((i, field, value)) = self.reports.iter().find_map(|r| r.bad) {
+                return Err(FracasError::Numeric {
+                    step: ctx.step,
+                    time: ctx.time,
+                    field: field.to_string(),
+                    id: self.spheres.id[i],
+                    value,
+                });
+            }
+            self.max_disp2 = self.reports.iter().map(|r| r.max_disp2).fold(0.0, f64::max);
+        }
+        if phase != Phase::Finish {
+            for r in &self.reports {
+                e.kinetic_trans += r.kinetic_trans;
+                e.kinetic_rot += r.kinetic_rot;
+                e.gravity_work += r.gravity_work;
+                e.damping += r.damping;
+                e.imposed_work += r.imposed_work;
+                e.carried[0] += r.gravity_fwd;
+                e.carried[1] += r.damping_fwd;
+                e.carried[2] += r.imposed_fwd;
+            }
+        }
+        Ok(self.spheres.len() as u64)
+    }
+
+    fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 3]) {
+        // the walls' imposed work, trapezoidal: back half here, forward half to the next step
+        for (w, f) in self.walls.iter().zip(&self.contacts.wall_force) {
+            let half = 0.5 * f[w.axis as usize] * w.velocity * ctx.dt;
+            e.imposed_work -= half;
+            fwd[2] -= half;
+        }
+    }
+
+    /// Two pieces: `des` (points at the centres, a vertex cell each; `radius` [m], `velocity`
+    /// [m/s], `angular_velocity` [rad/s], `force` [N], `id`, and with concrete `damage`
+    /// (broken / initial links), with steel `steel_stress` (the axial stress of the DE's most
+    /// stressed beam link, tension positive [Pa])) of the DEs `rows`, and `contacts` (lines
+    /// between the centres of the contacts in force whose first DE is in `rows`, over all
+    /// DEs; cell field `normal_force` [N]). The fields depend on the materials only, so every
+    /// rank of a distributed run writes the same.
+    fn output(&self, rows: Option<&[usize]>) -> Vec<Piece> {
+        let s = &self.spheres;
+        let all: Vec<usize>;
+        let rows = match rows {
+            Some(r) => r,
+            None => {
+                all = (0..s.len()).collect();
+                &all
+            }
+        };
+        let pick = |a: &[V3]| rows.iter().map(|&i| a[i]).collect::<Vec<V3>>();
+        let scalar =
+            |f: &dyn Fn(usize) -> f64| Values::Scalar(rows.iter().map(|&i| f(i)).collect());
+        let mut fields = vec![
+            Field {
+                name: "radius",
+                values: scalar(&|i| s.radius[i]),
+            },
+            Field {
+                name: "velocity",
+                values: Values::Vector(pick(&s.vel)),
+            },
+            Field {
+                name: "angular_velocity",
+                values: Values::Vector(pick(&s.ang_vel)),
+            },
+            Field {
+                name: "force",
+                values: Values::Vector(pick(&self.force)),
+            },
+            Field {
+                name: "id",
+                values: Values::Id(rows.iter().map(|&i| s.id[i]).collect()),
+            },
+        ];
+        let has = |f: fn(&Material) -> bool| self.materials.iter().any(f);
+        if has(|m| matches!(m, Material::Concrete(_))) {
+            let dmg = self.damage();
+            fields.push(Field {
+                name: "damage",
+                values: scalar(&|i| dmg[i]),
+            });
+        }
+        if has(|m| matches!(m, Material::Steel(_))) {
+            let mut stress = vec![0.0f64; s.len()];
+            let b = &self.beams;
+            for (&[i, j], st) in b.pairs.iter().zip(&b.state) {
+                for k in [i as usize, j as usize] {
+                    if st.stress.abs() > stress[k].abs() {
+                        stress[k] = st.stress;
+                    }
+                }
+            }
+            fields.push(Field {
+                name: "steel_stress",
+                values: scalar(&|i| stress[i]),
+            });
+        }
+        let des = Piece {
+            series: "des",
+            points: pick(&s.pos),
+            cells: (0..rows.len() as i64).collect(),
+            per_cell: 1,
+            cell_type: 1,
+            point_fields: fields,
+            cell_fields: vec![],
+        };
+        let mut first = vec![false; s.len()];
+        for &i in rows {
+            first[i] = true;
+        }
+        let (sp, _) = self.saved_contacts();
+        let mut lines = Vec::with_capacity(2 * sp.len());
+        let mut fnorm = Vec::with_capacity(sp.len());
+        for ([i, j], h) in sp.iter().filter(|(p, _)| first[p[0] as usize]) {
+            let (i, j) = (*i as usize, *j as usize);
+            let un = s.radius[i] + s.radius[j] - norm2(sub(s.pos[j], s.pos[i])).sqrt();
+            lines.extend([i as i64, j as i64]);
+            fnorm.push(h.kn * un.max(0.0));
+        }
+        let contacts = Piece {
+            series: "contacts",
+            points: s.pos.clone(),
+            cells: lines,
+            per_cell: 2,
+            cell_type: 3,
+            point_fields: vec![],
+            cell_fields: vec![Field {
+                name: "normal_force",
+                values: Values::Scalar(fnorm),
+            }],
+        };
+        vec![des, contacts]
+    }
+}

@@ -17,13 +17,14 @@ use super::container::{Kind, Reader, Writer};
 use super::scene_file::{read_scene_parts, scene_meta, write_spheres};
 use crate::core::error::Result;
 use crate::de::bonds::{BondBreak, Bonds};
+use crate::de::contacts::SavedContacts;
 use crate::de::links::{Crack, Links};
 use crate::laws::concrete::{LinkLaw, LinkParams, LinkState, Rupture};
 use crate::laws::contact::ContactHistory;
 use crate::laws::interface::InterfaceLaw;
 use crate::laws::steel::BeamLaw;
 use crate::laws::BondLaw;
-use crate::simulation::{SavedContacts, SimOptions, Simulation};
+use crate::simulation::{SimOptions, Simulation};
 use crate::state::energy::Energy;
 use std::path::Path;
 
@@ -303,12 +304,12 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
     let mut w = Writer::default();
     // the beam links with their state under beam_ (beam_pairs: the scene's bars)
     write_spheres(&mut w, &scene.spheres, None);
-    write_bonds(&mut w, "beam_", sim.beams());
-    write_bonds(&mut w, "interface_", sim.interfaces());
-    let (sp, wp) = sim.saved_contacts();
+    write_bonds(&mut w, "beam_", sim.de().beams());
+    write_bonds(&mut w, "interface_", sim.de().interfaces());
+    let (sp, wp) = sim.de().saved_contacts();
     write_contacts(&mut w, "contact_", &sp);
     write_contacts(&mut w, "wall_contact_", &wp);
-    write_links(&mut w, sim.links());
+    write_links(&mut w, sim.de().links());
     w.f64_rows("energy", &[sim.energy().to_row()]);
     let run = RunMeta {
         step: sim.step_count(),
@@ -351,8 +352,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
         ..Default::default()
     };
     let mut sim = Simulation::new(scene, opts)?;
-    sim.replace_beams(beams)?;
-    sim.replace_interfaces(interfaces)?;
+    sim.replace_bar_bonds(beams, interfaces)?;
     sim.restore(run.step, run.time, run.dt_crit, energy, contacts, links)?;
     Ok(sim)
 }

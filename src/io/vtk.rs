@@ -1,25 +1,24 @@
-//! VTK output for ParaView: one `.vtu` (XML UnstructuredGrid, raw appended binary) per frame
-//! for the DEs — points at the centres, one vertex cell each, point data `radius` [m],
-//! `velocity` [m/s], `angular_velocity` [rad/s], `force` [N], `id`, `damage` (when links
-//! exist), `steel_stress` (when bars exist: the axial stress of the DE's most stressed beam
-//! link, tension positive [Pa]) — and one for the contact
-//! network — lines between the centres of bodies in contact, cell data `normal_force` [N] —
-//! indexed by `des.pvd` and `contacts.pvd`. A distributed run writes one piece per rank and
-//! frame (`des_STEP_RANK.vtu`: the rank's own DEs) joined by `des_STEP.pvtu` (likewise the
-//! contacts), which the `.pvd` index. The `.pvd` files are rewritten (atomically) after
-//! every frame, so a run stopped at any point leaves a readable series.
+//! VTK output for ParaView: every subsystem hands its output as pieces
+//! ([`crate::system::Piece`]: points, cells, point and cell fields; the DEs give `des` and
+//! `contacts`, see [`crate::de::DeSystem`]'s `output`), and each piece becomes one `.vtu` (XML
+//! UnstructuredGrid, raw appended binary) per frame, `SERIES_STEP.vtu`, indexed by
+//! `SERIES.pvd`. A distributed run writes one piece per rank and frame (`SERIES_STEP_RANK.vtu`:
+//! the rank's own points) joined by `SERIES_STEP.pvtu`, which the `.pvd` index. The `.pvd`
+//! files are rewritten (atomically) after every frame, so a run stopped at any point leaves a
+//! readable series.
 
 use crate::core::error::{FracasError, Result};
-use crate::core::vec3::{dot, V3};
+use crate::core::vec3::V3;
 use crate::simulation::Simulation;
+use crate::system::{Field, Piece, Values};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A growing VTK time series in a directory.
+/// A growing VTK time series in a directory: per series name, the (time, file) of each frame.
 #[derive(Debug)]
 pub struct Series {
     dir: PathBuf,
-    frames: Vec<(f64, String, String)>,
+    frames: Vec<(&'static str, Vec<(f64, String)>)>,
 }
 
 struct Appended {
@@ -169,24 +168,22 @@ fn write_pvtu(path: &Path, point_decl: &str, cell_decl: &str, pieces: &[String])
     std::fs::write(path, x).map_err(|e| FracasError::io(path, e))
 }
 
-/// The optional point-data arrays of the DE files (every piece of a distributed frame must
-/// have the same).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Fields {
-    /// `damage` (the scene has cohesive links).
-    pub damage: bool,
-    /// `steel_stress` (the scene has bars).
-    pub steel: bool,
-}
-
-impl Fields {
-    /// What a (serial) simulation has.
-    pub fn of(sim: &Simulation) -> Fields {
-        Fields {
-            damage: !sim.links().is_empty(),
-            steel: !sim.beams().is_empty(),
+/// The appended arrays of `fields`.
+fn arrays(fields: &[Field]) -> Appended {
+    let mut a = Appended::new();
+    for f in fields {
+        match &f.values {
+            Values::Scalar(v) => a.array("Float64", f.name, 1, f64_bytes(v.iter().copied())),
+            Values::Vector(v) => a.array("Float64", f.name, 3, v3_bytes(v)),
+            Values::Id(v) => a.array(
+                "UInt64",
+                f.name,
+                1,
+                v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            ),
         }
     }
+    a
 }
 
 impl Series {
@@ -199,167 +196,86 @@ impl Series {
         })
     }
 
-    /// Writes one frame of `sim` and updates the `.pvd` indexes.
-    pub fn write(&mut self, sim: &Simulation) -> Result<()> {
-        let step = sim.step_count();
-        let rows: Vec<usize> = (0..sim.spheres.len()).collect();
-        let des = format!("des_{step:09}.vtu");
-        let contacts = format!("contacts_{step:09}.vtu");
-        self.write_des(sim, &rows, &des, Fields::of(sim))?;
-        self.write_contacts(sim, &rows, &contacts)?;
-        self.frames.push((sim.time(), des, contacts));
+    /// Writes one frame of `pieces` at `step`, `time` [s] and updates the `.pvd` indexes.
+    pub fn write(&mut self, step: u64, time: f64, pieces: &[Piece]) -> Result<()> {
+        for p in pieces {
+            let name = format!("{}_{step:09}.vtu", p.series);
+            self.write_piece_file(p, &name)?;
+            self.add_frame(p.series, time, name);
+        }
         self.write_pvd()
     }
 
-    /// Writes this rank's piece of a frame of a distributed run: its own DEs (`rows` of the
-    /// local simulation) and the contacts whose first DE is one of them, as
-    /// `des_STEP_RANK.vtu` and `contacts_STEP_RANK.vtu`; rank 0 also writes the `.pvtu` that
-    /// join the `ranks` pieces and updates the `.pvd` indexes. Every rank calls it, with the same
-    /// `fields` (what the scene has, on any rank).
-    pub fn write_piece(
+    /// Writes one frame of every subsystem of `sim`.
+    pub fn write_frame(&mut self, sim: &Simulation) -> Result<()> {
+        self.write(sim.step_count(), sim.time(), &sim.output(None))
+    }
+
+    /// Writes this rank's pieces of a frame of a distributed run (each subsystem's piece of its
+    /// own points), as `SERIES_STEP_RANK.vtu`; rank 0 also writes the `.pvtu` that join the
+    /// `ranks` pieces and updates the `.pvd` indexes. Every rank calls it, with pieces of the
+    /// same series and fields.
+    pub fn write_ranks(
         &mut self,
-        sim: &Simulation,
-        rows: &[usize],
+        step: u64,
+        time: f64,
+        pieces: &[Piece],
         rank: usize,
         ranks: usize,
-        fields: Fields,
     ) -> Result<()> {
-        let step = sim.step_count();
-        let piece = |kind: &str, r: usize| format!("{kind}_{step:09}_{r}.vtu");
-        let pd = self.write_des(sim, rows, &piece("des", rank), fields)?;
-        let cd = self.write_contacts(sim, rows, &piece("contacts", rank))?;
-        let des = format!("des_{step:09}.pvtu");
-        let contacts = format!("contacts_{step:09}.pvtu");
-        if rank == 0 {
-            let pieces = |kind: &str| (0..ranks).map(|r| piece(kind, r)).collect::<Vec<_>>();
-            write_pvtu(&self.dir.join(&des), &pd, "", &pieces("des"))?;
-            write_pvtu(&self.dir.join(&contacts), "", &cd, &pieces("contacts"))?;
+        for p in pieces {
+            let file = |r: usize| format!("{}_{step:09}_{r}.vtu", p.series);
+            let (pd, cd) = self.write_piece_file(p, &file(rank))?;
+            let joined = format!("{}_{step:09}.pvtu", p.series);
+            if rank == 0 {
+                let all: Vec<String> = (0..ranks).map(file).collect();
+                write_pvtu(&self.dir.join(&joined), &pd, &cd, &all)?;
+            }
+            self.add_frame(p.series, time, joined);
         }
-        self.frames.push((sim.time(), des, contacts));
         if rank == 0 {
             self.write_pvd()?;
         }
         Ok(())
     }
 
-    /// The DE file of `rows`; returns its point-data array declarations.
-    fn write_des(
-        &self,
-        sim: &Simulation,
-        rows: &[usize],
-        name: &str,
-        fields: Fields,
-    ) -> Result<String> {
-        let s = &sim.spheres;
-        let pick = |a: &[V3]| rows.iter().map(|&i| a[i]).collect::<Vec<V3>>();
-        let mut pd = Appended::new();
-        pd.array(
-            "Float64",
-            "radius",
-            1,
-            f64_bytes(rows.iter().map(|&i| s.radius[i])),
-        );
-        pd.array("Float64", "velocity", 3, v3_bytes(&pick(&s.vel)));
-        pd.array(
-            "Float64",
-            "angular_velocity",
-            3,
-            v3_bytes(&pick(&s.ang_vel)),
-        );
-        pd.array("Float64", "force", 3, v3_bytes(&pick(&sim.force)));
-        pd.array(
-            "UInt64",
-            "id",
-            1,
-            rows.iter().flat_map(|&i| s.id[i].to_le_bytes()).collect(),
-        );
-        if fields.damage {
-            let dmg = sim.damage();
-            pd.array(
-                "Float64",
-                "damage",
-                1,
-                f64_bytes(rows.iter().map(|&i| dmg[i])),
-            );
+    fn add_frame(&mut self, series: &'static str, time: f64, file: String) {
+        match self.frames.iter_mut().find(|(s, _)| *s == series) {
+            Some((_, f)) => f.push((time, file)),
+            None => self.frames.push((series, vec![(time, file)])),
         }
-        if fields.steel {
-            let mut stress = vec![0.0f64; s.len()];
-            let b = sim.beams();
-            for (&[i, j], st) in b.pairs.iter().zip(&b.state) {
-                for k in [i as usize, j as usize] {
-                    if st.stress.abs() > stress[k].abs() {
-                        stress[k] = st.stress;
-                    }
-                }
-            }
-            pd.array(
-                "Float64",
-                "steel_stress",
-                1,
-                f64_bytes(rows.iter().map(|&i| stress[i])),
-            );
-        }
-        let decl = pd.xml.clone();
-        let conn: Vec<i64> = (0..rows.len() as i64).collect();
-        write_vtu(
-            &self.dir.join(name),
-            &pick(&s.pos),
-            &conn,
-            1,
-            1,
-            pd,
-            Appended::new(),
-        )?;
-        Ok(decl)
     }
 
-    /// The contact network of the pairs in force whose first DE is in `rows` (its points are
-    /// all the DEs of `sim`); returns its cell-data array declarations.
-    fn write_contacts(&self, sim: &Simulation, rows: &[usize], name: &str) -> Result<String> {
-        let s = &sim.spheres;
-        let mut first = vec![false; s.len()];
-        for &i in rows {
-            first[i] = true;
-        }
-        let (sp, _) = sim.saved_contacts();
-        let mut lines = Vec::with_capacity(2 * sp.len());
-        let mut fnorm = Vec::with_capacity(sp.len());
-        for ([i, j], h) in sp.iter().filter(|(p, _)| first[p[0] as usize]) {
-            let (i, j) = (*i as usize, *j as usize);
-            let d = crate::core::vec3::sub(s.pos[j], s.pos[i]);
-            let un = s.radius[i] + s.radius[j] - dot(d, d).sqrt();
-            lines.extend([i as i64, j as i64]);
-            fnorm.push(h.kn * un.max(0.0));
-        }
-        let mut cd = Appended::new();
-        cd.array("Float64", "normal_force", 1, f64_bytes(fnorm.into_iter()));
-        let decl = cd.xml.clone();
+    /// Writes one piece; returns its point- and cell-data array declarations.
+    fn write_piece_file(&self, p: &Piece, name: &str) -> Result<(String, String)> {
+        let (pd, cd) = (arrays(&p.point_fields), arrays(&p.cell_fields));
+        let decl = (pd.xml.clone(), cd.xml.clone());
         write_vtu(
             &self.dir.join(name),
-            &s.pos,
-            &lines,
-            2,
-            3,
-            Appended::new(),
+            &p.points,
+            &p.cells,
+            p.per_cell,
+            p.cell_type,
+            pd,
             cd,
         )?;
         Ok(decl)
     }
 
     fn write_pvd(&self) -> Result<()> {
-        for (name, pick) in [("des.pvd", 0), ("contacts.pvd", 1)] {
+        for (series, frames) in &self.frames {
             let mut x = String::from(
                 "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n",
             );
-            for (t, d, c) in &self.frames {
-                let f = if pick == 0 { d } else { c };
+            for (t, f) in frames {
                 let _ = writeln!(
                     x,
                     r#"<DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#
                 );
             }
             x.push_str("</Collection>\n</VTKFile>\n");
-            let path = self.dir.join(name);
+            let name = format!("{series}.pvd");
+            let path = self.dir.join(&name);
             let tmp = self.dir.join(format!(".{name}.partial"));
             std::fs::write(&tmp, x).map_err(|e| FracasError::io(&tmp, e))?;
             std::fs::rename(&tmp, &path).map_err(|e| FracasError::io(&path, e))?;
@@ -367,8 +283,8 @@ impl Series {
         Ok(())
     }
 
-    /// Frames written so far.
+    /// Frames written so far (of the series with the most).
     pub fn frames(&self) -> usize {
-        self.frames.len()
+        self.frames.iter().map(|(_, f)| f.len()).max().unwrap_or(0)
     }
 }

@@ -511,6 +511,7 @@ pub struct InterfaceBondState {
 /// z·a × Fn·n_r on the concrete DE instead, as first written, made a torque that no energy
 /// pays for: a concrete DE free to rotate next to a bar gained energy each step, and a rigid-bar
 /// pull-out diverged within 0.5 mm of slip.)
+#[derive(Debug)]
 pub struct InterfaceLaw;
 
 impl crate::laws::BondLaw for InterfaceLaw {

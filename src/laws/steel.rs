@@ -282,6 +282,7 @@ pub enum BeamRupture {
 }
 
 /// The beam links of the bars, for a [`crate::de::bonds::Bonds`] store.
+#[derive(Debug)]
 pub struct BeamLaw;
 
 impl crate::laws::BondLaw for BeamLaw {

@@ -41,6 +41,7 @@ use super::Comm;
 use crate::core::error::{FracasError, Result};
 use crate::core::vec3::{norm2, sub, V3};
 use crate::de::bonds::{BondBreak, BondRec, Bonds};
+use crate::de::contacts::SavedContacts;
 use crate::de::links::{Crack, Links};
 use crate::laws::concrete::{LinkLaw, LinkParams, LinkState, Rupture};
 use crate::laws::contact::ContactHistory;
@@ -49,7 +50,7 @@ use crate::laws::steel::BeamLaw;
 use crate::laws::BondLaw;
 use crate::laws::Material;
 use crate::scene::{Scene, Settings};
-use crate::simulation::{SavedContacts, SimOptions, Simulation};
+use crate::simulation::{SimOptions, Simulation};
 use crate::state::energy::Energy;
 use crate::state::spheres::{Spheres, Wall};
 use std::collections::HashMap;
@@ -481,16 +482,16 @@ impl<C: Comm> Distributed<C> {
     /// checkpoint) over the ranks: weighted RCB of the DEs (weight 1 + links per DE), then
     /// each rank keeps its DEs and ghosts. `opts.threads` is the thread count within a rank.
     pub fn new(global: &Simulation, comm: C, opts: SimOptions) -> Result<Self> {
-        let s = &global.spheres;
+        let s = &global.de().spheres;
         let n = s.len();
-        let l = global.links();
+        let l = global.de().links();
         let bars = bar_bonds_per_de(global);
         let weights: Vec<f64> = (0..n)
             .map(|i| 1.0 + l.initial.get(i).copied().unwrap_or(0) as f64 + bars[i])
             .collect();
         let partition = Partition::rcb(&s.pos, &weights, comm.size());
         let settings = global.settings().clone();
-        let skin = global.verlet_skin();
+        let skin = global.de().verlet_skin();
         let r_max = s.radius.iter().copied().fold(0.0, f64::max);
         let mut d = Distributed {
             sim: Simulation::new(
@@ -561,7 +562,7 @@ impl<C: Comm> Distributed<C> {
             got.des
                 .push(de_rec(s, l, i, i as u32, owner as usize == me, owner));
         }
-        let (sp, wp) = global.saved_contacts();
+        let (sp, wp) = global.de().saved_contacts();
         got.contacts = sp
             .into_iter()
             .filter(|(p, _)| take[p[0] as usize] && take[p[1] as usize])
@@ -577,8 +578,14 @@ impl<C: Comm> Distributed<C> {
             }
         }
         let both = |p: [u32; 2]| take[p[0] as usize] && take[p[1] as usize];
-        got.bars.beams = global.beams().records().filter(|r| both(r.0)).collect();
+        got.bars.beams = global
+            .de()
+            .beams()
+            .records()
+            .filter(|r| both(r.0))
+            .collect();
         got.bars.interfaces = global
+            .de()
             .interfaces()
             .records()
             .filter(|r| both(r.0))
@@ -591,6 +598,7 @@ impl<C: Comm> Distributed<C> {
                 .is_some_and(|&k| d.partition.owner(s.pos[k]) == me)
         };
         d.bar_breaks.beam_breaks = global
+            .de()
             .beams()
             .breaks
             .iter()
@@ -598,6 +606,7 @@ impl<C: Comm> Distributed<C> {
             .copied()
             .collect();
         d.bar_breaks.interface_breaks = global
+            .de()
             .interfaces()
             .breaks
             .iter()
@@ -618,7 +627,7 @@ impl<C: Comm> Distributed<C> {
         // each rank builds its own part: agree, so that a failure stops every rank
         let r = d.assemble(
             got,
-            global.walls.clone(),
+            global.de().walls.clone(),
             global.step_count(),
             global.time(),
         );
@@ -712,7 +721,8 @@ impl<C: Comm> Distributed<C> {
             Energy::default(),
             false,
         )?;
-        sim.set_counted(Some(owner.iter().map(|&o| o == me).collect()))?;
+        sim.de_mut()
+            .set_counted(Some(owner.iter().map(|&o| o == me).collect()))?;
         self.sim = sim;
         self.blocked = got.des.iter().map(|r| r.blocked).collect();
         self.id_row = got
@@ -729,8 +739,8 @@ impl<C: Comm> Distributed<C> {
         self.recv = vec![vec![]; size];
         self.ref_pos.clear();
         for k in 0..n {
-            let p = self.sim.spheres.pos[k];
-            let reach = self.reach(self.sim.spheres.radius[k]);
+            let p = self.sim.de().spheres.pos[k];
+            let reach = self.reach(self.sim.de().spheres.radius[k]);
             if self.owner[k] == me {
                 for s in (0..size).filter(|&s| s != me as usize) {
                     if self.partition.distance(s, p) <= reach && self.partition.owner(p) != s {
@@ -802,12 +812,10 @@ impl<C: Comm> Distributed<C> {
         };
         let mut sim = Simulation::new(scene, opts)?;
         let n = des.len();
-        sim.replace_beams(Bonds::from_records(bars.beams, bars.beam_breaks, n))?;
-        sim.replace_interfaces(Bonds::from_records(
-            bars.interfaces,
-            bars.interface_breaks,
-            n,
-        ))?;
+        sim.replace_bar_bonds(
+            Bonds::from_records(bars.beams, bars.beam_breaks, n),
+            Bonds::from_records(bars.interfaces, bars.interface_breaks, n),
+        )?;
         sim.restore_checked(step, time, self.dt_crit, energy, (sp, wp), links, strict)?;
         Ok(sim)
     }
@@ -823,7 +831,8 @@ impl<C: Comm> Distributed<C> {
         let half2 = 0.25 * self.decomposition_skin().powi(2);
         // `!(d² < h²)`: a non-finite displacement counts as moved
         let moved = (0..self.global.len()).any(|k| {
-            self.owner[k] == me && !(norm2(sub(self.sim.spheres.pos[k], self.ref_pos[k])) < half2)
+            self.owner[k] == me
+                && !(norm2(sub(self.sim.de().spheres.pos[k], self.ref_pos[k])) < half2)
         });
         // one collective for the errors and the decomposition vote
         let (r, any_moved) = self.agree_vote(r, moved);
@@ -834,7 +843,7 @@ impl<C: Comm> Distributed<C> {
             self.initial = Some(self.sum_over_ranks(&[mine])[0]);
         }
         // the ghosts' true displacements count for the local list rebuilds
-        self.sim.refresh_max_displacement();
+        self.sim.de_mut().refresh_max_displacement();
         self.harvest_cracks();
         self.harvest_bar_breaks();
         if any_moved {
@@ -881,7 +890,7 @@ impl<C: Comm> Distributed<C> {
     }
 
     fn update_ghosts(&mut self) -> Result<()> {
-        let s = &self.sim.spheres;
+        let s = &self.sim.de().spheres;
         let msgs: Vec<Vec<u8>> = self
             .send
             .iter()
@@ -898,7 +907,7 @@ impl<C: Comm> Distributed<C> {
             .collect();
         self.stats.ghost_bytes += msgs.iter().map(|m| m.len() as u64).sum::<u64>();
         let got = self.comm.all_to_all(msgs);
-        let s = &mut self.sim.spheres;
+        let s = &mut self.sim.de_mut().spheres;
         for (rows, bytes) in self.recv.iter().zip(&got) {
             let mut i = In::new(bytes);
             for &k in rows {
@@ -922,7 +931,10 @@ impl<C: Comm> Distributed<C> {
                 .get(&ids[0])
                 .is_some_and(|&k| self.owner[k as usize] == me)
         };
-        let (b, i) = (&self.sim.beams().breaks, &self.sim.interfaces().breaks);
+        let (b, i) = (
+            &self.sim.de().beams().breaks,
+            &self.sim.de().interfaces().breaks,
+        );
         let out = &mut self.bar_breaks;
         out.beam_breaks
             .extend(b[self.breaks_seen[0]..].iter().filter(|x| mine(&x.ids)));
@@ -934,7 +946,7 @@ impl<C: Comm> Distributed<C> {
     /// Cracks of links whose first DE this rank owns (each rupture logged once over the ranks).
     fn harvest_cracks(&mut self) {
         let me = self.comm.rank() as u32;
-        let log = &self.sim.links().cracks;
+        let log = &self.sim.de().links().cracks;
         for c in &log[self.cracks_seen..] {
             if self
                 .id_row
@@ -955,11 +967,11 @@ impl<C: Comm> Distributed<C> {
     /// Load of each local DE, the cost model of the weighted RCB: 1 + its intact links + its
     /// contacts in force (a link or contact costs about as much as integrating a DE).
     fn loads(&self) -> Vec<f64> {
-        let l = self.sim.links();
+        let l = self.sim.de().links();
         let mut w: Vec<f64> = (0..self.global.len())
             .map(|k| 1.0 + l.initial.get(k).map_or(0.0, |&i| (i - l.broken[k]) as f64))
             .collect();
-        let (sp, wp) = self.sim.saved_contacts();
+        let (sp, wp) = self.sim.de().saved_contacts();
         for ([a, b], _) in &sp {
             w[*a as usize] += 1.0;
             w[*b as usize] += 1.0;
@@ -990,7 +1002,7 @@ impl<C: Comm> Distributed<C> {
         let mut o = Out::default();
         for k in (0..self.global.len()).filter(|&k| self.owner[k] == me) {
             o.u32(self.global[k]);
-            o.v3(self.sim.spheres.pos[k]);
+            o.v3(self.sim.de().spheres.pos[k]);
             o.f64(loads[k]);
         }
         let mut all = Vec::new();
@@ -1051,8 +1063,8 @@ impl<C: Comm> Distributed<C> {
         if cut {
             self.repartition(&loads)?;
         }
-        let s = &self.sim.spheres;
-        let l = self.sim.links();
+        let s = &self.sim.de().spheres;
+        let l = self.sim.de().links();
         self.link_reach = self.comm.max_f64(longest_bond(&self.sim));
         self.stats.halo = self.reach(self.r_max);
         let mut ob = Outbox::new(size);
@@ -1071,7 +1083,7 @@ impl<C: Comm> Distributed<C> {
                 }
             }
         }
-        let (sp, wp) = self.sim.saved_contacts();
+        let (sp, wp) = self.sim.de().saved_contacts();
         for ([a, b], h) in &sp {
             for &d in &dests[*a as usize] {
                 put_contact(
@@ -1110,8 +1122,13 @@ impl<C: Comm> Distributed<C> {
             }
         }
         let to = |a: usize| dests[a].clone();
-        Outbox::bonds(&mut ob.beams, self.sim.beams(), to, &self.global);
-        Outbox::bonds(&mut ob.interfaces, self.sim.interfaces(), to, &self.global);
+        Outbox::bonds(&mut ob.beams, self.sim.de().beams(), to, &self.global);
+        Outbox::bonds(
+            &mut ob.interfaces,
+            self.sim.de().interfaces(),
+            to,
+            &self.global,
+        );
         let msgs = ob.finish();
         self.stats.decomposition_bytes += msgs.iter().map(|m| m.len() as u64).sum::<u64>();
         let got_bytes = self.comm.all_to_all(msgs);
@@ -1129,7 +1146,7 @@ impl<C: Comm> Distributed<C> {
             .filter(|r| r.owned && !before.contains(&r.global))
             .count() as u64;
         let (walls, step, time) = (
-            self.sim.walls.clone(),
+            self.sim.de().walls.clone(),
             self.sim.step_count(),
             self.sim.time(),
         );
@@ -1220,8 +1237,8 @@ impl<C: Comm> Distributed<C> {
     pub fn gather_simulation(&self) -> Result<Option<Simulation>> {
         let energy = self.energy();
         let me = self.comm.rank() as u32;
-        let s = &self.sim.spheres;
-        let l = self.sim.links();
+        let s = &self.sim.de().spheres;
+        let l = self.sim.de().links();
         let mut ob = Outbox::new(1);
         let owned = |k: u32| self.owner[k as usize] == me;
         for k in (0..s.len()).filter(|&k| owned(k as u32)) {
@@ -1230,7 +1247,7 @@ impl<C: Comm> Distributed<C> {
             r.put(&mut ob.des[0].1);
             ob.des[0].0 += 1;
         }
-        let (sp, wp) = self.sim.saved_contacts();
+        let (sp, wp) = self.sim.de().saved_contacts();
         for ([a, b], h) in sp.iter().filter(|(p, _)| owned(p[0])) {
             put_contact(
                 &mut ob.contacts[0].1,
@@ -1257,10 +1274,10 @@ impl<C: Comm> Distributed<C> {
             ob.links[0].0 += 1;
         }
         let first = |a: usize| if owned(a as u32) { vec![0] } else { vec![] };
-        Outbox::bonds(&mut ob.beams, self.sim.beams(), first, &self.global);
+        Outbox::bonds(&mut ob.beams, self.sim.de().beams(), first, &self.global);
         Outbox::bonds(
             &mut ob.interfaces,
-            self.sim.interfaces(),
+            self.sim.de().interfaces(),
             first,
             &self.global,
         );
@@ -1324,7 +1341,7 @@ impl<C: Comm> Distributed<C> {
         }
         let sp = spheres_of(&all.des, |r| r.blocked);
         let (walls, at) = (
-            self.sim.walls.clone(),
+            self.sim.de().walls.clone(),
             (self.sim.step_count(), self.sim.time()),
         );
         let sim = self.simulation_of(
@@ -1410,7 +1427,7 @@ fn de_rec(s: &Spheres, l: &Links, k: usize, global: u32, owned: bool, owner: u32
 
 /// Longest intact bond (cohesive, beam or interface link; centre distance) [m].
 fn longest_bond(sim: &Simulation) -> f64 {
-    let (s, l) = (&sim.spheres, sim.links());
+    let (s, l) = (&sim.de().spheres, sim.de().links());
     (0..l.len())
         .filter(|&k| !l.is_broken(k))
         .map(|k| {
@@ -1418,13 +1435,12 @@ fn longest_bond(sim: &Simulation) -> f64 {
             norm2(sub(s.pos[b as usize], s.pos[a as usize])).sqrt()
         })
         .fold(0.0, f64::max)
-        .max(sim.beams().longest(s))
-        .max(sim.interfaces().longest(s))
+        .max(sim.de().longest_bond())
 }
 
 /// Intact beam and interface links of each DE (loads of the weighted RCB).
 fn bar_bonds_per_de(sim: &Simulation) -> Vec<f64> {
-    let mut w = vec![0.0; sim.spheres.len()];
+    let mut w = vec![0.0; sim.de().spheres.len()];
     let mut add = |pairs: &[[u32; 2]], intact: &dyn Fn(usize) -> bool| {
         for (k, &[a, b]) in pairs.iter().enumerate() {
             if intact(k) {
@@ -1433,7 +1449,7 @@ fn bar_bonds_per_de(sim: &Simulation) -> Vec<f64> {
             }
         }
     };
-    let (bm, it) = (sim.beams(), sim.interfaces());
+    let (bm, it) = (sim.de().beams(), sim.de().interfaces());
     add(&bm.pairs, &|k| !bm.state[k].broken);
     add(&it.pairs, &|k| !it.state[k].law.broken);
     w

@@ -1,48 +1,128 @@
-//! The step pipeline, assembled once from facts of the scene (../DESIGN.md §2): a stage is in
-//! the list only if the scene needs it, and `Simulation::step` only iterates the list. Each
-//! stage counts its calls, the items it processed and its wall time.
+//! The step pipeline: a table of named rules ([`RULES`]), each a stage and the condition on the
+//! scene that admits it, evaluated once by [`Pipeline::build`] on the model's facts ("simulate
+//! only the effects a scene calls for"); [`Pipeline::step`] then only iterates the stages it
+//! kept, in the table's order, and counts each one's calls, items and wall time.
+//! [`Pipeline::explain`] prints the table with the verdict of every rule (`fracas check`).
+//!
+//! The order of a step: reset and neighbour search, the force stages of each subsystem, the
+//! gather, integration (one sweep, or predict → velocity corrections → finish when a bridging
+//! zone corrects velocities in between), then the end-of-step stages (moving walls).
 
+use crate::core::error::Result;
+use crate::de::DeStage;
+use crate::model::{Model, ModelFacts};
+use crate::state::energy::Energy;
+use crate::system::{Phase, StepCtx};
 use std::fmt::Write;
+use std::time::Instant;
 
 /// One stage of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stage {
-    /// Verlet-list rebuild when the skin may have closed (items: rebuilds).
-    NeighbourSearch,
-    /// Sphere–sphere frictional contacts, Cundall–Strack (items: contacts in force).
-    SphereContacts,
-    /// Sphere–wall frictional contacts (items: contacts in force).
-    WallContacts,
-    /// Cohesive concrete links (items: intact links).
-    CohesiveLinks,
-    /// Beam links of the steel bars (items: intact links).
-    SteelBeams,
-    /// Steel–concrete interface links (items: intact links).
-    SteelConcrete,
-    /// Per-DE sum of the pair forces in a fixed order (items: DEs).
-    GatherForces,
-    /// Leapfrog of translations and rotations (items: DEs).
+    /// A force (or end-of-step) stage of the DE subsystem.
+    De(DeStage),
+    /// Central difference of every subsystem's points in one sweep (items: points).
     Integrate,
-    /// Walls moved by their imposed velocity (items: walls).
-    MoveWalls,
+    /// Velocities v_{n+½} of every subsystem (items: points).
+    Predict,
+    /// Positions x_{n+1} of every subsystem (items: points).
+    Finish,
 }
 
 impl Stage {
     /// Name used in reports and in Python.
     pub fn name(self) -> &'static str {
         match self {
-            Stage::NeighbourSearch => "neighbour search",
-            Stage::SphereContacts => "sphere contacts",
-            Stage::WallContacts => "wall contacts",
-            Stage::CohesiveLinks => "cohesive links",
-            Stage::SteelBeams => "steel beam links",
-            Stage::SteelConcrete => "steel-concrete links",
-            Stage::GatherForces => "gather forces",
+            Stage::De(s) => s.name(),
             Stage::Integrate => "integrate",
-            Stage::MoveWalls => "move walls",
+            Stage::Predict => "predict velocities",
+            Stage::Finish => "finish positions",
         }
     }
 }
+
+/// A stage and the condition on the scene that admits it.
+pub struct Rule {
+    /// The stage.
+    pub stage: Stage,
+    /// The condition, in words (reports).
+    pub when: &'static str,
+    /// The condition.
+    pub admits: fn(&ModelFacts) -> bool,
+}
+
+fn sphere_contacts(f: &ModelFacts) -> bool {
+    f.de.contacts && f.de.spheres >= 2
+}
+
+fn wall_contacts(f: &ModelFacts) -> bool {
+    f.de.contacts && f.de.spheres >= 1 && f.de.walls >= 1
+}
+
+fn de_forces(f: &ModelFacts) -> bool {
+    sphere_contacts(f) || wall_contacts(f) || f.de.links + f.de.beams + f.de.interfaces > 0
+}
+
+/// The rules, in step order. Every material pair has a contact law
+/// ([`crate::laws::pair_contact`]), so contacts exist as soon as two bodies can touch; a bond
+/// stage exists only if its bonds were made at t = 0.
+pub const RULES: &[Rule] = &[
+    Rule {
+        stage: Stage::De(DeStage::NeighbourSearch),
+        when: "contacts on and two bodies (spheres, or a sphere and a wall)",
+        admits: |f| sphere_contacts(f) || wall_contacts(f),
+    },
+    Rule {
+        stage: Stage::De(DeStage::SphereContacts),
+        when: "contacts on and at least 2 spheres",
+        admits: sphere_contacts,
+    },
+    Rule {
+        stage: Stage::De(DeStage::WallContacts),
+        when: "contacts on, a sphere and a wall",
+        admits: wall_contacts,
+    },
+    Rule {
+        stage: Stage::De(DeStage::CohesiveLinks),
+        when: "cohesive links made at t = 0 (concrete DEs within the interaction range)",
+        admits: |f| f.de.links > 0,
+    },
+    Rule {
+        stage: Stage::De(DeStage::SteelBeams),
+        when: "bars (beam links)",
+        admits: |f| f.de.beams > 0,
+    },
+    Rule {
+        stage: Stage::De(DeStage::SteelConcrete),
+        when: "steel-concrete links made at t = 0",
+        admits: |f| f.de.interfaces > 0,
+    },
+    Rule {
+        stage: Stage::De(DeStage::Gather),
+        when: "a DE force stage above",
+        admits: de_forces,
+    },
+    Rule {
+        stage: Stage::Integrate,
+        when: "points to move and no velocity correction between predict and finish",
+        admits: |f| f.de.spheres >= 1 && f.velocity_corrections == 0,
+    },
+    Rule {
+        stage: Stage::Predict,
+        when: "points to move and a velocity correction (bridging zone)",
+        admits: |f| f.de.spheres >= 1 && f.velocity_corrections > 0,
+    },
+    Rule {
+        stage: Stage::Finish,
+        when: "points to move and a velocity correction (bridging zone)",
+        admits: |f| f.de.spheres >= 1 && f.velocity_corrections > 0,
+    },
+    Rule {
+        stage: Stage::De(DeStage::MoveWalls),
+        when: "a wall with an imposed velocity",
+        admits: |f| f.de.moving_walls,
+    },
+];
 
 /// Counters of one stage.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,25 +137,6 @@ pub struct StageCounter {
     pub seconds: f64,
 }
 
-/// What the pipeline is built from.
-#[derive(Debug, Clone, Copy)]
-pub struct SceneFacts {
-    /// Number of spheres.
-    pub spheres: usize,
-    /// Number of walls.
-    pub walls: usize,
-    /// Some wall has a non-zero imposed velocity.
-    pub moving_walls: bool,
-    /// Number of cohesive links made at t = 0.
-    pub links: usize,
-    /// Number of beam links of the bars.
-    pub beams: usize,
-    /// Number of steel–concrete interface links made at t = 0.
-    pub interfaces: usize,
-    /// Contacts enabled (`Settings::contacts`).
-    pub contacts: bool,
-}
-
 /// The ordered stages of a step with their counters.
 #[derive(Debug, Clone)]
 pub struct Pipeline {
@@ -84,45 +145,14 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    /// Assembles the stages the scene needs. Every material pair has a contact law
-    /// (crate::laws::pair_contact), so contacts exist as soon as two bodies can touch; the link
-    /// stage exists only if links were made at t = 0.
-    pub fn build(f: SceneFacts) -> Pipeline {
-        let mut stages = Vec::new();
-        let sphere_contacts = f.contacts && f.spheres >= 2;
-        let wall_contacts = f.contacts && f.spheres >= 1 && f.walls >= 1;
-        if sphere_contacts || wall_contacts {
-            stages.push(Stage::NeighbourSearch);
-        }
-        if sphere_contacts {
-            stages.push(Stage::SphereContacts);
-        }
-        if wall_contacts {
-            stages.push(Stage::WallContacts);
-        }
-        if f.links > 0 {
-            stages.push(Stage::CohesiveLinks);
-        }
-        if f.beams > 0 {
-            stages.push(Stage::SteelBeams);
-        }
-        if f.interfaces > 0 {
-            stages.push(Stage::SteelConcrete);
-        }
-        if sphere_contacts || wall_contacts || f.links + f.beams + f.interfaces > 0 {
-            stages.push(Stage::GatherForces);
-        }
-        if f.spheres >= 1 {
-            stages.push(Stage::Integrate);
-        }
-        if f.moving_walls {
-            stages.push(Stage::MoveWalls);
-        }
+    /// The stages whose rule admits the scene, in the table's order.
+    pub fn build(f: &ModelFacts) -> Pipeline {
         Pipeline {
-            stages: stages
-                .into_iter()
-                .map(|stage| StageCounter {
-                    stage,
+            stages: RULES
+                .iter()
+                .filter(|r| (r.admits)(f))
+                .map(|r| StageCounter {
+                    stage: r.stage,
                     calls: 0,
                     items: 0,
                     seconds: 0.0,
@@ -131,9 +161,51 @@ impl Pipeline {
         }
     }
 
+    /// The table of rules with what each says of the scene `f` (`+` kept, `-` left out).
+    pub fn explain(f: &ModelFacts) -> String {
+        let mut s = String::new();
+        for r in RULES {
+            let mark = if (r.admits)(f) { '+' } else { '-' };
+            let _ = writeln!(s, "  {mark} {:<22} if {}", r.stage.name(), r.when);
+        }
+        s
+    }
+
     /// Whether `stage` is part of the pipeline.
     pub fn has(&self, stage: Stage) -> bool {
         self.stages.iter().any(|c| c.stage == stage)
+    }
+
+    /// One step of `m`: every stage in order, then the step's energy terms booked and the clock
+    /// advanced. A failing stage stops the step with its error (the clock stays at the step).
+    pub fn step(&mut self, m: &mut Model) -> Result<()> {
+        let ctx = m.ctx();
+        let mut e = Energy::default();
+        fn integrate(m: &mut Model, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
+            let mut items = 0;
+            for s in m.subsystems_mut() {
+                items += s.integrate(phase, ctx, e)?;
+            }
+            Ok(items)
+        }
+        for c in &mut self.stages {
+            let t0 = Instant::now();
+            let items = match c.stage {
+                Stage::De(s) => m.de.run(s, &ctx, &mut e)?,
+                Stage::Integrate => integrate(m, Phase::Whole, &ctx, &mut e)?,
+                Stage::Predict => integrate(m, Phase::Predict, &ctx, &mut e)?,
+                Stage::Finish => integrate(m, Phase::Finish, &ctx, &mut e)?,
+            };
+            c.calls += 1;
+            c.items += items;
+            c.seconds += t0.elapsed().as_secs_f64();
+        }
+        if ctx.track_energy {
+            m.account(&ctx, &e);
+        }
+        m.clock.step += 1;
+        m.clock.time += ctx.dt;
+        Ok(())
     }
 
     /// A table of the stages with their counters; `de_steps` (DEs × steps) gives µs per DE-step.
@@ -143,7 +215,19 @@ impl Pipeline {
             "{:<20} {:>8} {:>12} {:>12} {:>7} {:>10}\n",
             "stage", "calls", "items", "time [s]", "share", "us/DE-step"
         );
+        let per = |x: f64| {
+            if de_steps > 0.0 {
+                1e6 * x / de_steps
+            } else {
+                0.0
+            }
+        };
         for c in &self.stages {
+            let share = if total > 0.0 {
+                100.0 * c.seconds / total
+            } else {
+                0.0
+            };
             let _ = writeln!(
                 s,
                 "{:<20} {:>8} {:>12} {:>12.4} {:>6.1}% {:>10.4}",
@@ -151,16 +235,8 @@ impl Pipeline {
                 c.calls,
                 c.items,
                 c.seconds,
-                if total > 0.0 {
-                    100.0 * c.seconds / total
-                } else {
-                    0.0
-                },
-                if de_steps > 0.0 {
-                    1e6 * c.seconds / de_steps
-                } else {
-                    0.0
-                }
+                share,
+                per(c.seconds)
             );
         }
         let _ = write!(
@@ -171,11 +247,7 @@ impl Pipeline {
             "",
             total,
             100.0,
-            if de_steps > 0.0 {
-                1e6 * total / de_steps
-            } else {
-                0.0
-            }
+            per(total)
         );
         s
     }
@@ -184,92 +256,121 @@ impl Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::de::DeFacts;
+
+    fn stages(de: DeFacts, corrections: usize) -> Vec<Stage> {
+        let f = ModelFacts {
+            de,
+            velocity_corrections: corrections,
+        };
+        Pipeline::build(&f).stages.iter().map(|c| c.stage).collect()
+    }
+
+    const DE: DeFacts = DeFacts {
+        spheres: 10,
+        walls: 0,
+        moving_walls: false,
+        links: 0,
+        beams: 0,
+        interfaces: 0,
+        contacts: true,
+    };
 
     #[test]
     fn a_scene_without_possible_contacts_has_no_contact_stage() {
-        let p = Pipeline::build(SceneFacts {
-            spheres: 1,
-            walls: 0,
-            moving_walls: false,
-            links: 0,
-            beams: 0,
-            interfaces: 0,
-            contacts: true,
-        });
-        let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
-        assert_eq!(names, vec![Stage::Integrate]);
-        let p = Pipeline::build(SceneFacts {
-            spheres: 10,
+        let one = DeFacts { spheres: 1, ..DE };
+        assert_eq!(stages(one, 0), vec![Stage::Integrate]);
+        let walls = DeFacts {
             walls: 1,
             moving_walls: true,
-            links: 0,
-            beams: 0,
-            interfaces: 0,
-            contacts: true,
-        });
+            ..DE
+        };
+        let s = stages(walls, 0);
+        for st in [
+            DeStage::SphereContacts,
+            DeStage::WallContacts,
+            DeStage::MoveWalls,
+        ] {
+            assert!(s.contains(&Stage::De(st)), "{st:?}");
+        }
         assert!(
-            p.has(Stage::SphereContacts) && p.has(Stage::WallContacts) && p.has(Stage::MoveWalls)
+            !s.contains(&Stage::De(DeStage::CohesiveLinks)),
+            "no links, no link stage"
         );
-        assert!(!p.has(Stage::CohesiveLinks), "no links, no link stage");
-        let p = Pipeline::build(SceneFacts {
-            spheres: 10,
-            walls: 0,
-            moving_walls: false,
-            links: 20,
-            beams: 0,
-            interfaces: 0,
-            contacts: true,
-        });
-        assert!(p.has(Stage::CohesiveLinks) && p.has(Stage::GatherForces));
-        let p = Pipeline::build(SceneFacts {
-            spheres: 10,
+        let links = DeFacts { links: 20, ..DE };
+        let s = stages(links, 0);
+        assert!(
+            s.contains(&Stage::De(DeStage::CohesiveLinks))
+                && s.contains(&Stage::De(DeStage::Gather))
+        );
+        let lattice = DeFacts {
             walls: 2,
-            moving_walls: false,
             links: 20,
-            beams: 0,
-            interfaces: 0,
             contacts: false,
-        });
-        let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
+            ..DE
+        };
         assert_eq!(
-            names,
-            vec![Stage::CohesiveLinks, Stage::GatherForces, Stage::Integrate]
+            stages(lattice, 0),
+            vec![
+                Stage::De(DeStage::CohesiveLinks),
+                Stage::De(DeStage::Gather),
+                Stage::Integrate
+            ]
         );
-        assert!(!p.has(Stage::SteelBeams) && !p.has(Stage::SteelConcrete));
     }
 
     #[test]
     fn bars_add_their_stages_in_order_and_only_theirs() {
-        let facts = SceneFacts {
-            spheres: 10,
-            walls: 0,
-            moving_walls: false,
+        let bars = DeFacts {
             links: 20,
             beams: 5,
-            interfaces: 0,
-            contacts: true,
+            ..DE
         };
-        let p = Pipeline::build(facts);
+        let s = stages(bars, 0);
         assert!(
-            p.has(Stage::SteelBeams) && !p.has(Stage::SteelConcrete),
+            s.contains(&Stage::De(DeStage::SteelBeams))
+                && !s.contains(&Stage::De(DeStage::SteelConcrete)),
             "bare bars"
         );
-        let p = Pipeline::build(SceneFacts {
+        let rc = DeFacts {
             interfaces: 30,
-            ..facts
-        });
-        let names: Vec<_> = p.stages.iter().map(|c| c.stage).collect();
+            ..bars
+        };
+        use DeStage::*;
         assert_eq!(
-            names,
+            stages(rc, 0),
             vec![
-                Stage::NeighbourSearch,
-                Stage::SphereContacts,
-                Stage::CohesiveLinks,
-                Stage::SteelBeams,
-                Stage::SteelConcrete,
-                Stage::GatherForces,
+                Stage::De(NeighbourSearch),
+                Stage::De(SphereContacts),
+                Stage::De(CohesiveLinks),
+                Stage::De(SteelBeams),
+                Stage::De(SteelConcrete),
+                Stage::De(Gather),
                 Stage::Integrate
             ]
         );
+    }
+
+    #[test]
+    fn a_velocity_correction_splits_the_integration() {
+        let s = stages(DE, 1);
+        assert!(!s.contains(&Stage::Integrate));
+        let (p, f) = (
+            s.iter().position(|&x| x == Stage::Predict),
+            s.iter().position(|&x| x == Stage::Finish),
+        );
+        assert!(p.is_some() && f.is_some() && p < f, "{s:?}");
+    }
+
+    #[test]
+    fn the_explanation_lists_every_rule_with_its_verdict() {
+        let f = ModelFacts {
+            de: DE,
+            velocity_corrections: 0,
+        };
+        let text = Pipeline::explain(&f);
+        assert_eq!(text.lines().count(), RULES.len());
+        assert!(text.contains("+ sphere contacts"), "{text}");
+        assert!(text.contains("- cohesive links"), "{text}");
     }
 }

@@ -13,7 +13,8 @@ use crate::laws::steel::SteelMat;
 use crate::laws::Material;
 use crate::scene::{InterfaceSpec, Scene as RScene};
 use crate::simulation::{LinkConstants, SimOptions, Simulation as RSim};
-use crate::state::spheres::{Wall, DOF_ALL};
+use crate::state::kinematics::DOF_ALL;
+use crate::state::spheres::Wall;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
@@ -1011,57 +1012,60 @@ impl Simulation {
     /// Positions (n,3) [m], rows in scene order (YADE body-id order for scenes from YADE).
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.spheres.pos)
+        v3_out(py, &self.inner.de().spheres.pos)
     }
     /// Velocities (n,3) [m/s] (half a step behind the positions, as in YADE).
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.spheres.vel)
+        v3_out(py, &self.inner.de().spheres.vel)
     }
     /// Angular velocities (n,3) [rad/s].
     #[getter]
     fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.spheres.ang_vel)
+        v3_out(py, &self.inner.de().spheres.ang_vel)
     }
     /// Forces of the last step (n,3) [N].
     #[getter]
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.force)
+        v3_out(py, &self.inner.de().force)
     }
     /// Torques of the last step (n,3) [N·m].
     #[getter]
     fn torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.torque)
+        v3_out(py, &self.inner.de().torque)
     }
     /// Forces of the DEs on each wall (n_walls,3) [N].
     #[getter]
     fn wall_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        v3_out(py, &self.inner.wall_force)
+        v3_out(py, &self.inner.de().wall_force())
     }
     /// Current wall positions along their axes (n_walls,) [m].
     #[getter]
     fn wall_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.walls.iter().map(|w| w.position).collect())
+        PyArray1::from_vec(
+            py,
+            self.inner.de().walls.iter().map(|w| w.position).collect(),
+        )
     }
     /// Radii (n,) [m].
     #[getter]
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.spheres.radius)
+        PyArray1::from_slice(py, &self.inner.de().spheres.radius)
     }
     /// Body ids (n,).
     #[getter]
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        PyArray1::from_slice(py, &self.inner.spheres.id)
+        PyArray1::from_slice(py, &self.inner.de().spheres.id)
     }
     /// Wall body ids (n_walls,).
     #[getter]
     fn wall_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        PyArray1::from_vec(py, self.inner.walls.iter().map(|w| w.id).collect())
+        PyArray1::from_vec(py, self.inner.de().walls.iter().map(|w| w.id).collect())
     }
     /// Number of spheres.
     #[getter]
     fn num_spheres(&self) -> usize {
-        self.inner.spheres.len()
+        self.inner.de().spheres.len()
     }
     /// Time step [s].
     #[getter]
@@ -1086,12 +1090,12 @@ impl Simulation {
     /// Contacts in force: (sphere–sphere, sphere–wall).
     #[getter]
     fn num_contacts(&self) -> (usize, usize) {
-        self.inner.contact_count()
+        self.inner.de().contact_count()
     }
     /// Neighbour-list builds so far.
     #[getter]
     fn neighbour_builds(&self) -> u64 {
-        self.inner.neighbour_builds()
+        self.inner.de().neighbour_builds()
     }
 
     /// Energy terms [J] at the last force evaluation: kinetic (trans, rot), elastic, and
@@ -1128,8 +1132,8 @@ impl Simulation {
     /// plastic_strain (m,) [-], broken (m,) bool; and the rupture log breaks = {step, time,
     /// ids (k,2), mode (k,) 0 stress / 1 strain, position (k,3)}.
     fn beams<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let b = self.inner.beams();
-        let id = &self.inner.spheres.id;
+        let b = self.inner.de().beams();
+        let id = &self.inner.de().spheres.id;
         let d = PyDict::new(py);
         pair_arrays(py, &d, &b.pairs, id)?;
         d.set_item(
@@ -1183,8 +1187,8 @@ impl Simulation {
     /// [m²], normal_force (m,) Fn (compression positive) [N], shear_force (m,3) Ft on the
     /// second DE [N], slip (m,) accumulated plastic slip κ [m], broken (m,) bool.
     fn interfaces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let b = self.inner.interfaces();
-        let id = &self.inner.spheres.id;
+        let b = self.inner.de().interfaces();
+        let id = &self.inner.de().spheres.id;
         let d = PyDict::new(py);
         pair_arrays(py, &d, &b.pairs, id)?;
         let flag = |f: fn(&crate::laws::interface::InterfaceBond) -> bool| -> Vec<bool> {
@@ -1230,7 +1234,7 @@ impl Simulation {
         vel: Option<&Bound<'_, PyAny>>,
         angVel: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let s = &mut self.inner.spheres;
+        let s = &mut self.inner.de_mut().spheres;
         let rows = rows_of_ids(ids, &s.id)?;
         let k = rows.len();
         let v = vel.map(|a| v3_array(a, "vel", Some(k))).transpose()?;
@@ -1261,20 +1265,20 @@ impl Simulation {
     /// Damage per DE (n,): broken / initial cohesive links (0 for DEs that had none).
     #[getter]
     fn damage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.inner.damage())
+        PyArray1::from_vec(py, self.inner.de().damage())
     }
     /// Cohesive links: (intact, made at t = 0).
     #[getter]
     fn num_links(&self) -> (usize, usize) {
-        let l = self.inner.links();
+        let l = self.inner.de().links();
         (l.intact, l.len())
     }
     /// The cohesive links as arrays: ids (m,2) body ids, rows (m,2) sphere rows, d_init (m,) [m],
     /// kn, ks (m,) [N/m], tension, cohesion (m,) force limits S_int·T, S_int·C0 [N], broken (m,)
     /// bool, d0 (m,) current elastic reference distance [m].
     fn links<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let l = self.inner.links();
-        let id = &self.inner.spheres.id;
+        let l = self.inner.de().links();
+        let id = &self.inner.de().spheres.id;
         let d = PyDict::new(py);
         pair_arrays(py, &d, &l.pairs, id)?;
         type Field =
@@ -1313,7 +1317,7 @@ impl Simulation {
         tension: Option<&Bound<'_, PyAny>>,
         cohesion: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
-        let m = self.inner.links().len();
+        let m = self.inner.de().links().len();
         let get = |a: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Option<Vec<f64>>> {
             a.map(|a| f64_array(a, &format!("link {name}"), None, Some(m)).map(|(v, _)| v))
                 .transpose()
@@ -1340,7 +1344,7 @@ impl Simulation {
     /// The crack log: step (k,), time (k,) [s], ids (k,2), mode (k,) 0 tension / 1 shear,
     /// position (k,3) [m].
     fn cracks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = self.inner.cracks();
+        let c = &self.inner.de().links().cracks;
         let k = c.len();
         let d = PyDict::new(py);
         d.set_item(
@@ -1385,7 +1389,7 @@ impl Simulation {
     }
     /// The pipeline report as printed by the CLI.
     fn pipeline_report(&self) -> String {
-        let de_steps = self.inner.spheres.len() as f64
+        let de_steps = self.inner.de().spheres.len() as f64
             * self.inner.pipeline().stages.first().map_or(0, |c| c.calls) as f64;
         self.inner.pipeline().report(de_steps)
     }
@@ -1418,7 +1422,7 @@ impl Simulation {
         }
         let (_, series) = self.series.as_mut().expect("set above");
         let sim = &self.inner;
-        py.detach(|| series.write(sim)).map_err(to_py)
+        py.detach(|| series.write_frame(sim)).map_err(to_py)
     }
     /// The current state as a Scene.
     fn to_scene(&self) -> Scene {
@@ -1429,7 +1433,7 @@ impl Simulation {
     fn __repr__(&self) -> String {
         format!(
             "<fracas.Simulation: {} spheres, step {}, t = {:e} s, dt/dt_crit = {:.3}>",
-            self.inner.spheres.len(),
+            self.inner.de().spheres.len(),
             self.inner.step_count(),
             self.inner.time(),
             self.inner.dt() / self.inner.dt_crit()

@@ -5,7 +5,7 @@ use super::Scene;
 use crate::core::error::{FracasError, Result};
 use crate::core::vec3::V3;
 use crate::laws::Material;
-use crate::state::spheres::{DOF_ALL, DOF_X};
+use crate::state::kinematics::{DOF_ALL, DOF_X};
 
 impl Scene {
     /// Checks everything a run relies on; the error names the field, the id and the value.

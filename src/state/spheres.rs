@@ -4,10 +4,7 @@
 
 use crate::core::vec3::V3;
 
-/// Bit of a blocked translational DOF along x (YADE `blockedDOFs='x'`); y, z, rx, ry, rz follow.
-pub const DOF_X: u8 = 1;
-/// All six DOFs blocked (YADE `dynamic=False`).
-pub const DOF_ALL: u8 = 0b11_1111;
+use super::kinematics::{Points, Rotations};
 
 /// YADE `utils.wall`: an infinite plane normal to `axis` at coordinate `position`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -45,7 +42,7 @@ pub struct Spheres {
     pub inertia: Vec<V3>,
     /// Index into [`Scene::materials`].
     pub material: Vec<u32>,
-    /// Blocked DOFs, bit k for x, y, z, rx, ry, rz ([`DOF_X`] << k); a blocked DOF keeps its velocity.
+    /// Blocked DOFs, bit k for x, y, z, rx, ry, rz ([`super::kinematics::DOF_X`] << k); a blocked DOF keeps its velocity.
     pub blocked: Vec<u8>,
 }
 
@@ -57,5 +54,22 @@ impl Spheres {
     /// No sphere at all.
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
+    }
+
+    /// The spheres as points with rotations, acted on by `force` [N] and `torque` [N·m] (one
+    /// per sphere), for the integrator.
+    pub fn points<'a>(&'a mut self, force: &'a [V3], torque: &'a [V3]) -> Points<'a> {
+        Points {
+            pos: &mut self.pos,
+            vel: &mut self.vel,
+            mass: &self.mass,
+            blocked: &self.blocked,
+            force,
+            rot: Some(Rotations {
+                ang_vel: &mut self.ang_vel,
+                inertia: &self.inertia,
+                torque,
+            }),
+        }
     }
 }

@@ -1,0 +1,174 @@
+//! One fixed-order incidence and gather: how every force source hands its per-item results to
+//! the points they act on, so that each point's total is a sum in a fixed, documented order
+//! whatever the thread or rank count.
+//!
+//! A source (contacts, cohesive links, beam links, later FE element nodes and pinball
+//! reactions) evaluates its items in parallel into per-item slots; an [`Incidence`] lists, for
+//! every point, the slots it receives in increasing item order (a CSR table built once per
+//! change of the item set); [`gather`] then sums, for each point, the sources in the order of
+//! the tuple it is given, each source adding its own items in incidence order. A missing item
+//! adds an exact zero, so the bits do not depend on when tables are rebuilt either.
+
+use crate::core::par::CHUNK;
+use crate::core::vec3::V3;
+use rayon::prelude::*;
+
+/// Row → items table (CSR): `items[start[r]..start[r + 1]]` are row r's items, in the order
+/// they were visited (increasing item order when visited so).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Incidence {
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Incidence {
+    /// Builds the table of `rows` rows from `visit`, which calls its argument once per
+    /// (row, item) entry, in the order entries should keep within a row. `visit` is called
+    /// twice (count, then fill) and must give the same entries both times.
+    pub fn build(&mut self, rows: usize, visit: impl Fn(&mut dyn FnMut(u32, u32))) {
+        self.start.clear();
+        self.start.resize(rows + 1, 0);
+        visit(&mut |r, _| self.start[r as usize + 1] += 1);
+        for r in 0..rows {
+            self.start[r + 1] += self.start[r];
+        }
+        self.items.clear();
+        self.items.resize(self.start[rows] as usize, 0);
+        let mut fill: Vec<u32> = self.start[..rows].to_vec();
+        visit(&mut |r, item| {
+            let f = &mut fill[r as usize];
+            self.items[*f as usize] = item;
+            *f += 1;
+        });
+    }
+
+    /// The items of row `r`.
+    #[inline(always)]
+    pub fn row(&self, r: usize) -> &[u32] {
+        &self.items[self.start[r] as usize..self.start[r + 1] as usize]
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+}
+
+/// What a force source gives the points: added to a point's running total by [`gather`].
+pub trait ForceSource: Sync {
+    /// Whether the source takes part in the gather at all (an empty store is skipped, so that
+    /// it does not even add zeros).
+    fn active(&self) -> bool;
+    /// Adds what point `i` received at the last evaluation to the force `f` [N] and torque `t`
+    /// [N·m], in the source's fixed order.
+    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3);
+}
+
+/// Force sources summed in a fixed order: a tuple of [`ForceSource`]s, first to last.
+pub trait ForceSources: Sync {
+    /// Which members are active, first to last (at most 8).
+    fn active(&self) -> [bool; 8];
+    /// Adds the active members' contributions to point `i`, first to last.
+    fn add_forces(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3);
+}
+
+macro_rules! sources_tuple {
+    ($($s:ident $k:tt),+) => {
+        impl<$($s: ForceSource),+> ForceSources for ($(&$s,)+) {
+            fn active(&self) -> [bool; 8] {
+                let mut a = [false; 8];
+                $(a[$k] = self.$k.active();)+
+                a
+            }
+            #[inline(always)]
+            fn add_forces(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3) {
+                $(if active[$k] { self.$k.add_forces(i, f, t); })+
+            }
+        }
+    };
+}
+sources_tuple!(A 0);
+sources_tuple!(A 0, B 1);
+sources_tuple!(A 0, B 1, C 2);
+sources_tuple!(A 0, B 1, C 2, D 3);
+sources_tuple!(A 0, B 1, C 2, D 3, E 4);
+sources_tuple!(A 0, B 1, C 2, D 3, E 4, F 5);
+
+/// Sets `force[i]`, `torque[i]` to the sum of what the `sources` give point i, starting from
+/// zero, the sources in tuple order; points in parallel chunks of [`CHUNK`]. Returns the
+/// number of points.
+pub fn gather(sources: &impl ForceSources, force: &mut [V3], torque: &mut [V3]) -> u64 {
+    let active = sources.active();
+    force
+        .par_chunks_mut(CHUNK)
+        .zip(torque.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(ch, (force, torque))| {
+            for k in 0..force.len() {
+                let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+                sources.add_forces(&active, ch * CHUNK + k, &mut f, &mut t);
+                force[k] = f;
+                torque[k] = t;
+            }
+        });
+    force.len() as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_keep_the_visit_order() {
+        let entries = [(2u32, 7u32), (0, 1), (2, 3), (1, 4), (0, 9)];
+        let mut inc = Incidence::default();
+        inc.build(4, |f| {
+            for &(r, i) in &entries {
+                f(r, i);
+            }
+        });
+        assert_eq!(inc.rows(), 4);
+        assert_eq!(inc.row(0), &[1, 9]);
+        assert_eq!(inc.row(1), &[4]);
+        assert_eq!(inc.row(2), &[7, 3]);
+        assert!(inc.row(3).is_empty());
+    }
+
+    struct Const(V3, bool);
+    impl ForceSource for Const {
+        fn active(&self) -> bool {
+            self.1
+        }
+        fn add_forces(&self, i: usize, f: &mut V3, _t: &mut V3) {
+            for c in 0..3 {
+                f[c] += self.0[c] * i as f64;
+            }
+        }
+    }
+
+    #[test]
+    fn gather_sums_active_sources_in_order_whatever_the_threads() {
+        let (a, b, off) = (
+            Const([1.0, 0.1, 1e-17], true),
+            Const([1e16, 0.0, 1.0], true),
+            Const([5.0; 3], false),
+        );
+        let n = 3 * CHUNK + 5;
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (mut f, mut t) = (vec![[9.0; 3]; n], vec![[9.0; 3]; n]);
+            pool.install(|| gather(&(&a, &off, &b), &mut f, &mut t));
+            (f, t)
+        };
+        let (f1, t1) = run(1);
+        assert_eq!((f1.clone(), t1.clone()), run(2));
+        for (i, f) in f1.iter().enumerate() {
+            let x = i as f64;
+            assert_eq!(*f, [x + 1e16 * x, 0.1 * x, 1e-17 * x + x]);
+        }
+        assert!(t1.iter().all(|t| *t == [0.0; 3]));
+    }
+}

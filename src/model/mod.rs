@@ -1,0 +1,132 @@
+//! The model: one value per subsystem (the DEs today; the finite elements, bridging zones and
+//! pinball sets join as fields of their own), the clock and the energy accounts. A stage of
+//! the pipeline borrows the subsystems it needs as disjoint fields (`&mut model.de`, later
+//! `&mut model.fe` at once), without `RefCell` or `Rc`; what all subsystems share goes through
+//! [`crate::system::Subsystem`].
+//!
+//! **Energy accounts.** The balance of t_n (kinetic ½·m·v_{n−½}·v_{n+½}, elastic at x_n) takes
+//! the trapezoidal work ½·(F_{n−1} + F_n)·(x_n − x_{n−1}) of the external and damping forces:
+//! the back half of this step's forces and the forward half of the last step's (carried); this
+//! step's forward half waits for the next balance. The back halves of the first step
+//! (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
+//! friction + fracture + plastic + damping − gravity work − imposed work = constant.
+
+use crate::de::{DeFacts, DeSystem};
+use crate::scene::Settings;
+use crate::state::energy::Energy;
+use crate::system::{Piece, StepCtx, Subsystem};
+
+/// Where a run is in time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    /// Steps done.
+    pub step: u64,
+    /// Simulated time [s].
+    pub time: f64,
+    /// Time step [s].
+    pub dt: f64,
+    /// Critical time step (the smallest of the subsystems') [s].
+    pub dt_crit: f64,
+    /// Some(safety) when dt was not given: dt = safety·dt_crit follows dt_crit.
+    pub dt_auto: Option<f64>,
+}
+
+/// What the pipeline is built from (evaluated once, by `crate::pipeline::Pipeline::build`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ModelFacts {
+    /// The DE subsystem's facts.
+    pub de: DeFacts,
+    /// Velocity corrections declared between predict and finish (bridging zones); none yet.
+    pub velocity_corrections: usize,
+}
+
+/// Subsystems, clock and energy accounts of a run.
+#[derive(Debug)]
+pub struct Model {
+    /// The discrete elements.
+    pub de: DeSystem,
+    /// Scene-wide settings (dt filled in).
+    pub settings: Settings,
+    /// Step, time, dt.
+    pub clock: Clock,
+    /// The run's energy accounts.
+    pub energy: Energy,
+    /// Whether the energy terms are accumulated.
+    pub track_energy: bool,
+}
+
+impl Model {
+    /// What the pipeline is built from, as the model stands.
+    pub fn facts(&self) -> ModelFacts {
+        ModelFacts {
+            de: self.de.facts(),
+            velocity_corrections: 0,
+        }
+    }
+
+    /// Every subsystem, through the shared contract (the one list of them).
+    pub fn subsystems(&self) -> [&dyn Subsystem; 1] {
+        [&self.de]
+    }
+
+    /// See [`Model::subsystems`].
+    pub fn subsystems_mut(&mut self) -> [&mut dyn Subsystem; 1] {
+        [&mut self.de]
+    }
+
+    /// The smallest critical time step of the subsystems [s].
+    pub fn dt_crit(&self) -> f64 {
+        self.subsystems()
+            .iter()
+            .map(|s| s.dt_crit())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Points moved by all subsystems (DEs, FE nodes).
+    pub fn points(&self) -> usize {
+        self.subsystems().iter().map(|s| s.points()).sum()
+    }
+
+    /// What every stage of the coming step reads.
+    pub fn ctx(&self) -> StepCtx {
+        StepCtx {
+            step: self.clock.step,
+            time: self.clock.time,
+            dt: self.clock.dt,
+            track_energy: self.track_energy,
+        }
+    }
+
+    /// Books one step's terms `e` (its `carried` field holds the step's forward halves) in the
+    /// run's accounts, trapezoidally (module doc).
+    pub fn account(&mut self, ctx: &StepCtx, e: &Energy) {
+        let mut en = self.energy;
+        en.kinetic_trans = e.kinetic_trans;
+        en.kinetic_rot = e.kinetic_rot;
+        en.elastic = e.elastic;
+        en.friction += e.friction;
+        en.fracture += e.fracture;
+        en.plastic += e.plastic;
+        en.gravity_work += e.gravity_work + en.carried[0];
+        en.damping += e.damping + en.carried[1];
+        en.imposed_work += e.imposed_work + en.carried[2];
+        let mut next = e.carried;
+        for s in self.subsystems_mut() {
+            s.end_step(ctx, &mut en, &mut next);
+        }
+        if !en.started {
+            en.initial = en.invariant();
+            en.started = true;
+        }
+        en.carried = next;
+        self.energy = en;
+    }
+
+    /// Output pieces of every subsystem (`rows`: the DEs to write, None: all).
+    pub fn output(&self, rows: Option<&[usize]>) -> Vec<Piece> {
+        self.subsystems()
+            .iter()
+            .flat_map(|s| s.output(rows))
+            .collect()
+    }
+}

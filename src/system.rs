@@ -1,0 +1,97 @@
+//! The contract every subsystem implements (the DEs today; the finite elements next), and what
+//! a step hands to it. The model holds one value per subsystem and calls them through this
+//! trait for what all subsystems share — integration, the critical time step, the end-of-step
+//! energy terms and output —, while each subsystem's own force stages are its `Stage` enum,
+//! dispatched by the pipeline's rules (`crate::pipeline`).
+
+use crate::core::error::Result;
+use crate::core::vec3::V3;
+use crate::state::energy::Energy;
+
+/// What every stage of one step reads.
+#[derive(Debug, Clone, Copy)]
+pub struct StepCtx {
+    /// Step about to be made (0 for the first).
+    pub step: u64,
+    /// Time at its start [s].
+    pub time: f64,
+    /// Time step [s].
+    pub dt: f64,
+    /// Accumulate the energy terms.
+    pub track_energy: bool,
+}
+
+/// Which part of the central-difference update an integration stage makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Velocities v_{n+½} from the forces at t_n (with the kinetic, damping and external work
+    /// terms of the step).
+    Predict,
+    /// Positions x_{n+1} from v_{n+½} (with the finite-value check and the displacement since
+    /// the last neighbour build).
+    Finish,
+    /// Both, point by point in one pass (what a step does when nothing corrects the velocities
+    /// in between: the same operations, one sweep of memory).
+    Whole,
+}
+
+/// A set of point values for output: one array per field, one entry per point or cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    /// One float per entry.
+    Scalar(Vec<f64>),
+    /// A 3-vector per entry.
+    Vector(Vec<V3>),
+    /// One integer per entry (ids).
+    Id(Vec<u64>),
+}
+
+/// A named output field with its unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field {
+    /// Name in the output files.
+    pub name: &'static str,
+    /// Values, one per point (or cell) of the piece.
+    pub values: Values,
+}
+
+/// One piece of output: points, cells joining them (`per_cell` points each, VTK cell type
+/// `cell_type`), point and cell fields. The series name (`des`, `contacts`, …) names the files.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piece {
+    /// Series this piece belongs to.
+    pub series: &'static str,
+    /// Point coordinates [m].
+    pub points: Vec<V3>,
+    /// Cell connectivity, `per_cell` point indices per cell.
+    pub cells: Vec<i64>,
+    /// Points per cell.
+    pub per_cell: usize,
+    /// VTK cell type (1 vertex, 3 line, 5 triangle, 9 quad, 10 tetrahedron, 24 quadratic tet).
+    pub cell_type: u8,
+    /// Fields per point.
+    pub point_fields: Vec<Field>,
+    /// Fields per cell.
+    pub cell_fields: Vec<Field>,
+}
+
+/// What the model asks of every subsystem.
+pub trait Subsystem: Send {
+    /// Name in reports.
+    fn name(&self) -> &'static str;
+    /// Points it integrates (DEs, FE nodes).
+    fn points(&self) -> usize;
+    /// Its own bound on the time step (explicit central difference), with its lumped masses
+    /// [s]; infinity if nothing bounds it.
+    fn dt_crit(&self) -> f64;
+    /// Advances its points by one step (or one phase of it) from the forces of the last
+    /// gather, adding the step's kinetic energy and external works to `e`; returns the points
+    /// moved. A non-finite value is an error naming the point and the step.
+    fn integrate(&mut self, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64>;
+    /// Work terms that belong to the end of the step (e.g. walls moved by imposed velocity),
+    /// added to `e`; `fwd` receives the forward halves that belong to the next step's balance
+    /// (gravity, damping, imposed: the trapezoidal rule of `crate::model`).
+    fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 3]);
+    /// Output pieces of the points in `rows` (None: all): for a distributed run, the rank's own.
+    fn output(&self, rows: Option<&[usize]>) -> Vec<Piece>;
+}
