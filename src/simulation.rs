@@ -4,8 +4,7 @@
 //! [`crate::model`] (the trapezoidal balance).
 
 use crate::core::error::{FracasError, Result};
-use crate::de::contacts::SavedContacts;
-use crate::de::links::Links;
+use crate::de::records::PairRecords;
 use crate::de::DeSystem;
 use crate::model::{Clock, Model};
 use crate::pipeline::Pipeline;
@@ -45,7 +44,7 @@ impl Default for SimOptions {
 }
 
 /// Per-link constants for [`Simulation::set_link_constants`], each in the order of
-/// [`Links::pairs`] (None keeps the current values).
+/// [`crate::de::links::Links::pairs`] (None keeps the current values).
 #[derive(Debug, Clone, Default)]
 pub struct LinkConstants {
     /// Normal stiffness Kn [N/m], > 0.
@@ -56,6 +55,23 @@ pub struct LinkConstants {
     pub tension: Option<Vec<f64>>,
     /// Cohesive shear force (S_int·C0) [N], ≥ 0.
     pub cohesion: Option<Vec<f64>>,
+}
+
+/// Where a resumed run stands (what a checkpoint or a decomposition carries besides the state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunState {
+    /// Steps done.
+    pub step: u64,
+    /// Simulated time [s].
+    pub time: f64,
+    /// Time step, kept as is (the run that chose it accepted it) [s].
+    pub dt: f64,
+    /// Critical time step of the run [s].
+    pub dt_crit: f64,
+    /// The run's energy accounts.
+    pub energy: Energy,
+    /// Whether the energy terms are accumulated.
+    pub track_energy: bool,
 }
 
 /// A running simulation.
@@ -84,24 +100,7 @@ impl Simulation {
                 "a value in (0, 1]",
             ));
         }
-        let pool = match opts.threads {
-            None => None,
-            Some(0) => return Err(FracasError::scene("threads", None, 0, "at least 1")),
-            Some(n) => Some(Arc::new(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .thread_name(|i| format!("fracas-{i}"))
-                    .build()
-                    .map_err(|e| {
-                        FracasError::scene(
-                            "threads",
-                            None,
-                            n,
-                            format!("a pool that can start ({e})"),
-                        )
-                    })?,
-            )),
-        };
+        let pool = pool(opts.threads)?;
         let Scene {
             materials,
             spheres,
@@ -166,6 +165,98 @@ impl Simulation {
             pool,
             allow_unstable: opts.allow_unstable,
         })
+    }
+
+    /// Resumes a run from its parts: the scene as it stands (its bars' pairs are ignored: the
+    /// bonds come with their history in `records`), the DEs' link counts, the pair records,
+    /// the run's state; `threads` as in [`SimOptions`]; `strict` as in
+    /// [`DeSystem::from_records`]. Continues bit-identically where the run that saved them was.
+    pub fn resume(
+        scene: Scene,
+        link_counts: &[[u32; 2]],
+        records: PairRecords,
+        run: RunState,
+        threads: Option<usize>,
+        strict: bool,
+    ) -> Result<Simulation> {
+        let Scene {
+            materials,
+            spheres,
+            walls,
+            settings,
+            beams: _,
+            interfaces,
+        } = scene;
+        let scene = Scene {
+            materials,
+            spheres,
+            walls,
+            settings,
+            beams: vec![],
+            interfaces,
+        };
+        scene.validate()?;
+        if !(run.dt.is_finite() && run.dt > 0.0) {
+            return Err(FracasError::scene("dt", None, run.dt, "a finite value > 0"));
+        }
+        let pool = pool(threads)?;
+        let Scene {
+            materials,
+            spheres,
+            walls,
+            mut settings,
+            interfaces,
+            ..
+        } = scene;
+        let build = || {
+            DeSystem::from_records(
+                materials,
+                spheres,
+                link_counts,
+                walls,
+                &settings,
+                interfaces,
+                records,
+                strict,
+            )
+        };
+        let de = match &pool {
+            Some(p) => p.install(build),
+            None => build(),
+        }?;
+        settings.dt = Some(run.dt);
+        let model = Model {
+            de,
+            settings,
+            clock: Clock {
+                step: run.step,
+                time: run.time,
+                dt: run.dt,
+                dt_crit: run.dt_crit,
+                dt_auto: None,
+            },
+            energy: run.energy,
+            track_energy: run.track_energy,
+        };
+        Ok(Simulation {
+            pipeline: Pipeline::build(&model.facts()),
+            model,
+            pool,
+            allow_unstable: true,
+        })
+    }
+
+    /// Where the run stands (for checkpoints and decompositions).
+    pub fn run_state(&self) -> RunState {
+        let c = &self.model.clock;
+        RunState {
+            step: c.step,
+            time: c.time,
+            dt: c.dt,
+            dt_crit: c.dt_crit,
+            energy: self.model.energy,
+            track_energy: self.model.track_energy,
+        }
     }
 
     fn install<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
@@ -365,57 +456,21 @@ impl Simulation {
             interfaces: de.interface_specs().to_vec(),
         }
     }
+}
 
-    /// Installs bar bonds of a running simulation (a checkpoint or a migration) in one built
-    /// without them; see [`DeSystem::replace_beams`], [`DeSystem::replace_interfaces`].
-    pub(crate) fn replace_bar_bonds(
-        &mut self,
-        beams: crate::de::bonds::Bonds<crate::laws::steel::BeamLaw>,
-        interfaces: crate::de::bonds::Bonds<crate::laws::interface::InterfaceLaw>,
-    ) -> Result<()> {
-        self.model.de.replace_beams(beams)?;
-        self.model.de.replace_interfaces(interfaces)?;
-        self.pipeline = Pipeline::build(&self.model.facts());
-        Ok(())
-    }
-
-    /// Restores counters and contact history saved by a checkpoint into a simulation freshly
-    /// built from the checkpoint's scene.
-    pub fn restore(
-        &mut self,
-        step: u64,
-        time: f64,
-        dt_crit: f64,
-        energy: Energy,
-        contacts: (SavedContacts, SavedContacts),
-        links: Links,
-    ) -> Result<()> {
-        self.restore_checked(step, time, dt_crit, energy, contacts, links, true)
-    }
-
-    /// [`Simulation::restore`]; with `strict` false, saved contacts between bodies out of reach
-    /// of the neighbour search are dropped instead of refused (as a list rebuild drops them:
-    /// for the re-decompositions of a distributed run).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn restore_checked(
-        &mut self,
-        step: u64,
-        time: f64,
-        dt_crit: f64,
-        energy: Energy,
-        contacts: (SavedContacts, SavedContacts),
-        links: Links,
-        strict: bool,
-    ) -> Result<()> {
-        self.model
-            .de
-            .restore_links_and_contacts(links, contacts, strict)?;
-        self.pipeline = Pipeline::build(&self.model.facts());
-        let clock = &mut self.model.clock;
-        clock.step = step;
-        clock.time = time;
-        clock.dt_crit = dt_crit;
-        self.model.energy = energy;
-        Ok(())
+/// The simulation's own pool of `threads` threads (None: the ambient rayon pool).
+fn pool(threads: Option<usize>) -> Result<Option<Arc<rayon::ThreadPool>>> {
+    match threads {
+        None => Ok(None),
+        Some(0) => Err(FracasError::scene("threads", None, 0, "at least 1")),
+        Some(n) => Ok(Some(Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .thread_name(|i| format!("fracas-{i}"))
+                .build()
+                .map_err(|e| {
+                    FracasError::scene("threads", None, n, format!("a pool that can start ({e})"))
+                })?,
+        ))),
     }
 }

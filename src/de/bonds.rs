@@ -7,33 +7,15 @@
 //! Bars are a few per cent of the DEs: every per-DE array covers only the DEs that have bonds,
 //! so a step costs what the bonds cost.
 
-use super::store::{Bonded, PairStore, StoreCtx};
+use super::store::{Bonded, Break, PairStore, Record, StoreCtx};
 use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::par::CHUNK;
 use crate::core::vec3::{add, norm2, scale, sub, V3};
 use crate::laws::contact::Bodies;
-use crate::laws::{BondLaw, BondStiffness};
+use crate::laws::{BondLaw, BondStiffness, Material};
 use crate::state::energy::BondEnergy;
 use crate::state::spheres::Spheres;
 use rayon::prelude::*;
-
-/// One bond with its two DEs (sphere rows or global rows): pair, constants, history.
-pub type BondRec<L> = ([u32; 2], <L as BondLaw>::Params, <L as BondLaw>::State);
-
-/// One rupture of a bond.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BondBreak<M> {
-    /// Step at which it broke.
-    pub step: u64,
-    /// Time [s].
-    pub time: f64,
-    /// Body ids of the two DEs.
-    pub ids: [u64; 2],
-    /// How it broke.
-    pub mode: M,
-    /// Midpoint of the two centres [m].
-    pub position: V3,
-}
 
 /// The bonds of one law (field-per-array, parallel to `pairs`) and their per-DE views.
 #[derive(Debug)]
@@ -45,7 +27,7 @@ pub struct Bonds<L: BondLaw> {
     /// History per bond.
     pub state: Vec<L::State>,
     /// Rupture log, in order.
-    pub breaks: Vec<BondBreak<L::Mode>>,
+    pub breaks: Vec<Break<L::Mode>>,
     /// Intact bonds.
     pub intact: usize,
     /// What body 2 of each bond received at the last evaluation: force, torque.
@@ -134,27 +116,6 @@ impl<L: BondLaw> Bonds<L> {
         self.total = vec![[[0.0; 3]; 2]; m];
         self.touched = touched;
         self.intact = self.state.iter().filter(|s| !L::broken(s)).count();
-    }
-
-    /// A store of these bonds (sorted here) indexed for `n` DEs, with the rupture log `breaks`.
-    pub fn from_records(
-        mut recs: Vec<BondRec<L>>,
-        breaks: Vec<BondBreak<L::Mode>>,
-        n: usize,
-    ) -> Self {
-        recs.sort_by_key(|r| r.0);
-        let mut b = Bonds::default();
-        for (pair, p, s) in recs {
-            b.push(pair, p, s);
-        }
-        b.breaks = breaks;
-        b.index(n);
-        b
-    }
-
-    /// The bonds as records (pair, constants, history).
-    pub fn records(&self) -> impl Iterator<Item = BondRec<L>> + '_ {
-        (0..self.len()).map(|k| (self.pairs[k], self.params[k], self.state[k]))
     }
 
     /// Number of bonds (intact or broken).
@@ -279,7 +240,7 @@ impl<L: BondLaw> Bonds<L> {
                 let [i, j] = self.pairs[k as usize];
                 let (i, j) = (i as usize, j as usize);
                 self.intact -= 1;
-                self.breaks.push(BondBreak {
+                self.breaks.push(Break {
                     step,
                     time,
                     ids: [s.id[i], s.id[j]],
@@ -320,6 +281,44 @@ impl<L: BondLaw> ForceSource for Bonds<L> {
 
 impl<L: BondLaw> PairStore for Bonds<L> {
     const NAME: &'static str = L::NAME;
+    type Params = L::Params;
+    type State = L::State;
+    type Mode = L::Mode;
+
+    fn record(&self, k: usize) -> Record<L::Params, L::State> {
+        Record {
+            pair: self.pairs[k],
+            params: self.params[k],
+            state: self.state[k],
+        }
+    }
+
+    fn breaks(&self) -> &[Break<L::Mode>] {
+        &self.breaks
+    }
+
+    fn take_breaks(&mut self) -> Vec<Break<L::Mode>> {
+        std::mem::take(&mut self.breaks)
+    }
+
+    fn from_records(
+        mut records: Vec<Record<L::Params, L::State>>,
+        breaks: Vec<Break<L::Mode>>,
+        n: usize,
+    ) -> Self {
+        records.sort_by_key(|r| r.pair);
+        let mut b = Bonds::default();
+        for r in records {
+            b.push(r.pair, r.params, r.state);
+        }
+        b.breaks = breaks;
+        b.index(n);
+        b
+    }
+
+    fn joins(m1: u32, m2: u32, mats: &[Material], p: &L::Params) -> bool {
+        L::joins(m1, m2, mats, p)
+    }
 
     fn intact(&self) -> usize {
         self.intact

@@ -11,7 +11,8 @@
 //! [`crate::laws::concrete::cohesive_link`], whatever the instruction set (tested below), so the
 //! results do not depend on the machine's vector width either.
 
-use super::store::{Bonded, PairStore, StoreCtx};
+use super::store::{Bonded, Break, PairStore, Record, StoreCtx};
+use crate::core::error::{FracasError, Result};
 use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::lanes::{Lanes, F8, W};
 use crate::core::vec3::{add, norm2, scale, select, sub, V3};
@@ -351,20 +352,8 @@ fn slot_of(out: &[BlockForce], k: usize) -> [V3; 2] {
     [lane(&p.f, k % W), lane(&p.t2, k % W)]
 }
 
-/// One rupture.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Crack {
-    /// Step at which the link broke.
-    pub step: u64,
-    /// Time [s].
-    pub time: f64,
-    /// Body ids of the two DEs.
-    pub ids: [u64; 2],
-    /// Tension or shear (sliding when it broke).
-    pub mode: Rupture,
-    /// Midpoint of the two centres [m].
-    pub position: V3,
-}
+/// One rupture of a link (tension, or shear when it was sliding).
+pub type Crack = Break<Rupture>;
 
 /// The link store (field-per-array, parallel to `pairs`) and its per-DE views.
 #[derive(Debug, Default)]
@@ -384,7 +373,8 @@ pub struct Links {
     pub own_sum: Vec<[V3; 2]>,
     /// Links of DE i as body 2, in link order.
     incoming: Incidence,
-    /// Links per DE at t = 0.
+    /// Links per DE at t = 0 (with those broken between DEs now held by no rank of a
+    /// distributed run, see [`Links::set_counts`]).
     pub initial: Vec<u32>,
     /// Broken links per DE.
     pub broken: Vec<u32>,
@@ -676,6 +666,38 @@ impl Links {
             .collect()
     }
 
+    /// Replaces the per-DE counts (links at t = 0, broken) by those a DE carries from a
+    /// checkpoint or another rank (they include links this store no longer holds); each must
+    /// count at least the links held and broken here, and no more broken than initial.
+    pub fn set_counts(&mut self, counts: &[[u32; 2]]) -> Result<()> {
+        if counts.len() != self.initial.len() {
+            return Err(FracasError::scene(
+                "link counts",
+                None,
+                counts.len(),
+                format!("one (initial, broken) pair per DE ({})", self.initial.len()),
+            ));
+        }
+        for (k, &[i, b]) in counts.iter().enumerate() {
+            if i < self.initial[k] || b < self.broken[k] || b > i {
+                return Err(FracasError::scene(
+                    "link counts",
+                    Some(k as u64),
+                    format!("[{i}, {b}]"),
+                    format!(
+                        "at least the {} links held and {} broken here, broken <= initial",
+                        self.initial[k], self.broken[k]
+                    ),
+                ));
+            }
+        }
+        for (k, &[i, b]) in counts.iter().enumerate() {
+            self.initial[k] = i;
+            self.broken[k] = b;
+        }
+        Ok(())
+    }
+
     /// Marks link `k` broken by the user (e.g. a notch); no crack is logged, no energy counted.
     /// Returns whether it was intact.
     pub fn break_link(&mut self, k: usize) -> bool {
@@ -849,6 +871,45 @@ impl ForceSource for Links {
 
 impl PairStore for Links {
     const NAME: &'static str = "cohesive links";
+    type Params = (LinkParams, LinkLaw);
+    type State = LinkState;
+    type Mode = Rupture;
+
+    fn record(&self, k: usize) -> Record<(LinkParams, LinkLaw), LinkState> {
+        Record {
+            pair: self.pairs[k],
+            params: (self.params(k), self.law(k)),
+            state: self.state(k),
+        }
+    }
+
+    fn breaks(&self) -> &[Crack] {
+        &self.cracks
+    }
+
+    fn take_breaks(&mut self) -> Vec<Crack> {
+        std::mem::take(&mut self.cracks)
+    }
+
+    fn from_records(
+        mut records: Vec<Record<(LinkParams, LinkLaw), LinkState>>,
+        breaks: Vec<Crack>,
+        n: usize,
+    ) -> Self {
+        records.sort_by_key(|r| r.pair);
+        let mut links = Links::default();
+        for r in records {
+            links.push(r.pair, r.params.0, r.params.1, r.state);
+        }
+        links.cracks = breaks;
+        links.index(n);
+        links
+    }
+
+    fn joins(m1: u32, m2: u32, mats: &[Material], _: &(LinkParams, LinkLaw)) -> bool {
+        let concrete = |m: u32| matches!(mats.get(m as usize), Some(Material::Concrete(_)));
+        concrete(m1) && concrete(m2)
+    }
 
     fn intact(&self) -> usize {
         self.intact

@@ -17,6 +17,7 @@ pub mod contacts;
 pub mod critical;
 pub mod links;
 pub mod rebar;
+pub mod records;
 pub mod store;
 
 use crate::core::error::{FracasError, Result};
@@ -33,6 +34,7 @@ use crate::system::{Field, Phase, Piece, StepCtx, Subsystem, Values};
 use bonds::Bonds;
 use contacts::{Contacts, SavedContacts};
 use links::Links;
+use records::{DeRow, PairRecords};
 use store::{Bonded, PairStore, StoreCtx};
 
 /// The force stages of the DE subsystem, in the order a step runs them.
@@ -272,21 +274,31 @@ impl DeSystem {
         l.1
     }
 
-    /// Intact bonds of each DE, all stores together.
-    pub fn intact_bonds_per_de(&self) -> Vec<u32> {
-        struct Count(Vec<u32>);
+    /// Load of each DE, the cost model of a domain decomposition: 1 + its intact bonds (all
+    /// stores) + its contacts in force (a bond or contact costs about as much as integrating
+    /// a DE).
+    pub fn loads(&self) -> Vec<f64> {
+        struct Count(Vec<f64>);
         impl StoreVisitor for Count {
             fn visit<S: PairStore>(&mut self, store: &S) {
                 for (k, &[a, b]) in store.pairs().iter().enumerate() {
                     if !store.is_broken(k) {
-                        self.0[a as usize] += 1;
-                        self.0[b as usize] += 1;
+                        self.0[a as usize] += 1.0;
+                        self.0[b as usize] += 1.0;
                     }
                 }
             }
         }
-        let mut c = Count(vec![0; self.spheres.len()]);
+        let mut c = Count(vec![1.0; self.spheres.len()]);
         self.visit_stores(&mut c);
+        let (sp, wp) = self.saved_contacts();
+        for ([a, b], _) in &sp {
+            c.0[*a as usize] += 1.0;
+            c.0[*b as usize] += 1.0;
+        }
+        for ([_, b], _) in &wp {
+            c.0[*b as usize] += 1.0;
+        }
         c.0
     }
 
@@ -405,87 +417,86 @@ impl DeSystem {
         }
     }
 
-    /// Installs the beam links of a running simulation (constants, history, rupture log: from
-    /// a checkpoint or a migration) in one built without them. Their geometry is not checked
-    /// again (a bar may have yielded or broken since t = 0); each must join two DEs of one
-    /// steel material.
-    pub(crate) fn replace_beams(&mut self, beams: Bonds<BeamLaw>) -> Result<()> {
-        self.check_saved(
-            &beams,
-            "saved beam link",
-            "rows i < j of two DEs of one steel material",
-        )?;
-        self.beams = beams;
-        Ok(())
-    }
-
-    /// Installs the interface links of a running simulation (from a checkpoint or a migration)
-    /// in one built without them; each must join a steel and a concrete DE, the steel on the
-    /// side its flag says.
-    pub(crate) fn replace_interfaces(&mut self, links: Bonds<InterfaceLaw>) -> Result<()> {
-        self.check_saved(
-            &links,
-            "saved interface link",
-            "rows i < j of a steel and a concrete DE",
-        )?;
-        self.interfaces = links;
-        Ok(())
-    }
-
-    /// Refuses saved bonds whose rows are not i < j of this scene's DEs of materials the law
-    /// joins.
-    fn check_saved<L: crate::laws::BondLaw>(
-        &self,
-        b: &Bonds<L>,
-        what: &str,
-        expected: &str,
-    ) -> Result<()> {
-        let mat = |i: u32| self.spheres.material.get(i as usize).copied();
-        for (k, &[a, c]) in b.pairs.iter().enumerate() {
-            let ok = a < c
-                && match (mat(a), mat(c)) {
-                    (Some(x), Some(y)) => L::joins(x, y, &self.materials, &b.params[k]),
-                    _ => false,
-                };
-            if !ok {
-                return Err(FracasError::scene(
-                    what,
-                    None,
-                    format!("rows [{a}, {c}]"),
-                    expected,
-                ));
-            }
+    /// DE `k` as a row (state and link counts).
+    pub fn row(&self, k: usize) -> DeRow {
+        let s = &self.spheres;
+        let l = &self.links;
+        DeRow {
+            id: s.id[k],
+            pos: s.pos[k],
+            vel: s.vel[k],
+            ang_vel: s.ang_vel[k],
+            inertia: s.inertia[k],
+            radius: s.radius[k],
+            mass: s.mass[k],
+            material: s.material[k],
+            blocked: s.blocked[k],
+            link_counts: [l.initial[k], l.broken[k]],
         }
-        Ok(())
     }
 
-    /// Installs saved links and contacts (a checkpoint or a re-decomposition) in a system
-    /// freshly built without them: the lists are rebuilt and the contacts' history re-attached.
-    /// With `strict`, saved contacts between bodies out of the lists' reach are refused; else
-    /// dropped (as a list rebuild drops them).
-    pub(crate) fn restore_links_and_contacts(
-        &mut self,
-        links: Links,
-        contacts: (SavedContacts, SavedContacts),
+    /// The contacts in force and every store's pairs and rupture logs, in sphere rows.
+    pub fn records(&self) -> PairRecords {
+        let (contacts, wall_contacts) = self.saved_contacts();
+        PairRecords {
+            contacts,
+            wall_contacts,
+            links: self.links.to_records(),
+            beams: self.beams.to_records(),
+            interfaces: self.interfaces.to_records(),
+        }
+    }
+
+    /// Takes the rupture logs out of the stores (they log on from empty): a distributed run
+    /// keeps those of the pairs its DEs own as its local systems are rebuilt.
+    pub fn take_breaks(&mut self) -> PairRecords {
+        let mut r = PairRecords::default();
+        r.links.breaks = self.links.take_breaks();
+        r.beams.breaks = self.beams.take_breaks();
+        r.interfaces.breaks = self.interfaces.take_breaks();
+        r
+    }
+
+    /// A running system from records (a checkpoint, or a rank's part after a decomposition):
+    /// the DEs `rows` of `spheres` (sphere rows index them), the stores built from `records`
+    /// (checked: rows i < j of DEs whose materials each law joins) with the DEs' link counts,
+    /// the lists built and the contacts' history re-attached. With `strict`, saved contacts
+    /// between bodies out of the lists' reach are refused; else dropped (as a list rebuild
+    /// drops them). The scene parts are validated by the caller.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_records(
+        materials: Vec<Material>,
+        spheres: Spheres,
+        link_counts: &[[u32; 2]],
+        walls: Vec<Wall>,
+        settings: &Settings,
+        interface_specs: Vec<InterfaceSpec>,
+        records: PairRecords,
         strict: bool,
-    ) -> Result<()> {
-        let n = self.spheres.len() as u32;
-        let nw = self.walls.len() as u32;
-        let (sp, wp) = &contacts;
-        for (p, _) in sp {
+    ) -> Result<DeSystem> {
+        let n = spheres.len() as u32;
+        let nw = walls.len() as u32;
+        let PairRecords {
+            contacts,
+            wall_contacts,
+            links,
+            beams,
+            interfaces,
+        } = records;
+        for (p, _) in &contacts {
             if p[0] >= p[1] || p[1] >= n {
                 return Err(FracasError::scene(
-                    "checkpoint contact",
+                    "saved contact",
                     None,
                     format!("{p:?}"),
                     "a pair i < j of sphere rows",
                 ));
             }
         }
-        for (p, _) in wp {
+        for (p, _) in &wall_contacts {
             if p[0] >= nw || p[1] >= n {
                 return Err(FracasError::scene(
-                    "checkpoint wall contact",
+                    "saved wall contact",
                     None,
                     format!("{p:?}"),
                     "a (wall, sphere) pair",
@@ -493,35 +504,43 @@ impl DeSystem {
             }
         }
         let sorted = |v: &SavedContacts| v.windows(2).all(|w| w[0].0 < w[1].0);
-        if !sorted(sp) || !sorted(wp) {
+        if !sorted(&contacts) || !sorted(&wall_contacts) {
             return Err(FracasError::scene(
-                "checkpoint contacts",
+                "saved contacts",
                 None,
-                "unsorted",
-                "pairs sorted by (i, j)",
+                "unsorted or repeated",
+                "pairs sorted by (i, j), each once",
             ));
         }
-        if links.initial.len() != self.spheres.len() {
-            return Err(FracasError::scene(
-                "checkpoint links",
-                None,
-                links.initial.len(),
-                "links indexed for every sphere",
-            ));
-        }
-        let saved = sp.len() + wp.len();
-        self.links = links;
-        self.rebuild_neighbours();
-        let kept = self.contacts.reattach(contacts);
+        links.check(&spheres.material, &materials)?;
+        beams.check(&spheres.material, &materials)?;
+        interfaces.check(&spheres.material, &materials)?;
+        let n = n as usize;
+        let mut de = DeSystem::new(
+            materials,
+            spheres,
+            walls,
+            settings,
+            &[],
+            interface_specs,
+            false,
+        );
+        de.links = Links::from_records(links.pairs, links.breaks, n);
+        de.links.set_counts(link_counts)?;
+        de.beams = Bonds::from_records(beams.pairs, beams.breaks, n);
+        de.interfaces = Bonds::from_records(interfaces.pairs, interfaces.breaks, n);
+        de.rebuild_neighbours();
+        let saved = contacts.len() + wall_contacts.len();
+        let kept = de.contacts.reattach((contacts, wall_contacts));
         if strict && kept != saved {
             return Err(FracasError::scene(
-                "checkpoint contacts",
+                "saved contacts",
                 None,
                 format!("{saved} saved, {kept} between bodies within reach"),
                 "contacts only between touching bodies",
             ));
         }
-        Ok(())
+        Ok(de)
     }
 }
 

@@ -91,7 +91,7 @@ impl ConcreteMat {
 }
 
 /// Constants of one link (of `W` links side by side for `T` = [`crate::core::lanes::F8`]).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkParams<T: Real = f64> {
     /// Normal stiffness Kn [N/m].
     pub kn: T,
@@ -106,7 +106,7 @@ pub struct LinkParams<T: Real = f64> {
 }
 
 /// Constants of the material pair: tan Φi and ζ.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkLaw<T: Real = f64> {
     /// tan of the internal friction angle Φi [-].
     pub tan_phi_i: T,
@@ -115,7 +115,7 @@ pub struct LinkLaw<T: Real = f64> {
 }
 
 /// History of one link.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkState<T: Real = f64> {
     /// Elastic reference distance D0 (D_init plus the permanent deformation) [m].
     pub d0: T,
@@ -161,7 +161,7 @@ fn stored<T: Real>(s: &LinkState<T>, p: &LinkParams<T>, alpha: T) -> T {
 }
 
 /// How a link broke.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Rupture {
     /// Past Dmax without sliding.
     Tension,

@@ -38,7 +38,7 @@ pub struct FrictMat {
 }
 
 /// History of one contact (YADE's ScGeom + FrictPhys state).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactHistory {
     /// Whether the contact exists (geometry and physics created).
     pub active: bool,

@@ -238,7 +238,7 @@ impl InterfaceMat {
 }
 
 /// Constants of one link: the material's forces over the link area S.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InterfaceParams {
     /// Link area S (its share of the bar surface) [m²].
     pub area: f64,
@@ -330,7 +330,7 @@ pub fn yield_stress(p: &InterfaceParams, kappa: f64, sigma_n: f64) -> f64 {
 }
 
 /// History of one interface link.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InterfaceState {
     /// Normal at the previous evaluation [-].
     pub normal: V3,
@@ -360,7 +360,7 @@ impl InterfaceState {
 }
 
 /// How an interface link broke.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum InterfaceRupture {
     /// The tensile normal force passed S·σ_t.
     Traction,
@@ -479,7 +479,7 @@ pub fn interface_link(
 }
 
 /// Constants of an interface link in a bond store: the law's, and which body is the steel.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InterfaceBond {
     /// The law's constants (d_init the radial distance to the bar axis at creation).
     pub law: InterfaceParams,
@@ -488,7 +488,7 @@ pub struct InterfaceBond {
 }
 
 /// History of an interface link in a bond store: the law's, and the bar axis at the steel DE.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InterfaceBondState {
     /// The law's history.
     pub law: InterfaceState,
@@ -585,77 +585,6 @@ impl crate::laws::BondLaw for InterfaceLaw {
         let (st, co) = if p.steel_first { (m1, m2) } else { (m2, m1) };
         matches!(mats[st as usize], Material::Steel(_))
             && matches!(mats[co as usize], Material::Concrete(_))
-    }
-
-    const FLOATS: usize = 24;
-
-    fn pack(p: &InterfaceBond, s: &InterfaceBondState, out: &mut Vec<f64>) -> u8 {
-        let l = &p.law;
-        out.extend_from_slice(&[
-            l.area,
-            l.d_init,
-            l.kn,
-            l.kt,
-            l.tension,
-            l.compression,
-            l.stick,
-            l.peak,
-            l.peak_slip,
-            l.residual,
-            l.residual_slip,
-            l.friction,
-        ]);
-        let h = &s.law;
-        out.extend_from_slice(&h.normal);
-        out.extend_from_slice(&h.shear);
-        out.extend_from_slice(&[h.fn_last, h.d0, h.kappa]);
-        out.extend_from_slice(&s.axis);
-        h.started as u8 | (h.broken as u8) << 1 | (p.steel_first as u8) << 2
-    }
-
-    fn unpack(x: &[f64], flags: u8) -> (InterfaceBond, InterfaceBondState) {
-        let v = |k: usize| [x[k], x[k + 1], x[k + 2]];
-        let law = InterfaceParams {
-            area: x[0],
-            d_init: x[1],
-            kn: x[2],
-            kt: x[3],
-            tension: x[4],
-            compression: x[5],
-            stick: x[6],
-            peak: x[7],
-            peak_slip: x[8],
-            residual: x[9],
-            residual_slip: x[10],
-            friction: x[11],
-        };
-        let state = InterfaceState {
-            normal: v(12),
-            shear: v(15),
-            fn_last: x[18],
-            d0: x[19],
-            kappa: x[20],
-            started: flags & 1 != 0,
-            broken: flags & 2 != 0,
-        };
-        (
-            InterfaceBond {
-                law,
-                steel_first: flags & 4 != 0,
-            },
-            InterfaceBondState {
-                law: state,
-                axis: v(21),
-            },
-        )
-    }
-
-    fn mode_code(_: InterfaceRupture) -> u8 {
-        0
-    }
-
-    fn mode_from(c: u8) -> Option<InterfaceRupture> {
-        (c == 0).then_some(InterfaceRupture::Traction)
     }
 }
 

@@ -12,6 +12,7 @@ use steel::SteelMat;
 
 use crate::core::vec3::V3;
 use crate::state::energy::BondEnergy;
+use serde::{de::DeserializeOwned, Serialize};
 
 /// A material: YADE's FrictMat, cohesive concrete or reinforcing steel.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -73,12 +74,12 @@ impl From<ConcreteMat> for Material {
 
 /// A pair law with history, evaluated by a bond store (`crate::de::bonds::Bonds`).
 pub trait BondLaw {
-    /// Constants of one bond.
-    type Params: Copy + Send + Sync + std::fmt::Debug;
+    /// Constants of one bond (serialised bit for bit in checkpoints and migrations).
+    type Params: Copy + Send + Sync + std::fmt::Debug + PartialEq + Serialize + DeserializeOwned;
     /// History of one bond.
-    type State: Copy + Send + Sync + std::fmt::Debug;
+    type State: Copy + Send + Sync + std::fmt::Debug + PartialEq + Serialize + DeserializeOwned;
     /// How a bond broke.
-    type Mode: Copy + Send + Sync + std::fmt::Debug + PartialEq;
+    type Mode: Copy + Send + Sync + std::fmt::Debug + PartialEq + Serialize + DeserializeOwned;
     /// Name of the stage, for reports ("steel beam links", …).
     const NAME: &'static str;
     /// Whether the bond is broken.
@@ -103,16 +104,6 @@ pub trait BondLaw {
     /// Whether a bond of constants `p` may join DEs of materials `m1`, `m2` (indices into
     /// `mats`): the check of bonds installed from a checkpoint or a migration.
     fn joins(m1: u32, m2: u32, mats: &[Material], p: &Self::Params) -> bool;
-    /// Floats per bond written by [`BondLaw::pack`] (checkpoints, migration).
-    const FLOATS: usize;
-    /// Appends the constants and history of one bond as FLOATS floats; returns its flags.
-    fn pack(p: &Self::Params, s: &Self::State, out: &mut Vec<f64>) -> u8;
-    /// The inverse of [`BondLaw::pack`].
-    fn unpack(x: &[f64], flags: u8) -> (Self::Params, Self::State);
-    /// A rupture mode as a small integer, and back.
-    fn mode_code(m: Self::Mode) -> u8;
-    /// See [`BondLaw::mode_code`] (an unknown code gives None).
-    fn mode_from(c: u8) -> Option<Self::Mode>;
 }
 
 /// Stiffnesses of one bond for [`crate::de::critical`].

@@ -67,7 +67,7 @@ impl SteelMat {
 }
 
 /// Constants of one beam link.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BeamParams {
     /// Length at creation L0 [m].
     pub l0: f64,
@@ -138,44 +138,6 @@ impl BeamParams {
         self.young * self.area / self.l0
     }
 
-    /// The constants as one row (checkpoints, migration), in field order.
-    pub fn to_row(&self) -> [f64; 13] {
-        [
-            self.l0,
-            self.area,
-            self.young,
-            self.ks,
-            self.kb,
-            self.kt,
-            self.sigma_y,
-            self.hardening,
-            self.sigma_r,
-            self.eps_max,
-            self.shear_y,
-            self.moment_y,
-            self.torque_y,
-        ]
-    }
-
-    /// The inverse of [`BeamParams::to_row`].
-    pub fn from_row(r: &[f64; 13]) -> Self {
-        BeamParams {
-            l0: r[0],
-            area: r[1],
-            young: r[2],
-            ks: r[3],
-            kb: r[4],
-            kt: r[5],
-            sigma_y: r[6],
-            hardening: r[7],
-            sigma_r: r[8],
-            eps_max: r[9],
-            shear_y: r[10],
-            moment_y: r[11],
-            torque_y: r[12],
-        }
-    }
-
     /// Plastic modulus of a spring of stiffness k: k·h/(1 − h), h = Et/E.
     fn plastic(&self, k: f64) -> f64 {
         k * self.hardening / (1.0 - self.hardening)
@@ -183,7 +145,7 @@ impl BeamParams {
 }
 
 /// History of one beam link.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BeamState {
     /// Normal at the previous evaluation [-].
     pub normal: V3,
@@ -212,51 +174,6 @@ pub struct BeamState {
     pub broken: bool,
 }
 
-impl BeamState {
-    /// The history as one row of floats and the flags (started | broken << 1), for
-    /// checkpoints and migration.
-    pub fn to_row(&self) -> ([f64; 23], u8) {
-        let mut r = [0.0; 23];
-        for (k, v) in [
-            self.normal,
-            self.shear,
-            self.shear_p,
-            self.bend,
-            self.bend_p,
-        ]
-        .iter()
-        .enumerate()
-        {
-            r[3 * k..3 * k + 3].copy_from_slice(v);
-        }
-        r[15] = self.twist;
-        r[16] = self.twist_p;
-        r[17] = self.eps_p;
-        r[18..22].copy_from_slice(&self.hardened);
-        r[22] = self.stress;
-        (r, self.started as u8 | (self.broken as u8) << 1)
-    }
-
-    /// The inverse of [`BeamState::to_row`].
-    pub fn from_row(r: &[f64; 23], flags: u8) -> Self {
-        let v = |k: usize| [r[3 * k], r[3 * k + 1], r[3 * k + 2]];
-        BeamState {
-            normal: v(0),
-            shear: v(1),
-            shear_p: v(2),
-            bend: v(3),
-            bend_p: v(4),
-            twist: r[15],
-            twist_p: r[16],
-            eps_p: r[17],
-            hardened: [r[18], r[19], r[20], r[21]],
-            stress: r[22],
-            started: flags & 1 != 0,
-            broken: flags & 2 != 0,
-        }
-    }
-}
-
 /// Forces and torques of one evaluation: `f` on body 1 (−f on body 2), torques on each body.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BeamForce {
@@ -273,7 +190,7 @@ pub struct BeamForce {
 }
 
 /// How a beam link broke.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum BeamRupture {
     /// The axial stress reached σr.
     Stress,
@@ -329,33 +246,6 @@ impl crate::laws::BondLaw for BeamLaw {
 
     fn joins(m1: u32, m2: u32, mats: &[super::Material], _: &BeamParams) -> bool {
         m1 == m2 && matches!(mats[m1 as usize], super::Material::Steel(_))
-    }
-
-    const FLOATS: usize = 36;
-
-    fn pack(p: &BeamParams, s: &BeamState, out: &mut Vec<f64>) -> u8 {
-        let (row, flags) = s.to_row();
-        out.extend_from_slice(&p.to_row());
-        out.extend_from_slice(&row);
-        flags
-    }
-
-    fn unpack(x: &[f64], flags: u8) -> (BeamParams, BeamState) {
-        let p: &[f64; 13] = x[..13].try_into().expect("13 constants");
-        let s: &[f64; 23] = x[13..36].try_into().expect("23 history values");
-        (BeamParams::from_row(p), BeamState::from_row(s, flags))
-    }
-
-    fn mode_code(m: BeamRupture) -> u8 {
-        m as u8
-    }
-
-    fn mode_from(c: u8) -> Option<BeamRupture> {
-        match c {
-            0 => Some(BeamRupture::Stress),
-            1 => Some(BeamRupture::Strain),
-            _ => None,
-        }
     }
 }
 

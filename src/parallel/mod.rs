@@ -9,7 +9,6 @@
 //! global row order, computes every pair force that touches one of its DEs from bit-identical
 //! copies, and sums each DE's pair forces in the serial order; see [`distributed`].
 
-pub mod codec;
 pub mod distributed;
 #[cfg(feature = "mpi")]
 pub mod mpi;
