@@ -20,6 +20,7 @@ at the end (exit status 1 on a FAIL).
 """
 
 import argparse
+import logging
 import math
 import os
 import platform
@@ -74,7 +75,7 @@ def main(argv=None):
 
     # 2. identification
     t0 = time.perf_counter()
-    cal = calibrate.identify(pos, radius, target, verbose=True, threads=args.threads)
+    cal = calibrate.identify(pos, radius, target, threads=args.threads)
     t_id = time.perf_counter() - t0
     print(cal.report())
     print(f"identification: {t_id:.1f} s")
@@ -89,7 +90,7 @@ def main(argv=None):
     specimens = [(pos, radius)] + [pack.dense_box(1.0, args.r_mean, args.r_fuzz, seed=k, n=args.n, threads=args.threads)[:2]
                                    for k in extra]
     check = calibrate.rate_check(specimens, cal.params, "compression", factor=args.slow_factor, axes=axes,
-                                 done={rc.axis: rc}, workers=args.workers, verbose=True,
+                                 done={rc.axis: rc}, workers=args.workers,
                                  threads=1 if args.workers > 1 else args.threads)
     seeds = [args.seed] + extra
     t_slow = time.perf_counter() - t0
@@ -325,4 +326,6 @@ def write_results(args, info, t_pack, cal, t_id, check, seeds, t_slow, t_total, 
 
 
 if __name__ == "__main__":
+    # the identification's and the rate check's progress (fracas.calibrate, fracas.pack at INFO)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s", datefmt="%H:%M:%S")
     sys.exit(main())

@@ -5,9 +5,10 @@ curve with first cracking and first steel yield marked, crack log, hand-formula 
     .venv/bin/yade -n -x examples/rc_beam_bending.py [...]      # same, packing from yade.pack
 
 Plain Python packs the concrete with fracas.pack.dense_box; inside YADE the packing comes from
-yade.pack.randomDensePack (``--packing`` forces one; it is looser, so the supports are widened to
-30 mm and the interface range allowed up to 2.5, and the concrete parameters, identified on a
-dense_box packing, are not re-identified for it: the documented results use dense_box). Writes OUT/three_point_bending.png,
+yade.pack.randomDensePack (``--packing`` forces one). randomDensePack packs looser: the builder
+raises the concrete's interaction range to the calibration's 12 links per DE and warns that the
+other concrete parameters, identified on a dense_box packing, are not re-identified for it
+(fracas_yade.rc module doc); the documented results use dense_box. Writes OUT/three_point_bending.png,
 OUT/bending_record.csv (the curve), OUT/cracks.csv (the crack log) and OUT/RESULTS.md (the
 command, the printed numbers). Definitions (see fracas_yade.rc.three_point_bending):
 
@@ -57,11 +58,6 @@ os.makedirs(out, exist_ok=True)
 
 t0 = time.perf_counter()
 spec = rc.small_beam()
-if args.packing == "yade" or (args.packing == "auto" and "yade" in sys.modules):
-    # randomDensePack cropped to the box packs looser than dense_box (inner solid fraction 0.56
-    # against 0.64, 1769 concrete DEs against 2745 here): wider supports and a larger interface
-    # range are needed for every strip to hold DEs and every steel DE to reach concrete
-    spec = rc.small_beam(support_width=0.03, max_interface_range=2.5)
 if args.interface_tension is not None:
     spec.interface = {"tensileStrength": args.interface_tension}
 beam = rc.build_beam(spec, packing=args.packing, seed=args.seed, load_velocity=args.velocity, threads=args.threads,

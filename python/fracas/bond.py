@@ -3,7 +3,9 @@
 The interface law (``Scene.add_interface``; Rust ``fracas::laws::interface``, DESIGN.md §3, paper
 §5) is calibrated "on the push-out test" (paper §5). This module runs that test on a DE
 specimen (:func:`pushout`) and fits the tangential parameters of the law to a target bond–slip
-curve (:func:`calibrate_interface`). SI units throughout: m, s, N, Pa, Pa/m, J.
+curve (:func:`calibrate_interface`). SI units throughout: m, s, N, Pa, Pa/m, J. Progress goes
+to the ``logging`` logger ``fracas.bond``: INFO for each push-out's summary and each calibration
+iteration, DEBUG for the records of a push-out.
 
 The law, on a monotonic path
 ----------------------------
@@ -168,6 +170,7 @@ piecewise-linear law cannot follow).
 from __future__ import annotations
 
 import functools
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -175,6 +178,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .calibrate import IDENTIFIED, default_params
+
+log = logging.getLogger(__name__)
 
 __all__ = [
     "pushout",
@@ -729,7 +734,6 @@ def pushout(
     records=400,
     dt_safety=0.8,
     threads=1,
-    verbose=False,
 ):
     """Simulated push-out / pull-out test of a bar in a concrete DE block (module doc).
 
@@ -821,8 +825,9 @@ def pushout(
         rec["fd"].append(float(S[kap >= kp].sum() / SS))
         rec["fres"].append(float(S[kap >= kr].sum() / SS))
         rec["brk"].append(int((~intact).sum()))
-        if verbose and len(rec["F"]) % 40 == 0:
-            print(f"  pushout step {sim.step}/{nsteps}: slip {rec['si'][-1] * 1e3:.3f} mm F {rec['F'][-1] / 1e3:.3f} kN")
+        if len(rec["F"]) % 40 == 0:
+            log.debug("pushout: step %d/%d, slip %.3f mm, F %.3f kN", sim.step, nsteps, rec["si"][-1] * 1e3,
+                      rec["F"][-1] / 1e3)
     t_run = time.perf_counter() - t1
     a = {k: np.asarray(v) for k, v in rec.items()}
     res = PushOut(
@@ -841,8 +846,7 @@ def pushout(
     res.energy_balance_max = float(np.abs(a["bal"]).max())
     _analyse(res)
     res.seconds = time.perf_counter() - t0
-    if verbose:
-        print(res.summary())
+    log.info("pushout: %s", res.summary())
     return res
 
 
@@ -971,7 +975,6 @@ def calibrate_interface(
     fix_stresses=True,
     plateau=False,
     rupture=False,
-    verbose=False,
     **pushout_kw,
 ):
     """Fits the tangential interface parameters so that the simulated push-out matches a
@@ -1034,8 +1037,8 @@ def calibrate_interface(
     fitted_features = curve_features(grid, area * law_curve(grid, p_fit))
     target_features = curve_features(s_t, F_t)
     reference = target_features if use_target else fitted_features
-    _log(verbose, f"calibrate_interface: ΣS = {area:.6g} m²; analytic fit rms {info['rms']:.2e} of the peak: "
-                  + ", ".join(f"{k} {p_fit[k]:.5g}" for k in TANGENTIAL))
+    log.info("calibrate_interface: ΣS = %.6g m²; analytic fit rms %.2e of the peak: %s", area, info["rms"],
+             ", ".join(f"{k} {p_fit[k]:.5g}" for k in TANGENTIAL))
     p = dict(p_fit)
     history, curves = [], {}
     best = None
@@ -1047,8 +1050,8 @@ def calibrate_interface(
         sc = _score(res, tol)
         history.append(dict(iter=it, params={k: p[k] for k in TANGENTIAL}, measured=M, residuals=res, score=sc,
                             seconds=r.seconds))
-        _log(verbose, f"calibrate_interface: iter {it}: " + ", ".join(f"{k} {100 * v:+.2f} %" for k, v in res.items())
-                      + f" ({r.seconds:.1f} s)")
+        log.info("calibrate_interface: iter %d: %s (%.1f s)", it,
+                 ", ".join(f"{k} {100 * v:+.2f} %" for k, v in res.items()), r.seconds)
         if best is None or sc < best[0]:
             best = (sc, it, dict(p), r, M, res)
         if sc <= 1.0:
@@ -1098,8 +1101,3 @@ def _area(itf, fck, bar_diameter, kw):
     _, sim, _, _ = _specimen(itf, fck=fck, bar_diameter=bar_diameter, velocity=1.0, damping=0.15, concrete=None,
                              concrete_elastic=True, steel=None, contacts=False, dt_safety=0.8, threads=1, **defaults)
     return float(np.asarray(sim.interfaces()["area"]).sum())
-
-
-def _log(verbose, msg):
-    if verbose:
-        print(msg, flush=True)

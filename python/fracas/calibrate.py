@@ -5,6 +5,8 @@ to the packing (its algorithm, size ratio and interaction range) and T, C0, Φi,
 This module finds them from simulated quasi-static uniaxial tests on the packing itself
 (state-of-the-art §3.1, DESIGN.md §3): :func:`uniaxial` runs one test, :func:`identify` runs the
 whole chain and returns a :class:`Calibration`. SI units throughout: Pa, m, s, J, N/m.
+Progress goes to the ``logging`` logger ``fracas.calibrate``: INFO for the steps of
+:func:`identify` and :func:`rate_check`, DEBUG for the records of each :func:`uniaxial` test.
 
 Uniaxial test (:func:`uniaxial`)
 --------------------------------
@@ -257,6 +259,7 @@ took 75 min on 2 cores (``--workers 2``).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 import warnings
@@ -264,16 +267,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+log = logging.getLogger(__name__)
+
 __all__ = ["uniaxial", "identify", "rate_check", "Uniaxial", "Calibration", "RateCheck", "default_params", "range_for_links", "micro_macro_fit",
-           "IDENTIFIED"]
+           "IDENTIFIED", "LINKS_PER_DE"]
 
 DAMPING = 0.15  #: default YADE non-viscous damping λ of :func:`uniaxial` (module doc, "Quasi-static control")
 TARGET = dict(young=30e9, poisson=0.2, sigma_c=40e6, sigma_t=3.5e6, Gf=100.0)
+#: Cohesive links per DE away from the packing's faces (``fracas.pack.stats``'
+#: ``links_per_de_inner``) that :func:`identify` chooses γ_int for (Hentz et al.: about 12;
+#: state-of-the-art §3.1). IDENTIFIED's γ_int = 1.345 gives 12.0 on its packing.
+LINKS_PER_DE = 12.0
 #: What ``examples/calibrate_concrete.py`` identified for ``TARGET`` on a ``fracas.pack.dense_box``
 #: packing (10 000 DEs, radii r_mean·(1 ± 0.2), r_mean = 5 mm, λ = DAMPING;
 #: docs/calibration/RESULTS.md): ``default_params(**IDENTIFIED)`` is that concrete. E, ν, σt, σc
 #: carry over to other r_mean (the link law is homogeneous), Gf scales with r_mean; another
-#: packing (YADE's randomDensePack) needs its own :func:`identify`.
+#: packing (YADE's randomDensePack: looser, 12 links per DE at γ_int ≈ 1.45) needs its own
+#: :func:`identify`.
 IDENTIFIED = dict(
     alpha=3.99838,
     beta=3.31486,
@@ -306,7 +316,7 @@ def default_params(**over):
     return p
 
 
-def range_for_links(pos, radius, links=12.0, inner=True, margin=2.0):
+def range_for_links(pos, radius, links=LINKS_PER_DE, inner=True, margin=2.0):
     """The interaction range γ_int [-] that gives ``links`` cohesive links per DE on average
     (over the DEs farther than ``margin``·r_mean from the bounding box if ``inner``)."""
     from .pack import pairs_within
@@ -415,7 +425,6 @@ def uniaxial(
     max_steps=2_000_000,
     dt_safety=0.8,
     threads=None,
-    verbose=False,
 ):
     """Quasi-static uniaxial tension or compression test (see the module doc).
 
@@ -554,8 +563,9 @@ def uniaxial(
         rec["broken"].append(nl[1] - nl[0])
         if stress > peak:
             peak, peak_i = stress, len(rec["stress"]) - 1
-        if verbose and len(rec["stress"]) % 20 == 0:
-            print(f"  {mode} step {step} strain {strain:.3e} stress {stress / 1e6:.3f} MPa broken {nl[1] - nl[0]}")
+        if len(rec["stress"]) % 20 == 0:
+            log.debug("uniaxial %s: step %d, strain %.3e, stress %.3f MPa, %d links broken", mode, step, strain,
+                      stress / 1e6, nl[1] - nl[0])
         if strain >= max_strain:
             break
         if not elastic and stress < stop_drop * peak and peak > 0 and len(rec["stress"]) - 1 > peak_i:
@@ -726,7 +736,7 @@ def _map(jobs, workers):
 
 
 def rate_check(specimens, params, mode="compression", *, strain_rate=None, factor=10.0, axes=(0, 1, 2),
-               done=None, tolerance=0.02, workers=1, verbose=False, **test_kw):
+               done=None, tolerance=0.02, workers=1, **test_kw):
     """Quasi-static control (module doc): the :func:`uniaxial` test ``mode`` of ``params`` at
     ``strain_rate`` (default: :func:`uniaxial`'s, from ``transits`` in ``test_kw``) and at
     ``strain_rate``/``factor``, on each loading axis of ``axes`` of each of ``specimens``, a list
@@ -759,8 +769,8 @@ def rate_check(specimens, params, mode="compression", *, strain_rate=None, facto
     slow = _map([(pos, radius, params, mode, dict(kw, axis=a, strain_rate=r.strain_rate / factor))
                  for (_, pos, radius, a), r in zip(tests, fast)], workers)
     for lab, r, s in zip(labels, fast, slow):
-        _log(verbose, f"rate_check: {lab}: {r.peak_stress / 1e6:.3f} MPa at {r.strain_rate:.3g} 1/s "
-                      f"({r.seconds:.0f} s), {s.peak_stress / 1e6:.3f} MPa at {s.strain_rate:.3g} 1/s ({s.seconds:.0f} s)")
+        log.info("rate_check: %s: %.3f MPa at %.3g 1/s (%.0f s), %.3f MPa at %.3g 1/s (%.0f s)", lab,
+                 r.peak_stress / 1e6, r.strain_rate, r.seconds, s.peak_stress / 1e6, s.strain_rate, s.seconds)
     pf = float(np.mean([r.peak_stress for r in fast]))
     ps = float(np.mean([r.peak_stress for r in slow]))
     d = [s.peak_stress / r.peak_stress - 1.0 for r, s in zip(fast, slow)]
@@ -794,11 +804,6 @@ def micro_macro_fit(r, nu, e_over_k):
     )
 
 
-def _log(verbose, msg):
-    if verbose:
-        print(msg, flush=True)
-
-
 def identify(
     pos,
     radius,
@@ -816,7 +821,6 @@ def identify(
     elastic_kw=None,
     tension_kw=None,
     compression_kw=None,
-    verbose=False,
     **test_kw,
 ):
     """Identifies the concrete parameters of the packing (pos, radius) for ``target``
@@ -824,8 +828,8 @@ def identify(
     30 GPa, 0.2, 3.5 MPa, 40 MPa, 100 N/m). See the module doc for the method.
 
     base: fixed parameters (density, frictionAngle Φi, residualFrictionAngle Φc,
-    interactionRange; defaults 2400 kg/m³, 30°, 30°, and the γ_int giving 12 links per DE
-    away from the faces, :func:`range_for_links`, rounded to 0.001);
+    interactionRange; defaults 2400 kg/m³, 30°, 30°, and the γ_int giving ``LINKS_PER_DE``
+    (12) links per DE away from the faces, :func:`range_for_links`, rounded to 0.001);
     ratios: the Ks/Kn values of the elastic tests; strength: False stops after the elastic
     part; start: initial dict with tensileStrength, cohesion, softening; *_kw and test_kw:
     keyword arguments of :func:`uniaxial`. Returns a :class:`Calibration`.
@@ -843,8 +847,8 @@ def identify(
     if base:
         b.update(base)
     if "interactionRange" not in b:
-        b["interactionRange"] = round(range_for_links(pos, radius, 12.0), 3)
-        _log(verbose, f"identify: interactionRange {b['interactionRange']} (12 links per DE)")
+        b["interactionRange"] = round(range_for_links(pos, radius, LINKS_PER_DE), 3)
+        log.info("identify: interactionRange %s (%g links per DE)", b["interactionRange"], LINKS_PER_DE)
     E_t, nu_t = tgt["young"], tgt["poisson"]
     curves = {}
     ekw = dict(grip_dofs="axial")
@@ -859,12 +863,12 @@ def identify(
         res = uniaxial(pos, radius, p, "tension", elastic=True, **ekw)
         curves[f"elastic r={r:g}"] = res
         pts.append((r, res.nu, res.E / E_t))
-        _log(verbose, f"identify: elastic r = {r:g}: E/k = {res.E / E_t:.4f}, nu = {res.nu:.4f} ({res.seconds:.1f} s)")
+        log.info("identify: elastic r = %g: E/k = %.4f, nu = %.4f (%.1f s)", r, res.E / E_t, res.nu, res.seconds)
     r_a, nu_a, q_a = map(np.array, zip(*pts))
     fit = micro_macro_fit(r_a, nu_a, q_a)
     alpha, beta, gamma = fit["alpha"], fit["beta"], fit["gamma"]
-    _log(verbose, f"identify: fit alpha {alpha:.4f} beta {beta:.4f} gamma {gamma:.4f}; "
-                  f"nu residuals {np.round(fit['nu_res'], 4)}, E residuals {np.round(fit['e_res'], 4)}")
+    log.info("identify: fit alpha %.4f beta %.4f gamma %.4f; nu residuals %s, E residuals %s", alpha, beta, gamma,
+             np.round(fit["nu_res"], 4), np.round(fit["e_res"], 4))
     if not nu_t < 1.0 / alpha:
         raise ValueError(f"identify: target poisson {nu_t} >= 1/alpha = {1.0 / alpha:.4f}: not reachable with this packing (Ks < 0)")
     fit["checks"] = []
@@ -875,7 +879,8 @@ def identify(
         curves[f"check {it}"] = res
         rE, rnu = res.E / E_t - 1.0, res.nu / nu_t - 1.0
         fit["checks"].append(dict(alpha=alpha, beta=beta, gamma=gamma, E=res.E, nu=res.nu, res_E=rE, res_nu=rnu))
-        _log(verbose, f"identify: check {it}: E {res.E / 1e9:.4f} GPa ({100 * rE:+.2f} %), nu {res.nu:.4f} ({100 * rnu:+.2f} %)")
+        log.info("identify: check %d: E %.4f GPa (%+.2f %%), nu %.4f (%+.2f %%)", it, res.E / 1e9, 100 * rE, res.nu,
+                 100 * rnu)
         if (abs(rE) <= tol_elastic and abs(rnu) <= tol_elastic) or it == max_elastic_iter:
             break
         # correct α, β from the check point itself (γ kept)
@@ -935,9 +940,9 @@ def identify(
                  Gf_fracture=rt.Gf_fracture, qs_t=rt.quasi_static, qs_c=rc.quasi_static,
                  seconds=rt.seconds + rc.seconds)
         history.append(h)
-        _log(verbose, f"identify: iter {it}: T {T / 1e6:.4f} MPa C0 {rho * T / 1e6:.4f} MPa zeta {zeta:.4f} -> "
-                      f"sigma_t {rt.peak_stress / 1e6:.4f} sigma_c {rc.peak_stress / 1e6:.4f} MPa Gf {rt.Gf:.2f} N/m "
-                      f"({h['seconds']:.1f} s)")
+        log.info("identify: iter %d: T %.4f MPa C0 %.4f MPa zeta %.4f -> sigma_t %.4f sigma_c %.4f MPa Gf %.2f N/m "
+                 "(%.1f s)", it, T / 1e6, rho * T / 1e6, zeta, rt.peak_stress / 1e6, rc.peak_stress / 1e6, rt.Gf,
+                 h["seconds"])
         ok = (abs(rt.peak_stress / st - 1) <= tol_strength and abs(rc.peak_stress / sc_ - 1) <= tol_strength
               and abs(rt.Gf / gf - 1) <= tol_gf)
         h["score"] = max(abs(rt.peak_stress / st - 1) / tol_strength, abs(rc.peak_stress / sc_ - 1) / tol_strength,

@@ -56,15 +56,19 @@ contact fabric isotropic within 0.003; about 12 links per DE at γ_int = 1.35–
 (``docs/calibration/RESULTS.md`` has the table for γ_int = 1.1–1.5).
 
 Units: SI throughout (lengths in m); the packing material's stiffness and density are
-internal and do not matter (only the number of steps does).
+internal and do not matter (only the number of steps does). Progress goes to the ``logging``
+logger ``fracas.pack``: INFO per phase, DEBUG per step of the slow compression.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
+log = logging.getLogger(__name__)
 
 __all__ = ["dense_box", "stats", "PackInfo", "pairs_within", "loose_cloud", "remove_overlaps"]
 
@@ -288,7 +292,6 @@ def dense_box(
     threads=None,
     overlap="shrink",
     info=False,
-    verbose=False,
 ):
     """A dense isotropic polydisperse packing in a box of about ``size`` (see the module doc).
 
@@ -377,8 +380,7 @@ def dense_box(
             steps[phase] += 20
             lo, hi = box(sim)
         pos = sim.positions
-        if verbose:
-            print(f"pack: {phase} done at step {total}, box solid fraction {vol / np.prod(hi - lo):.4f}")
+        log.info("dense_box: %s phase done at step %d, box solid fraction %.4f", phase, total, vol / np.prod(hi - lo))
     # slow compression / relaxation cycles until the relaxed mean overlap reaches the target
     static = 0.0
     for cycle in range(max_cycles):
@@ -393,8 +395,7 @@ def dense_box(
             rising = rising or ov > 1.2 * lowest
             lo, hi = box(sim)
             phi = vol / float(np.prod(hi - lo))
-            if verbose:
-                print(f"pack: slow step {total:6d} box solid fraction {phi:.4f} overlap {ov:.2e} Z {z:.2f}")
+            log.debug("dense_box: slow step %6d, box solid fraction %.4f, mean overlap %.2e, Z %.2f", total, phi, ov, z)
             if (rising and ov >= dyn_factor * target_overlap) or (target_fraction is not None and phi >= target_fraction):
                 break
         pos = sim.positions
@@ -411,8 +412,7 @@ def dense_box(
         pos = sim.positions
         static, z = _mean_overlap(pos, radius, r_mean)
         cycles.append((static, z, vol / float(np.prod(hi - lo))))
-        if verbose:
-            print(f"pack: relaxed after {done} steps: overlap {static:.2e} Z {z:.2f}")
+        log.info("dense_box: relaxed after %d steps: mean overlap %.2e, Z %.2f", done, static, z)
         if static >= target_overlap or (target_fraction is not None and cycles[-1][2] >= target_fraction):
             break
         # not dense enough yet: the network is jammed now, so its dynamic overlap is nearly

@@ -2,6 +2,7 @@
 minute on 2 cores; the strength identification is slower and runs only with
 FRACAS_SLOW_TESTS=1)."""
 
+import logging
 import math
 import os
 
@@ -49,6 +50,17 @@ def test_pack_is_deterministic():
     c = pack.dense_box(1.0, R, seed=8, n=300)
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert not np.array_equal(a[0], c[0])
+
+
+def test_progress_goes_to_the_logger_not_to_stdout(caplog, capsys):
+    """dense_box's phases at INFO and its slow-compression steps at DEBUG on ``fracas.pack``;
+    the library prints nothing."""
+    with caplog.at_level(logging.DEBUG, logger="fracas"):
+        pack.dense_box(1.0, R, seed=7, n=300)
+    recs = [r for r in caplog.records if r.name == "fracas.pack"]
+    assert any(r.levelno == logging.INFO and "phase done" in r.getMessage() for r in recs)
+    assert any(r.levelno == logging.DEBUG and "slow step" in r.getMessage() for r in recs)
+    assert capsys.readouterr().out == ""
 
 
 def test_pairs_within_matches_brute_force():

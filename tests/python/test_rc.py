@@ -2,12 +2,15 @@
 3-point bending run against Euler–Bernoulli. No YADE needed: the concrete comes from
 fracas.pack.dense_box (packing='fracas'), the same builder as inside YADE otherwise."""
 
+import logging
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 import fracas
+from fracas.calibrate import LINKS_PER_DE
 from fracas.pack import pairs_within
 from fracas_yade import rc
 
@@ -22,7 +25,9 @@ def packing():
 
 @pytest.fixture(scope="module")
 def beam(packing):
-    return rc.build_beam(rc.small_beam(), packing=packing, load_velocity=0.05)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", rc.PackingWarning)  # dense_box is the calibration's packing
+        return rc.build_beam(rc.small_beam(), packing=packing, load_velocity=0.05)
 
 
 @pytest.fixture(scope="module")
@@ -83,9 +88,53 @@ def test_no_steel_concrete_overlap_and_every_steel_de_has_interface_links(beam, 
     assert np.all(per[beam.steel_rows] >= beam.spec.min_interface_links)
     # each link joins one steel and one concrete DE
     assert np.all(steel[rows[:, 0]] != steel[rows[:, 1]])
-    # the interface ranges: at least the law's default, capped
-    for _, rng in beam.interfaces.values():
-        assert 1.25 <= rng <= beam.spec.max_interface_range
+    # the interface ranges: at least the law's default, capped; dense_box leaves no stirrup DE unbonded
+    for d, (_, rng) in beam.interfaces.items():
+        assert 1.25 <= rng <= beam.spec.interface_range_cap(d)
+    assert len(beam.unbonded) == 0
+
+
+def test_calibrated_packing_keeps_the_identified_range_and_its_links_per_de(beam, sim):
+    """dense_box is the calibration's packing: γ_int stays the identified 1.345, which gives it the
+    calibration's 12 links per DE away from the faces (11.94 measured). The beam itself has fewer
+    per concrete DE (7.96): the faces and the holes at the steel."""
+    assert beam.params["concrete"]["interactionRange"] == rc.CONCRETE_CALIBRATED["interactionRange"] == 1.345
+    assert abs(beam.links_per_de / LINKS_PER_DE - 1) <= rc.LINKS_TOLERANCE
+    assert 6.0 < 2 * beam.link_counts(sim)["cohesive"] / len(beam.concrete_rows) < beam.links_per_de
+
+
+def test_looser_packing_gets_the_calibrations_links_per_de_and_a_warning(packing):
+    """A packing looser than the calibration's (here dense_box with its radii 5 % smaller, as
+    randomDensePack is looser than dense_box): the builder sets γ_int for 12 links per DE and
+    warns that the other parameters belong to another packing; a γ_int given by the caller is
+    kept, with the warning."""
+    pos, rad = packing
+    loose = (pos, 0.95 * rad)
+    with pytest.warns(rc.PackingWarning, match=r"interactionRange set to 1\.[4-9].*identify them on this packing"):
+        b = rc.build_beam(rc.small_beam(), packing=loose)
+    g = b.params["concrete"]["interactionRange"]
+    assert g > 1.4 and abs(b.links_per_de / LINKS_PER_DE - 1) < 0.02, (g, b.links_per_de)
+    with pytest.warns(rc.PackingWarning, match="identified on another packing"):
+        b = rc.build_beam(rc.small_beam(), packing=loose, concrete=dict(interactionRange=1.345))
+    assert b.params["concrete"]["interactionRange"] == 1.345 and b.links_per_de < (1 - rc.LINKS_TOLERANCE) * LINKS_PER_DE
+
+
+def test_stirrup_des_in_a_void_stay_unbonded_up_to_max_unbonded(packing):
+    """A void in the concrete around a stirrup leg (mid-height, 0.38 m): the stirrup DEs there,
+    with no concrete within the cap, stay without interface links (``beam.unbonded``) instead of
+    the range being stretched across the void; beyond ``max_unbonded`` it is a named error."""
+    pos, rad = packing
+    keep = np.linalg.norm(pos - (0.38, 0.013, 0.05), axis=1) > 0.028
+    hole = (pos[keep], rad[keep])
+    b = rc.build_beam(rc.small_beam(), packing=hole)
+    sim = b.simulation(track_energy=False)
+    per = np.bincount(sim.interfaces()["rows"].astype(np.int64).ravel(), minlength=b.num_des)
+    stirrups = np.concatenate(b.stirrup_rows)
+    assert 0 < len(b.unbonded) <= b.spec.max_unbonded * len(stirrups)
+    assert np.isin(b.unbonded, stirrups).all() and np.all(per[b.unbonded] == 0)
+    assert np.all(per[np.concatenate(b.bar_rows)] >= 1), "every bar DE bonded"
+    assert "without concrete in range" in b.summary(sim)
+    _err(lambda: rc.build_beam(rc.small_beam(max_unbonded=0.0), packing=hole), "max_unbonded")
 
 
 def test_scene_file_roundtrip(beam, tmp_path, packing):
@@ -153,6 +202,28 @@ def test_named_errors():
     lay = rc.RebarLayout([rc.Bar([(0.02, 0.03, 0.02), (0.025, 0.03, 0.02)], 0.008, name="short")])
     _err(lambda: lay.validate(*rc.small_beam().box), "bars[short] bar segment 0")
     _err(lambda: rc.build_beam(rc.small_beam(), packing="nope"), "packing")
+    _err(lambda: rc.small_beam(max_interface_range=1.0), "max_interface_range")
+    _err(lambda: rc.small_beam(max_unbonded=1.0), "max_unbonded")
+    _err(lambda: rc.small_beam(min_interface_links=0), "min_interface_links")
+    _err(lambda: rc.small_beam(min_interface_links=1.5), "min_interface_links")
+    _err(lambda: rc.build_beam(rc.small_beam(), packing="yade", spheres_in_cell=0), "spheres_in_cell")
+
+
+def test_bar_des_must_reach_concrete_within_the_cap(packing):
+    """The bars of the small beam need an interface range of 1.79 on dense_box: a cap of 1.5 is a
+    named error (the stirrups' leniency does not apply to bars)."""
+    e = _err(lambda: rc.build_beam(rc.small_beam(max_interface_range=1.5), packing=packing),
+             "interface range of bars d=6 mm")
+    assert "1.5" in str(e)
+
+
+def test_progress_goes_to_the_logger(packing, caplog, capsys):
+    with caplog.at_level(logging.INFO, logger="fracas_yade.rc"):
+        b = rc.build_beam(rc.small_beam(), packing=packing)
+    msgs = [r.getMessage() for r in caplog.records if r.name == "fracas_yade.rc"]
+    assert any(m.startswith("concrete packing: given") for m in msgs)
+    assert b.summary() in msgs
+    assert capsys.readouterr().out == ""
 
 
 def test_yield_above_ultimate_is_refused_by_the_scene(packing):
@@ -219,7 +290,10 @@ def test_rc_beam_stiffness_against_euler_bernoulli(packing):
 
 def test_builder_inside_yade_with_random_dense_pack():
     """The same builder in a real `yade -n -x` process, the concrete from yade.pack.randomDensePack
-    (yade_plugin/crosscheck/rc_yade_packing.py: no overlaps, every steel DE linked, 200 steps)."""
+    (yade_plugin/crosscheck/rc_yade_packing.py: pieces of both presets, 0.45 and 0.30 m long, with
+    the default arguments but a 500-sphere periodic cell, for time; the whole beams take minutes
+    and are in docs/rc/RESULTS.md): the calibration's 12 links per DE, a PackingWarning, every bar
+    DE linked, no overlaps, 200 steps."""
     import os
 
     from conftest import ROOT, run_yade

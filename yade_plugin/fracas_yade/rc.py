@@ -35,7 +35,8 @@ Geometry and conventions (SI units: m, Pa, kg/m³, s)
   removed as dense_box removes them). ``'auto'`` takes YADE when the script runs inside YADE
   (``yade`` already imported) and fracas otherwise. Overlaps of the YADE packing are removed
   the same way (:func:`fracas.pack.remove_overlaps`): a link that breaks becomes a contact
-  that pushes as soon as D < Ra + Rb.
+  that pushes as soon as D < Ra + Rb. The two packings are not the same material: see
+  "Concrete parameters and the packing" below.
 * **Steel–concrete**: every concrete DE closer than r_c + r_s to a steel DE (centre distance)
   is removed (``overlap='remove'``, the default; ``overlap='shrink'`` instead keeps those that
   can be shrunk to touch the steel with a radius of at least ``shrink_min``·r_mean). Each steel
@@ -48,17 +49,27 @@ Geometry and conventions (SI units: m, Pa, kg/m³, s)
   builder therefore sets each steel material's interface range to the smallest value ≥ the
   default that gives every steel DE of that material at least ``min_interface_links``
   interface links (the criterion of ``fracas::rebar::interface_links``: D ≤ range·(Rs + Rc)
-  and the concrete centre outside the bar's cylinder), capped by ``max_interface_range`` (a
-  named error beyond: use smaller concrete DEs). A steel DE's bar surface π·d·L is shared
+  and the concrete centre outside the bar's cylinder), capped by ``max_interface_range``
+  (default, per diameter d: 1 + 2·r_mean/(d/2 + r_mean), i.e. a gap of one mean DE diameter
+  between the steel and concrete surfaces: a link bridges at most one missing DE;
+  :meth:`BeamSpec.interface_range_cap`). Every DE of a longitudinal bar must reach concrete
+  within the cap (a named error otherwise: use smaller concrete DEs or ``overlap='shrink'``);
+  stirrup DEs that do not (stirrup legs and corners in a cover thinner than a DE diameter,
+  where the packing leaves a void) stay without interface links, up to ``max_unbonded`` of
+  the stirrup DEs of that diameter (a named error beyond; ``RCBeam.unbonded`` lists them): the
+  range is not stretched across a void for them. A steel DE's bar surface π·d·L is shared
   among its links, so the bond force per length does not depend on the range; only the
-  links' lever arms do.
+  links' lever arms do. A YADE packing needs larger ranges than dense_box, its cut faces and
+  looser packing leaving larger voids around the steel (small beam, seeds 1–3: 1.85–2.03 for
+  the bars and 2.25–2.44 for the stirrups, against 1.79 and 1.72 on dense_box).
 * One steel material per bar diameter (the interface law, fib MC2010 bond via
   :func:`fracas.interface_defaults`, depends on it), one interface law per (steel, concrete)
   pair; cohesive links (concrete), beam links (bars, stirrups closed) and interface links are
   all made by fracas at t = 0 (``fracas.Simulation``).
 * **Supports** (simply supported, span ``span`` centred on the beam): the bottom layer of
   concrete DEs (those whose lowest point is within ``layer``·r_mean of the lowest DE surface
-  of the strip, so that a cut, rough face works as a moulded one) in a strip of width
+  of the strip, so that a cut, rough face works as a moulded one, and at least the 3 lowest:
+  the first layer of a cut face can be sparse) in a strip of width
   ``support_width`` across the whole width, centred at x = (L ∓ span)/2, blocked in z at zero
   velocity (fracas' blocked DOFs keep their velocity, YADE's convention). The left strip is
   also blocked in x and y (a pin: no rigid-body motion), the right one only in z (a roller:
@@ -80,32 +91,81 @@ Geometry and conventions (SI units: m, Pa, kg/m³, s)
   the plate. (With the steel at rest in the moving concrete, the bars' momentum deficit
   pushed about 2 kN on the plate of :func:`small_beam` within 70 µs.)
 
+Concrete parameters and the packing
+-----------------------------------
+The local parameters of the concrete (:data:`CONCRETE_CALIBRATED`: α, β, γ, T, C0, ζ and
+γ_int) belong to the packing they were identified on (``fracas.calibrate``): a
+``fracas.pack.dense_box`` packing (frictionless wall compression, radii r_mean·(1 ± 0.2),
+inner solid fraction 0.634), where γ_int = 1.345 gives
+``fracas.calibrate.LINKS_PER_DE`` = 12 cohesive links per DE away from the faces (the
+calibration chooses γ_int for them). The builder measures the same number on the beam's
+packing before the steel is placed (``fracas.pack.stats``' ``links_per_de_inner``: the DEs
+farther than 2 r_mean from the faces) at the parameters' γ_int, and ``RCBeam.links_per_de``
+keeps it:
+
+* within ``LINKS_TOLERANCE`` (5 %) of 12 the parameters are taken to belong to the packing and
+  are used as they are (dense_box beams: 11.9);
+* otherwise the packing is another material and a :class:`PackingWarning` says so. With the
+  calibrated parameters the builder then sets γ_int to the value that gives the 12 links per
+  DE on this packing (``fracas.calibrate.range_for_links``), so that the link density is the
+  one the calibration assumed, and keeps the other parameters; an ``interactionRange`` given in
+  ``concrete`` (or ``spec.concrete``) is kept as given. ``yade.pack.randomDensePack`` is such a
+  packing: its periodic compression runs with friction (tan 0.5 between the spheres) and
+  stops looser (inner solid fraction 0.55–0.57, 10.2 links per DE at γ_int = 1.345, 12 at
+  1.44–1.49); the same radii are used (``rRelFuzz`` = r_fuzz, uniform). Its beam has the
+  calibration's links per DE but not the calibration's E, ν and strengths, which were not
+  identified on it: on a randomDensePack cube of 6976 DEs (r_mean 5 mm) the elastic test of
+  the calibrated parameters gives E = 19.2 GPa at γ_int = 1.345 and 24.4 GPa at the 1.448 of
+  12 links per DE (ν 0.209, 0.203), against the target 30 GPa, 0.2 that they give on
+  dense_box; ``identify`` on that cube finds α, β, γ = 3.894, 2.623, 3.884 (dense_box: 3.998,
+  3.315, 4.837).
+
+What to do when the packing differs: identify the concrete on a specimen of the same
+packing and pass the result, e.g. inside YADE ::
+
+    pos, rad, _ = rc.concrete_packing((0, 0, 0), (0.2, 0.2, 0.2), 0.005, packing="yade")
+    cal = fracas.calibrate.identify(pos, rad)  # α, β, γ: 9 s here; T, C0, ζ: minutes (476 s in all on 10 000 DEs)
+    beam = rc.build_beam(rc.paper_beam(), concrete=cal.params)
+
+(``identify`` chooses its γ_int for 12 links per DE on that packing, so the beam's packing of
+the same generator matches and nothing is warned), or build with ``packing='fracas'``.
+
 Errors
 ------
 Bad input raises :class:`RCError` (a :class:`fracas.SceneError`, so also a ``ValueError``)
 whose message names the field and its value, like the Rust scene's: non-positive dimensions,
 a span that does not fit, a negative cover or a bar polyline leaving the concrete, bars or
 stirrups closer than their diameters (centre distance below (d1 + d2)/2, the steel DEs would
-overlap), a stirrup spacing below the stirrup diameter. σy > σr is refused by the Rust scene
-(``steel.ultimate_stress``).
+overlap), a stirrup spacing below the stirrup diameter, ``max_interface_range`` ≤ 1,
+``max_unbonded`` outside [0, 1), ``min_interface_links`` or ``spheres_in_cell`` not a whole
+number ≥ 1, a bar DE without concrete within the interface range cap, more unbonded stirrup
+DEs than ``max_unbonded``. σy > σr is refused by the Rust scene (``steel.ultimate_stress``).
+
+Progress (the packing, the summary of the beam) goes to the ``logging`` logger
+``fracas_yade.rc`` at INFO.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 import fracas
 from fracas.bond import STEEL
-from fracas.calibrate import IDENTIFIED
-from fracas.pack import pairs_within, remove_overlaps
+from fracas.calibrate import IDENTIFIED, LINKS_PER_DE, range_for_links
+from fracas.pack import pairs_within, remove_overlaps, stats
+
+log = logging.getLogger(__name__)
 
 __all__ = [
     "RCError",
+    "PackingWarning",
     "Bar",
     "RebarLayout",
     "BeamSpec",
@@ -124,6 +184,7 @@ __all__ = [
     "three_point_bending",
     "STEEL_B500",
     "CONCRETE_CALIBRATED",
+    "LINKS_TOLERANCE",
 ]
 
 
@@ -135,12 +196,20 @@ class RCError(fracas.SceneError):
         super().__init__(f"invalid RC beam: {field} is {value}; expected {expected}")
 
 
+class PackingWarning(UserWarning):
+    """The concrete parameters were not identified on the beam's packing (module doc,
+    "Concrete parameters and the packing")."""
+
+
 #: B500 reinforcing steel: :data:`fracas.bond.STEEL` (E, ν, ρ, σy, Et 1 % hardening, σr, εmax).
 STEEL_B500 = dict(STEEL, frictionAngle=0.5)
 
 #: The concrete: :data:`fracas.calibrate.IDENTIFIED` (identified on a ``fracas.pack.dense_box``
-#: packing; a YADE randomDensePack packing is another packing, used as is here).
+#: packing; on another packing see the module doc, "Concrete parameters and the packing").
 CONCRETE_CALIBRATED = dict(IDENTIFIED)
+#: Relative tolerance on the bulk cohesive links per DE of the beam's packing, against
+#: ``fracas.calibrate.LINKS_PER_DE``, within which the concrete parameters belong to it [-].
+LINKS_TOLERANCE = 0.05
 
 
 def _concrete_params(over=None):
@@ -341,8 +410,9 @@ class BeamSpec:
     steel: dict = field(default_factory=dict)
     interface: dict = field(default_factory=dict)  #: overrides of fracas.interface_defaults(fck, d)
     fck: float = 32e6  #: characteristic strength for the interface defaults (f_cm = 40 MPa) [Pa]
-    min_interface_links: int = 1
-    max_interface_range: float = 2.0
+    min_interface_links: int = 1  #: interface links every steel DE gets (module doc, "Steel–concrete")
+    max_interface_range: float = None  #: cap of the interface ranges [-]; None: interface_range_cap's default
+    max_unbonded: float = 0.05  #: fraction of a diameter's stirrup DEs that may stay without interface links [-]
     damping: float = 0.15  #: YADE non-viscous damping λ (the calibration's, calibrate.DAMPING)
 
     def __post_init__(self):
@@ -364,7 +434,25 @@ class BeamSpec:
             raise RCError("load_width", self.load_width, f"less than the span {self.span} m")
         if 2 * self.r_mean * (1 + self.r_fuzz) > min(self.width, self.height):
             raise RCError("r_mean", self.r_mean, f"DEs smaller than the section {self.width} x {self.height} m")
+        if not (isinstance(self.min_interface_links, (int, np.integer)) and self.min_interface_links >= 1):
+            raise RCError("min_interface_links", self.min_interface_links, "a whole number >= 1")
+        if self.max_interface_range is not None:
+            _finite("max_interface_range", self.max_interface_range)
+            if self.max_interface_range <= 1:
+                raise RCError("max_interface_range", self.max_interface_range,
+                              "a range > 1 (in units of Rs + Rc), or None for the default")
+        _finite("max_unbonded", self.max_unbonded)
+        if not 0 <= self.max_unbonded < 1:
+            raise RCError("max_unbonded", self.max_unbonded, "a fraction in [0, 1)")
         return self
+
+    def interface_range_cap(self, diameter):
+        """The largest interface range [-] (in units of Rs + Rc) for steel of ``diameter`` [m]:
+        ``max_interface_range``, or by default 1 + 2·r_mean/(d/2 + r_mean), the range at which
+        the gap between the steel and a mean concrete DE is one mean DE diameter."""
+        if self.max_interface_range is not None:
+            return float(self.max_interface_range)
+        return 1.0 + 2.0 * self.r_mean / (0.5 * diameter + self.r_mean)
 
     def layout(self):
         return RebarLayout.rectangular(self.length, self.width, self.height, self.cover, self.bottom_diameter,
@@ -425,9 +513,10 @@ def concrete_packing(lo, hi, r_mean, r_fuzz=0.2, *, packing="auto", seed=1, sphe
                      threads=1):
     """Concrete DEs filling the box [lo, hi]: (pos (n,3), radius (n,), source). ``packing``:
     'yade' (``yade.pack.randomDensePack`` on ``inAlignedBox``, periodic with
-    ``spheres_in_cell``, ``memoize`` a memoizeDb path), 'fracas' (``fracas.pack.dense_box``),
-    'auto' (YADE inside YADE), or a (pos, radius) pair given by the caller. Overlaps are
-    removed in every case (module doc)."""
+    ``spheres_in_cell`` ≥ 1, ``memoize`` a memoizeDb path: YADE then reuses a stored periodic cell
+    of about the same proportions and r_fuzz, whatever its seed), 'fracas'
+    (``fracas.pack.dense_box``), 'auto' (YADE inside YADE), or a (pos, radius) pair given by
+    the caller. Overlaps are removed in every case (module doc)."""
     lo = np.asarray(lo, float)
     hi = np.asarray(hi, float)
     if not isinstance(packing, str):
@@ -438,6 +527,9 @@ def concrete_packing(lo, hi, r_mean, r_fuzz=0.2, *, packing="auto", seed=1, sphe
         if kind == "auto":
             kind = "yade" if _yade_running() else "fracas"
         if kind == "yade":
+            if not (isinstance(spheres_in_cell, (int, np.integer)) and spheres_in_cell >= 1):
+                # 0 would select randomDensePack's aperiodic mode, which does not keep r_mean
+                raise RCError("spheres_in_cell", spheres_in_cell, "a whole number >= 1 (a periodic cell)")
             from yade import pack
 
             kw = dict(radius=r_mean, rRelFuzz=r_fuzz, spheresInCell=spheres_in_cell, returnSpherePack=True,
@@ -535,7 +627,11 @@ class RCBeam:
     deflection gauge); support_axis_rows: free DEs at mid-height within one DE diameter of
     each support line (the reference of the deflection); materials: {'concrete': k,
     'steel': {diameter: k}}; interfaces: {diameter: (law index, range)}; removed: concrete DEs
-    removed for overlapping steel; packing: its source; seconds: build time."""
+    removed for overlapping steel; packing: its source; seconds: build time; params: the
+    material parameters used ({'concrete': …, 'steel': …}); links_per_de: the packing's
+    cohesive links per DE away from its faces at the concrete's γ_int, before the steel
+    (module doc, "Concrete parameters and the packing"); phi_bulk: its solid fraction there;
+    unbonded: the steel DE rows (stirrups) left without interface links."""
 
     spec: BeamSpec
     layout: RebarLayout
@@ -556,6 +652,8 @@ class RCBeam:
     params: dict = field(default_factory=dict)
     shrunk: int = 0
     phi_bulk: float = float("nan")
+    links_per_de: float = float("nan")
+    unbonded: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     @property
     def steel_rows(self):
@@ -586,14 +684,19 @@ class RCBeam:
                 f"{f', {self.shrunk} shrunk to touch it' if self.shrunk else ''}); links: "
                 f"{c['cohesive']} cohesive, {c['beam']} beam, {c['interface']} interface; load plate "
                 f"{len(self.load_rows)} DEs, supports {len(self.support_rows[0])} + {len(self.support_rows[1])} "
-                f"DEs; interface ranges "
+                f"DEs; concrete interactionRange {self.params['concrete']['interactionRange']:.4g} "
+                f"({self.links_per_de:.2f} links per DE in the packing's bulk); interface ranges "
                 + ", ".join(f"d={d * 1e3:g} mm: {r:.3f}" for d, (_, r) in sorted(self.interfaces.items()))
+                + (f" ({len(self.unbonded)} stirrup DEs without concrete in range)" if len(self.unbonded) else "")
                 + f"; built in {self.seconds:.1f} s")
 
 
-def _interface_range(pos, rad, steel, concrete, beams, default, need, cap, label):
-    """Smallest range >= default giving each steel DE in `steel` at least `need` interface
-    links (rust fracas::rebar::interface_links criterion)."""
+def _needed_ranges(pos, rad, steel, concrete, beams, need, cap):
+    """For each steel DE row of ``steel``, the smallest interface range [-] that gives it
+    ``need`` links to the DE rows ``concrete`` (the criterion of fracas::rebar::interface_links:
+    D <= range·(Rs + Rc), the concrete centre outside the bar's cylinder); inf where fewer than
+    ``need`` concrete DEs are within ``cap``·(Rs + Rc). ``beams``: the scene's beam links (the
+    bar axes)."""
     steel = np.asarray(steel)
     nb = {int(i): [] for i in steel}
     for a, b in beams:
@@ -627,42 +730,37 @@ def _interface_range(pos, rad, steel, concrete, beams, default, need, cap, label
     ok = dr > rad[st]
     ratio = d / (rad[st] + rad[co])
     st, ratio = st[ok], ratio[ok]
-    worst, worst_row = default, None
     order = np.lexsort((ratio, st))
     st, ratio = st[order], ratio[order]
     starts = np.searchsorted(st, steel)
     ends = np.searchsorted(st, steel, side="right")
-    for s, a, b in zip(steel, starts, ends):
-        if b - a < need:
-            raise RCError(f"interface range of {label}", f"> {cap} (steel DE row {s} has {b - a} concrete DEs within "
-                          f"{cap}·(Rs + Rc))", f"a range <= max_interface_range = {cap}: use smaller concrete DEs")
-        r = ratio[a + need - 1]
-        if r > worst:
-            worst, worst_row = r, s
-    return float(worst * (1 + 1e-9)) if worst_row is not None else float(default)
+    return np.array([ratio[a + need - 1] if b - a >= need else np.inf for a, b in zip(starts, ends)])
 
 
 def build_beam(spec, *, packing="auto", seed=1, load_velocity=0.0, concrete=None, steel=None, threads=1,
-               verbose=False, spheres_in_cell=2000, memoize=None, overlap="remove", shrink_min=0.5, interface=None):
+               spheres_in_cell=2000, memoize=None, overlap="remove", shrink_min=0.5, interface=None):
     """The DE model of ``spec`` (:class:`BeamSpec`; see the module doc): returns an
-    :class:`RCBeam`. ``packing``: see :func:`concrete_packing`; ``load_velocity`` [m/s] (down,
-    > 0) of the loading plate, with the matching initial velocity field; ``concrete`` /
-    ``steel``: parameter overrides (on top of the spec's)."""
+    :class:`RCBeam`. ``packing``, ``seed``, ``spheres_in_cell``, ``memoize``: see
+    :func:`concrete_packing`; ``load_velocity`` [m/s] (down, > 0) of the loading plate, with
+    the matching initial velocity field; ``concrete`` / ``steel`` / ``interface``: parameter
+    overrides (on top of the spec's); ``overlap``, ``shrink_min``: the concrete DEs overlapping
+    the steel (module doc, "Steel–concrete"); ``threads``: dense_box's pool. The concrete's
+    γ_int follows the packing (module doc, "Concrete parameters and the packing"; warns
+    :class:`PackingWarning`)."""
     t0 = time.perf_counter()
     spec = spec.check()
     _finite("load_velocity", load_velocity)
     lo, hi = spec.box
     layout = spec.layout()
     cents = layout.validate(lo, hi)
-    cpar = _concrete_params({**spec.concrete, **(concrete or {})})
+    c_over = {**spec.concrete, **(concrete or {})}
+    cpar = _concrete_params(c_over)
     spar = {**STEEL_B500, **spec.steel, **(steel or {})}
     pos, rad, source = concrete_packing(lo, hi, spec.r_mean, spec.r_fuzz, packing=packing, seed=seed,
                                         spheres_in_cell=spheres_in_cell, memoize=memoize, threads=threads)
-    # solid fraction of the packing away from its faces (before the steel): the density at
-    # which its E was calibrated, the reference of effective_section()
-    ilo, ihi = lo + 2 * spec.r_mean, hi - 2 * spec.r_mean
-    inner = np.all((pos >= ilo) & (pos <= ihi), axis=1)
-    phi_bulk = float((4 / 3 * np.pi * rad[inner] ** 3).sum() / np.prod(ihi - ilo))
+    log.info("concrete packing: %s, %d DEs (%.1f s)", source, len(pos), time.perf_counter() - t0)
+    cpar["interactionRange"], links_per_de, phi_bulk = _interaction_range(
+        pos, rad, lo, hi, cpar["interactionRange"], "interactionRange" in c_over, source)
     # concrete DEs overlapping a steel DE (centre distance < r_c + r_s) go
     spos = np.concatenate(cents) if cents else np.zeros((0, 3))
     srad = np.concatenate([np.full(len(c), 0.5 * b.diameter) for c, b in zip(cents, layout.all)]) if cents \
@@ -697,14 +795,15 @@ def build_beam(spec, *, packing="auto", seed=1, load_velocity=0.0, concrete=None
 
     def layer(x, half, side):
         """DEs of the strip |x − x0| <= half whose surface comes within `lay` of the strip's
-        outermost DE surface on `side` (bottom: −1, top: +1): the first layer of a moulded
-        face (dense_box) or of a cut one (randomDensePack cropped to the box)."""
-        inx = np.abs(pos[:, 0] - x) <= half
-        if side < 0:
-            lowest = (pos[inx, 2] - rad[inx]).min() if inx.any() else 0.0
-            return np.nonzero(inx & (pos[:, 2] - rad < lowest + lay))[0]
-        highest = (pos[inx, 2] + rad[inx]).max() if inx.any() else h
-        return np.nonzero(inx & (pos[:, 2] + rad > highest - lay))[0]
+        outermost DE surface on `side` (bottom: −1, top: +1), and at least its 3 outermost DEs:
+        the first layer of a moulded face (dense_box) or of a cut one (randomDensePack cropped
+        to the box, whose first layer can be sparse)."""
+        inx = np.nonzero(np.abs(pos[:, 0] - x) <= half)[0]
+        if not len(inx):
+            return inx
+        depth = pos[inx, 2] - rad[inx] if side < 0 else h - pos[inx, 2] - rad[inx]  # DE surface to the face [m]
+        depth = depth - depth.min()
+        return np.sort(inx[np.argsort(depth, kind="stable")[:max(np.count_nonzero(depth < lay), 3)]])
 
     left = layer(xs_left, sw, -1)
     right = layer(xs_right, sw, -1)
@@ -730,21 +829,36 @@ def build_beam(spec, *, packing="auto", seed=1, load_velocity=0.0, concrete=None
         ids = sc.add_bar(bb.points, bb.diameter, msteel[float(bb.diameter)])
         rows = np.arange(sc.num_spheres - len(ids), sc.num_spheres)
         (stirrup_rows if bb.kind == "stirrup" else bar_rows).append(rows)
-    # interfaces, one per steel diameter, ranges so that every steel DE gets concrete
-    allp, allr = sc.positions, sc.radii
-    beams = sc.beams
+    # interfaces, one per steel diameter, ranges so that every steel DE gets concrete (module doc)
     crow = np.arange(nc)
-    interfaces = {}
+    allp, allr, beams = sc.positions, sc.radii, sc.beams
+    interfaces, unbonded = {}, [np.zeros(0, np.int64)]
     for dd, ms in msteel.items():
-        srows = np.concatenate([r for r, bb in zip(bar_rows + stirrup_rows, layout.bars + layout.stirrups)
-                                if float(bb.diameter) == dd])
+        label = f"d={dd * 1e3:g} mm"
+        rows = [(r, bb.kind == "stirrup") for r, bb in zip(bar_rows + stirrup_rows, layout.bars + layout.stirrups)
+                if float(bb.diameter) == dd]
+        srows = np.concatenate([r for r, _ in rows])
+        lenient = np.concatenate([np.full(len(r), st) for r, st in rows])
         kw = fracas.interface_defaults(spec.fck, dd)
         kw.pop("name", None)
         kw.update({**spec.interface, **(interface or {})})
-        rng = _interface_range(allp, allr, srows, crow, beams, kw["range"], spec.min_interface_links,
-                               spec.max_interface_range, f"steel d={dd * 1e3:g} mm")
+        cap = spec.interface_range_cap(dd)
+        need = _needed_ranges(allp, allr, srows, crow, beams, spec.min_interface_links, cap)
+        far = ~np.isfinite(need)
+        if np.any(far & ~lenient):
+            s = int(srows[np.nonzero(far & ~lenient)[0][0]])
+            raise RCError(f"interface range of bars {label}", f"> {cap:.4g} (bar DE row {s} has fewer than "
+                          f"{spec.min_interface_links} concrete DEs within {cap:.4g}·(Rs + Rc))",
+                          f"a range <= max_interface_range = {cap:.4g}: use smaller concrete DEs or overlap='shrink'")
+        if far.sum() > spec.max_unbonded * lenient.sum():
+            raise RCError("max_unbonded", spec.max_unbonded,
+                          f"at least {far.sum() / lenient.sum():.4g}, the fraction of the stirrup DEs of {label} with "
+                          f"fewer than {spec.min_interface_links} concrete DEs within {cap:.4g}·(Rs + Rc) "
+                          f"({far.sum()} of {lenient.sum()}): use smaller concrete DEs or overlap='shrink'")
+        unbonded.append(srows[far])
+        rng = float(max(kw["range"], need[~far].max(initial=0.0) * (1 + 1e-9)))
         kw["range"] = rng
-        k = sc.add_interface(ms, mc, **kw, name=f"interface d={dd * 1e3:g} mm")
+        k = sc.add_interface(ms, mc, **kw, name=f"interface {label}")
         interfaces[dd] = (k, rng)
     if v:
         vel, ang = initial_velocity_field(sc.positions, spec, v, z_pin=float(pos[left, 2].mean()))
@@ -767,10 +881,35 @@ def build_beam(spec, *, packing="auto", seed=1, load_velocity=0.0, concrete=None
                   stirrup_rows=stirrup_rows, load_rows=load, support_rows=(left, right),
                   midspan_bottom_rows=mid_bottom, support_axis_rows=(ax_left, ax_right), materials=dict(
                       concrete=mc, steel=msteel), interfaces=interfaces, load_velocity=v, removed=removed, shrunk=shrunk, phi_bulk=phi_bulk,
-                  packing=source, seconds=time.perf_counter() - t0, params=dict(concrete=cpar, steel=spar))
-    if verbose:
-        print(beam.summary())
+                  packing=source, seconds=time.perf_counter() - t0, params=dict(concrete=cpar, steel=spar),
+                  links_per_de=links_per_de, unbonded=np.concatenate(unbonded))
+    if log.isEnabledFor(logging.INFO):  # the summary counts the links: it builds a Simulation
+        log.info("%s", beam.summary())
     return beam
+
+
+def _interaction_range(pos, rad, lo, hi, gamma, given, source):
+    """(γ_int, the bulk links per DE at it, the bulk solid fraction) of the packing (pos, rad) in
+    the box [lo, hi] for concrete parameters of interaction range ``gamma`` (``given``: by the
+    caller); module doc, "Concrete parameters and the packing"."""
+    st = stats(pos, rad, lo, hi, ranges=(gamma,))
+    n, phi = st["links_per_de_inner"][gamma], st["solid_fraction_inner"]
+    if abs(n / LINKS_PER_DE - 1) <= LINKS_TOLERANCE:
+        return gamma, n, phi
+    g12 = round(range_for_links(pos, rad, LINKS_PER_DE), 3)
+    what = (f"concrete packing {source}: {n:.2f} cohesive links per DE in its bulk (solid fraction {phi:.3f}) at "
+            f"interactionRange {gamma}, not the calibration's {LINKS_PER_DE:g} ({g12} gives them)")
+    if given:
+        warnings.warn(f"{what}: the concrete parameters given were identified on another packing", PackingWarning,
+                      stacklevel=3)
+        return gamma, n, phi
+    n12 = stats(pos, rad, lo, hi, ranges=(g12,))["links_per_de_inner"][g12]
+    warnings.warn(f"{what}: interactionRange set to {g12} ({n12:.2f} links per DE); the other concrete parameters "
+                  f"were identified on fracas.pack.dense_box, so E, nu and the strengths of this beam are not the "
+                  f"calibration's: identify them on this packing (fracas.calibrate.identify) and pass "
+                  f"concrete=cal.params, or use packing='fracas' (fracas_yade.rc module doc)", PackingWarning,
+                  stacklevel=3)
+    return g12, n12, phi
 
 
 def save_small_beam(path="small_beam.fracas", load_velocity=0.05, **kw):
