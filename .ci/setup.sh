@@ -50,5 +50,5 @@ WRAP
 chmod +x "$venv/bin/yade"
 
 echo "setup: building the fracas binary (with MPI)"
-cargo build --release --quiet --features mpi --bin fracas
+cargo build --release --quiet --features cli,mpi --bin fracas
 "$py" -c "import fracas, fracas_yade; print('setup: fracas', fracas.__version__, 'ready in', '$venv')"

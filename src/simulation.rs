@@ -159,8 +159,15 @@ impl Simulation {
         model.clock.dt = dt;
         model.clock.dt_crit = dt_crit;
         model.settings.dt = Some(dt);
+        let pipeline = Pipeline::build(&model.facts());
+        log::info!(
+            "{} points, dt = {dt:e} s = {:.4} dt_crit (dt_crit = {dt_crit:e} s), {} stages",
+            model.points(),
+            dt / dt_crit,
+            pipeline.stages.len()
+        );
         Ok(Simulation {
-            pipeline: Pipeline::build(&model.facts()),
+            pipeline,
             model,
             pool,
             allow_unstable: opts.allow_unstable,
@@ -402,6 +409,7 @@ impl Simulation {
         clock.dt_crit = dt_crit;
         clock.dt = dt;
         self.model.settings.dt = Some(dt);
+        log::info!("link constants replaced: dt_crit = {dt_crit:e} s, dt = {dt:e} s");
         Ok(())
     }
 

@@ -7,7 +7,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash .ci/setup.sh
 echo "== Rust tests"
-cargo test --release --features mpi  # (the same features as the binary setup built)
+cargo test --release --features cli,mpi  # (the same features as the binary setup built)
 echo "== Python tests (incl. YADE cross-checks)"
 .venv/bin/python -m pytest tests/python -q
 echo "== the same wheel in a plain CPython (not Debian's)"

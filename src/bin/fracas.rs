@@ -1,12 +1,8 @@
-//! `fracas`: the command-line driver.
+//! `fracas`: the command-line driver (`fracas --help`, `fracas run --help`).
 //!
-//! ```text
-//! fracas check SCENE [--dt DT] [--allow-unstable]
-//! fracas run SCENE --steps N --out DIR [--vtk-every K] [--checkpoint-every K]
-//!            [--threads T] [--dt DT] [--allow-unstable] [--no-energy]
-//! fracas run --restart CHECKPOINT --steps N --out DIR [...]
-//! ```
-//! Errors are one line on stderr and a non-zero exit (2: usage, 1: anything else).
+//! Errors are one line on stderr and a non-zero exit (2: usage, 1: anything else). Log
+//! messages of the library go to stderr (`-v`: info, `-vv`: debug; `RUST_LOG` overrides);
+//! on a terminal, a run shows a progress bar with its ETA.
 //!
 //! Built with the `mpi` feature, `mpirun -np N fracas run ...` (N > 1) splits the run over N
 //! ranks ([`fracas::parallel::distributed`]): every rank reads the scene or checkpoint, rank 0
@@ -15,162 +11,147 @@
 //! bytes exchanged per step, load imbalance). The positions are those of the serial run, bit
 //! for bit; `energy.csv` sums the ranks' accounts (the serial values to round-off).
 
+use clap::{ArgAction, Args, Parser, Subcommand};
+use fracas::io::container::{Kind, Reader};
 use fracas::io::{checkpoint, scene_file, vtk::Series};
+use fracas::pipeline::Pipeline;
 use fracas::{FracasError, SimOptions, Simulation};
-use std::io::{IsTerminal, Write};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-const USAGE: &str = "usage:
-  fracas check SCENE [--dt DT] [--allow-unstable]
-  fracas run SCENE --steps N --out DIR [--vtk-every K] [--checkpoint-every K]
-             [--threads T] [--dt DT] [--allow-unstable] [--no-energy]
-  fracas run --restart CHECKPOINT --steps N --out DIR [same options]";
-
-enum Failure {
-    Usage(String),
-    Run(FracasError),
+/// Discrete/finite element simulation of impacts on reinforced-concrete structures.
+#[derive(Parser)]
+#[command(name = "fracas", version, propagate_version = true)]
+struct Cli {
+    /// More log output on stderr (-v: info, -vv: debug); RUST_LOG overrides.
+    #[arg(short, long, action = ArgAction::Count, global = true)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
 }
 
-impl From<FracasError> for Failure {
-    fn from(e: FracasError) -> Self {
-        Failure::Run(e)
-    }
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a scene or checkpoint; print its stages (with the rule that admits or leaves
+    /// out each one) and dt/dt_crit.
+    Check {
+        /// Scene or checkpoint file (.fracas).
+        file: PathBuf,
+        /// Time step [s] (default: the scene's, else 0.5 dt_crit).
+        #[arg(long)]
+        dt: Option<f64>,
+        /// Accept dt > dt_crit.
+        #[arg(long)]
+        allow_unstable: bool,
+    },
+    /// Run a scene (or continue a checkpoint), writing VTK frames, energy.csv, checkpoints and
+    /// final.fracas into the output directory.
+    Run(RunArgs),
 }
 
-#[derive(Default)]
-struct Args {
+#[derive(Args)]
+struct RunArgs {
+    /// Scene file (.fracas).
+    #[arg(required_unless_present = "restart", conflicts_with = "restart")]
     scene: Option<PathBuf>,
+    /// Continue the run saved in this checkpoint (with any rank count).
+    #[arg(long, value_name = "CHECKPOINT")]
     restart: Option<PathBuf>,
-    out: Option<PathBuf>,
-    steps: Option<u64>,
+    /// Steps to make.
+    #[arg(long)]
+    steps: u64,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Steps between VTK frames and energy.csv rows (default: steps/10).
+    #[arg(long, value_name = "K")]
     vtk_every: Option<u64>,
-    checkpoint_every: Option<u64>,
+    /// Steps between checkpoints (0: only final.fracas).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    checkpoint_every: u64,
+    /// Threads (per rank under MPI; default: all cores).
+    #[arg(long, value_name = "T")]
     threads: Option<usize>,
+    /// Time step [s] (default: the scene's, else 0.5 dt_crit).
+    #[arg(long, conflicts_with = "restart")]
     dt: Option<f64>,
+    /// Accept dt > dt_crit.
+    #[arg(long, conflicts_with = "restart")]
     allow_unstable: bool,
+    /// Do not track the energy terms.
+    #[arg(long, conflicts_with = "restart")]
     no_energy: bool,
 }
 
-fn parse<T: std::str::FromStr>(flag: &str, v: Option<String>) -> Result<T, Failure> {
-    let v = v.ok_or_else(|| Failure::Usage(format!("{flag} needs a value")))?;
-    v.parse()
-        .map_err(|_| Failure::Usage(format!("{flag}: cannot read '{v}'")))
+impl RunArgs {
+    fn vtk_every(&self) -> u64 {
+        self.vtk_every.unwrap_or((self.steps / 10).max(1)).max(1)
+    }
 }
 
-fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, Failure> {
-    let mut a = Args::default();
-    while let Some(arg) = it.next() {
-        match arg.as_str() {
-            "--restart" => a.restart = Some(parse("--restart", it.next())?),
-            "--out" => a.out = Some(parse("--out", it.next())?),
-            "--steps" => a.steps = Some(parse("--steps", it.next())?),
-            "--vtk-every" => a.vtk_every = Some(parse("--vtk-every", it.next())?),
-            "--checkpoint-every" => {
-                a.checkpoint_every = Some(parse("--checkpoint-every", it.next())?)
-            }
-            "--threads" => a.threads = Some(parse("--threads", it.next())?),
-            "--dt" => a.dt = Some(parse("--dt", it.next())?),
-            "--allow-unstable" => a.allow_unstable = true,
-            "--no-energy" => a.no_energy = true,
-            s if s.starts_with("--") => return Err(Failure::Usage(format!("unknown option {s}"))),
-            s if a.scene.is_none() => a.scene = Some(PathBuf::from(s)),
-            s => return Err(Failure::Usage(format!("unexpected argument {s}"))),
-        }
+/// A simulation from a scene or checkpoint file (whichever `path` holds).
+fn open(
+    path: &Path,
+    dt: Option<f64>,
+    allow_unstable: bool,
+    no_energy: bool,
+    threads: Option<usize>,
+) -> Result<Simulation, FracasError> {
+    if Reader::open(path)?.kind == Kind::Checkpoint {
+        return checkpoint::read_checkpoint(path, threads);
     }
-    Ok(a)
+    let opts = SimOptions {
+        dt,
+        allow_unstable,
+        track_energy: !no_energy,
+        threads,
+        ..Default::default()
+    };
+    Simulation::new(scene_file::load_scene(path)?, opts)
+}
+
+fn build(a: &RunArgs) -> Result<Simulation, FracasError> {
+    match (&a.restart, &a.scene) {
+        (Some(ck), _) => checkpoint::read_checkpoint(ck, a.threads),
+        (None, Some(sc)) => open(sc, a.dt, a.allow_unstable, a.no_energy, a.threads),
+        (None, None) => unreachable!("clap requires SCENE or --restart"),
+    }
 }
 
 fn summary(sim: &Simulation) -> String {
-    let (c, w) = sim.de().contact_count();
+    let de = sim.de();
+    let (c, w) = de.contact_count();
     let stages: Vec<&str> = sim
         .pipeline()
         .stages
         .iter()
         .map(|s| s.stage.name())
         .collect();
-    let l = sim.de().links();
+    let l = de.links();
     format!(
         "DEs: {}  walls: {}  materials: {}  contacts: {} + {} with walls  cohesive links: {} intact of {} ({:.2} per DE)\n\
          gravity: {:?} m/s2  damping: {}\n\
          dt = {:.6e} s  dt_crit = {:.6e} s  dt/dt_crit = {:.4}\n\
+         stages (+ called for by the scene, - not):\n{}\
          pipeline: {}",
-        sim.de().spheres.len(),
-        sim.de().walls.len(),
-        sim.de().materials().len(),
+        de.spheres.len(),
+        de.walls.len(),
+        de.materials().len(),
         c,
         w,
         l.intact,
         l.len(),
-        2.0 * l.len() as f64 / sim.de().spheres.len().max(1) as f64,
+        2.0 * l.len() as f64 / de.spheres.len().max(1) as f64,
         sim.settings().gravity,
         sim.settings().damping,
         sim.dt(),
         sim.dt_crit(),
         sim.dt() / sim.dt_crit(),
+        Pipeline::explain(&sim.model().facts()),
         stages.join(" -> ")
     )
-}
-
-fn build(a: &Args) -> Result<Simulation, Failure> {
-    if let Some(ckpt) = &a.restart {
-        if a.scene.is_some() {
-            return Err(Failure::Usage(
-                "give either SCENE or --restart CHECKPOINT, not both".into(),
-            ));
-        }
-        if a.dt.is_some() || a.no_energy || a.allow_unstable {
-            return Err(Failure::Usage(
-                "--dt, --no-energy and --allow-unstable cannot change a restart: it continues the same run".into(),
-            ));
-        }
-        return Ok(checkpoint::read_checkpoint(ckpt, a.threads)?);
-    }
-    let path = a
-        .scene
-        .as_ref()
-        .ok_or_else(|| Failure::Usage("no SCENE given".into()))?;
-    let scene = scene_file::load_scene(path)?;
-    let opts = SimOptions {
-        dt: a.dt,
-        allow_unstable: a.allow_unstable,
-        track_energy: !a.no_energy,
-        threads: a.threads,
-        ..Default::default()
-    };
-    Ok(Simulation::new(scene, opts)?)
-}
-
-struct Progress {
-    tty: bool,
-    start: Instant,
-    total: u64,
-    last: Instant,
-}
-
-impl Progress {
-    fn show(&mut self, done: u64) {
-        if !self.tty || (self.last.elapsed().as_secs_f64() < 0.2 && done < self.total) {
-            return;
-        }
-        self.last = Instant::now();
-        let f = done as f64 / self.total.max(1) as f64;
-        let el = self.start.elapsed().as_secs_f64();
-        let eta = if done > 0 { el * (1.0 - f) / f } else { 0.0 };
-        let w = 30;
-        let fill = (f * w as f64) as usize;
-        eprint!(
-            "\r[{}{}] {:5.1}%  step {done}/{}  elapsed {el:.0} s  ETA {eta:.0} s ",
-            "=".repeat(fill),
-            " ".repeat(w - fill),
-            100.0 * f,
-            self.total
-        );
-        if done >= self.total {
-            eprintln!();
-        }
-        let _ = std::io::stderr().flush();
-    }
 }
 
 /// Header of `energy.csv` (energies in J, time in s).
@@ -194,46 +175,43 @@ fn energy_line(step: u64, time: f64, e: &fracas::Energy) -> String {
     )
 }
 
-/// The `--steps` and `--out` a run needs.
-fn steps_and_out(a: &Args) -> Result<(u64, PathBuf), Failure> {
-    let steps = a
-        .steps
-        .ok_or_else(|| Failure::Usage("run needs --steps N".into()))?;
-    let out = a
-        .out
-        .clone()
-        .ok_or_else(|| Failure::Usage("run needs --out DIR".into()))?;
-    Ok((steps, out))
+/// A progress bar on stderr with the ETA (hidden when stderr is not a terminal).
+fn progress(steps: u64) -> ProgressBar {
+    let bar = ProgressBar::new(steps);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "[{bar:30}] {percent:>3}%  step {pos}/{len}  elapsed {elapsed}  ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
 }
 
-fn run(a: &Args) -> Result<(), Failure> {
-    let (steps, out) = steps_and_out(a)?;
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a.max(1)
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+fn run(a: &RunArgs) -> Result<(), FracasError> {
+    let (steps, out) = (a.steps, &a.out);
     let mut sim = build(a)?;
     println!("{}", summary(&sim));
-    let mut series = Series::new(&out)?;
+    let mut series = Series::new(out)?;
     let energy_path = out.join("energy.csv");
     let mut energy_csv = String::from(ENERGY_HEADER);
-    let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
-    let ck_every = a.checkpoint_every.unwrap_or(0);
+    let (vtk_every, ck_every) = (a.vtk_every(), a.checkpoint_every);
     let first = sim.step_count();
     series.write_frame(&sim)?;
-    let mut progress = Progress {
-        tty: std::io::stderr().is_terminal(),
-        start: Instant::now(),
-        total: steps,
-        last: Instant::now(),
-    };
-    let every = if progress.tty {
-        vtk_every.min((steps / 200).max(1))
-    } else {
-        vtk_every
-    };
-    let every = if ck_every > 0 {
-        gcd(every, ck_every)
-    } else {
-        every
-    };
-    let every = gcd(every, vtk_every);
+    let bar = progress(steps);
+    // the callback's period: every frame, checkpoint and (on a terminal) 1/200 of the run
+    let mut every = gcd(vtk_every, ck_every);
+    if !bar.is_hidden() {
+        every = gcd(every, (steps / 200).max(1));
+    }
     let t0 = Instant::now();
     let result = sim.run_with(steps, every, |s| {
         let done = s.step_count() - first;
@@ -249,14 +227,12 @@ fn run(a: &Args) -> Result<(), Failure> {
                 &out.join(format!("checkpoint_{:09}.fracas", s.step_count())),
             )?;
         }
-        progress.show(done);
+        bar.set_position(done);
         Ok(())
     });
+    bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
     if let Err(e) = result {
-        if progress.tty {
-            eprintln!();
-        }
         let dump = out.join("failed_state.fracas");
         let _ = checkpoint::write_checkpoint(&sim, &dump);
         eprintln!(
@@ -265,11 +241,11 @@ fn run(a: &Args) -> Result<(), Failure> {
             series.frames(),
             dump.display()
         );
-        return Err(e.into());
+        return Err(e);
     }
     let last = out.join("final.fracas");
     checkpoint::write_checkpoint(&sim, &last)?;
-    let de_steps = (sim.de().spheres.len() as f64) * steps as f64;
+    let de_steps = sim.model().points() as f64 * steps as f64;
     println!("{}", sim.pipeline().report(de_steps));
     let e = sim.energy();
     println!(
@@ -294,39 +270,31 @@ fn run(a: &Args) -> Result<(), Failure> {
 }
 
 /// Writes the one-line error (in one write, so that a launcher relaying several processes'
-/// output keeps it whole); returns the exit code: 2 for usage, 1 otherwise.
-fn report(f: &Failure) -> i32 {
-    let (line, code) = match f {
-        Failure::Usage(m) => (format!("fracas: error: {m}\n{USAGE}\n"), 2),
-        Failure::Run(e) => (format!("fracas: error: {e}\n"), 1),
-    };
-    let _ = std::io::stderr().write_all(line.as_bytes());
-    code
+/// output keeps it whole); returns the exit code 1.
+fn report(e: &FracasError) -> i32 {
+    let _ = std::io::stderr().write_all(format!("fracas: error: {e}\n").as_bytes());
+    1
 }
 
-fn gcd(a: u64, b: u64) -> u64 {
-    if b == 0 {
-        a.max(1)
-    } else {
-        gcd(b, a % b)
-    }
-}
-
-fn check(a: &Args) -> Result<(), Failure> {
-    let sim = build(a)?;
-    println!("{}", summary(&sim));
-    println!(
-        "scene OK: {}",
-        a.scene
-            .as_deref()
-            .or(a.restart.as_deref())
-            .unwrap_or(Path::new("?"))
-            .display()
-    );
-    Ok(())
+/// Parses the command line; a usage error is printed as `fracas: error: …` with the usage and
+/// exits with 2 (help and version print and exit 0).
+fn parse() -> Cli {
+    Cli::try_parse().unwrap_or_else(|e| {
+        use clap::error::ErrorKind;
+        if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+            e.exit()
+        }
+        let text = e.render().to_string();
+        let text = text.strip_prefix("error: ").unwrap_or(&text);
+        let _ = std::io::stderr().write_all(format!("fracas: error: {text}").as_bytes());
+        std::process::exit(2)
+    })
 }
 
 fn main() {
+    let cli = parse();
+    let level = ["warn", "info", "debug"][cli.verbose.min(2) as usize];
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).init();
     // MPI only under a launcher (mpirun sets these), so that plain runs need no MPI start-up
     #[cfg(feature = "mpi")]
     let comm = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
@@ -341,55 +309,49 @@ fn main() {
         .or(std::env::var("PMI_SIZE").ok())
     {
         if n.trim() != "1" {
-            eprintln!("fracas: error: started on {n} MPI ranks, but this binary was built without MPI (cargo build --release --features mpi)");
+            eprintln!("fracas: error: started on {n} MPI ranks, but this binary was built without MPI (cargo build --release --features cli,mpi)");
             std::process::exit(1);
         }
     }
-    let mut it = std::env::args().skip(1);
-    let cmd = it.next();
-    let result = match cmd.as_deref() {
-        Some("check") => parse_args(it).and_then(|a| check(&a)),
+    let result = match &cli.command {
+        Command::Check {
+            file,
+            dt,
+            allow_unstable,
+        } => open(file, *dt, *allow_unstable, false, None).map(|sim| {
+            println!("{}", summary(&sim));
+            println!("scene OK: {}", file.display());
+        }),
         #[cfg(feature = "mpi")]
-        Some("run")
+        Command::Run(a)
             if comm
                 .as_ref()
                 .is_some_and(|c| fracas::parallel::Comm::size(c) > 1) =>
         {
             let comm = comm.expect("checked");
             let rank0 = fracas::parallel::Comm::rank(&comm) == 0;
-            let r = parse_args(it).and_then(|a| distributed::run(&a, &comm));
+            let r = distributed::run(a, &comm);
             // every rank has the same outcome: rank 0 says it, and the others wait until it has
             // (exiting first would let mpirun kill rank 0 before it writes)
             let code = match (&r, rank0) {
                 (Ok(()), _) => 0,
-                (Err(f), true) => report(f),
-                (Err(Failure::Usage(_)), false) => 2,
-                (Err(Failure::Run(_)), false) => 1,
+                (Err(e), true) => report(e),
+                (Err(_), false) => 1,
             };
             let _ = fracas::parallel::Comm::all_gather(&comm, vec![]);
             drop(comm); // MPI_Finalize
             std::process::exit(code)
         }
-        Some("run") => parse_args(it).and_then(|a| run(&a)),
-        Some("--version") | Some("-V") => {
-            println!("fracas {}", env!("CARGO_PKG_VERSION"));
-            Ok(())
-        }
-        Some("help") | Some("--help") | Some("-h") => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        Some(other) => Err(Failure::Usage(format!("unknown command {other}"))),
-        None => Err(Failure::Usage("no command given".into())),
+        Command::Run(a) => run(a),
     };
-    if let Err(f) = result {
-        std::process::exit(report(&f));
+    if let Err(e) = result {
+        std::process::exit(report(&e));
     }
 }
 
 #[cfg(feature = "mpi")]
 mod distributed {
-    use super::{build, energy_line, summary, Args, Failure, ENERGY_HEADER};
+    use super::{build, energy_line, summary, RunArgs, ENERGY_HEADER};
     use fracas::io::{checkpoint, vtk::Series};
     use fracas::parallel::distributed::{Distributed, Imbalance, Rebalance};
     use fracas::parallel::mpi::MpiComm;
@@ -405,18 +367,18 @@ mod distributed {
         }
     }
 
-    pub fn run(a: &Args, comm: &MpiComm) -> Result<(), Failure> {
-        let (steps, out) = super::steps_and_out(a)?;
+    pub fn run(a: &RunArgs, comm: &MpiComm) -> Result<(), FracasError> {
+        let (steps, out) = (a.steps, &a.out);
         let global = build(a)?;
         let rank0 = comm.rank() == 0;
         let size = comm.size();
         if rank0 {
             println!("{}", summary(&global));
         }
-        let n = global.de().spheres.len();
+        let n = global.model().points();
         let opts = SimOptions {
             threads: a.threads,
-            track_energy: !a.no_energy,
+            track_energy: global.tracks_energy(),
             ..Default::default()
         };
         let mut d = Distributed::new(&global, comm, opts)?;
@@ -426,15 +388,16 @@ mod distributed {
             ..Rebalance::default()
         });
         drop(global);
-        let vtk_every = a.vtk_every.unwrap_or((steps / 10).max(1));
-        let ck_every = a.checkpoint_every.unwrap_or(0);
+        let (vtk_every, ck_every) = (a.vtk_every(), a.checkpoint_every);
         // VTK: one piece per rank and frame, joined by rank 0's .pvtu files
-        let mut series = Series::new(&out)?;
+        let mut series = Series::new(out)?;
         // energies (collective), written by rank 0 to energy.csv as the serial run does
         let energy_path = out.join("energy.csv");
         let mut energy_csv = String::from(ENERGY_HEADER);
-        let track = !a.no_energy;
-        let mut frame = |d: &Distributed<&MpiComm>, series: &mut Series| -> Result<(), Failure> {
+        let track = d.local().tracks_energy();
+        let mut frame = |d: &Distributed<&MpiComm>,
+                         series: &mut Series|
+         -> Result<(), FracasError> {
             let sim = d.local();
             let r = series.write_ranks(
                 sim.step_count(),
@@ -458,6 +421,11 @@ mod distributed {
         };
         frame(&d, &mut series)?;
         let first = d.local().step_count();
+        let bar = if rank0 {
+            super::progress(steps)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
         let t0 = Instant::now();
         let mut stepping = 0.0;
         for k in 1..=steps {
@@ -465,6 +433,7 @@ mod distributed {
             let r = d.step();
             stepping += ts.elapsed().as_secs_f64();
             if let Err(e) = r {
+                bar.finish_and_clear();
                 // every rank has the same error: gather what there is, for a look
                 let dump = out.join("failed_state.fracas");
                 match d.gather_simulation() {
@@ -479,7 +448,7 @@ mod distributed {
                         dump.display()
                     );
                 }
-                return Err(e.into());
+                return Err(e);
             }
             if k % vtk_every == 0 || k == steps {
                 frame(&d, &mut series)?;
@@ -490,7 +459,9 @@ mod distributed {
                     on_rank0(&d, || checkpoint::write_checkpoint(&sim, &path));
                 }
             }
+            bar.set_position(k);
         }
+        bar.finish_and_clear();
         let wall = t0.elapsed().as_secs_f64();
         let last = out.join("final.fracas");
         if let Some(sim) = d.gather_simulation()? {

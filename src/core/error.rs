@@ -6,9 +6,10 @@ use std::fmt;
 /// The one error type of fracas. Python sees a `fracas.FracasError` subclass per variant.
 /// (Variant fields are named by the variant docs.)
 #[allow(missing_docs)]
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FracasError {
     /// Invalid scene description: `field` of item `id` has `value`, `expected` says what is allowed.
+    #[error("invalid scene: {field}{} is {value}; expected {expected}", id.map_or(String::new(), |i| format!(" of id {i}")))]
     Scene {
         field: String,
         id: Option<u64>,
@@ -16,14 +17,23 @@ pub enum FracasError {
         expected: String,
     },
     /// The time step is above the critical one and the run was not told to go on.
+    #[error(
+        "time step dt = {dt:e} s exceeds the critical time step dt_crit = {dt_crit:e} s \
+         (dt/dt_crit = {:.3}); lower dt or allow it explicitly (allow_unstable / --allow-unstable)",
+        dt / dt_crit
+    )]
     TimeStep { dt: f64, dt_crit: f64 },
     /// A scene or checkpoint file that cannot be read (corrupt, truncated, wrong version).
+    #[error("cannot read {path}: {reason}")]
     Format { path: String, reason: String },
     /// Operating-system I/O error.
+    #[error("I/O error on {path}: {reason}")]
     Io { path: String, reason: String },
     /// Another rank failed (distributed runs: every rank reports the first failure).
+    #[error("{message}")]
     Rank { message: String },
     /// A non-finite value appeared during a run.
+    #[error("numerical blow-up at step {step} (t = {time:e} s): {field} of DE id {id} is {value}")]
     Numeric {
         step: u64,
         time: f64,
@@ -68,32 +78,3 @@ impl FracasError {
         }
     }
 }
-
-impl fmt::Display for FracasError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            FracasError::Scene { field, id, value, expected } => {
-                match id {
-                    Some(id) => write!(f, "invalid scene: {field} of id {id} is {value}")?,
-                    None => write!(f, "invalid scene: {field} is {value}")?,
-                }
-                write!(f, "; expected {expected}")
-            }
-            FracasError::TimeStep { dt, dt_crit } => write!(
-                f,
-                "time step dt = {dt:e} s exceeds the critical time step dt_crit = {dt_crit:e} s \
-                 (dt/dt_crit = {:.3}); lower dt or allow it explicitly (allow_unstable / --allow-unstable)",
-                dt / dt_crit
-            ),
-            FracasError::Format { path, reason } => write!(f, "cannot read {path}: {reason}"),
-            FracasError::Io { path, reason } => write!(f, "I/O error on {path}: {reason}"),
-            FracasError::Rank { message } => write!(f, "{message}"),
-            FracasError::Numeric { step, time, field, id, value } => write!(
-                f,
-                "numerical blow-up at step {step} (t = {time:e} s): {field} of DE id {id} is {value}"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for FracasError {}

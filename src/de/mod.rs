@@ -209,6 +209,11 @@ impl DeSystem {
                 if self.contacts.needs_rebuild(self.max_disp2, &self.walls) {
                     self.rebuild_neighbours();
                     self.max_disp2 = 0.0;
+                    log::debug!(
+                        "step {}: Verlet lists rebuilt, {} candidate pairs",
+                        ctx.step,
+                        self.contacts.candidates().len()
+                    );
                     1
                 } else {
                     0

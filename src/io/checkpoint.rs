@@ -59,7 +59,13 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
     };
     let mut header = scene_meta(&scene);
     header["run"] = serde_json::to_value(&meta).expect("run metadata serialises");
-    w.write(path, Kind::Checkpoint, header)
+    w.write(path, Kind::Checkpoint, header)?;
+    log::info!(
+        "checkpoint of step {} written to {}",
+        run.step,
+        path.display()
+    );
+    Ok(())
 }
 
 /// Reads a checkpoint and rebuilds the simulation; `threads` as in

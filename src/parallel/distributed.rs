@@ -361,6 +361,13 @@ impl<C: Comm> Distributed<C> {
         self.stats.decompositions += 1;
         self.stats.owned = self.owner.iter().filter(|&&o| o == me).count();
         self.stats.ghosts = n - self.stats.owned;
+        log::debug!(
+            "rank {me}: decomposition {} at step {step}: {} owned DEs, {} ghosts, halo {:e} m",
+            self.stats.decompositions,
+            self.stats.owned,
+            self.stats.ghosts,
+            self.stats.halo
+        );
         Ok(())
     }
 
@@ -549,6 +556,12 @@ impl<C: Comm> Distributed<C> {
         self.partition = Partition::rcb(&pos, &w, self.comm.size());
         self.stats.repartitions += 1;
         self.last_cut = self.sim.step_count();
+        log::info!(
+            "rank {me}: new sub-domains at step {} (load max/mean {:.3}, compute time {:.3})",
+            self.last_cut,
+            self.stats.imbalance,
+            self.stats.time_imbalance
+        );
         Ok(())
     }
 

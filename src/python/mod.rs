@@ -1481,6 +1481,8 @@ fn interface_defaults<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // the library's log records go to Python's logging (loggers "fracas.simulation", …)
+    pyo3_log::init();
     let errs = ERRORS.get_or_try_init(py, || make_errors(py))?;
     for (name, cls) in ERROR_NAMES.iter().zip(errs) {
         m.add(*name, cls.bind(py))?;
