@@ -5,8 +5,11 @@
 //! files, VTK output and checkpoints.
 #![warn(missing_docs)]
 
+pub mod contact;
 pub mod core;
+pub mod coupling;
 pub mod de;
+pub mod fe;
 pub mod integrate;
 pub mod io;
 pub mod laws;

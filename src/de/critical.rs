@@ -9,6 +9,7 @@
 //! are covered by a floor: every DE is also given its stiffest single contact (with its own
 //! twin, and with each wall), so a loose packing does not get an unbounded estimate.
 
+use crate::core::math::{skew, vec3, Mat, Mat3};
 use crate::core::vec3::{norm2, sub, V3};
 use crate::laws::pair_contact;
 use crate::laws::BondStiffness;
@@ -33,78 +34,43 @@ struct Spring {
     k_twist: f64,
 }
 
-fn skew(a: V3) -> [[f64; 3]; 3] {
-    [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
-}
-
-/// Absolute row sums of M^-½·(Bᵀ·Kc·B)·M^-½ of one spring, for the 6 DOFs of each body.
+/// Absolute row sums of M^-½·(Bᵀ·Kc·B + R)·M^-½ of one spring, for the 6 DOFs of each body
+/// (R: the relative-rotation stiffness Kr = k_bend·(I − nnᵀ) + k_twist·nnᵀ on θ2 − θ1).
 fn rows_of(sp: &Spring) -> [[f64; 6]; 2] {
-    let mut kc = [[0.0; 3]; 3];
-    for (r, row) in kc.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            let nn = sp.n[r] * sp.n[c];
-            *v = sp.kn * nn + sp.ks * (if r == c { 1.0 } else { 0.0 } - nn);
-        }
+    let n = vec3(sp.n);
+    let nn = n * n.transpose();
+    let id = Mat3::identity();
+    let kc = nn * sp.kn + (id - nn) * sp.ks;
+    let mut b = Mat::<3, 12>::zeros();
+    b.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-id));
+    b.fixed_view_mut::<3, 3>(0, 3).copy_from(&skew(n * sp.a1));
+    b.fixed_view_mut::<3, 3>(0, 6).copy_from(&id);
+    b.fixed_view_mut::<3, 3>(0, 9).copy_from(&skew(n * sp.a2));
+    let mut k: Mat<12, 12> = b.transpose() * (kc * b);
+    let kr = (id - nn) * sp.k_bend + nn * sp.k_twist;
+    for (r, c, sign) in [(3, 3, 1.0), (9, 9, 1.0), (3, 9, -1.0), (9, 3, -1.0)] {
+        let mut blk = k.fixed_view_mut::<3, 3>(r, c);
+        blk += kr * sign;
     }
-    // B as 3×12 and the scaling of each of its 12 columns (1/√m or 1/√I; 0 when blocked/absent)
-    let mut b = [[0.0; 12]; 3];
-    let s1 = skew(crate::core::vec3::scale(sp.n, sp.a1));
-    let s2 = skew(crate::core::vec3::scale(sp.n, sp.a2));
-    for r in 0..3 {
-        b[r][r] = -1.0;
-        b[r][6 + r] = 1.0;
-        for c in 0..3 {
-            b[r][3 + c] = s1[r][c];
-            b[r][9 + c] = s2[r][c];
-        }
-    }
+    // 1/√m or 1/√I per DOF; 0 when blocked or absent (a wall)
     let mut scale = [0.0; 12];
     for (side, body) in [(0usize, Some(sp.b1)), (1, sp.b2)] {
         if let Some((mass, inertia, blocked)) = body {
-            for k in 0..3 {
-                if blocked & (DOF_X << k) == 0 {
-                    scale[6 * side + k] = 1.0 / mass.sqrt();
+            for c in 0..3 {
+                if blocked & (DOF_X << c) == 0 {
+                    scale[6 * side + c] = 1.0 / mass.sqrt();
                 }
-                if blocked & (DOF_X << (3 + k)) == 0 {
-                    scale[6 * side + 3 + k] = 1.0 / inertia[k].sqrt();
+                if blocked & (DOF_X << (3 + c)) == 0 {
+                    scale[6 * side + 3 + c] = 1.0 / inertia[c].sqrt();
                 }
             }
         }
     }
-    // KB = Kc·B (3×12), then entry (p, q) = scale_p·(Bᵀ·KB)_pq·scale_q
-    let mut kb = [[0.0; 12]; 3];
-    for r in 0..3 {
-        for q in 0..12 {
-            kb[r][q] = (0..3).map(|c| kc[r][c] * b[c][q]).sum();
-        }
-    }
-    // relative rotation θ2 − θ1 against Kr = k_bend·(I − nnᵀ) + k_twist·nnᵀ
-    let mut kr = [[0.0; 3]; 3];
-    for (r, row) in kr.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            let nn = sp.n[r] * sp.n[c];
-            *v = sp.k_bend * (if r == c { 1.0 } else { 0.0 } - nn) + sp.k_twist * nn;
-        }
-    }
-    let rot = |p: usize, q: usize| -> f64 {
-        let (rp, rq) = (p % 6, q % 6);
-        if rp < 3 || rq < 3 {
-            return 0.0;
-        }
-        let sign = if (p < 6) == (q < 6) { 1.0 } else { -1.0 };
-        sign * kr[rp - 3][rq - 3]
-    };
     let mut rows = [[0.0; 6]; 2];
-    for p in 0..12 {
-        if scale[p] == 0.0 {
-            continue;
-        }
-        let mut sum = 0.0;
-        for q in 0..12 {
-            let e: f64 = (0..3).map(|r| b[r][p] * kb[r][q]).sum::<f64>() + rot(p, q);
-            sum += (scale[p] * e * scale[q]).abs();
-        }
-        rows[p / 6][p % 6] = sum;
+    for p in (0..12).filter(|&p| scale[p] != 0.0) {
+        rows[p / 6][p % 6] = (0..12)
+            .map(|q| (scale[p] * k[(p, q)] * scale[q]).abs())
+            .sum();
     }
     rows
 }
