@@ -1,5 +1,5 @@
 //! User errors come back as `FracasError` values naming the field, the id and the value
-//! (DESIGN.md §4: the library never panics on user input): an unstable time step, and each
+//! (docs/ARCHITECTURE.md §8: the library never panics on user input): an unstable time step, and each
 //! kind of bad scene input caught by `Scene::validate`.
 
 mod common;

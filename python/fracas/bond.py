@@ -1,6 +1,6 @@
 """Push-out (pull-out) test of the steel–concrete interface and calibration of its law.
 
-The interface law (``Scene.add_interface``; Rust ``fracas::laws::interface``, DESIGN.md §3, paper
+The interface law (``Scene.add_interface``; Rust ``fracas::laws::interface``, docs/ARCHITECTURE.md §7, paper
 §5) is calibrated "on the push-out test" (paper §5). This module runs that test on a DE
 specimen (:func:`pushout`) and fits the tangential parameters of the law to a target bond–slip
 curve (:func:`calibrate_interface`). SI units throughout: m, s, N, Pa, Pa/m, J. Progress goes

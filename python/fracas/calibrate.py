@@ -3,7 +3,7 @@
 The local parameters of ``Scene.add_concrete_material`` are not the concrete's: α, β, γ belong
 to the packing (its algorithm, size ratio and interaction range) and T, C0, Φi, ζ to the links.
 This module finds them from simulated quasi-static uniaxial tests on the packing itself
-(state-of-the-art §3.1, DESIGN.md §3): :func:`uniaxial` runs one test, :func:`identify` runs the
+(Hentz, Daudeville & Donzé 2004; docs/ARCHITECTURE.md §7): :func:`uniaxial` runs one test, :func:`identify` runs the
 whole chain and returns a :class:`Calibration`. SI units throughout: Pa, m, s, J, N/m.
 Progress goes to the ``logging`` logger ``fracas.calibrate``: INFO for the steps of
 :func:`identify` and :func:`rate_check`, DEBUG for the records of each :func:`uniaxial` test.
@@ -69,7 +69,7 @@ Uniaxial test (:func:`uniaxial`)
 Identification (:func:`identify`)
 ---------------------------------
 1. **Elastic, α β γ.** With r = Ks/Kn and k = Kn·D_init/S_int the same for every link, the
-   micro–macro form (DESIGN.md §3) reads ν = (1 − r)/(α + r) and E/k = (β + γ·r)/(α + r). The
+   micro–macro form (docs/ARCHITECTURE.md §7) reads ν = (1 − r)/(α + r) and E/k = (β + γ·r)/(α + r). The
    material parameters (young = E*, poisson = (1 − r)/(1 + r), α = β = γ = 1) give exactly
    k = E* and the chosen r (fracas: Kn = E·S/D·(1 + α)/(β(1 + ν) + γ(1 − αν)),
    Ks/Kn = (1 − αν)/(1 + ν)). For each r in ``ratios`` an elastic tension test (strengths
@@ -276,7 +276,7 @@ DAMPING = 0.15  #: default YADE non-viscous damping λ of :func:`uniaxial` (modu
 TARGET = dict(young=30e9, poisson=0.2, sigma_c=40e6, sigma_t=3.5e6, Gf=100.0)
 #: Cohesive links per DE away from the packing's faces (``fracas.pack.stats``'
 #: ``links_per_de_inner``) that :func:`identify` chooses γ_int for (Hentz et al.: about 12;
-#: state-of-the-art §3.1). IDENTIFIED's γ_int = 1.345 gives 12.0 on its packing.
+#: Hentz et al. 2004). IDENTIFIED's γ_int = 1.345 gives 12.0 on its packing.
 LINKS_PER_DE = 12.0
 #: What ``examples/calibrate_concrete.py`` identified for ``TARGET`` on a ``fracas.pack.dense_box``
 #: packing (10 000 DEs, radii r_mean·(1 ± 0.2), r_mean = 5 mm, λ = DAMPING;

@@ -3,7 +3,7 @@
 :func:`dense_box` fills a box with spheres the way a laboratory would compact a granular
 sample: a loose random cloud is squeezed by six frictionless walls until it is dense, then
 left to come to rest. The result is what the cohesive concrete model of Hentz et al. (2004)
-needs (``fracas.calibrate``, state-of-the-art §3.1 and §3.6): a random, isotropic, polydisperse
+needs (``fracas.calibrate``, Hentz et al. 2004; Jerier et al. 2010): a random, isotropic, polydisperse
 packing whose solid fraction and coordination are those of random close packing, so that the
 interaction range γ_int gives about 12 links per DE near γ_int ≈ 1.3–1.4 (see ``stats``).
 

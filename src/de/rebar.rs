@@ -13,7 +13,7 @@ use crate::neighbour::NeighbourList;
 use crate::scene::InterfaceSpec;
 use crate::state::spheres::Spheres;
 
-/// The beam links of the scene's bars (rows validated by [`Scene::validate`]): constants of the
+/// The beam links of the scene's bars (rows validated by [`crate::scene::Scene::validate`]): constants of the
 /// pair's steel, bar radius the smaller of the two DEs', length the centre distance at t = 0.
 pub fn beam_links(s: &Spheres, mats: &[Material], beams: &[[u32; 2]]) -> Bonds<BeamLaw> {
     let mut pairs: Vec<[u32; 2]> = beams.iter().map(|&[a, b]| [a.min(b), a.max(b)]).collect();

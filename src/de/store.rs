@@ -4,7 +4,7 @@
 //! order, keeps a broken pair in its list (marked) so that per-DE sums keep their order and
 //! bits, and logs its ruptures. A new bonded law is a store implementing this contract (most
 //! simply a [`crate::laws::BondLaw`] in a [`super::bonds::Bonds`]) and one line in
-//! [`super::DeSystem::stores`].
+//! [`super::DeSystem::visit_stores`].
 
 use crate::core::incidence::ForceSource;
 use crate::core::vec3::{norm2, sub, V3};

@@ -1,5 +1,5 @@
 //! Cohesive concrete links of Hentz, Daudeville & Donzé (J. Eng. Mech. 130(6), 2004) as used in
-//! EUROPLEXUS (../shared/seed/, eqs. 1–2; DESIGN.md §3). Compression positive for Fn [N].
+//! EUROPLEXUS (the DE/FE paper §3, eqs. 1–2; docs/ARCHITECTURE.md §7). Compression positive for Fn [N].
 //!
 //! A link joins DEs a, b whose centres were at D_init ≤ γ_int·(Ra + Rb) at t = 0; S_int =
 //! π·min(Ra, Rb)² [m²] (the choice of YADE's CPM and JCFpm: the cross-section of the smaller

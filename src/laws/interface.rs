@@ -1,4 +1,4 @@
-//! Steel–concrete interface links (../shared/seed/ §5, DESIGN.md §3, state-of-the-art §3.2):
+//! Steel–concrete interface links (the EUROPLEXUS DE/FE paper §5; docs/ARCHITECTURE.md §7):
 //! the EUROPLEXUS law after N. Dominguez (PhD thesis, ENS Cachan, 2005), as a pure pair
 //! kernel. A link joins a steel DE and a concrete DE (either one body 1) whose centres were at
 //! D_init ≤ range·(Rs + Rc) at t = 0. Compression is positive for Fn [N]; stresses are forces

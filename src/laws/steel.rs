@@ -1,4 +1,4 @@
-//! Steel rebar beam links (../shared/seed/ §4, DESIGN.md §3): a bar is a row of steel DEs of
+//! Steel rebar beam links (the EUROPLEXUS DE/FE paper §4; docs/ARCHITECTURE.md §7): a bar is a row of steel DEs of
 //! the bar's radius r, and consecutive DEs are joined by a beam link carrying traction–
 //! compression, shear, bending and twist, with stiffnesses from the steel's E, ν and beam
 //! theory, bilinear elasto-plastic with linear hardening, broken past the ultimate stress σr
@@ -28,7 +28,7 @@ use super::contact::FrictMat;
 use crate::core::vec3::{add, cross, dot, norm2, scale, sub, V3};
 use crate::state::energy::BondEnergy;
 /// Reinforcing steel (this module): the DEs of a bar are joined
-/// by the scene's beam links ([`Scene::beams`], made by [`Scene::add_bar`]); against other
+/// by the scene's beam links (`Scene::beams`, made by `Scene::add_bar`); against other
 /// bodies a steel DE is a frictional sphere of Young's modulus E.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SteelMat {
@@ -38,7 +38,7 @@ pub struct SteelMat {
     pub young: f64,
     /// Poisson ratio ν (shear modulus G = E/(2(1 + ν)) of the twist stiffness) [-].
     pub poisson: f64,
-    /// Density ρ [kg/m³] ([`Scene::add_bar`] lumps ρ·A·L per DE, the bar's own mass).
+    /// Density ρ [kg/m³] (`Scene::add_bar` lumps ρ·A·L per DE, the bar's own mass).
     pub density: f64,
     /// Yield stress σy [Pa].
     pub yield_stress: f64,

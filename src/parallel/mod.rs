@@ -1,4 +1,4 @@
-//! Domain decomposition (../DESIGN.md §2, "ghost exchange / migration"): the DEs are split
+//! Domain decomposition (docs/ARCHITECTURE.md §3 and §7, "MPI"): the DEs are split
 //! into geometric sub-domains by weighted recursive coordinate bisection ([`rcb`]); each rank
 //! simulates the DEs it owns plus remote copies ("ghosts") of the DEs of other ranks within a
 //! halo of its sub-domain ([`distributed`]). Ranks talk through the [`Comm`] trait: one

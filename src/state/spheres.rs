@@ -19,7 +19,7 @@ pub struct Wall {
     pub position: f64,
     /// Imposed velocity along `axis` [m/s].
     pub velocity: f64,
-    /// Index into [`Scene::materials`].
+    /// Index into the scene's materials.
     pub material: u32,
 }
 
@@ -40,7 +40,7 @@ pub struct Spheres {
     pub mass: Vec<f64>,
     /// Principal moments of inertia [kg·m²].
     pub inertia: Vec<V3>,
-    /// Index into [`Scene::materials`].
+    /// Index into the scene's materials.
     pub material: Vec<u32>,
     /// Blocked DOFs, bit k for x, y, z, rx, ry, rz ([`super::kinematics::DOF_X`] << k); a blocked DOF keeps its velocity.
     pub blocked: Vec<u8>,

@@ -1,7 +1,7 @@
 """Reinforced-concrete beams for fracas: packing, rebar layout, supports and loading device.
 
 The builder makes the DE model of a rectangular RC beam the way the paper's DE meshes are
-made (../shared/seed/ §4 and §7: concrete DEs of a dense polydisperse packing, each bar a row
+made (the EUROPLEXUS DE/FE paper §4 and §7: concrete DEs of a dense polydisperse packing, each bar a row
 of steel DEs of the bar's diameter joined by beam links, steel–concrete interface links) from
 plain data::
 
