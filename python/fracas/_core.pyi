@@ -1,7 +1,7 @@
-"""Type stubs of the compiled module fracas._core (see src/python/mod.rs)."""
+"""Type stubs of the compiled module fracas._core (see src/python/)."""
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -20,8 +20,82 @@ class NumericError(FracasError, ArithmeticError): ...
 
 def interface_defaults(fck: float, bar_diameter: float) -> dict[str, Any]: ...
 
+class FrictMat:
+    """YADE's FrictMat; Scene.add_material(mat) stores a copy (values checked then)."""
+    young: float
+    poisson: float
+    frictionAngle: float
+    density: float
+    name: Optional[str]
+    def __init__(
+        self, *, young: float, poisson: float, frictionAngle: float, density: float, name: Optional[str] = None
+    ) -> None: ...
+
+class ConcreteMat:
+    """Cohesive concrete (Hentz et al. 2004), as YADE's CpmMat."""
+    young: float
+    poisson: float
+    density: float
+    alpha: float
+    beta: float
+    gamma: float
+    tensileStrength: float
+    cohesion: float
+    frictionAngle: float
+    softening: float
+    residualFrictionAngle: float
+    interactionRange: float
+    name: Optional[str]
+    def __init__(
+        self,
+        *,
+        young: float,
+        poisson: float,
+        density: float,
+        alpha: float,
+        beta: float,
+        gamma: float,
+        tensileStrength: float,
+        cohesion: float,
+        frictionAngle: float,
+        softening: float,
+        residualFrictionAngle: float,
+        interactionRange: float,
+        name: Optional[str] = None,
+    ) -> None: ...
+
+class SteelMat:
+    """Reinforcing steel (bars of beam links)."""
+    young: float
+    poisson: float
+    density: float
+    yieldStress: float
+    tangentModulus: float
+    ultimateStress: float
+    ruptureStrain: float
+    frictionAngle: float
+    name: Optional[str]
+    def __init__(
+        self,
+        *,
+        young: float,
+        poisson: float,
+        density: float,
+        yieldStress: float,
+        tangentModulus: float,
+        ultimateStress: float,
+        ruptureStrain: float,
+        frictionAngle: float = 0.5,
+        name: Optional[str] = None,
+    ) -> None: ...
+
+AnyMat = Union[FrictMat, ConcreteMat, SteelMat]
+
 class Scene:
     def __init__(self) -> None: ...
+    @overload
+    def add_material(self, material: AnyMat, /) -> int: ...
+    @overload
     def add_material(
         self, *, young: float, poisson: float, frictionAngle: float, density: float, name: Optional[str] = None
     ) -> int: ...
@@ -131,6 +205,7 @@ class Scene:
     def ids(self) -> npt.NDArray[np.uint64]: ...
     @property
     def materials(self) -> list[dict[str, Any]]: ...
+    def material(self, index: int) -> AnyMat: ...
     @property
     def walls(self) -> list[dict[str, Any]]: ...
     def validate(self) -> None: ...
@@ -138,19 +213,8 @@ class Scene:
     @staticmethod
     def load(path: Path) -> Scene: ...
 
-class Simulation:
-    def __init__(
-        self,
-        scene: Scene,
-        dt: Optional[float] = None,
-        *,
-        allow_unstable: bool = False,
-        track_energy: bool = True,
-        threads: Optional[int] = None,
-        dt_safety: float = 0.5,
-        create_links: bool = True,
-    ) -> None: ...
-    def run(self, steps: int) -> None: ...
+class DeView:
+    """sim.de: the DE subsystem; reads the simulation's current state."""
     @property
     def positions(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -173,14 +237,6 @@ class Simulation:
     def wall_ids(self) -> npt.NDArray[np.uint64]: ...
     @property
     def num_spheres(self) -> int: ...
-    @property
-    def dt(self) -> float: ...
-    @property
-    def dt_crit(self) -> float: ...
-    @property
-    def time(self) -> float: ...
-    @property
-    def step(self) -> int: ...
     @property
     def num_contacts(self) -> tuple[int, int]: ...
     @property
@@ -205,6 +261,40 @@ class Simulation:
     def set_motion(
         self, ids: ArrayLike, *, vel: Optional[ArrayLike] = None, angVel: Optional[ArrayLike] = None
     ) -> None: ...
+    def __repr__(self) -> str: ...
+
+class FeView:
+    """sim.fe: the FE subsystem, empty for now (the FE half comes next)."""
+    @property
+    def num_nodes(self) -> int: ...
+    @property
+    def num_elements(self) -> int: ...
+
+class Simulation:
+    def __init__(
+        self,
+        scene: Scene,
+        dt: Optional[float] = None,
+        *,
+        allow_unstable: bool = False,
+        track_energy: bool = True,
+        threads: Optional[int] = None,
+        dt_safety: float = 0.5,
+        create_links: bool = True,
+    ) -> None: ...
+    def run(self, steps: int) -> None: ...
+    @property
+    def de(self) -> DeView: ...
+    @property
+    def fe(self) -> FeView: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def dt_crit(self) -> float: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def step(self) -> int: ...
     def energy(self) -> dict[str, float]: ...
     def pipeline(self) -> list[dict[str, Any]]: ...
     def pipeline_report(self) -> str: ...
@@ -213,3 +303,50 @@ class Simulation:
     def load_checkpoint(path: Path, threads: Optional[int] = None) -> Simulation: ...
     def write_vtk(self, directory: Path) -> None: ...
     def to_scene(self) -> Scene: ...
+    # aliases of sim.de.* (same signatures as DeView)
+    @property
+    def positions(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def velocities(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def angular_velocities(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def forces(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def torques(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def wall_forces(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def wall_positions(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def radii(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def ids(self) -> npt.NDArray[np.uint64]: ...
+    @property
+    def wall_ids(self) -> npt.NDArray[np.uint64]: ...
+    @property
+    def num_spheres(self) -> int: ...
+    @property
+    def num_contacts(self) -> tuple[int, int]: ...
+    @property
+    def neighbour_builds(self) -> int: ...
+    @property
+    def damage(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def num_links(self) -> tuple[int, int]: ...
+    def links(self) -> dict[str, npt.NDArray[Any]]: ...
+    def set_link_constants(
+        self,
+        *,
+        kn: Optional[ArrayLike] = None,
+        ks: Optional[ArrayLike] = None,
+        tension: Optional[ArrayLike] = None,
+        cohesion: Optional[ArrayLike] = None,
+    ) -> None: ...
+    def break_links(self, indices: ArrayLike) -> int: ...
+    def cracks(self) -> dict[str, npt.NDArray[Any]]: ...
+    def beams(self) -> dict[str, Any]: ...
+    def interfaces(self) -> dict[str, npt.NDArray[Any]]: ...
+    def set_motion(
+        self, ids: ArrayLike, *, vel: Optional[ArrayLike] = None, angVel: Optional[ArrayLike] = None
+    ) -> None: ...

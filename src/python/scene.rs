@@ -1,0 +1,643 @@
+//! The `Scene` class (materials, spheres, walls, bars, interfaces and settings being described)
+//! and `interface_defaults`.
+
+use super::arrays::{f64_array, int_array, m2_out, rows_of_ids, v3_array, v3_out};
+use super::errors::{relabel, scene_err, to_py};
+use super::materials::{self, PyConcreteMat, PyFrictMat, PySteelMat};
+use crate::core::error::FracasError as RErr;
+use crate::io::scene_file;
+use crate::laws::interface::InterfaceMat;
+use crate::laws::Material;
+use crate::scene::{InterfaceSpec, Scene as RScene};
+use crate::state::kinematics::DOF_ALL;
+use crate::state::spheres::Wall;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::PathBuf;
+
+/// Parses YADE's blockedDOFs string ("xyzXYZ", lower case translations, upper case rotations).
+fn dofs_from_str(s: &str) -> PyResult<u8> {
+    let mut b = 0u8;
+    for c in s.chars() {
+        b |= match c {
+            'x' => 1,
+            'y' => 2,
+            'z' => 4,
+            'X' => 8,
+            'Y' => 16,
+            'Z' => 32,
+            _ => {
+                return Err(scene_err(
+                    "blocked",
+                    format!("{s:?}"),
+                    "letters of 'xyzXYZ' (YADE blockedDOFs)",
+                ))
+            }
+        };
+    }
+    Ok(b)
+}
+
+/// The blocked DOFs of `k` DEs: a YADE blockedDOFs string for all, or (k,) bit masks.
+fn blocked_array(b: &Bound<'_, PyAny>, k: usize) -> PyResult<Vec<u8>> {
+    Ok(match b.extract::<String>() {
+        Ok(s) => vec![dofs_from_str(&s)?; k],
+        Err(_) => int_array(b, "blocked", k, DOF_ALL as u64)?
+            .into_iter()
+            .map(|x| x as u8)
+            .collect(),
+    })
+}
+
+/// A scene being described: materials, spheres, walls and settings.
+#[pyclass(name = "Scene", module = "fracas._core")]
+#[derive(Clone)]
+pub struct Scene {
+    pub(super) inner: RScene,
+}
+
+#[pymethods]
+impl Scene {
+    #[new]
+    fn new() -> Self {
+        Scene {
+            inner: RScene::default(),
+        }
+    }
+
+    /// Adds a material; returns its index. `material` a fracas.FrictMat, ConcreteMat or
+    /// SteelMat object (a copy is stored, as YADE's O.materials.append), or, without it, the
+    /// keywords of a YADE FrictMat: young [Pa], poisson = ks/kn [-], frictionAngle [rad],
+    /// density [kg/m³], name. Unnamed materials are named mat<k>, concrete<k>, steel<k>. A bad
+    /// value raises SceneError naming the field, the index and the value; nothing is added.
+    #[pyo3(signature = (material = None, /, **kwargs))]
+    fn add_material(
+        &mut self,
+        py: Python<'_>,
+        material: Option<&Bound<'_, PyAny>>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let m = match material {
+            None => materials::from_keywords::<PyFrictMat>(py, kwargs, k)?,
+            Some(_) if kwargs.is_some_and(|kw| !kw.is_empty()) => {
+                return Err(pyo3::exceptions::PyTypeError::new_err(
+                    "add_material() takes a material object or the keywords of a FrictMat, \
+                     not both",
+                ))
+            }
+            Some(obj) => materials::from_object(obj, k)?,
+        };
+        self.push_material(m)
+    }
+
+    /// Adds a cohesive concrete material (Hentz et al. 2004); returns its index. The keywords
+    /// are those of fracas.ConcreteMat (this is add_material(fracas.ConcreteMat(...))): young
+    /// [Pa] and poisson [-] are macroscopic, alpha, beta, gamma the packing's micro–macro
+    /// coefficients (poisson < 1/alpha), tensileStrength T [Pa], cohesion C0 [Pa],
+    /// frictionAngle Φi [rad] (Mohr–Coulomb), softening ζ [-] (0: brittle),
+    /// residualFrictionAngle Φc [rad] (contacts after rupture), interactionRange γ_int >= 1
+    /// [-] (links made at t = 0 up to γ_int·(Ra + Rb)), density [kg/m³], name.
+    #[pyo3(signature = (**kwargs))]
+    fn add_concrete_material(
+        &mut self,
+        py: Python<'_>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let m = materials::from_keywords::<PyConcreteMat>(py, kwargs, k)?;
+        self.push_material(m)
+    }
+
+    /// Adds a reinforcing steel (bars joined by bilinear elasto-plastic beam links); returns its
+    /// index. The keywords are those of fracas.SteelMat (this is
+    /// add_material(fracas.SteelMat(...))): young E [Pa], poisson ν [-], density ρ [kg/m³],
+    /// yieldStress σy [Pa], tangentModulus Et (hardening, 0 <= Et < E) [Pa], ultimateStress
+    /// σr >= σy [Pa], ruptureStrain εmax [-], frictionAngle of its contacts [rad] (default
+    /// 0.5), name.
+    #[pyo3(signature = (**kwargs))]
+    fn add_steel_material(
+        &mut self,
+        py: Python<'_>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let m = materials::from_keywords::<PySteelMat>(py, kwargs, k)?;
+        self.push_material(m)
+    }
+
+    /// Adds a bar of `diameter` [m] along the polyline `points` (k,3) [m] (closed, a stirrup,
+    /// when the last point is the first): steel DEs of the bar's diameter spaced by it, joined
+    /// by beam links, with the bar's lumped mass ρ·A·L and inertia ½·m·r². Body ids follow the
+    /// largest so far (or start at `first_id`). Returns the ids.
+    #[pyo3(signature = (points, diameter, material, *, first_id = None))]
+    fn add_bar<'py>(
+        &mut self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        diameter: f64,
+        material: u32,
+        first_id: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray1<u64>>> {
+        let pts = v3_array(points, "points", None)?;
+        let next = first_id.unwrap_or_else(|| self.next_id());
+        let n0 = self.inner.spheres.len();
+        let b0 = self.inner.beams.len();
+        let rows = self
+            .inner
+            .add_bar(next, &pts, diameter, material)
+            .map_err(to_py)?;
+        // a bar crossing another, or reusing an id, is refused whole
+        if let Err(e) = self.inner.validate() {
+            self.truncate(n0);
+            self.inner.beams.truncate(b0);
+            return Err(to_py(e));
+        }
+        let ids: Vec<u64> = rows.iter().map(|&r| self.inner.spheres.id[r]).collect();
+        Ok(PyArray1::from_vec(py, ids))
+    }
+
+    /// Adds the steel–concrete interface law between the DEs of materials `steel` and
+    /// `concrete` (links made at t = 0, see fracas::laws::interface): normalStiffness,
+    /// tangentStiffness k_n, k_t [Pa/m], tensileStrength σ_t, compressiveYield σ_c [Pa],
+    /// stickStress τ_stick, peakStress τ_max [Pa], peakSlip s_peak [m] (plastic slip at
+    /// τ_max), residualStress τ_res [Pa], residualSlip s_res [m], friction μ [-], range
+    /// (links up to range·(Rs + Rc)) [-]. `fracas.interface_defaults(fck, d)` gives the fib
+    /// Model Code 2010 values as keywords. Returns the law's index.
+    #[pyo3(signature = (steel, concrete, *, normalStiffness, tangentStiffness, tensileStrength,
+                        compressiveYield, stickStress, peakStress, peakSlip, residualStress,
+                        residualSlip, friction = 0.0, range = 1.25, name = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn add_interface(
+        &mut self,
+        steel: u32,
+        concrete: u32,
+        normalStiffness: f64,
+        tangentStiffness: f64,
+        tensileStrength: f64,
+        compressiveYield: f64,
+        stickStress: f64,
+        peakStress: f64,
+        peakSlip: f64,
+        residualStress: f64,
+        residualSlip: f64,
+        friction: f64,
+        range: f64,
+        name: Option<String>,
+    ) -> PyResult<usize> {
+        let k = self.inner.interfaces.len();
+        let law = InterfaceMat {
+            name: name.unwrap_or_else(|| format!("interface{k}")),
+            normal_stiffness: normalStiffness,
+            tangent_stiffness: tangentStiffness,
+            tensile_strength: tensileStrength,
+            compressive_yield: compressiveYield,
+            stick_stress: stickStress,
+            peak_stress: peakStress,
+            peak_slip: peakSlip,
+            residual_stress: residualStress,
+            residual_slip: residualSlip,
+            friction,
+            range,
+        };
+        self.inner.interfaces.push(InterfaceSpec {
+            steel,
+            concrete,
+            law,
+        });
+        if let Err(e) = self.inner.validate() {
+            self.inner.interfaces.pop();
+            return Err(to_py(e));
+        }
+        Ok(k)
+    }
+
+    /// Beam links of the bars (m,2) as sphere rows.
+    #[getter]
+    fn beams<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u64>> {
+        let v: Vec<u64> = self
+            .inner
+            .beams
+            .iter()
+            .flat_map(|p| [p[0] as u64, p[1] as u64])
+            .collect();
+        m2_out(py, v)
+    }
+
+    /// Sets the initial motion of existing spheres given by body `ids` (k,): `vel`, `angVel`
+    /// (k,3) [m/s], [rad/s] and `blocked` (a YADE blockedDOFs string for all, or (k,) bit
+    /// masks); what is not given is left as it is. Blocked DOFs keep their velocity, so this
+    /// is how motion is imposed on DEs made by `add_bar`. Unknown ids raise SceneError naming
+    /// the id; nothing is changed then.
+    #[pyo3(signature = (ids, *, vel = None, angVel = None, blocked = None))]
+    #[allow(non_snake_case)]
+    fn set_motion(
+        &mut self,
+        ids: &Bound<'_, PyAny>,
+        vel: Option<&Bound<'_, PyAny>>,
+        angVel: Option<&Bound<'_, PyAny>>,
+        blocked: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let rows = rows_of_ids(ids, &self.inner.spheres.id)?;
+        let k = rows.len();
+        let v = vel.map(|a| v3_array(a, "vel", Some(k))).transpose()?;
+        let w = angVel.map(|a| v3_array(a, "angVel", Some(k))).transpose()?;
+        let bl = blocked.map(|b| blocked_array(b, k)).transpose()?;
+        let old = self.inner.spheres.clone();
+        let s = &mut self.inner.spheres;
+        for (n, &r) in rows.iter().enumerate() {
+            if let Some(v) = &v {
+                s.vel[r] = v[n];
+            }
+            if let Some(w) = &w {
+                s.ang_vel[r] = w[n];
+            }
+            if let Some(b) = &bl {
+                s.blocked[r] = b[n];
+            }
+        }
+        if let Err(e) = self.inner.validate() {
+            self.inner.spheres = old;
+            return Err(to_py(e));
+        }
+        Ok(())
+    }
+
+    /// Adds n spheres. `pos` (n,3) [m], `radius` (n,) [m], `material` an index or (n,) indices;
+    /// `vel`, `angVel` (n,3); `mass` (n,) [kg] and `inertia` (n,3) [kg·m²] default to the
+    /// material density (m = 4/3·π·r³·ρ, I = 2/5·m·r²); `blocked` a YADE blockedDOFs string for
+    /// all, or (n,) bit masks; `ids` (n,) unique body ids (default: after the largest id so far).
+    /// Returns the ids.
+    #[pyo3(signature = (pos, radius, material = None, *, vel = None, angVel = None, mass = None, inertia = None, blocked = None, ids = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn add_spheres<'py>(
+        &mut self,
+        py: Python<'py>,
+        pos: &Bound<'py, PyAny>,
+        radius: &Bound<'py, PyAny>,
+        material: Option<&Bound<'py, PyAny>>,
+        vel: Option<&Bound<'py, PyAny>>,
+        angVel: Option<&Bound<'py, PyAny>>,
+        mass: Option<&Bound<'py, PyAny>>,
+        inertia: Option<&Bound<'py, PyAny>>,
+        blocked: Option<&Bound<'py, PyAny>>,
+        ids: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<u64>>> {
+        let p = v3_array(pos, "pos", None)?;
+        let n = p.len();
+        let (r, _) = f64_array(radius, "radius", None, Some(n))?;
+        let nmat = self.inner.materials.len() as u64;
+        if nmat == 0 {
+            return Err(scene_err(
+                "material",
+                "none defined",
+                "add_material() before add_spheres()",
+            ));
+        }
+        let mats: Vec<u64> = match material {
+            None => vec![0; n],
+            Some(m) => match m.extract::<i64>() {
+                Ok(v) if v >= 0 && (v as u64) < nmat => vec![v as u64; n],
+                Ok(v) => {
+                    return Err(scene_err(
+                        "material",
+                        v,
+                        &format!("an index in [0, {}]", nmat - 1),
+                    ))
+                }
+                Err(_) => int_array(m, "material", n, nmat - 1)?,
+            },
+        };
+        let v = vel
+            .map(|a| v3_array(a, "vel", Some(n)))
+            .transpose()?
+            .unwrap_or(vec![[0.0; 3]; n]);
+        let w = angVel
+            .map(|a| v3_array(a, "angVel", Some(n)))
+            .transpose()?
+            .unwrap_or(vec![[0.0; 3]; n]);
+        let bl = blocked
+            .map(|b| blocked_array(b, n))
+            .transpose()?
+            .unwrap_or(vec![0; n]);
+        let next = self.next_id();
+        let id: Vec<u64> = match ids {
+            None => (next..next + n as u64).collect(),
+            Some(a) => int_array(a, "ids", n, u64::MAX)?,
+        };
+        let m: Option<Vec<f64>> = mass
+            .map(|a| f64_array(a, "mass", None, Some(n)).map(|x| x.0))
+            .transpose()?;
+        let inert = inertia
+            .map(|a| v3_array(a, "inertia", Some(n)))
+            .transpose()?;
+        let start = self.inner.spheres.len();
+        for i in 0..n {
+            let row = self.inner.add_sphere(id[i], p[i], r[i], mats[i] as u32);
+            let s = &mut self.inner.spheres;
+            s.vel[row] = v[i];
+            s.ang_vel[row] = w[i];
+            s.blocked[row] = bl[i];
+            if let Some(m) = &m {
+                s.mass[row] = m[i];
+            }
+            if let Some(iv) = &inert {
+                s.inertia[row] = iv[i];
+            }
+        }
+        // report the first bad value now, naming the body id
+        if let Err(e) = self.inner.validate() {
+            self.truncate(start);
+            return Err(to_py(e));
+        }
+        Ok(PyArray1::from_vec(py, id))
+    }
+
+    /// Adds a YADE `utils.wall`: plane normal to `axis` (0, 1, 2) at coordinate `position` [m],
+    /// `sense` ±1 or 0 (both sides), imposed `velocity` along the axis [m/s]. Returns its id.
+    #[pyo3(signature = (position, axis, sense = 0, material = 0, velocity = 0.0, id = None))]
+    fn add_wall(
+        &mut self,
+        position: f64,
+        axis: i64,
+        sense: i64,
+        material: i64,
+        velocity: f64,
+        id: Option<u64>,
+    ) -> PyResult<u64> {
+        let next = self.next_id();
+        let id = id.unwrap_or(next);
+        let check = |field: &str, v: i64, lo: i64, hi: i64, what: &str| {
+            if v < lo || v > hi {
+                Err(to_py(RErr::scene(field, Some(id), v, what)))
+            } else {
+                Ok(())
+            }
+        };
+        check("wall.axis", axis, 0, 2, "0, 1 or 2 (x, y, z)")?;
+        check("wall.sense", sense, -1, 1, "-1, 0 or 1")?;
+        check(
+            "wall.material",
+            material,
+            0,
+            self.inner.materials.len() as i64 - 1,
+            "an existing material index",
+        )?;
+        self.inner.walls.push(Wall {
+            id,
+            axis: axis as u8,
+            sense: sense as i8,
+            position,
+            velocity,
+            material: material as u32,
+        });
+        if let Err(e) = self.inner.validate() {
+            self.inner.walls.pop();
+            return Err(to_py(e));
+        }
+        Ok(id)
+    }
+
+    /// Gravity [m/s²].
+    #[getter]
+    fn gravity(&self) -> (f64, f64, f64) {
+        let g = self.inner.settings.gravity;
+        (g[0], g[1], g[2])
+    }
+    #[setter]
+    fn set_gravity(&mut self, g: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (v, _) = f64_array(g, "gravity", None, Some(3))?;
+        self.inner.settings.gravity = [v[0], v[1], v[2]];
+        Ok(())
+    }
+    /// YADE NewtonIntegrator damping λ in [0, 1).
+    #[getter]
+    fn damping(&self) -> f64 {
+        self.inner.settings.damping
+    }
+    #[setter]
+    fn set_damping(&mut self, d: f64) {
+        self.inner.settings.damping = d;
+    }
+    /// Time step [s], or None to take 0.5·dt_crit.
+    #[getter]
+    fn dt(&self) -> Option<f64> {
+        self.inner.settings.dt
+    }
+    #[setter]
+    fn set_dt(&mut self, dt: Option<f64>) {
+        self.inner.settings.dt = dt;
+    }
+    /// Verlet skin [m], or None for 0.25 × the mean radius.
+    #[getter]
+    fn verlet_skin(&self) -> Option<f64> {
+        self.inner.settings.verlet_skin
+    }
+    #[setter]
+    fn set_verlet_skin(&mut self, s: Option<f64>) {
+        self.inner.settings.verlet_skin = s;
+    }
+    /// Whether bodies interact by contact (False: only cohesive links act; no neighbour search).
+    #[getter]
+    fn contacts(&self) -> bool {
+        self.inner.settings.contacts
+    }
+    #[setter]
+    fn set_contacts(&mut self, on: bool) {
+        self.inner.settings.contacts = on;
+    }
+    /// Number of spheres.
+    #[getter]
+    fn num_spheres(&self) -> usize {
+        self.inner.spheres.len()
+    }
+    /// Number of walls.
+    #[getter]
+    fn num_walls(&self) -> usize {
+        self.inner.walls.len()
+    }
+    /// Sphere positions (n,3) [m] (a copy).
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.pos)
+    }
+    /// Sphere velocities (n,3) [m/s] (a copy).
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.vel)
+    }
+    /// Angular velocities (n,3) [rad/s] (a copy).
+    #[getter]
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        v3_out(py, &self.inner.spheres.ang_vel)
+    }
+    /// Sphere radii (n,) [m].
+    #[getter]
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.radius)
+    }
+    /// Sphere masses (n,) [kg].
+    #[getter]
+    fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.mass)
+    }
+    /// Sphere body ids (n,).
+    #[getter]
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.inner.spheres.id)
+    }
+    /// Materials as dicts (YADE names; "kind" is FrictMat, Concrete or Steel).
+    #[getter]
+    fn materials<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for mat in &self.inner.materials {
+            l.append(materials::to_dict(py, mat)?)?;
+        }
+        Ok(l)
+    }
+    /// Material `index` as a fracas.FrictMat, ConcreteMat or SteelMat object (a copy: changing
+    /// it changes this scene only if added again, as a new material).
+    fn material<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.inner.materials.len();
+        let m = self.inner.materials.get(index).ok_or_else(|| {
+            scene_err(
+                "material",
+                index,
+                &if n == 0 {
+                    "a material index (none defined)".to_string()
+                } else {
+                    format!("an index in [0, {}]", n - 1)
+                },
+            )
+        })?;
+        materials::to_object(py, m)
+    }
+    /// Walls as dicts.
+    #[getter]
+    fn walls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for w in &self.inner.walls {
+            let d = PyDict::new(py);
+            d.set_item("id", w.id)?;
+            d.set_item("axis", w.axis)?;
+            d.set_item("sense", w.sense)?;
+            d.set_item("position", w.position)?;
+            d.set_item("velocity", w.velocity)?;
+            d.set_item("material", w.material)?;
+            l.append(d)?;
+        }
+        Ok(l)
+    }
+    /// Checks the whole scene; raises SceneError naming the field, id and value.
+    fn validate(&self) -> PyResult<()> {
+        self.inner.validate().map_err(to_py)
+    }
+    /// Writes the scene file (validated first).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        py.detach(|| scene_file::save_scene(&self.inner, &path))
+            .map_err(to_py)
+    }
+    /// Reads a scene file.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
+        py.detach(|| scene_file::load_scene(&path))
+            .map(|inner| Scene { inner })
+            .map_err(to_py)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<fracas.Scene: {} spheres, {} walls, {} materials>",
+            self.inner.spheres.len(),
+            self.inner.walls.len(),
+            self.inner.materials.len()
+        )
+    }
+}
+
+impl Scene {
+    /// The body id after the largest so far (spheres and walls), 0 in an empty scene.
+    fn next_id(&self) -> u64 {
+        self.inner
+            .spheres
+            .id
+            .iter()
+            .chain(self.inner.walls.iter().map(|w| &w.id))
+            .max()
+            .map_or(0, |m| m + 1)
+    }
+
+    /// Drops the spheres from row `n` on (a refused addition).
+    fn truncate(&mut self, n: usize) {
+        let s = &mut self.inner.spheres;
+        for v in [
+            &mut s.id as &mut dyn Truncate,
+            &mut s.pos,
+            &mut s.vel,
+            &mut s.ang_vel,
+            &mut s.radius,
+            &mut s.mass,
+            &mut s.inertia,
+            &mut s.material,
+            &mut s.blocked,
+        ] {
+            v.truncate_to(n);
+        }
+    }
+
+    fn push_material(&mut self, m: Material) -> PyResult<u32> {
+        let k = self.inner.materials.len();
+        let probe = RScene {
+            materials: vec![m.clone()],
+            ..Default::default()
+        };
+        probe.validate().map_err(|e| to_py(relabel(e, k)))?;
+        Ok(self.inner.add_material(m))
+    }
+}
+
+trait Truncate {
+    fn truncate_to(&mut self, n: usize);
+}
+impl<T> Truncate for Vec<T> {
+    fn truncate_to(&mut self, n: usize) {
+        self.truncate(n)
+    }
+}
+
+/// fib Model Code 2010 bond–slip defaults of the steel–concrete interface for concrete of
+/// characteristic strength `fck` [Pa] and a ribbed bar of diameter `bar_diameter` [m], as the
+/// keywords of `Scene.add_interface` (see fracas::laws::interface::InterfaceMat::default_for).
+#[pyfunction]
+pub(super) fn interface_defaults<'py>(
+    py: Python<'py>,
+    fck: f64,
+    bar_diameter: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !(fck > 0.0 && fck.is_finite() && bar_diameter > 0.004 && bar_diameter.is_finite()) {
+        return Err(scene_err(
+            "interface_defaults",
+            format!("fck {fck}, bar_diameter {bar_diameter}"),
+            "fck > 0 [Pa] and a bar diameter > 4 mm [m]",
+        ));
+    }
+    let m = InterfaceMat::default_for(fck, bar_diameter);
+    let d = PyDict::new(py);
+    d.set_item("name", m.name)?;
+    for (k, v) in [
+        ("normalStiffness", m.normal_stiffness),
+        ("tangentStiffness", m.tangent_stiffness),
+        ("tensileStrength", m.tensile_strength),
+        ("compressiveYield", m.compressive_yield),
+        ("stickStress", m.stick_stress),
+        ("peakStress", m.peak_stress),
+        ("peakSlip", m.peak_slip),
+        ("residualStress", m.residual_stress),
+        ("residualSlip", m.residual_slip),
+        ("friction", m.friction),
+        ("range", m.range),
+    ] {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
