@@ -352,6 +352,11 @@ impl DeSystem {
         self.contacts.count()
     }
 
+    /// Number of candidate sphere pairs in the Verlet list.
+    pub fn candidate_count(&self) -> usize {
+        self.contacts.candidates().len()
+    }
+
     /// Contacts in force with their history: (sphere pairs, (wall, sphere) pairs).
     pub fn saved_contacts(&self) -> (SavedContacts, SavedContacts) {
         self.contacts.saved()
