@@ -8,6 +8,7 @@
 //! become [`Real::select`]s over [`Real::Mask`]s; a law may guard work with [`Real::any`]
 //! (taken for a scalar exactly when the scalar branch is).
 
+use crate::core::vec3::V3;
 use std::fmt::Debug;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -253,6 +254,9 @@ pub trait Lanes: Real {
     fn mask_of(bits: u8) -> Self::Mask;
     /// Bit l set where lane l is.
     fn bits(m: Self::Mask) -> u8;
+    /// Hands row l = (lane l of v[0], v[1], v[2], v[3]) to `put(l, row)`, for every lane: the
+    /// transpose that writes lanes into per-item records of four numbers.
+    fn rows(v: [Self; 4], put: impl FnMut(usize, [f64; 4]));
 }
 
 impl Lanes for F8 {
@@ -279,6 +283,44 @@ impl Lanes for F8 {
     fn bits(m: M8) -> u8 {
         (0..W).fold(0, |b, l| b | (m.get(l) as u8) << l)
     }
+    #[inline(always)]
+    fn rows(v: [F8; 4], mut put: impl FnMut(usize, [f64; 4])) {
+        for l in 0..W {
+            put(l, v.map(|x| x.0[l]));
+        }
+    }
+}
+
+/// Components of x[rows[l]] in lane l (lanes past [`Lanes::N`] ignored).
+#[inline(always)]
+pub fn gather3<T: Lanes>(x: &[V3], rows: &[usize; W]) -> [T; 3] {
+    [
+        T::from_fn(|l| x[rows[l]][0]),
+        T::from_fn(|l| x[rows[l]][1]),
+        T::from_fn(|l| x[rows[l]][2]),
+    ]
+}
+
+/// Lane l of a vector of lanes.
+#[inline(always)]
+pub fn lane(x: &[F8; 3], l: usize) -> V3 {
+    [x[0].0[l], x[1].0[l], x[2].0[l]]
+}
+
+/// Asks for the cache lines of `*b` (a hint: no effect on results).
+#[inline(always)]
+pub fn prefetch<B>(b: *const B) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = b as *const i8;
+        for line in 0..std::mem::size_of::<B>().div_ceil(64) {
+            // SAFETY: a prefetch never faults
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line)) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = b;
 }
 
 /// Lanes in AVX registers, with the operations written as AVX intrinsics (what LLVM makes of
@@ -497,6 +539,28 @@ pub mod avx {
                 b | (unsafe { _mm256_movemask_pd(m.0[r]) } << (4 * r)) as u8
             })
         }
+        #[inline(always)]
+        fn rows(v: [Self; 4], mut put: impl FnMut(usize, [f64; 4])) {
+            for r in 0..R {
+                // SAFETY: see Av; a 4 × 4 transpose of register r of the four values
+                unsafe {
+                    let [a, b, c, d] = v.map(|x| x.0[r]);
+                    let (ab0, ab1) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+                    let (cd0, cd1) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+                    let t = [
+                        _mm256_permute2f128_pd::<0x20>(ab0, cd0),
+                        _mm256_permute2f128_pd::<0x20>(ab1, cd1),
+                        _mm256_permute2f128_pd::<0x31>(ab0, cd0),
+                        _mm256_permute2f128_pd::<0x31>(ab1, cd1),
+                    ];
+                    for (q, x) in t.into_iter().enumerate() {
+                        let mut row = [0.0; 4];
+                        _mm256_storeu_pd(row.as_mut_ptr(), x);
+                        put(4 * r + q, row);
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -611,5 +675,19 @@ mod tests {
             assert_eq!(F8::bits(F8::mask_of(b)), b);
         }
         assert!(A::any(A::mask(true)) && !A::any(A::mask(false)));
+        let (mut got, mut want) = (vec![[0.0; 4]; W], vec![[0.0; 4]; W]);
+        let v4 = |x: F8, s: f64| F8::from_fn(|l| x.0[l] * s);
+        let vs = [v4(xs, 1.0), v4(ys, 2.0), v4(xs, -3.0), v4(ys, 0.5)];
+        for at in (0..W).step_by(n) {
+            A::rows(vs.map(|x| A::load(&x, at)), |l, r| got[at + l] = r);
+        }
+        F8::rows(vs, |l, r| want[l] = r);
+        let rb = |v: &Vec<[f64; 4]>| {
+            v.iter()
+                .flat_map(|r| r.map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(rb(&got), rb(&want));
+        assert_eq!(want[2], [3e-300, -6e-300, -9e-300, -1.5e-300]);
     }
 }

@@ -3,11 +3,24 @@
 //! rebuilds, the pairs held by an intact bond left to the bond (no contact law for them), and
 //! the per-DE incidence of the pairs in canonical order (pair order, then walls) for the
 //! gather.
+//!
+//! The history of the sphere pairs is stored in blocks of [`W`] pairs of the Verlet list, field
+//! by field, and the law runs on a block's lanes [`Lanes::N`] at a time
+//! ([`crate::laws::contact::cundall_strack`] over [`crate::core::lanes::Real`]): 4 in an AVX2
+//! register where the CPU has them, all 8 as [`F8`] arrays elsewhere. A lane is a pair of the
+//! list; lanes out of contact, held by a bond or past the last pair are masked, and contacts
+//! are created (first touch, constants from [`pair_contact`]) and erased (u_N < 0) lane by
+//! lane. Every lane computes the bits of the law on one pair (`f64`), whatever the instruction
+//! set (tested below). The wall pairs, a few per DE of the boundary, run the law on `f64`.
+//!
+//! What each pair gives its two bodies is left in a per-pair [`Slot`] (exact zeros out of
+//! contact), which the gather sums DE by DE in the order of the incidence.
 
 use super::store::Bonded;
 use crate::core::incidence::{ForceSource, Incidence};
+use crate::core::lanes::{gather3, lane, Lanes, F8, W};
 use crate::core::par::CHUNK;
-use crate::core::vec3::{add, norm2, scale, sub, V3};
+use crate::core::vec3::{add, norm2, scale, select, sub, V3};
 use crate::laws::contact::{cundall_strack, Bodies, ContactEnergy, ContactHistory, PairForce};
 use crate::laws::{pair_contact, Material};
 use crate::neighbour::NeighbourList;
@@ -18,58 +31,133 @@ use rayon::prelude::*;
 /// Saved history of the contacts in force, for checkpoints and migration: (pair, history).
 pub type SavedContacts = Vec<([u32; 2], ContactHistory)>;
 
+/// History and constants of [`W`] consecutive sphere pairs of the Verlet list, lane by lane
+/// (pair k is lane k % W of block k / W): the form the kernel loads and stores whole. Lanes
+/// not in contact hold the empty history.
+#[derive(Debug, Clone, Copy, Default)]
+struct Block {
+    normal: [F8; 3],
+    shear: [F8; 3],
+    kn: F8,
+    ks: F8,
+    tan_phi: F8,
+    /// Lane bits: contact in force.
+    active: u8,
+    /// Lane bits: left out by the law (a pair held by an intact bond, padding past the last
+    /// pair).
+    off: u8,
+}
+
+impl Block {
+    /// History of lane l.
+    fn history(&self, l: usize) -> ContactHistory {
+        ContactHistory {
+            active: self.active >> l & 1 != 0,
+            normal: lane(&self.normal, l),
+            shear: lane(&self.shear, l),
+            kn: self.kn.0[l],
+            ks: self.ks.0[l],
+            tan_phi: self.tan_phi.0[l],
+        }
+    }
+
+    /// Sets the history of lane l.
+    fn set_history(&mut self, l: usize, h: &ContactHistory) {
+        for c in 0..3 {
+            self.normal[c].0[l] = h.normal[c];
+            self.shear[c].0[l] = h.shear[c];
+        }
+        self.kn.0[l] = h.kn;
+        self.ks.0[l] = h.ks;
+        self.tan_phi.0[l] = h.tan_phi;
+        self.active = self.active & !(1 << l) | (h.active as u8) << l;
+    }
+}
+
+/// Empty blocks for `n` pairs (the lanes past the last pair off).
+fn empty_blocks(n: usize, blocks: &mut Vec<Block>) {
+    let nb = n.div_ceil(W);
+    blocks.clear();
+    blocks.resize(nb, Block::default());
+    if let Some(b) = blocks.last_mut() {
+        b.off = !((1u16 << (n - (nb - 1) * W)) - 1) as u8;
+    }
+}
+
+/// What a pair gives its bodies at the last evaluation, as the gather reads it: row 0 is
+/// (f, a1), row 1 (c, a2) (see [`PairForce`]: body 1 receives f and the torque a1·c, body 2
+/// −f and a2·c) [N, m, N, m]; exact zeros for a pair out of contact. One cache line.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
+struct Slot([[f64; 4]; 2]);
+
+impl From<PairForce> for Slot {
+    fn from(p: PairForce) -> Slot {
+        let ([f0, f1, f2], [c0, c1, c2]) = (p.f, p.c);
+        Slot([[f0, f1, f2, p.a1], [c0, c1, c2, p.a2]])
+    }
+}
+
+/// Sphere pairs evaluated per parallel task (energies are tallied per task, in pair order, so
+/// that nothing depends on the thread count).
+const TASK_PAIRS: usize = CHUNK;
+
+/// Blocks per task.
+const TASK_BLOCKS: usize = TASK_PAIRS / W;
+
 /// Pair lists, their history and per-step outputs (parallel to the lists).
 #[derive(Debug, Default)]
 pub struct Contacts {
     nl: NeighbourList,
-    hist: Vec<ContactHistory>,
-    out: Vec<PairForce>,
+    /// History of the sphere pairs, [`W`] per block.
+    blocks: Vec<Block>,
     wall_hist: Vec<ContactHistory>,
-    wall_out: Vec<PairForce>,
+    /// Slots of the sphere pairs (a block's lanes each, padding included), then of the wall
+    /// pairs.
+    out: Vec<Slot>,
     /// Force of the DEs on each wall at the last evaluation [N].
     pub wall_force: Vec<V3>,
-    /// Pairs of the sphere list held by an intact bond (no contact law for them).
-    bonded: Vec<bool>,
-    /// Per-DE entries (pair index << 2 | kind), kind 0: body 1 of a sphere pair, 1: body 2,
-    /// 2: sphere of a wall pair; bonded pairs are left out (their force is zero).
+    /// Per-DE entries (slot << 1 | side), side 0: body 1 of a sphere pair, 1: body 2 or the
+    /// sphere of a wall pair; bonded pairs are left out (their force is zero).
     incidence: Incidence,
     /// A bond broke since the entries were made: they must be made again.
     stale: bool,
-    chunk_energy: Vec<(ContactEnergy, u64)>,
+    /// Per task: energy terms, contacts in force.
+    tallies: Vec<(ContactEnergy, u64)>,
     spare_pairs: Vec<[u32; 2]>,
     spare_wall_pairs: Vec<[u32; 2]>,
-    spare_hist: Vec<ContactHistory>,
+    spare_blocks: Vec<Block>,
+    spare_wall_hist: Vec<ContactHistory>,
 }
 
-/// Carries the history of pairs present in both sorted lists.
-fn carry_history(
+/// Calls `carry(a, k)` for every pair present in both sorted lists (old[a] == new[k]);
+/// `active(a)`: whether old pair a is a contact in force (none may be missing from `new`).
+fn carry_over(
     old: &[[u32; 2]],
-    old_h: &[ContactHistory],
     new: &[[u32; 2]],
-    new_h: &mut Vec<ContactHistory>,
+    active: impl Fn(usize) -> bool,
+    mut carry: impl FnMut(usize, usize),
 ) {
-    new_h.clear();
-    new_h.resize(new.len(), ContactHistory::default());
     let mut a = 0;
     for (k, p) in new.iter().enumerate() {
         while a < old.len() && old[a] < *p {
             debug_assert!(
-                !old_h[a].active,
+                !active(a),
                 "contact {:?} lost by the neighbour search",
                 old[a]
             );
             a += 1;
         }
         if a < old.len() && old[a] == *p {
-            new_h[k] = old_h[a];
+            carry(a, k);
             a += 1;
         }
     }
 }
 
-/// Marks the entries of the sorted `pairs` that are among the sorted pairs of `store` and
-/// intact.
-fn mark_bonded(pairs: &[[u32; 2]], store: &dyn Bonded, bonded: &mut [bool]) {
+/// Calls `mark(k)` for the entries k of the sorted `pairs` that are among the sorted pairs of
+/// `store` and intact.
+fn mark_bonded(pairs: &[[u32; 2]], store: &dyn Bonded, mut mark: impl FnMut(usize)) {
     let bonds = store.pairs();
     if bonds.is_empty() {
         return;
@@ -80,7 +168,198 @@ fn mark_bonded(pairs: &[[u32; 2]], store: &dyn Bonded, bonded: &mut [bool]) {
             a += 1;
         }
         if a < bonds.len() && bonds[a] == *p && !store.is_broken(a) {
-            bonded[k] = true;
+            mark(k);
+        }
+    }
+}
+
+/// What every task of a step reads.
+struct StepInput<'a> {
+    s: &'a Spheres,
+    mats: &'a [Material],
+    pairs: &'a [[u32; 2]],
+    dt: f64,
+    /// Compute the energy terms.
+    energy: bool,
+    /// The DEs whose pairs' energies count (None: all).
+    counted: Option<&'a [bool]>,
+}
+
+/// What one task writes: its blocks (the first is block b0), their slots, its tally.
+struct Task<'a> {
+    b0: usize,
+    blocks: &'a mut [Block],
+    out: &'a mut [Slot],
+    tally: &'a mut (ContactEnergy, u64),
+}
+
+/// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
+/// bits: see [`crate::core::lanes`]).
+fn evaluate_blocks(x: &StepInput, task: &mut Task) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { blocks_avx2(x, task) };
+        }
+    }
+    blocks_simd::<F8>(x, task)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+unsafe fn blocks_avx2(x: &StepInput, task: &mut Task) {
+    blocks_simd::<crate::core::lanes::avx::A4>(x, task)
+}
+
+/// [`evaluate_blocks`] on lanes `T`, on the instruction set of the caller: per lane, what the
+/// law does to one pair (create on first touch, erase when u_N < 0, else evaluate).
+#[inline(always)]
+fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
+    let StepInput {
+        s,
+        mats,
+        pairs,
+        dt,
+        energy,
+        counted,
+    } = *x;
+    let Task {
+        b0,
+        ref mut blocks,
+        ref mut out,
+        ref mut tally,
+    } = *task;
+    let last = pairs.len() - 1;
+    let zero = T::splat(0.0);
+    // rows clamped below n (they are, by construction) and arrays cut to n: one bounds check
+    // per row instead of one per array
+    let n = s.len();
+    let (pos, vel, ang_vel, radius) = (&s.pos[..n], &s.vel[..n], &s.ang_vel[..n], &s.radius[..n]);
+    let ld3 = |x: &[F8; 3], at: usize| std::array::from_fn(|c| T::load(&x[c], at));
+    let st3 = |v: [T; 3], x: &mut [F8; 3], at: usize| {
+        for (v, x) in v.into_iter().zip(x) {
+            v.store(x, at);
+        }
+    };
+    // the bits of a part's lanes
+    let lanes = ((1u16 << T::N) - 1) as u8;
+    for (r, (blk, slots)) in blocks.iter_mut().zip(out.chunks_exact_mut(W)).enumerate() {
+        if blk.off == u8::MAX {
+            continue; // (the pairs of cohesive blocks are all bonded)
+        }
+        // the block's lanes T::N at a time (lanes at..at + T::N: pairs k..k + T::N)
+        for at in (0..W).step_by(T::N) {
+            let bits_of = |b: u8| b >> at & lanes;
+            let on = !bits_of(blk.off) & lanes;
+            if on == 0 {
+                continue;
+            }
+            let k = (b0 + r) * W + at;
+            // padding lanes read the last pair (and are never written)
+            let row = |l: usize, a: usize| (pairs[(k + l).min(last)][a] as usize).min(n - 1);
+            let i: [usize; W] = std::array::from_fn(|l| if l < T::N { row(l, 0) } else { 0 });
+            let j: [usize; W] = std::array::from_fn(|l| if l < T::N { row(l, 1) } else { 0 });
+            let v3 = gather3::<T>;
+            let d = sub(v3(pos, &j), v3(pos, &i));
+            let d2 = norm2(d);
+            let (r1, r2) = (T::from_fn(|l| radius[i[l]]), T::from_fn(|l| radius[j[l]]));
+            let rs = r1 + r2;
+            let was = bits_of(blk.active) & on;
+            let new = on & !was & !T::bits(d2.gt(rs * rs));
+            let live = was | new;
+            if live == 0 {
+                continue; // (the slots of pairs out of contact hold zeros)
+            }
+            for l in (0..T::N).filter(|l| new >> l & 1 != 0) {
+                let (a, b) = (i[l], j[l]);
+                let (kn, ks, tan_phi) = pair_contact(
+                    &mats[s.material[a] as usize],
+                    radius[a],
+                    &mats[s.material[b] as usize],
+                    radius[b],
+                );
+                let h = ContactHistory {
+                    active: true,
+                    kn,
+                    ks,
+                    tan_phi,
+                    ..Default::default()
+                };
+                blk.set_history(at + l, &h);
+            }
+            let dist = d2.sqrt();
+            let un = rs - dist;
+            let erased = live & T::bits(un.lt(zero));
+            let ok = live & !erased;
+            let old = ContactHistory {
+                active: T::mask_of(live),
+                normal: ld3(&blk.normal, at),
+                shear: ld3(&blk.shear, at),
+                kn: T::load(&blk.kn, at),
+                ks: T::load(&blk.ks, at),
+                tan_phi: T::load(&blk.tan_phi, at),
+            };
+            let mut h = old;
+            let (pf, ce) = if ok != 0 {
+                let nrm = [d[0] / dist, d[1] / dist, d[2] / dist];
+                let b = Bodies {
+                    v1: v3(vel, &i),
+                    w1: v3(ang_vel, &i),
+                    v2: v3(vel, &j),
+                    w2: v3(ang_vel, &j),
+                };
+                cundall_strack(nrm, un, r1, r2, &b, &mut h, T::mask_of(new), dt, energy)
+            } else {
+                Default::default()
+            };
+            // contacts in force take the law's history, erased ones the empty one, the other
+            // lanes keep theirs
+            let ok_lanes = T::mask_of(ok);
+            if ok != lanes {
+                let gone = T::mask_of(erased);
+                let z3 = [zero; 3];
+                h.normal = select(ok_lanes, h.normal, select(gone, z3, old.normal));
+                h.shear = select(ok_lanes, h.shear, select(gone, z3, old.shear));
+                if erased != 0 {
+                    T::select(gone, zero, h.kn).store(&mut blk.kn, at);
+                    T::select(gone, zero, h.ks).store(&mut blk.ks, at);
+                    T::select(gone, zero, h.tan_phi).store(&mut blk.tan_phi, at);
+                }
+            }
+            st3(h.normal, &mut blk.normal, at);
+            st3(h.shear, &mut blk.shear, at);
+            blk.active = blk.active & !(lanes << at) | (bits_of(blk.active) & !live | ok) << at;
+            // (zeros in the slots of the lanes not in force: the law's are garbage there)
+            let keep = |x: T| {
+                if ok == lanes {
+                    x
+                } else {
+                    T::select(ok_lanes, x, zero)
+                }
+            };
+            let [f, c] = [pf.f, pf.c].map(|v| v.map(keep));
+            T::rows([f[0], f[1], f[2], keep(pf.a1)], |l, row| {
+                slots[at + l].0[0] = row
+            });
+            T::rows([c[0], c[1], c[2], keep(pf.a2)], |l, row| {
+                slots[at + l].0[1] = row
+            });
+            tally.1 += ok.count_ones() as u64;
+            // energies in pair order
+            if energy && ok != 0 {
+                let (mut el, mut fr) = (F8::default(), F8::default());
+                ce.elastic.store(&mut el, 0);
+                ce.friction.store(&mut fr, 0);
+                for l in (0..T::N).filter(|l| ok >> l & 1 != 0) {
+                    if counted.is_none_or(|c| c[i[l]]) {
+                        tally.0 += ContactEnergy {
+                            elastic: el.0[l],
+                            friction: fr.0[l],
+                        };
+                    }
+                }
+            }
         }
     }
 }
@@ -115,37 +394,48 @@ impl Contacts {
         self.nl.needs_rebuild(max_disp2, walls)
     }
 
+    /// The slot of wall pair k.
+    fn wall_slot(&self, k: usize) -> usize {
+        self.blocks.len() * W + k
+    }
+
+    /// History of sphere pair k.
+    fn history(&self, k: usize) -> ContactHistory {
+        self.blocks[k / W].history(k % W)
+    }
+
     /// Rebuilds the lists from the current positions, carries the history of the pairs still
     /// listed, marks the pairs held by an intact bond of `stores`, and makes the per-DE entries.
     pub fn rebuild(&mut self, s: &Spheres, walls: &[Wall], stores: &[&dyn Bonded]) {
         std::mem::swap(&mut self.nl.pairs, &mut self.spare_pairs);
         std::mem::swap(&mut self.nl.wall_pairs, &mut self.spare_wall_pairs);
+        std::mem::swap(&mut self.blocks, &mut self.spare_blocks);
+        std::mem::swap(&mut self.wall_hist, &mut self.spare_wall_hist);
         self.nl.build(&s.pos, &s.radius, walls);
-        carry_history(
+        let (pairs, old, blocks) = (&self.nl.pairs, &self.spare_blocks, &mut self.blocks);
+        empty_blocks(pairs.len(), blocks);
+        carry_over(
             &self.spare_pairs,
-            &self.hist,
-            &self.nl.pairs,
-            &mut self.spare_hist,
+            pairs,
+            |a| old[a / W].active >> (a % W) & 1 != 0,
+            |a, k| blocks[k / W].set_history(k % W, &old[a / W].history(a % W)),
         );
-        std::mem::swap(&mut self.hist, &mut self.spare_hist);
-        carry_history(
-            &self.spare_wall_pairs,
-            &self.wall_hist,
-            &self.nl.wall_pairs,
-            &mut self.spare_hist,
-        );
-        std::mem::swap(&mut self.wall_hist, &mut self.spare_hist);
-        self.out.clear();
-        self.out.resize(self.nl.pairs.len(), PairForce::default());
         // pairs held by an intact bond (both lists sorted: merge)
-        self.bonded.clear();
-        self.bonded.resize(self.nl.pairs.len(), false);
         for store in stores {
-            mark_bonded(&self.nl.pairs, *store, &mut self.bonded);
+            mark_bonded(pairs, *store, |k| blocks[k / W].off |= 1 << (k % W));
         }
-        self.wall_out.clear();
-        self.wall_out
-            .resize(self.nl.wall_pairs.len(), PairForce::default());
+        let (old, hist) = (&self.spare_wall_hist, &mut self.wall_hist);
+        hist.clear();
+        hist.resize(self.nl.wall_pairs.len(), ContactHistory::default());
+        carry_over(
+            &self.spare_wall_pairs,
+            &self.nl.wall_pairs,
+            |a| old[a].active,
+            |a, k| hist[k] = old[a],
+        );
+        self.out.clear();
+        self.out
+            .resize(self.wall_slot(self.nl.wall_pairs.len()), Slot::default());
         self.index(s.len());
     }
 
@@ -153,16 +443,17 @@ impl Contacts {
     /// without the pairs held by an intact bond.
     fn index(&mut self, n: usize) {
         self.stale = false;
-        let (pairs, walls, bonded) = (&self.nl.pairs, &self.nl.wall_pairs, &self.bonded);
+        let (pairs, blocks, w0) = (&self.nl.pairs, &self.blocks, self.wall_slot(0) as u32);
+        let walls = &self.nl.wall_pairs;
         self.incidence.build(n, |visit| {
             for (k, &[i, j]) in pairs.iter().enumerate() {
-                if !bonded[k] {
-                    visit(i, (k as u32) << 2);
-                    visit(j, (k as u32) << 2 | 1);
+                if blocks[k / W].off >> (k % W) & 1 == 0 {
+                    visit(i, (k as u32) << 1);
+                    visit(j, (k as u32) << 1 | 1);
                 }
             }
             for (k, &[_, i]) in walls.iter().enumerate() {
-                visit(i, (k as u32) << 2 | 2);
+                visit(i, (w0 + k as u32) << 1 | 1);
             }
         });
     }
@@ -179,95 +470,52 @@ impl Contacts {
     pub fn unbond(&mut self, pairs: &[[u32; 2]]) {
         for p in pairs {
             if let Ok(k) = self.nl.pairs.binary_search(p) {
-                self.bonded[k] = false;
+                self.blocks[k / W].off &= !(1 << (k % W));
                 self.stale = true;
             }
         }
     }
 
-    /// Evaluates the sphere–sphere pairs (parallel chunks of [`CHUNK`] pairs); adds the energy
-    /// terms of the pairs whose first DE is `counted` (None: all) to `e`; returns the contacts
-    /// in force.
+    /// Evaluates the sphere–sphere pairs (parallel tasks of [`TASK_PAIRS`] pairs); adds the
+    /// energy terms (if `energy`) of the pairs whose first DE is `counted` (None: all) to `e`;
+    /// returns the contacts in force.
     pub fn spheres(
         &mut self,
         s: &Spheres,
         mats: &[Material],
         dt: f64,
+        energy: bool,
         counted: Option<&[bool]>,
         e: &mut Energy,
     ) -> u64 {
-        let np = self.nl.pairs.len();
-        self.chunk_energy.clear();
-        self.chunk_energy
-            .resize(np.div_ceil(CHUNK), Default::default());
-        self.nl
-            .pairs
-            .par_chunks(CHUNK)
-            .zip(self.bonded.par_chunks(CHUNK))
-            .zip(self.hist.par_chunks_mut(CHUNK))
-            .zip(self.out.par_chunks_mut(CHUNK))
-            .zip(self.chunk_energy.par_iter_mut())
-            .for_each(|((((pairs, bonded), hist), out), (energy, active))| {
-                *energy = ContactEnergy::default();
-                *active = 0;
-                if bonded.iter().all(|&b| b) {
-                    return; // (a scan the compiler vectorizes: cohesive blocks are all bonded)
-                }
-                for k in 0..pairs.len() {
-                    if bonded[k] {
-                        continue; // the bond carries this pair (its slot stays zero)
-                    }
-                    let [i, j] = pairs[k];
-                    let (i, j) = (i as usize, j as usize);
-                    let d = sub(s.pos[j], s.pos[i]);
-                    let d2 = norm2(d);
-                    let rs = s.radius[i] + s.radius[j];
-                    let h = &mut hist[k];
-                    let is_new = !h.active;
-                    if is_new {
-                        if d2 > rs * rs {
-                            out[k] = PairForce::default();
-                            continue;
-                        }
-                        let (kn, ks, tan_phi) = pair_contact(
-                            &mats[s.material[i] as usize],
-                            s.radius[i],
-                            &mats[s.material[j] as usize],
-                            s.radius[j],
-                        );
-                        *h = ContactHistory {
-                            active: true,
-                            kn,
-                            ks,
-                            tan_phi,
-                            ..Default::default()
-                        };
-                    }
-                    let dist = d2.sqrt();
-                    let un = rs - dist;
-                    if un < 0.0 {
-                        *h = ContactHistory::default();
-                        out[k] = PairForce::default();
-                        continue;
-                    }
-                    let n = [d[0] / dist, d[1] / dist, d[2] / dist];
-                    let b = Bodies {
-                        v1: s.vel[i],
-                        w1: s.ang_vel[i],
-                        v2: s.vel[j],
-                        w2: s.ang_vel[j],
-                    };
-                    let (pf, ce) =
-                        cundall_strack(n, un, s.radius[i], s.radius[j], &b, h, is_new, dt);
-                    out[k] = pf;
-                    if counted.is_none_or(|c| c[i]) {
-                        *energy += ce;
-                    }
-                    *active += 1;
-                }
+        let nb = self.blocks.len();
+        self.tallies.clear();
+        self.tallies
+            .resize(nb.div_ceil(TASK_BLOCKS), Default::default());
+        let input = StepInput {
+            s,
+            mats,
+            pairs: &self.nl.pairs,
+            dt,
+            energy,
+            counted,
+        };
+        self.blocks
+            .par_chunks_mut(TASK_BLOCKS)
+            .zip(self.out[..nb * W].par_chunks_mut(TASK_PAIRS))
+            .zip(self.tallies.par_iter_mut())
+            .enumerate()
+            .for_each(|(t, ((blocks, out), tally))| {
+                let mut task = Task {
+                    b0: t * TASK_BLOCKS,
+                    blocks,
+                    out,
+                    tally,
+                };
+                evaluate_blocks(&input, &mut task);
             });
         let mut active = 0;
-        for (ce, a) in &self.chunk_energy {
+        for (ce, a) in &self.tallies {
             e.elastic += ce.elastic;
             e.friction += ce.friction;
             active += a;
@@ -275,14 +523,17 @@ impl Contacts {
         active
     }
 
-    /// Evaluates the sphere–wall pairs and sums the DEs' force on each wall; energy terms and
-    /// wall forces of the `counted` DEs (None: all); returns the contacts in force.
+    /// Evaluates the sphere–wall pairs and sums the DEs' force on each wall; energy terms (if
+    /// `energy`) and wall forces of the `counted` DEs (None: all); returns the contacts in
+    /// force.
+    #[allow(clippy::too_many_arguments)]
     pub fn walls(
         &mut self,
         s: &Spheres,
         mats: &[Material],
         walls: &[Wall],
         dt: f64,
+        energy: bool,
         counted: Option<&[bool]>,
         e: &mut Energy,
     ) -> u64 {
@@ -290,6 +541,7 @@ impl Contacts {
         for f in &mut self.wall_force {
             *f = [0.0; 3];
         }
+        let w0 = self.wall_slot(0);
         for (k, &[w, i]) in self.nl.wall_pairs.iter().enumerate() {
             let (w, i) = (w as usize, i as usize);
             let wall = &walls[w];
@@ -297,10 +549,11 @@ impl Contacts {
             let r = s.radius[i];
             let dist = s.pos[i][ax] - wall.position;
             let h = &mut self.wall_hist[k];
+            let slot = &mut self.out[w0 + k];
             let is_new = !h.active;
             if is_new {
                 if dist.abs() > r {
-                    self.wall_out[k] = PairForce::default();
+                    *slot = Slot::default();
                     continue;
                 }
                 let (kn, ks, tan_phi) = pair_contact(
@@ -320,7 +573,7 @@ impl Contacts {
             let un = -(dist.abs() - r);
             if un < 0.0 {
                 *h = ContactHistory::default();
-                self.wall_out[k] = PairForce::default();
+                *slot = Slot::default();
                 continue;
             }
             let mut n = [0.0; 3];
@@ -338,8 +591,8 @@ impl Contacts {
                 v2: s.vel[i],
                 w2: s.ang_vel[i],
             };
-            let (pf, ce) = cundall_strack(n, un, r, r, &b, h, is_new, dt);
-            self.wall_out[k] = pf;
+            let (pf, ce) = cundall_strack(n, un, r, r, &b, h, is_new, dt, energy);
+            *slot = pf.into();
             if counted.is_none_or(|c| c[i]) {
                 self.wall_force[w] = add(self.wall_force[w], pf.f);
                 e.elastic += ce.elastic;
@@ -358,34 +611,57 @@ impl Contacts {
     /// Number of contacts in force (sphere–sphere, sphere–wall).
     pub fn count(&self) -> (usize, usize) {
         (
-            self.hist.iter().filter(|h| h.active).count(),
+            self.blocks
+                .iter()
+                .map(|b| b.active.count_ones() as usize)
+                .sum(),
             self.wall_hist.iter().filter(|h| h.active).count(),
         )
     }
 
     /// Contacts in force with their history: (sphere pairs, (wall, sphere) pairs).
     pub fn saved(&self) -> (SavedContacts, SavedContacts) {
-        let take = |p: &[[u32; 2]], h: &[ContactHistory]| {
-            p.iter()
-                .zip(h)
-                .filter(|(_, h)| h.active)
-                .map(|(p, h)| (*p, *h))
-                .collect::<Vec<_>>()
-        };
-        (
-            take(&self.nl.pairs, &self.hist),
-            take(&self.nl.wall_pairs, &self.wall_hist),
-        )
+        let spheres = (0..self.nl.pairs.len())
+            .map(|k| (self.nl.pairs[k], self.history(k)))
+            .filter(|(_, h)| h.active)
+            .collect();
+        let walls = self
+            .nl
+            .wall_pairs
+            .iter()
+            .zip(&self.wall_hist)
+            .filter(|(_, h)| h.active)
+            .map(|(p, h)| (*p, *h))
+            .collect();
+        (spheres, walls)
     }
 
-    /// Re-attaches saved contacts (sorted, in force) to the pairs of freshly built lists;
-    /// returns how many found their pair (those out of the lists' reach are dropped).
+    /// Re-attaches saved contacts (sorted, in force) to the pairs of freshly built lists (their
+    /// history replaced); returns how many found their pair (those out of the lists' reach are
+    /// dropped).
     pub fn reattach(&mut self, saved: (SavedContacts, SavedContacts)) -> usize {
         let (sp, wp) = saved;
-        let (pairs, hist): (Vec<_>, Vec<_>) = sp.into_iter().unzip();
-        let (wpairs, whist): (Vec<_>, Vec<_>) = wp.into_iter().unzip();
-        carry_history(&pairs, &hist, &self.nl.pairs, &mut self.hist);
-        carry_history(&wpairs, &whist, &self.nl.wall_pairs, &mut self.wall_hist);
+        let blocks = &mut self.blocks;
+        for b in blocks.iter_mut() {
+            *b = Block {
+                off: b.off,
+                ..Default::default()
+            };
+        }
+        carry_over(
+            &sp.iter().map(|c| c.0).collect::<Vec<_>>(),
+            &self.nl.pairs,
+            |a| sp[a].1.active,
+            |a, k| blocks[k / W].set_history(k % W, &sp[a].1),
+        );
+        let hist = &mut self.wall_hist;
+        hist.fill(ContactHistory::default());
+        carry_over(
+            &wp.iter().map(|c| c.0).collect::<Vec<_>>(),
+            &self.nl.wall_pairs,
+            |a| wp[a].1.active,
+            |a, k| hist[k] = wp[a].1,
+        );
         let (a, b) = self.count();
         a + b
     }
@@ -396,29 +672,373 @@ impl ForceSource for Contacts {
         true
     }
 
-    /// Σ over DE i's contact entries in canonical order: +f and a1·c as body 1, −f and a2·c as
-    /// body 2 of a sphere pair or as the sphere of a wall pair.
+    /// Σ over DE i's contact entries in canonical order: +f and a1·c as body 1 of a sphere
+    /// pair, −f and a2·c as body 2 or as the sphere of a wall pair (f + (−1)·x is f − x, bit
+    /// for bit: no branch on the side).
     #[inline(always)]
     fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
         for &e in self.incidence.row(i) {
-            let idx = (e >> 2) as usize;
-            match e & 3 {
-                0 => {
-                    let p = &self.out[idx];
-                    *f = add(*f, p.f);
-                    *t = add(*t, scale(p.c, p.a1));
-                }
-                1 => {
-                    let p = &self.out[idx];
-                    *f = sub(*f, p.f);
-                    *t = add(*t, scale(p.c, p.a2));
-                }
-                _ => {
-                    let p = &self.wall_out[idx];
-                    *f = sub(*f, p.f);
-                    *t = add(*t, scale(p.c, p.a2));
-                }
+            let [fa, ca] = &self.out[(e >> 1) as usize].0;
+            let side = (e & 1) as usize;
+            let sign = [1.0, -1.0][side];
+            *f = add(*f, scale([fa[0], fa[1], fa[2]], sign));
+            *t = add(*t, scale([ca[0], ca[1], ca[2]], [fa[3], ca[3]][side]));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::contact::FrictMat;
+    use crate::neighbour::tests::lcg;
+    use crate::scene::Scene;
+
+    /// Bonds on some listed pairs, intact or broken.
+    struct Bonds(Vec<[u32; 2]>, Vec<bool>);
+
+    impl Bonded for Bonds {
+        fn pairs(&self) -> &[[u32; 2]] {
+            &self.0
+        }
+        fn is_broken(&self, k: usize) -> bool {
+            self.1[k]
+        }
+    }
+
+    /// What a test evaluates: DEs, materials, walls, and the lists with their history.
+    struct Case {
+        s: Spheres,
+        mats: Vec<Material>,
+        walls: Vec<Wall>,
+        c: Contacts,
+    }
+
+    /// A history in force with the constants of the pair (radii r1, r2, materials m1, m2),
+    /// a normal near `n` and a shear force of up to twice the Coulomb cap of penetration `un`.
+    fn in_force(seed: &mut u64, m: [&Material; 2], r: [f64; 2], n: V3, un: f64) -> ContactHistory {
+        let (kn, ks, tan_phi) = pair_contact(m[0], r[0], m[1], r[1]);
+        let cap = 2.0 * tan_phi * kn * un.abs();
+        let mut normal = n;
+        normal[0] += 0.02 * (lcg(seed) - 0.5);
+        ContactHistory {
+            active: true,
+            normal,
+            shear: std::array::from_fn(|_| cap * (lcg(seed) - 0.5)),
+            kn,
+            ks,
+            tan_phi,
+        }
+    }
+
+    /// `n` random overlapping DEs of two materials with random motion, between three walls (a
+    /// moving one, one of each sense), and pairs of the lists in every state: out of reach,
+    /// touching for the first time, in contact (sticking, and sliding: shear forces up to twice
+    /// the Coulomb cap), separating (in force last step, apart now), held by an intact bond
+    /// (and whose bond broke: a contact); wall pairs likewise.
+    fn case(seed: u64, n: u64) -> Case {
+        let mut seed = seed;
+        let mut sc = Scene::default();
+        let mat = |young: f64, phi: f64| FrictMat {
+            name: format!("m{young}"),
+            young,
+            poisson: 0.3,
+            friction_angle: phi,
+            density: 2600.0,
+        };
+        let ms = [
+            sc.add_material(mat(1e7, 0.5)),
+            sc.add_material(mat(3e7, 0.3)),
+        ];
+        let side = 0.012 * (n as f64 / 300.0).cbrt();
+        for id in 0..n {
+            let mut x = [0.0; 3];
+            for c in &mut x {
+                *c = side * lcg(&mut seed);
+            }
+            let m = ms[(lcg(&mut seed) < 0.3) as usize];
+            let row = sc.add_sphere(id, x, 1e-3 * (0.7 + 0.6 * lcg(&mut seed)), m);
+            for c in 0..3 {
+                sc.spheres.vel[row][c] = 2.0 * (lcg(&mut seed) - 0.5);
+                sc.spheres.ang_vel[row][c] = 2e3 * (lcg(&mut seed) - 0.5);
             }
         }
+        let wall = |axis: u8, sense: i8, position: f64, velocity: f64| Wall {
+            id: 0,
+            axis,
+            sense,
+            position,
+            velocity,
+            material: ms[0],
+        };
+        let walls = vec![
+            wall(2, 1, 0.0, 0.1),
+            wall(0, -1, side, 0.0),
+            wall(1, 0, 0.5 * side, 0.0),
+        ];
+        let (s, mats) = (sc.spheres, sc.materials);
+        let mut c = Contacts::new(3e-4, walls.len());
+        c.rebuild(&s, &walls, &[]);
+        // bonds on a sixth of the pairs, a third of them broken
+        let mut bonds = Bonds(Vec::new(), Vec::new());
+        for p in &c.nl.pairs {
+            if lcg(&mut seed) < 1.0 / 6.0 {
+                bonds.0.push(*p);
+                bonds.1.push(lcg(&mut seed) < 1.0 / 3.0);
+            }
+        }
+        c.rebuild(&s, &walls, &[&bonds]);
+        // half the free pairs in force last step, whatever their distance now
+        let mat_of = |i: usize| &mats[s.material[i] as usize];
+        for k in 0..c.nl.pairs.len() {
+            let [i, j] = c.nl.pairs[k].map(|r| r as usize);
+            if c.blocks[k / W].off >> (k % W) & 1 != 0 || lcg(&mut seed) < 0.5 {
+                continue;
+            }
+            let d = sub(s.pos[j], s.pos[i]);
+            let dist = norm2(d).sqrt();
+            let (m, r) = ([mat_of(i), mat_of(j)], [s.radius[i], s.radius[j]]);
+            let n = scale(d, 1.0 / dist);
+            let h = in_force(&mut seed, m, r, n, r[0] + r[1] - dist);
+            c.blocks[k / W].set_history(k % W, &h);
+        }
+        for k in 0..c.nl.wall_pairs.len() {
+            let [w, i] = c.nl.wall_pairs[k].map(|r| r as usize);
+            if lcg(&mut seed) < 0.5 {
+                continue;
+            }
+            let (wl, r) = (&walls[w], s.radius[i]);
+            let mut n = [0.0; 3];
+            n[wl.axis as usize] = 1.0;
+            let un = r - (s.pos[i][wl.axis as usize] - wl.position).abs();
+            let m = [&mats[wl.material as usize], mat_of(i)];
+            c.wall_hist[k] = in_force(&mut seed, m, [r, r], n, un);
+        }
+        Case { s, mats, walls, c }
+    }
+
+    /// The bits of a history.
+    fn bits(h: &ContactHistory) -> Vec<u64> {
+        let mut b = vec![
+            h.active as u64,
+            h.kn.to_bits(),
+            h.ks.to_bits(),
+            h.tan_phi.to_bits(),
+        ];
+        b.extend(h.normal.iter().chain(&h.shear).map(|x| x.to_bits()));
+        b
+    }
+
+    /// The bits of a slot.
+    fn slot_bits(s: &Slot) -> Vec<u64> {
+        s.0.iter().flatten().map(|x| x.to_bits()).collect()
+    }
+
+    /// The sphere pairs evaluated one by one by the scalar law, in pair order (what
+    /// [`Contacts::spheres`] did before it ran W pairs at a time): the histories and pair
+    /// forces after the step (None: out of contact), the energy terms summed per task of
+    /// [`TASK_PAIRS`] pairs then over the tasks, the contacts in force, those that slid.
+    #[allow(clippy::type_complexity)]
+    fn scalar_spheres(
+        x: &Case,
+        dt: f64,
+        energy: bool,
+        counted: Option<&[bool]>,
+    ) -> (
+        Vec<(ContactHistory, Option<PairForce>)>,
+        ContactEnergy,
+        u64,
+        usize,
+    ) {
+        let (s, c) = (&x.s, &x.c);
+        let mut out = Vec::new();
+        let mut per_task = vec![ContactEnergy::default(); c.nl.pairs.len().div_ceil(TASK_PAIRS)];
+        let (mut active, mut slid) = (0, 0);
+        for (k, &[i, j]) in c.nl.pairs.iter().enumerate() {
+            let mut h = c.history(k);
+            if c.blocks[k / W].off >> (k % W) & 1 != 0 {
+                out.push((h, None));
+                continue;
+            }
+            let (i, j) = (i as usize, j as usize);
+            let d = sub(s.pos[j], s.pos[i]);
+            let d2 = norm2(d);
+            let rs = s.radius[i] + s.radius[j];
+            let is_new = !h.active;
+            if is_new {
+                if d2 > rs * rs {
+                    out.push((h, None));
+                    continue;
+                }
+                let (kn, ks, tan_phi) = pair_contact(
+                    &x.mats[s.material[i] as usize],
+                    s.radius[i],
+                    &x.mats[s.material[j] as usize],
+                    s.radius[j],
+                );
+                h = ContactHistory {
+                    active: true,
+                    kn,
+                    ks,
+                    tan_phi,
+                    ..Default::default()
+                };
+            }
+            let dist = d2.sqrt();
+            let un = rs - dist;
+            if un < 0.0 {
+                out.push((ContactHistory::default(), None));
+                continue;
+            }
+            let n = [d[0] / dist, d[1] / dist, d[2] / dist];
+            let b = Bodies {
+                v1: s.vel[i],
+                w1: s.ang_vel[i],
+                v2: s.vel[j],
+                w2: s.ang_vel[j],
+            };
+            let (ri, rj) = (s.radius[i], s.radius[j]);
+            let (pf, ce) = cundall_strack(n, un, ri, rj, &b, &mut h, is_new, dt, energy);
+            if energy && counted.is_none_or(|c| c[i]) {
+                per_task[k / TASK_PAIRS] += ce;
+            }
+            active += 1;
+            slid += (ce.friction > 0.0) as usize;
+            out.push((h, Some(pf)));
+        }
+        let mut total = ContactEnergy::default();
+        for e in per_task {
+            total += e;
+        }
+        (out, total, active, slid)
+    }
+
+    #[test]
+    fn simd_contacts_give_the_scalar_laws_bits() {
+        let dt = 1e-5;
+        for (seed, n, energy, counting) in [
+            (7, 300, true, false),
+            (8, 2000, false, false),
+            (9, 2000, true, true),
+        ] {
+            let mut x = case(seed, n);
+            let counted: Option<Vec<bool>> =
+                counting.then(|| (0..x.s.len()).map(|i| i % 3 != 0).collect());
+            let counted = counted.as_deref();
+            let (want, want_e, want_active, sliding) = scalar_spheres(&x, dt, energy, counted);
+            // every state occurs
+            let before: Vec<_> = (0..want.len()).map(|k| x.c.history(k)).collect();
+            let created = (0..want.len())
+                .filter(|&k| !before[k].active && want[k].1.is_some())
+                .count();
+            let erased = (0..want.len())
+                .filter(|&k| before[k].active && !want[k].0.active)
+                .count();
+            let held = (0..want.len())
+                .filter(|&k| x.c.blocks[k / W].off >> (k % W) & 1 != 0)
+                .count();
+            assert!(
+                created > 10 && erased > 10 && sliding > 10 && held > 10,
+                "created {created}, erased {erased}, sliding {sliding}, held {held}"
+            );
+            let (s, mats) = (&x.s, &x.mats);
+            let mut e = Energy::default();
+            let active = x.c.spheres(s, mats, dt, energy, counted, &mut e);
+            assert_eq!(active, want_active);
+            for (k, (h, pf)) in want.iter().enumerate() {
+                assert_eq!(bits(&x.c.history(k)), bits(h), "history of pair {k}");
+                let slot = pf.map_or(Slot::default(), Slot::from);
+                assert_eq!(slot_bits(&x.c.out[k]), slot_bits(&slot), "slot of pair {k}");
+            }
+            assert_eq!(
+                [e.elastic.to_bits(), e.friction.to_bits()],
+                [want_e.elastic.to_bits(), want_e.friction.to_bits()]
+            );
+            if energy {
+                assert!(want_e.elastic > 0.0 && want_e.friction > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn the_gather_sums_each_des_pairs_in_canonical_order() {
+        let dt = 1e-5;
+        let mut x = case(5, 1000);
+        let mut e = Energy::default();
+        let walls = x.walls.clone();
+        x.c.spheres(&x.s, &x.mats, dt, true, None, &mut e);
+        let in_force = x.c.walls(&x.s, &x.mats, &walls, dt, true, None, &mut e);
+        assert!(in_force > 10, "wall contacts {in_force}");
+        // the pair forces from the slots, summed in the order of the pairs then of the walls
+        let (s, c) = (&x.s, &x.c);
+        let pf = |slot: &Slot| {
+            let [fa, ca] = slot.0;
+            ([fa[0], fa[1], fa[2]], [ca[0], ca[1], ca[2]], fa[3], ca[3])
+        };
+        let mut want = vec![([0.0; 3], [0.0; 3]); s.len()];
+        for (k, &[i, j]) in c.nl.pairs.iter().enumerate() {
+            if c.blocks[k / W].off >> (k % W) & 1 == 0 {
+                let (f, cc, a1, a2) = pf(&c.out[k]);
+                let (fi, ti) = want[i as usize];
+                want[i as usize] = (add(fi, f), add(ti, scale(cc, a1)));
+                let (fj, tj) = want[j as usize];
+                want[j as usize] = (sub(fj, f), add(tj, scale(cc, a2)));
+            }
+        }
+        for (k, &[_, i]) in c.nl.wall_pairs.iter().enumerate() {
+            let (f, cc, _, a2) = pf(&c.out[c.wall_slot(k)]);
+            let (fi, ti) = want[i as usize];
+            want[i as usize] = (sub(fi, f), add(ti, scale(cc, a2)));
+        }
+        for (i, (wf, wt)) in want.iter().enumerate() {
+            let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+            c.add_forces(i, &mut f, &mut t);
+            let b = |v: [V3; 2]| v.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(b([f, t]), b([*wf, *wt]), "DE {i}");
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let dt = 1e-5;
+        let (mut portable, mut dispatched) = (case(11, 2000), case(11, 2000));
+        let mut e = Energy::default();
+        dispatched
+            .c
+            .spheres(&dispatched.s, &dispatched.mats, dt, true, None, &mut e);
+        // the portable kernel on the same pairs
+        let c = &mut portable.c;
+        let nb = c.blocks.len();
+        c.tallies = vec![Default::default(); nb.div_ceil(TASK_BLOCKS)];
+        let input = StepInput {
+            s: &portable.s,
+            mats: &portable.mats,
+            pairs: &c.nl.pairs,
+            dt,
+            energy: true,
+            counted: None,
+        };
+        for (t, ((blocks, out), tally)) in c
+            .blocks
+            .chunks_mut(TASK_BLOCKS)
+            .zip(c.out[..nb * W].chunks_mut(TASK_PAIRS))
+            .zip(&mut c.tallies)
+            .enumerate()
+        {
+            let mut task = Task {
+                b0: t * TASK_BLOCKS,
+                blocks,
+                out,
+                tally,
+            };
+            blocks_simd::<F8>(&input, &mut task);
+        }
+        let all = |c: &Contacts| {
+            let h = (0..c.nl.pairs.len()).flat_map(|k| bits(&c.history(k)));
+            h.chain(c.out.iter().flat_map(slot_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(all(&portable.c), all(&dispatched.c));
+        assert_eq!(portable.c.tallies, dispatched.c.tallies);
     }
 }

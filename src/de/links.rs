@@ -14,7 +14,7 @@
 use super::store::{Bonded, Break, PairStore, Record, StoreCtx};
 use crate::core::error::{FracasError, Result};
 use crate::core::incidence::{ForceSource, Incidence};
-use crate::core::lanes::{Lanes, F8, W};
+use crate::core::lanes::{gather3, lane, prefetch, Lanes, F8, W};
 use crate::core::vec3::{add, norm2, scale, select, sub, V3};
 use crate::laws::concrete::ConcreteMat;
 use crate::laws::concrete::{
@@ -81,38 +81,6 @@ struct Tally {
 /// Blocks ahead of the one evaluated whose lines are requested (a block is 17 cache lines, the
 /// kernel takes ~150 ns on it: enough for the lines to come from L3 in time).
 const PREFETCH: usize = 2;
-
-/// Asks for the cache lines of `*b` (a hint: no effect on results).
-#[inline(always)]
-fn prefetch(b: *const Block) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let p = b as *const i8;
-        for line in 0..std::mem::size_of::<Block>().div_ceil(64) {
-            // SAFETY: a prefetch never faults; the address is inside the block
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line)) };
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = b;
-}
-
-/// Components of x[rows[l]] in lane l.
-#[inline(always)]
-fn gather3<T: Lanes>(x: &[V3], rows: &[usize; W]) -> [T; 3] {
-    [
-        T::from_fn(|l| x[rows[l]][0]),
-        T::from_fn(|l| x[rows[l]][1]),
-        T::from_fn(|l| x[rows[l]][2]),
-    ]
-}
-
-/// Lane l of a vector of lanes.
-#[inline(always)]
-fn lane(x: &[F8; 3], l: usize) -> V3 {
-    [x[0].0[l], x[1].0[l], x[2].0[l]]
-}
 
 /// What every task of a step reads.
 struct StepInput<'a> {

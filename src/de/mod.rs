@@ -214,8 +214,18 @@ impl DeSystem {
                     0
                 }
             }
-            DeStage::SphereContacts => c.spheres(s, &self.materials, ctx.dt, counted, e),
-            DeStage::WallContacts => c.walls(s, &self.materials, &self.walls, ctx.dt, counted, e),
+            DeStage::SphereContacts => {
+                c.spheres(s, &self.materials, ctx.dt, ctx.track_energy, counted, e)
+            }
+            DeStage::WallContacts => c.walls(
+                s,
+                &self.materials,
+                &self.walls,
+                ctx.dt,
+                ctx.track_energy,
+                counted,
+                e,
+            ),
             DeStage::CohesiveLinks => bond_stage(&mut self.links, s, c, &store_ctx, broke, e),
             DeStage::SteelBeams => bond_stage(&mut self.beams, s, c, &store_ctx, broke, e),
             DeStage::SteelConcrete => bond_stage(&mut self.interfaces, s, c, &store_ctx, broke, e),

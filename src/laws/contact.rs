@@ -20,7 +20,7 @@
 //! A contact is created when |x2 − x1| ≤ R1 + R2 and erased (history dropped) when u_N < 0.
 
 use crate::core::lanes::Real;
-use crate::core::vec3::{add, cross, dot, norm2, scale, select, sub, V3};
+use crate::core::vec3::{add, cross, dot, norm2, scale, select, sub};
 
 /// YADE `FrictMat`: elastic-frictional material of the Cundall–Strack contact law.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -37,21 +37,22 @@ pub struct FrictMat {
     pub density: f64,
 }
 
-/// History of one contact (YADE's ScGeom + FrictPhys state).
+/// History of one contact (YADE's ScGeom + FrictPhys state); of `W` contacts side by side for
+/// `T` = [`crate::core::lanes::F8`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ContactHistory {
+pub struct ContactHistory<T: Real = f64> {
     /// Whether the contact exists (geometry and physics created).
-    pub active: bool,
+    pub active: T::Mask,
     /// Normal at the previous evaluation [-].
-    pub normal: V3,
+    pub normal: [T; 3],
     /// Shear force [N].
-    pub shear: V3,
+    pub shear: [T; 3],
     /// Normal stiffness [N/m].
-    pub kn: f64,
+    pub kn: T,
     /// Shear stiffness [N/m].
-    pub ks: f64,
+    pub ks: T,
     /// tan of the friction angle [-].
-    pub tan_phi: f64,
+    pub tan_phi: T,
 }
 
 /// What one contact contributes this step: force `f` on body 1 (−f on body 2), c = n × f,
@@ -70,11 +71,11 @@ pub struct PairForce<T: Real = f64> {
 
 /// Energy terms of one evaluation [J].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ContactEnergy {
+pub struct ContactEnergy<T: Real = f64> {
     /// ½(|F_N|²/kn + |F_S|²/ks).
-    pub elastic: f64,
+    pub elastic: T,
     /// Energy dissipated by Coulomb slip during this step.
-    pub friction: f64,
+    pub friction: T,
 }
 
 impl std::ops::AddAssign for ContactEnergy {
@@ -178,20 +179,25 @@ pub fn cap_shear<T: Real>(fs: [T; 3], max_fs2: T, ks: T) -> ([T; 3], T, T::Mask)
     )
 }
 
-/// Cundall–Strack law on a contact of normal `n` (unit, from 1 to 2), penetration `un`, radii
-/// `r1`, `r2`; `is_new` marks the first evaluation. Updates `h` and returns the pair force.
+/// Cundall–Strack law on a contact of normal `n` (unit, from 1 to 2), penetration `un` ≥ 0,
+/// radii `r1`, `r2`; `is_new` marks the first evaluation. Updates the normal and shear force
+/// of `h` and returns the pair force and the energy terms (the elastic one only if `energy`).
+/// On one contact (`T` = f64) or on `W` side by side (`T` = [`crate::core::lanes::F8`] or
+/// AVX registers): the same operations lane by lane, so the same bits.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn cundall_strack(
-    n: V3,
-    un: f64,
-    r1: f64,
-    r2: f64,
-    b: &Bodies,
-    h: &mut ContactHistory,
-    is_new: bool,
+#[inline(always)]
+pub fn cundall_strack<T: Real>(
+    n: [T; 3],
+    un: T,
+    r1: T,
+    r2: T,
+    b: &Bodies<T>,
+    h: &mut ContactHistory<T>,
+    is_new: T::Mask,
     dt: f64,
-) -> (PairForce, ContactEnergy) {
+    energy: bool,
+) -> (PairForce<T>, ContactEnergy<T>) {
+    let (zero, half) = (T::splat(0.0), T::splat(0.5));
     let alpha = (r1 + r2) / (r1 + r2 - un);
     let fs = shear_trial(
         n,
@@ -206,26 +212,25 @@ pub fn cundall_strack(
         dt,
     );
     // Law2_ScGeom_FrictPhys_CundallStrack
-    let fnv = scale(n, h.kn * un.max(0.0));
+    let fnv = scale(n, h.kn * un.max(zero));
     // the shear spring the bodies feel: shear_trial scales the relative displacement by
     // α = (R1 + R2)/(R1 + R2 − u_N)
     let ks_felt = h.ks * (r1 + r2) / (r1 + r2 - un);
     let (fs, friction, _) = cap_shear(fs, norm2(fnv) * (h.tan_phi * h.tan_phi), ks_felt);
     h.shear = fs;
-    let elastic = 0.5
-        * (if h.kn > 0.0 { norm2(fnv) / h.kn } else { 0.0 }
-            + if ks_felt > 0.0 {
-                norm2(fs) / ks_felt
-            } else {
-                0.0
-            });
-    let f = scale(add(fnv, fs), -1.0);
+    let elastic = if energy {
+        half * (T::select(h.kn.gt(zero), norm2(fnv) / h.kn, zero)
+            + T::select(ks_felt.gt(zero), norm2(fs) / ks_felt, zero))
+    } else {
+        zero
+    };
+    let f = scale(add(fnv, fs), T::splat(-1.0));
     (
         PairForce {
             f,
             c: cross(n, f),
-            a1: r1 - 0.5 * un,
-            a2: r2 - 0.5 * un,
+            a1: r1 - half * un,
+            a2: r2 - half * un,
         },
         ContactEnergy { elastic, friction },
     )
@@ -270,7 +275,17 @@ mod tests {
             v2: [0.0; 3],
             w2: [0.0; 3],
         };
-        let (pf, e) = cundall_strack([0.0, 0.0, 1.0], 1e-4, 0.01, 0.01, &b, &mut h, true, 1e-5);
+        let (pf, e) = cundall_strack(
+            [0.0, 0.0, 1.0],
+            1e-4,
+            0.01,
+            0.01,
+            &b,
+            &mut h,
+            true,
+            1e-5,
+            true,
+        );
         assert_eq!(pf.f, [0.0, 0.0, -10.0]);
         assert_eq!(pf.c, [0.0; 3]);
         assert!((e.elastic - 0.5 * 1e5 * 1e-8).abs() < 1e-15);
@@ -295,13 +310,13 @@ mod tests {
             v2: [1.0, 0.0, 0.0],
             w2: [0.0; 3],
         };
-        let (pf, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, true, dt);
+        let (pf, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, true, dt, true);
         // Δu_s = α·1e-4 m with α = 0.02/(0.02 − 1e-4) → |F_S| = 4α N < 5 N, against the motion
         // of body 2 (on body 2: −x)
         let alpha = 0.02 / (0.02 - un);
         assert!((h.shear[0] + 4.0 * alpha).abs() < 1e-12);
         assert!((pf.f[0] - 4.0 * alpha).abs() < 1e-12 && e.friction == 0.0);
-        let (_, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, false, dt);
+        let (_, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, false, dt, true);
         assert!((h.shear[0] + 5.0).abs() < 1e-12, "capped at mu F_N");
         // trial 8α N, slip (8α − 5)/(α·ks) (the displacement the force works on: the shear
         // kinematics counts it α times), dissipation slip·5
@@ -328,7 +343,7 @@ mod tests {
             v2: [0.0; 3],
             w2: [0.0; 3],
         };
-        cundall_strack(n, 1e-4, 0.01, 0.01, &b, &mut h, false, 1e-5);
+        cundall_strack(n, 1e-4, 0.01, 0.01, &b, &mut h, false, 1e-5, true);
         // first-order rotation (YADE's): stays in the new plane and keeps its norm to O(θ²)
         assert!(dot(h.shear, n).abs() < 1e-8);
         assert!((norm2(h.shear).sqrt() - 2.0).abs() < 2.0 * th * th);
