@@ -95,23 +95,55 @@ sources_tuple!(A 0, B 1, C 2, D 3, E 4);
 sources_tuple!(A 0, B 1, C 2, D 3, E 4, F 5);
 
 /// Sets `force[i]`, `torque[i]` to the sum of what the `sources` give point i, starting from
-/// zero, the sources in tuple order; points in parallel chunks of [`CHUNK`]. Returns the
-/// number of points.
-pub fn gather(sources: &impl ForceSources, force: &mut [V3], torque: &mut [V3]) -> u64 {
+/// zero, the sources in tuple order; points in parallel chunks of [`CHUNK`], each compiled for
+/// AVX2 where the CPU has it (the sums are IEEE additions and products, never fused: the same
+/// bits on any instruction set). Returns the number of points.
+pub fn gather<S: ForceSources>(sources: &S, force: &mut [V3], torque: &mut [V3]) -> u64 {
     let active = sources.active();
     force
         .par_chunks_mut(CHUNK)
         .zip(torque.par_chunks_mut(CHUNK))
         .enumerate()
         .for_each(|(ch, (force, torque))| {
-            for k in 0..force.len() {
-                let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-                sources.add_forces(&active, ch * CHUNK + k, &mut f, &mut t);
-                force[k] = f;
-                torque[k] = t;
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU has the features the function is compiled for.
+                    return unsafe { chunk_avx2(sources, &active, ch * CHUNK, force, torque) };
+                }
             }
+            gather_chunk(sources, &active, ch * CHUNK, force, torque)
         });
     force.len() as u64
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+unsafe fn chunk_avx2<S: ForceSources>(
+    sources: &S,
+    active: &[bool; 8],
+    first: usize,
+    force: &mut [V3],
+    torque: &mut [V3],
+) {
+    gather_chunk(sources, active, first, force, torque)
+}
+
+/// [`gather`] on the points `first..first + force.len()`, on the instruction set of the caller.
+#[inline(always)]
+fn gather_chunk<S: ForceSources>(
+    sources: &S,
+    active: &[bool; 8],
+    first: usize,
+    force: &mut [V3],
+    torque: &mut [V3],
+) {
+    for (k, (force, torque)) in force.iter_mut().zip(torque).enumerate() {
+        let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+        sources.add_forces(active, first + k, &mut f, &mut t);
+        *force = f;
+        *torque = t;
+    }
 }
 
 #[cfg(test)]

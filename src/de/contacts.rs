@@ -20,7 +20,7 @@ use super::store::Bonded;
 use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::lanes::{gather3, lane, Lanes, F8, W};
 use crate::core::par::CHUNK;
-use crate::core::vec3::{add, norm2, scale, select, sub, V3};
+use crate::core::vec3::{add, norm2, select, sub, V3};
 use crate::laws::contact::{cundall_strack, Bodies, ContactEnergy, ContactHistory, PairForce};
 use crate::laws::{pair_contact, Material};
 use crate::neighbour::NeighbourList;
@@ -673,23 +673,32 @@ impl ForceSource for Contacts {
     }
 
     /// Σ over DE i's contact entries in canonical order: +f and a1·c as body 1 of a sphere
-    /// pair, −f and a2·c as body 2 or as the sphere of a wall pair (f + (−1)·x is f − x, bit
-    /// for bit: no branch on the side).
+    /// pair, −f and a2·c as body 2 or as the sphere of a wall pair. No branch on the side: −f
+    /// is f with its sign bit flipped (f + (−x) is f − x, bit for bit), the arm is the last
+    /// number of the slot's row `side`; the sums run on the slot's rows of four (the fourth
+    /// lane, a sum of arms, is dropped), each component by the same additions as on three.
     #[inline(always)]
     fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+        let (mut fs, mut ts) = ([f[0], f[1], f[2], 0.0], [t[0], t[1], t[2], 0.0]);
         for &e in self.incidence.row(i) {
             let [fa, ca] = &self.out[(e >> 1) as usize].0;
             let side = (e & 1) as usize;
-            let sign = [1.0, -1.0][side];
-            *f = add(*f, scale([fa[0], fa[1], fa[2]], sign));
-            *t = add(*t, scale([ca[0], ca[1], ca[2]], [fa[3], ca[3]][side]));
+            let flip = (side as u64) << 63;
+            let arm = self.out[(e >> 1) as usize].0[side][3];
+            for c in 0..4 {
+                fs[c] += f64::from_bits(fa[c].to_bits() ^ flip);
+                ts[c] += ca[c] * arm;
+            }
         }
+        *f = [fs[0], fs[1], fs[2]];
+        *t = [ts[0], ts[1], ts[2]];
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::vec3::scale;
     use crate::laws::contact::FrictMat;
     use crate::neighbour::tests::lcg;
     use crate::scene::Scene;
