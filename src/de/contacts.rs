@@ -13,8 +13,13 @@
 //! lane. Every lane computes the bits of the law on one pair (`f64`), whatever the instruction
 //! set (tested below). The wall pairs, a few per DE of the boundary, run the law on `f64`.
 //!
-//! What each pair gives its two bodies is left in a per-pair [`Slot`] (exact zeros out of
-//! contact), which the gather sums DE by DE in the order of the incidence.
+//! The kernel takes the pairs in its own order, made at each list build: the contacts in force
+//! first, then the other free pairs, then those held by a bond (see [`Contacts::place`]), so
+//! that a packing at rest fills whole blocks with contacts and leaves the rest to the distance
+//! test alone. What each pair gives its two bodies is left in a per-pair [`Slot`] (exact zeros
+//! out of contact), which the gather sums DE by DE in the canonical order of the incidence;
+//! the energy terms are left per pair too and summed in pair order. Nothing therefore depends
+//! on the kernel's order.
 
 use super::store::Bonded;
 use crate::core::incidence::{ForceSource, Incidence};
@@ -98,23 +103,29 @@ impl From<PairForce> for Slot {
     }
 }
 
-/// Sphere pairs evaluated per parallel task (energies are tallied per task, in pair order, so
-/// that nothing depends on the thread count).
+/// Sphere pairs evaluated per parallel task, and summed per task for the energy terms (in pair
+/// order, so that nothing depends on the thread count).
 const TASK_PAIRS: usize = CHUNK;
 
 /// Blocks per task.
 const TASK_BLOCKS: usize = TASK_PAIRS / W;
 
-/// Pair lists, their history and per-step outputs (parallel to the lists).
+/// Pair lists, their history and per-step outputs.
 #[derive(Debug, Default)]
 pub struct Contacts {
     nl: NeighbourList,
-    /// History of the sphere pairs, [`W`] per block.
+    /// The sphere pairs in the kernel's order, padded to whole blocks with the last.
+    pairs: Vec<[u32; 2]>,
+    /// Place of each pair of the list in the kernel's order.
+    slot_of: Vec<u32>,
+    /// History of the sphere pairs in the kernel's order, [`W`] per block.
     blocks: Vec<Block>,
     wall_hist: Vec<ContactHistory>,
-    /// Slots of the sphere pairs (a block's lanes each, padding included), then of the wall
-    /// pairs.
+    /// Slots of the sphere pairs (kernel's order, padding included), then of the wall pairs.
     out: Vec<Slot>,
+    /// Energy terms (elastic, friction) of the sphere pairs in force at the last evaluation
+    /// with energies, kernel's order (zeros for pairs whose first DE is not counted) [J].
+    energy: Vec<[f64; 2]>,
     /// Force of the DEs on each wall at the last evaluation [N].
     pub wall_force: Vec<V3>,
     /// Per-DE entries (slot << 1 | side), side 0: body 1 of a sphere pair, 1: body 2 or the
@@ -122,11 +133,15 @@ pub struct Contacts {
     incidence: Incidence,
     /// A bond broke since the entries were made: they must be made again.
     stale: bool,
-    /// Per task: energy terms, contacts in force.
-    tallies: Vec<(ContactEnergy, u64)>,
+    /// Contacts in force per task.
+    tallies: Vec<u64>,
+    /// Energy terms per task of [`TASK_PAIRS`] pairs of the list.
+    task_energy: Vec<ContactEnergy>,
+    /// For [`Contacts::place`], in list order: the history, whether held by a bond.
+    carried: Vec<ContactHistory>,
+    held: Vec<bool>,
     spare_pairs: Vec<[u32; 2]>,
     spare_wall_pairs: Vec<[u32; 2]>,
-    spare_blocks: Vec<Block>,
     spare_wall_hist: Vec<ContactHistory>,
 }
 
@@ -181,16 +196,18 @@ struct StepInput<'a> {
     dt: f64,
     /// Compute the energy terms.
     energy: bool,
-    /// The DEs whose pairs' energies count (None: all).
+    /// The DEs whose pairs' energies count (None: all; the others' are zeros).
     counted: Option<&'a [bool]>,
 }
 
-/// What one task writes: its blocks (the first is block b0), their slots, its tally.
+/// What one task writes: its blocks (the first is block b0), their slots and energy terms, the
+/// contacts in force.
 struct Task<'a> {
     b0: usize,
     blocks: &'a mut [Block],
     out: &'a mut [Slot],
-    tally: &'a mut (ContactEnergy, u64),
+    energy: &'a mut [[f64; 2]],
+    active: &'a mut u64,
 }
 
 /// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
@@ -228,12 +245,11 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
         b0,
         ref mut blocks,
         ref mut out,
-        ref mut tally,
+        energy: ref mut terms,
+        ref mut active,
     } = *task;
-    let last = pairs.len() - 1;
     let zero = T::splat(0.0);
-    // rows clamped below n (they are, by construction) and arrays cut to n: one bounds check
-    // per row instead of one per array
+    // arrays cut to n: one bounds check per row instead of one per array
     let n = s.len();
     let (pos, vel, ang_vel, radius) = (&s.pos[..n], &s.vel[..n], &s.ang_vel[..n], &s.radius[..n]);
     let ld3 = |x: &[F8; 3], at: usize| std::array::from_fn(|c| T::load(&x[c], at));
@@ -244,7 +260,8 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
     };
     // the bits of a part's lanes
     let lanes = ((1u16 << T::N) - 1) as u8;
-    for (r, (blk, slots)) in blocks.iter_mut().zip(out.chunks_exact_mut(W)).enumerate() {
+    let parts = out.chunks_exact_mut(W).zip(terms.chunks_exact_mut(W));
+    for (r, (blk, (slots, terms))) in blocks.iter_mut().zip(parts).enumerate() {
         if blk.off == u8::MAX {
             continue; // (the pairs of cohesive blocks are all bonded)
         }
@@ -256,10 +273,10 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
                 continue;
             }
             let k = (b0 + r) * W + at;
-            // padding lanes read the last pair (and are never written)
-            let row = |l: usize, a: usize| (pairs[(k + l).min(last)][a] as usize).min(n - 1);
-            let i: [usize; W] = std::array::from_fn(|l| if l < T::N { row(l, 0) } else { 0 });
-            let j: [usize; W] = std::array::from_fn(|l| if l < T::N { row(l, 1) } else { 0 });
+            let p = &pairs[k..k + T::N];
+            let row = |l: usize, a: usize| if l < T::N { p[l][a] as usize } else { 0 };
+            let i: [usize; W] = std::array::from_fn(|l| row(l, 0));
+            let j: [usize; W] = std::array::from_fn(|l| row(l, 1));
             let v3 = gather3::<T>;
             let d = sub(v3(pos, &j), v3(pos, &i));
             let d2 = norm2(d);
@@ -345,19 +362,17 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
             T::rows([c[0], c[1], c[2], keep(pf.a2)], |l, row| {
                 slots[at + l].0[1] = row
             });
-            tally.1 += ok.count_ones() as u64;
-            // energies in pair order
+            **active += ok.count_ones() as u64;
             if energy && ok != 0 {
                 let (mut el, mut fr) = (F8::default(), F8::default());
                 ce.elastic.store(&mut el, 0);
                 ce.friction.store(&mut fr, 0);
                 for l in (0..T::N).filter(|l| ok >> l & 1 != 0) {
-                    if counted.is_none_or(|c| c[i[l]]) {
-                        tally.0 += ContactEnergy {
-                            elastic: el.0[l],
-                            friction: fr.0[l],
-                        };
-                    }
+                    terms[at + l] = if counted.is_none_or(|c| c[i[l]]) {
+                        [el.0[l], fr.0[l]]
+                    } else {
+                        [0.0; 2]
+                    };
                 }
             }
         }
@@ -399,9 +414,22 @@ impl Contacts {
         self.blocks.len() * W + k
     }
 
-    /// History of sphere pair k.
+    /// Block and lane of sphere pair k of the list.
+    fn lane_of(&self, k: usize) -> (usize, usize) {
+        let e = self.slot_of[k] as usize;
+        (e / W, e % W)
+    }
+
+    /// History of sphere pair k of the list.
     fn history(&self, k: usize) -> ContactHistory {
-        self.blocks[k / W].history(k % W)
+        let (b, l) = self.lane_of(k);
+        self.blocks[b].history(l)
+    }
+
+    /// Whether sphere pair k of the list is held by an intact bond.
+    fn is_held(&self, k: usize) -> bool {
+        let (b, l) = self.lane_of(k);
+        self.blocks[b].off >> l & 1 != 0
     }
 
     /// Rebuilds the lists from the current positions, carries the history of the pairs still
@@ -409,20 +437,24 @@ impl Contacts {
     pub fn rebuild(&mut self, s: &Spheres, walls: &[Wall], stores: &[&dyn Bonded]) {
         std::mem::swap(&mut self.nl.pairs, &mut self.spare_pairs);
         std::mem::swap(&mut self.nl.wall_pairs, &mut self.spare_wall_pairs);
-        std::mem::swap(&mut self.blocks, &mut self.spare_blocks);
         std::mem::swap(&mut self.wall_hist, &mut self.spare_wall_hist);
         self.nl.build(&s.pos, &s.radius, walls);
-        let (pairs, old, blocks) = (&self.nl.pairs, &self.spare_blocks, &mut self.blocks);
-        empty_blocks(pairs.len(), blocks);
+        let mut carried = std::mem::take(&mut self.carried);
+        carried.clear();
+        carried.resize(self.nl.pairs.len(), ContactHistory::default());
         carry_over(
             &self.spare_pairs,
-            pairs,
-            |a| old[a / W].active >> (a % W) & 1 != 0,
-            |a, k| blocks[k / W].set_history(k % W, &old[a / W].history(a % W)),
+            &self.nl.pairs,
+            |a| self.history(a).active,
+            |a, k| carried[k] = self.history(a),
         );
+        self.carried = carried;
         // pairs held by an intact bond (both lists sorted: merge)
+        let held = &mut self.held;
+        held.clear();
+        held.resize(self.nl.pairs.len(), false);
         for store in stores {
-            mark_bonded(pairs, *store, |k| blocks[k / W].off |= 1 << (k % W));
+            mark_bonded(&self.nl.pairs, *store, |k| held[k] = true);
         }
         let (old, hist) = (&self.spare_wall_hist, &mut self.wall_hist);
         hist.clear();
@@ -433,23 +465,59 @@ impl Contacts {
             |a| old[a].active,
             |a, k| hist[k] = old[a],
         );
+        self.place(s.len());
+    }
+
+    /// Puts the sphere pairs of the list, with the history `carried` and held by a bond where
+    /// `held`, in the kernel's order: the contacts in force, the other free pairs, the pairs
+    /// held by a bond, each group in list order. Zeroes the slots and makes the per-DE entries
+    /// for `n` DEs.
+    fn place(&mut self, n: usize) {
+        let np = self.nl.pairs.len();
+        let (carried, held) = (&self.carried, &self.held);
+        let group = |k: usize| match (held[k], carried[k].active) {
+            (false, true) => 0,
+            (false, false) => 1,
+            (true, _) => 2,
+        };
+        self.pairs.clear();
+        self.slot_of.clear();
+        self.slot_of.resize(np, 0);
+        for g in 0..3 {
+            for k in (0..np).filter(|&k| group(k) == g) {
+                self.slot_of[k] = self.pairs.len() as u32;
+                self.pairs.push(self.nl.pairs[k]);
+            }
+        }
+        empty_blocks(np, &mut self.blocks);
+        if let Some(&last) = self.pairs.last() {
+            self.pairs.resize(self.blocks.len() * W, last);
+        }
+        for k in 0..np {
+            let e = self.slot_of[k] as usize;
+            let b = &mut self.blocks[e / W];
+            b.set_history(e % W, &carried[k]);
+            b.off |= (held[k] as u8) << (e % W);
+        }
+        self.energy.clear();
+        self.energy.resize(self.pairs.len(), [0.0; 2]);
         self.out.clear();
         self.out
             .resize(self.wall_slot(self.nl.wall_pairs.len()), Slot::default());
-        self.index(s.len());
+        self.index(n);
     }
 
     /// Per-DE entries of the contacts in canonical order (pair order, then wall pairs),
     /// without the pairs held by an intact bond.
     fn index(&mut self, n: usize) {
         self.stale = false;
-        let (pairs, blocks, w0) = (&self.nl.pairs, &self.blocks, self.wall_slot(0) as u32);
-        let walls = &self.nl.wall_pairs;
+        let (pairs, slot_of, w0) = (&self.nl.pairs, &self.slot_of, self.wall_slot(0) as u32);
+        let (blocks, walls) = (&self.blocks, &self.nl.wall_pairs);
         self.incidence.build(n, |visit| {
-            for (k, &[i, j]) in pairs.iter().enumerate() {
-                if blocks[k / W].off >> (k % W) & 1 == 0 {
-                    visit(i, (k as u32) << 1);
-                    visit(j, (k as u32) << 1 | 1);
+            for (&[i, j], &e) in pairs.iter().zip(slot_of) {
+                if blocks[e as usize / W].off >> (e as usize % W) & 1 == 0 {
+                    visit(i, e << 1);
+                    visit(j, e << 1 | 1);
                 }
             }
             for (k, &[_, i]) in walls.iter().enumerate() {
@@ -470,15 +538,16 @@ impl Contacts {
     pub fn unbond(&mut self, pairs: &[[u32; 2]]) {
         for p in pairs {
             if let Ok(k) = self.nl.pairs.binary_search(p) {
-                self.blocks[k / W].off &= !(1 << (k % W));
+                let (b, l) = self.lane_of(k);
+                self.blocks[b].off &= !(1 << l);
                 self.stale = true;
             }
         }
     }
 
     /// Evaluates the sphere–sphere pairs (parallel tasks of [`TASK_PAIRS`] pairs); adds the
-    /// energy terms (if `energy`) of the pairs whose first DE is `counted` (None: all) to `e`;
-    /// returns the contacts in force.
+    /// energy terms (if `energy`) of the pairs whose first DE is `counted` (None: all) to `e`,
+    /// summed in pair order; returns the contacts in force.
     pub fn spheres(
         &mut self,
         s: &Spheres,
@@ -490,12 +559,11 @@ impl Contacts {
     ) -> u64 {
         let nb = self.blocks.len();
         self.tallies.clear();
-        self.tallies
-            .resize(nb.div_ceil(TASK_BLOCKS), Default::default());
+        self.tallies.resize(nb.div_ceil(TASK_BLOCKS), 0);
         let input = StepInput {
             s,
             mats,
-            pairs: &self.nl.pairs,
+            pairs: &self.pairs,
             dt,
             energy,
             counted,
@@ -503,24 +571,44 @@ impl Contacts {
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.out[..nb * W].par_chunks_mut(TASK_PAIRS))
+            .zip(self.energy.par_chunks_mut(TASK_PAIRS))
             .zip(self.tallies.par_iter_mut())
             .enumerate()
-            .for_each(|(t, ((blocks, out), tally))| {
+            .for_each(|(t, (((blocks, out), energy), active))| {
+                *active = 0;
                 let mut task = Task {
                     b0: t * TASK_BLOCKS,
                     blocks,
                     out,
-                    tally,
+                    energy,
+                    active,
                 };
                 evaluate_blocks(&input, &mut task);
             });
-        let mut active = 0;
-        for (ce, a) in &self.tallies {
-            e.elastic += ce.elastic;
-            e.friction += ce.friction;
-            active += a;
+        if energy {
+            // in pair order, the pairs in force (the others' terms are stale)
+            let (blocks, terms) = (&self.blocks, &self.energy);
+            self.task_energy.clear();
+            self.task_energy
+                .resize(self.slot_of.len().div_ceil(TASK_PAIRS), Default::default());
+            self.slot_of
+                .par_chunks(TASK_PAIRS)
+                .zip(self.task_energy.par_iter_mut())
+                .for_each(|(slots, sum)| {
+                    for &e in slots {
+                        let e = e as usize;
+                        if blocks[e / W].active >> (e % W) & 1 != 0 {
+                            let [elastic, friction] = terms[e];
+                            *sum += ContactEnergy { elastic, friction };
+                        }
+                    }
+                });
+            for ce in &self.task_energy {
+                e.elastic += ce.elastic;
+                e.friction += ce.friction;
+            }
         }
-        active
+        self.tallies.iter().sum()
     }
 
     /// Evaluates the sphere–wall pairs and sums the DEs' force on each wall; energy terms (if
@@ -641,19 +729,18 @@ impl Contacts {
     /// dropped).
     pub fn reattach(&mut self, saved: (SavedContacts, SavedContacts)) -> usize {
         let (sp, wp) = saved;
-        let blocks = &mut self.blocks;
-        for b in blocks.iter_mut() {
-            *b = Block {
-                off: b.off,
-                ..Default::default()
-            };
-        }
+        let np = self.nl.pairs.len();
+        self.held = (0..np).map(|k| self.is_held(k)).collect();
+        let carried = &mut self.carried;
+        carried.clear();
+        carried.resize(np, ContactHistory::default());
         carry_over(
             &sp.iter().map(|c| c.0).collect::<Vec<_>>(),
             &self.nl.pairs,
             |a| sp[a].1.active,
-            |a, k| blocks[k / W].set_history(k % W, &sp[a].1),
+            |a, k| carried[k] = sp[a].1,
         );
+        self.place(self.incidence.rows());
         let hist = &mut self.wall_hist;
         hist.fill(ContactHistory::default());
         carry_over(
@@ -801,16 +888,16 @@ mod tests {
         let mat_of = |i: usize| &mats[s.material[i] as usize];
         for k in 0..c.nl.pairs.len() {
             let [i, j] = c.nl.pairs[k].map(|r| r as usize);
-            if c.blocks[k / W].off >> (k % W) & 1 != 0 || lcg(&mut seed) < 0.5 {
+            if c.held[k] || lcg(&mut seed) < 0.5 {
                 continue;
             }
             let d = sub(s.pos[j], s.pos[i]);
             let dist = norm2(d).sqrt();
             let (m, r) = ([mat_of(i), mat_of(j)], [s.radius[i], s.radius[j]]);
             let n = scale(d, 1.0 / dist);
-            let h = in_force(&mut seed, m, r, n, r[0] + r[1] - dist);
-            c.blocks[k / W].set_history(k % W, &h);
+            c.carried[k] = in_force(&mut seed, m, r, n, r[0] + r[1] - dist);
         }
+        c.place(s.len());
         for k in 0..c.nl.wall_pairs.len() {
             let [w, i] = c.nl.wall_pairs[k].map(|r| r as usize);
             if lcg(&mut seed) < 0.5 {
@@ -865,7 +952,7 @@ mod tests {
         let (mut active, mut slid) = (0, 0);
         for (k, &[i, j]) in c.nl.pairs.iter().enumerate() {
             let mut h = c.history(k);
-            if c.blocks[k / W].off >> (k % W) & 1 != 0 {
+            if c.is_held(k) {
                 out.push((h, None));
                 continue;
             }
@@ -943,9 +1030,7 @@ mod tests {
             let erased = (0..want.len())
                 .filter(|&k| before[k].active && !want[k].0.active)
                 .count();
-            let held = (0..want.len())
-                .filter(|&k| x.c.blocks[k / W].off >> (k % W) & 1 != 0)
-                .count();
+            let held = (0..want.len()).filter(|&k| x.c.is_held(k)).count();
             assert!(
                 created > 10 && erased > 10 && sliding > 10 && held > 10,
                 "created {created}, erased {erased}, sliding {sliding}, held {held}"
@@ -957,7 +1042,8 @@ mod tests {
             for (k, (h, pf)) in want.iter().enumerate() {
                 assert_eq!(bits(&x.c.history(k)), bits(h), "history of pair {k}");
                 let slot = pf.map_or(Slot::default(), Slot::from);
-                assert_eq!(slot_bits(&x.c.out[k]), slot_bits(&slot), "slot of pair {k}");
+                let got = &x.c.out[x.c.slot_of[k] as usize];
+                assert_eq!(slot_bits(got), slot_bits(&slot), "slot of pair {k}");
             }
             assert_eq!(
                 [e.elastic.to_bits(), e.friction.to_bits()],
@@ -986,8 +1072,8 @@ mod tests {
         };
         let mut want = vec![([0.0; 3], [0.0; 3]); s.len()];
         for (k, &[i, j]) in c.nl.pairs.iter().enumerate() {
-            if c.blocks[k / W].off >> (k % W) & 1 == 0 {
-                let (f, cc, a1, a2) = pf(&c.out[k]);
+            if !c.is_held(k) {
+                let (f, cc, a1, a2) = pf(&c.out[c.slot_of[k] as usize]);
                 let (fi, ti) = want[i as usize];
                 want[i as usize] = (add(fi, f), add(ti, scale(cc, a1)));
                 let (fj, tj) = want[j as usize];
@@ -1018,19 +1104,20 @@ mod tests {
         // the portable kernel on the same pairs
         let c = &mut portable.c;
         let nb = c.blocks.len();
-        c.tallies = vec![Default::default(); nb.div_ceil(TASK_BLOCKS)];
+        c.tallies = vec![0; nb.div_ceil(TASK_BLOCKS)];
         let input = StepInput {
             s: &portable.s,
             mats: &portable.mats,
-            pairs: &c.nl.pairs,
+            pairs: &c.pairs,
             dt,
             energy: true,
             counted: None,
         };
-        for (t, ((blocks, out), tally)) in c
+        for (t, (((blocks, out), energy), active)) in c
             .blocks
             .chunks_mut(TASK_BLOCKS)
             .zip(c.out[..nb * W].chunks_mut(TASK_PAIRS))
+            .zip(c.energy.chunks_mut(TASK_PAIRS))
             .zip(&mut c.tallies)
             .enumerate()
         {
@@ -1038,14 +1125,16 @@ mod tests {
                 b0: t * TASK_BLOCKS,
                 blocks,
                 out,
-                tally,
+                energy,
+                active,
             };
             blocks_simd::<F8>(&input, &mut task);
         }
         let all = |c: &Contacts| {
             let h = (0..c.nl.pairs.len()).flat_map(|k| bits(&c.history(k)));
-            h.chain(c.out.iter().flat_map(slot_bits))
-                .collect::<Vec<_>>()
+            let e = c.energy.iter().flatten().map(|x| x.to_bits());
+            let slots = c.out.iter().flat_map(slot_bits);
+            h.chain(slots).chain(e).collect::<Vec<_>>()
         };
         assert_eq!(all(&portable.c), all(&dispatched.c));
         assert_eq!(portable.c.tallies, dispatched.c.tallies);
