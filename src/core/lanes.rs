@@ -257,6 +257,24 @@ pub trait Lanes: Real {
     /// Hands row l = (lane l of v[0], v[1], v[2], v[3]) to `put(l, row)`, for every lane: the
     /// transpose that writes lanes into per-item records of four numbers.
     fn rows(v: [Self; 4], put: impl FnMut(usize, [f64; 4]));
+    /// Component c of `x[l]` in lane l of value c, for l < x.len() ≤ N (the lanes past repeat
+    /// the last): the transpose that reads consecutive 3-vectors.
+    #[inline(always)]
+    fn load3(x: &[V3]) -> [Self; 3] {
+        let m = x.len() - 1;
+        let c = |k: usize| Self::from_fn(|l| x[l.min(m)][k]);
+        [c(0), c(1), c(2)]
+    }
+    /// Lane l of the three values into `x[l]`, for l < x.len() ≤ N: the transpose that writes
+    /// consecutive 3-vectors.
+    #[inline(always)]
+    fn store3(v: [Self; 3], x: &mut [V3]) {
+        Self::rows([v[0], v[1], v[2], v[2]], |l, r| {
+            if l < x.len() {
+                x[l] = [r[0], r[1], r[2]];
+            }
+        })
+    }
 }
 
 impl Lanes for F8 {
@@ -333,7 +351,7 @@ pub fn prefetch<B>(b: *const B) {
 /// for a NaN as `f64::max` does (for +0 against −0 either may come back, as for `f64::max`).
 #[cfg(target_arch = "x86_64")]
 pub mod avx {
-    use super::{Lanes, Real, F8};
+    use super::{Lanes, Real, F8, V3};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -540,6 +558,59 @@ pub mod avx {
             })
         }
         #[inline(always)]
+        fn load3(x: &[V3]) -> [Self; 3] {
+            if x.len() < 4 * R {
+                let m = x.len() - 1;
+                let c = |k: usize| Self::from_fn(|l| x[l.min(m)][k]);
+                return [c(0), c(1), c(2)];
+            }
+            let zero = unsafe { _mm256_setzero_pd() };
+            let (mut xs, mut ys, mut zs) = ([zero; R], [zero; R], [zero; R]);
+            let parts = xs.iter_mut().zip(&mut ys).zip(&mut zs);
+            for (rows, ((vx, vy), vz)) in x[..4 * R].chunks_exact(4).zip(parts) {
+                // SAFETY: see Av; the 12 numbers of the four rows: [x0 y0 | x2 y2],
+                // [z0 x1 | z2 x3], [y1 z1 | y3 z3], then a shuffle each
+                unsafe {
+                    let q = rows.as_ptr() as *const f64;
+                    let half = |a: usize, b: usize| {
+                        _mm256_insertf128_pd::<1>(
+                            _mm256_castpd128_pd256(_mm_loadu_pd(q.add(a))),
+                            _mm_loadu_pd(q.add(b)),
+                        )
+                    };
+                    let (r0, r1, r2) = (half(0, 6), half(2, 8), half(4, 10));
+                    *vx = _mm256_shuffle_pd::<0b1010>(r0, r1);
+                    *vy = _mm256_shuffle_pd::<0b0101>(r0, r2);
+                    *vz = _mm256_shuffle_pd::<0b1010>(r1, r2);
+                }
+            }
+            [Av(xs), Av(ys), Av(zs)]
+        }
+        #[inline(always)]
+        fn store3(v: [Self; 3], x: &mut [V3]) {
+            if x.len() < 4 * R {
+                return Self::rows([v[0], v[1], v[2], v[2]], |l, r| {
+                    if l < x.len() {
+                        x[l] = [r[0], r[1], r[2]];
+                    }
+                });
+            }
+            for (r, rows) in x[..4 * R].chunks_exact_mut(4).enumerate() {
+                // SAFETY: see Av; the inverse of load3, into the four rows
+                unsafe {
+                    let q = rows.as_mut_ptr() as *mut f64;
+                    let [a, b, c] = [v[0].0[r], v[1].0[r], v[2].0[r]];
+                    let r0 = _mm256_shuffle_pd::<0b0000>(a, b);
+                    let r1 = _mm256_shuffle_pd::<0b1010>(c, a);
+                    let r2 = _mm256_shuffle_pd::<0b1111>(b, c);
+                    for (x, at) in [(r0, 0), (r1, 2), (r2, 4)] {
+                        _mm_storeu_pd(q.add(at), _mm256_castpd256_pd128(x));
+                        _mm_storeu_pd(q.add(at + 6), _mm256_extractf128_pd::<1>(x));
+                    }
+                }
+            }
+        }
+        #[inline(always)]
         fn rows(v: [Self; 4], mut put: impl FnMut(usize, [f64; 4])) {
             for r in 0..R {
                 // SAFETY: see Av; a 4 × 4 transpose of register r of the four values
@@ -689,5 +760,25 @@ mod tests {
         };
         assert_eq!(rb(&got), rb(&want));
         assert_eq!(want[2], [3e-300, -6e-300, -9e-300, -1.5e-300]);
+        // consecutive 3-vectors, whole parts and a short one
+        let rows3: Vec<V3> = (0..W).map(|l| [xs.0[l], ys.0[l], xs.0[l] * -2.0]).collect();
+        for len in [n, n - 1, 1] {
+            let (got, want) = (A::load3(&rows3[..len]), F8::load3(&rows3[..len]));
+            for c in 0..3 {
+                let mut g = F8::default();
+                got[c].store(&mut g, 0);
+                assert_eq!(bits(g)[..n], bits(want[c])[..n], "load3 of {len}");
+            }
+            let (mut a, mut b) = (vec![[7.0; 3]; n], vec![[7.0; 3]; n]);
+            A::store3(got, &mut a[..len]);
+            F8::store3(want, &mut b[..len]);
+            let rb3 = |v: &Vec<V3>| {
+                v.iter()
+                    .flat_map(|r| r.map(f64::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(rb3(&a), rb3(&b), "store3 of {len}");
+            assert_eq!(rb3(&a)[..3 * len], rb3(&rows3[..len].to_vec())[..]);
+        }
     }
 }

@@ -8,7 +8,14 @@
 //! finish phase). A step that corrects velocities between the two (the bridging multipliers)
 //! runs the phases as two sweeps; otherwise one sweep does both point by point, with the same
 //! operations and bits.
+//!
+//! The points are taken [`Lanes::N`] at a time, one per lane ([`Real`]): 4 per AVX2 register
+//! where the CPU has them, 8 as [`F8`] arrays elsewhere. Every lane computes the `f64` bits of
+//! its point (IEEE operations, never fused; blocked DOFs and the sign of the damping as
+//! selects), and the energy terms are added point by point, in point order, from the lanes'
+//! values, as one point at a time adds them.
 
+use crate::core::lanes::{Lanes, Real, F8, W};
 use crate::core::par::CHUNK;
 use crate::core::vec3::{norm2, sub, V3};
 use crate::state::kinematics::{Points, DOF_ALL, DOF_X};
@@ -54,15 +61,66 @@ pub struct Leapfrog {
     pub track_energy: bool,
 }
 
+/// sign(x) ∈ {−1, 0, 1} (0 for NaN).
 #[inline(always)]
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+fn sign<T: Real>(x: T) -> T {
+    let zero = T::splat(0.0);
+    let neg = T::select(x.lt(zero), T::splat(-1.0), zero);
+    T::select(x.gt(zero), T::splat(1.0), neg)
+}
+
+/// The lanes of `x` as numbers.
+#[inline(always)]
+fn lanes<T: Lanes>(x: T) -> F8 {
+    let mut f = F8::default();
+    x.store(&mut f, 0);
+    f
+}
+
+/// The lanes of a vector of lanes as numbers.
+#[inline(always)]
+fn lanes3<T: Lanes>(x: [T; 3]) -> [F8; 3] {
+    [lanes(x[0]), lanes(x[1]), lanes(x[2])]
+}
+
+/// Lane l of a vector of lanes.
+#[inline(always)]
+fn at(x: &[F8; 3], l: usize) -> V3 {
+    [x[0].0[l], x[1].0[l], x[2].0[l]]
+}
+
+/// Accelerations of a predict phase, undamped (a0, α0) and damped (a, α) [m/s², rad/s²].
+#[derive(Debug, Clone, Copy, Default)]
+struct Kick<T> {
+    a0: [T; 3],
+    a: [T; 3],
+    al0: [T; 3],
+    al: [T; 3],
+}
+
+/// One point's predict phase, for its energy terms: mass [kg], inertia [kg·m²], blocked DOFs,
+/// force [N], torque [N·m], velocities before and after [m/s, rad/s], accelerations.
+#[derive(Debug, Clone, Copy)]
+struct Predicted {
+    m: f64,
+    inertia: V3,
+    blocked: u8,
+    f: V3,
+    t: V3,
+    v_old: V3,
+    w_old: V3,
+    v: V3,
+    w: V3,
+    k: Kick<f64>,
+}
+
+/// A chunk of points (the first is point `first`) and its report.
+struct Chunk<'a> {
+    first: usize,
+    pos: &'a mut [V3],
+    vel: &'a mut [V3],
+    ang_vel: &'a mut [V3],
+    rep: &'a mut ChunkReport,
 }
 
 impl Leapfrog {
@@ -95,21 +153,25 @@ impl Leapfrog {
             force,
             rot,
         } = p;
+        let (ang_vel, inertia, torque) = match rot {
+            Some(r) => (Some(r.ang_vel), r.inertia, r.torque),
+            None => (None, &[][..], &[][..]),
+        };
         let fixed = Fixed {
             mass,
             blocked,
             force,
+            inertia,
+            torque,
             ref_pos,
             counted,
         };
-        match rot {
-            Some(r) => self.sweep::<true>(
+        match ang_vel {
+            Some(ang_vel) => self.sweep::<true>(
                 phase,
                 pos,
                 vel,
-                r.ang_vel.par_chunks_mut(CHUNK),
-                r.inertia,
-                r.torque,
+                ang_vel.par_chunks_mut(CHUNK),
                 &fixed,
                 reports,
             ),
@@ -120,114 +182,228 @@ impl Leapfrog {
                 (0..nchunks)
                     .into_par_iter()
                     .map(|_| -> &mut [V3] { &mut [] }),
-                &[],
-                &[],
                 &fixed,
                 reports,
             ),
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn sweep<'a, const ROT: bool>(
         &self,
         phase: Phase,
         pos: &mut [V3],
         vel: &mut [V3],
         ang_vel: impl IndexedParallelIterator<Item = &'a mut [V3]>,
-        inertia: &[V3],
-        torque: &[V3],
         x: &Fixed,
         reports: &mut [ChunkReport],
     ) {
-        let me = *self;
         pos.par_chunks_mut(CHUNK)
             .zip(vel.par_chunks_mut(CHUNK))
             .zip(ang_vel)
             .zip(reports.par_iter_mut())
             .enumerate()
-            .for_each(|(ch, (((pos, vel), ang), rep))| {
-                let o = ch * CHUNK;
-                for k in 0..pos.len() {
-                    let i = o + k;
-                    let mut no_rot = [0.0; 3];
-                    let (w, inertia, t) = if ROT {
-                        (&mut ang[k], inertia[i], torque[i])
-                    } else {
-                        (&mut no_rot, [0.0; 3], [0.0; 3])
-                    };
-                    let (v, m, f) = (&mut vel[k], x.mass[i], x.force[i]);
-                    if phase != Phase::Finish {
-                        let track = me.track_energy && x.counted.is_none_or(|c| c[i]);
-                        let blocked = x.blocked[i];
-                        me.predict::<ROT>(v, w, m, inertia, blocked, f, t, track, rep);
-                    }
-                    if phase != Phase::Predict {
-                        me.finish(i, &mut pos[k], v, w, x.ref_pos.get(i), rep);
+            .for_each(|(ch, (((pos, vel), ang_vel), rep))| {
+                let c = Chunk {
+                    first: ch * CHUNK,
+                    pos,
+                    vel,
+                    ang_vel,
+                    rep,
+                };
+                #[cfg(target_arch = "x86_64")]
+                {
+                    if std::arch::is_x86_feature_detected!("avx2") {
+                        // SAFETY: the CPU has the features the function is compiled for.
+                        return unsafe { self.chunk_avx2::<ROT>(phase, c, x) };
                     }
                 }
+                self.chunk::<F8, ROT>(phase, c, x)
             });
     }
 
-    /// v_{n+½} (and ω) of one point from its forces, with the step's energy terms.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx")]
+    unsafe fn chunk_avx2<const ROT: bool>(&self, phase: Phase, c: Chunk, x: &Fixed) {
+        self.chunk::<crate::core::lanes::avx::A4, ROT>(phase, c, x)
+    }
+
+    /// `phase` for the points of a chunk, [`Lanes::N`] at a time (lanes past the last point
+    /// repeat it and are not stored), on the instruction set of the caller.
+    #[inline(always)]
+    fn chunk<T: Lanes, const ROT: bool>(&self, phase: Phase, c: Chunk, x: &Fixed) {
+        let Chunk {
+            first,
+            pos,
+            vel,
+            ang_vel,
+            rep,
+        } = c;
+        let zero3 = [T::splat(0.0); 3];
+        for g in (0..pos.len()).step_by(T::N) {
+            let m = (pos.len() - g).min(T::N);
+            // the lanes' points: g..g + m of the chunk, i0..i0 + m of all
+            let (here, i0) = (g..g + m, first + g);
+            let all = i0..i0 + m;
+            let mut v = T::load3(&vel[here.clone()]);
+            let mut w = if ROT {
+                T::load3(&ang_vel[here.clone()])
+            } else {
+                zero3
+            };
+            if phase != Phase::Finish {
+                let (bl, ms) = (&x.blocked[all.clone()], &x.mass[all.clone()]);
+                let mut blocked = [0; W];
+                for (l, b) in blocked[..T::N].iter_mut().enumerate() {
+                    *b = bl[l.min(m - 1)];
+                }
+                let (v_old, w_old) = (v, w);
+                let mass = T::from_fn(|l| ms[l.min(m - 1)]);
+                let f = T::load3(&x.force[all.clone()]);
+                let (inertia, t) = if ROT {
+                    (
+                        T::load3(&x.inertia[all.clone()]),
+                        T::load3(&x.torque[all.clone()]),
+                    )
+                } else {
+                    (zero3, zero3)
+                };
+                // the lanes where each DOF is free, if some lane has a blocked DOF
+                let free = blocked[..T::N].iter().any(|&b| b != 0).then(|| {
+                    std::array::from_fn(|dof| {
+                        let mut bits = 0;
+                        for (l, b) in blocked[..T::N].iter().enumerate() {
+                            bits |= ((b >> dof & 1 == 0) as u8) << l;
+                        }
+                        T::mask_of(bits)
+                    })
+                });
+                let k = self.kick::<T, ROT>(&mut v, &mut w, mass, inertia, free, f, t);
+                if self.track_energy {
+                    let (v_old, w_old, vn, wn) =
+                        (lanes3(v_old), lanes3(w_old), lanes3(v), lanes3(w));
+                    let (a0, a, al0, al) = (lanes3(k.a0), lanes3(k.a), lanes3(k.al0), lanes3(k.al));
+                    for l in (0..m).filter(|&l| x.counted.is_none_or(|c| c[i0 + l])) {
+                        let i = i0 + l;
+                        let (inertia, t) = if ROT {
+                            (x.inertia[i], x.torque[i])
+                        } else {
+                            ([0.0; 3], [0.0; 3])
+                        };
+                        let point = Predicted {
+                            m: x.mass[i],
+                            inertia,
+                            blocked: blocked[l],
+                            f: x.force[i],
+                            t,
+                            v_old: at(&v_old, l),
+                            w_old: at(&w_old, l),
+                            v: at(&vn, l),
+                            w: at(&wn, l),
+                            k: Kick {
+                                a0: at(&a0, l),
+                                a: at(&a, l),
+                                al0: at(&al0, l),
+                                al: at(&al, l),
+                            },
+                        };
+                        self.book::<ROT>(&point, rep);
+                    }
+                }
+            }
+            if phase != Phase::Predict {
+                let mut xs = T::load3(&pos[here.clone()]);
+                self.drift(&mut xs, &v);
+                self.check(&xs, &v, &w, i0, m, x.ref_pos, rep);
+                T::store3(xs, &mut pos[here.clone()]);
+            }
+            T::store3(v, &mut vel[here.clone()]);
+            if ROT {
+                T::store3(w, &mut ang_vel[here]);
+            }
+        }
+    }
+
+    /// a0·(1 − λ·sign(a0·(v + a0·dt/2))) (a0 without damping).
+    #[inline(always)]
+    fn damped<T: Real>(&self, a0: T, v: T) -> T {
+        if self.damping != 0.0 {
+            let s = sign(a0 * (v + T::splat(0.5 * self.dt) * a0));
+            a0 * (T::splat(1.0) - T::splat(self.damping) * s)
+        } else {
+            a0
+        }
+    }
+
+    /// v_{n+½} (and ω) of the lanes' points from their forces; `free`: where each DOF is
+    /// free (None: every DOF of every lane). Returns the accelerations.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn predict<const ROT: bool>(
+    fn kick<T: Real, const ROT: bool>(
         &self,
-        v: &mut V3,
-        w: &mut V3,
-        m: f64,
-        inertia: V3,
-        blocked: u8,
-        f: V3,
-        t: V3,
-        track_energy: bool,
-        rep: &mut ChunkReport,
-    ) {
+        v: &mut [T; 3],
+        w: &mut [T; 3],
+        m: T,
+        inertia: [T; 3],
+        free: Option<[T::Mask; 6]>,
+        f: [T; 3],
+        t: [T; 3],
+    ) -> Kick<T> {
+        let dt = T::splat(self.dt);
+        let g = self.gravity.map(T::splat);
+        // the accelerations of every DOF, free or not, then the free ones applied
+        let a0 = [f[0] / m + g[0], f[1] / m + g[1], f[2] / m + g[2]];
+        let a = [
+            self.damped(a0[0], v[0]),
+            self.damped(a0[1], v[1]),
+            self.damped(a0[2], v[2]),
+        ];
+        let (al0, al) = if ROT {
+            let al0 = [t[0] / inertia[0], t[1] / inertia[1], t[2] / inertia[2]];
+            let al = [
+                self.damped(al0[0], w[0]),
+                self.damped(al0[1], w[1]),
+                self.damped(al0[2], w[2]),
+            ];
+            (al0, al)
+        } else {
+            ([T::splat(0.0); 3], [T::splat(0.0); 3])
+        };
+        let apply = |dof: usize, x: T, dx: T| match free {
+            Some(free) => T::select(free[dof], x + dx, x),
+            None => x + dx,
+        };
+        for k in 0..3 {
+            v[k] = apply(k, v[k], dt * a[k]);
+            if ROT {
+                w[k] = apply(3 + k, w[k], dt * al[k]);
+            }
+        }
+        Kick { a0, a, al0, al }
+    }
+
+    /// Adds the energy terms of one point's predict phase to `rep`.
+    fn book<const ROT: bool>(&self, p: &Predicted, rep: &mut ChunkReport) {
         let dt = self.dt;
-        let v_old = *v;
-        let w_old = *w;
+        let Predicted {
+            m,
+            inertia,
+            blocked,
+            f,
+            t,
+            v_old,
+            w_old,
+            v,
+            w,
+            k: Kick { a0, a, al0, al },
+        } = *p;
         if blocked != DOF_ALL {
-            // the accelerations of every component first, free or not (straight-line code the
-            // compiler packs into vector divisions), then the free ones applied
-            let damped = |a0: f64, v: f64| {
-                if self.damping != 0.0 {
-                    a0 * (1.0 - self.damping * sign(a0 * (v + 0.5 * dt * a0)))
-                } else {
-                    a0
-                }
-            };
-            let a0 = [
-                f[0] / m + self.gravity[0],
-                f[1] / m + self.gravity[1],
-                f[2] / m + self.gravity[2],
-            ];
-            let a = [
-                damped(a0[0], v[0]),
-                damped(a0[1], v[1]),
-                damped(a0[2], v[2]),
-            ];
-            let (al0, al) = if ROT {
-                let al0 = [t[0] / inertia[0], t[1] / inertia[1], t[2] / inertia[2]];
-                let al = [
-                    damped(al0[0], w[0]),
-                    damped(al0[1], w[1]),
-                    damped(al0[2], w[2]),
-                ];
-                (al0, al)
-            } else {
-                ([0.0; 3], [0.0; 3])
-            };
             for k in 0..3 {
                 if blocked & (DOF_X << k) == 0 {
-                    v[k] += dt * a[k];
-                    if track_energy {
-                        rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * dt;
-                        rep.damping_fwd -= m * (a[k] - a0[k]) * 0.5 * v[k] * dt;
-                        rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * dt;
-                        rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
-                    }
-                } else if track_energy && v[k] != 0.0 {
+                    rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * dt;
+                    rep.damping_fwd -= m * (a[k] - a0[k]) * 0.5 * v[k] * dt;
+                    rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * dt;
+                    rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
+                } else if v[k] != 0.0 {
                     rep.imposed_work -= 0.5 * f[k] * v[k] * dt;
                     rep.imposed_fwd -= 0.5 * f[k] * v[k] * dt;
                 }
@@ -235,57 +411,72 @@ impl Leapfrog {
                     continue;
                 }
                 if blocked & (DOF_X << (3 + k)) == 0 {
-                    w[k] += dt * al[k];
-                    if track_energy {
-                        rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * dt;
-                        rep.damping_fwd -= inertia[k] * (al[k] - al0[k]) * 0.5 * w[k] * dt;
-                    }
-                } else if track_energy && w[k] != 0.0 {
+                    rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * dt;
+                    rep.damping_fwd -= inertia[k] * (al[k] - al0[k]) * 0.5 * w[k] * dt;
+                } else if w[k] != 0.0 {
                     rep.imposed_work -= 0.5 * t[k] * w[k] * dt;
                     rep.imposed_fwd -= 0.5 * t[k] * w[k] * dt;
                 }
             }
-        } else if track_energy {
+        } else {
             for k in 0..3 {
                 rep.imposed_work -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
                 rep.imposed_fwd -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
             }
         }
-        if track_energy {
-            rep.kinetic_trans += 0.5 * m * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2]);
-            if ROT {
-                rep.kinetic_rot += 0.5
-                    * (inertia[0] * w_old[0] * w[0]
-                        + inertia[1] * w_old[1] * w[1]
-                        + inertia[2] * w_old[2] * w[2]);
-            }
+        rep.kinetic_trans += 0.5 * m * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2]);
+        if ROT {
+            rep.kinetic_rot += 0.5
+                * (inertia[0] * w_old[0] * w[0]
+                    + inertia[1] * w_old[1] * w[1]
+                    + inertia[2] * w_old[2] * w[2]);
         }
     }
 
-    /// x_{n+1} of point `i` from v_{n+½}, its displacement since `xref` and the finite check.
+    /// x_{n+1} = x_n + v_{n+½}·dt.
     #[inline(always)]
-    fn finish(
+    fn drift<T: Real>(&self, x: &mut [T; 3], v: &[T; 3]) {
+        let dt = T::splat(self.dt);
+        for k in 0..3 {
+            x[k] = x[k] + v[k] * dt;
+        }
+    }
+
+    /// The largest squared displacement from `ref_pos` of the first `m` lanes' points `i0..`
+    /// (those it holds), and the first non-finite position or velocity among them, in point
+    /// order.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn check<T: Lanes>(
         &self,
-        i: usize,
-        x: &mut V3,
-        v: &V3,
-        w: &V3,
-        xref: Option<&V3>,
+        x: &[T; 3],
+        v: &[T; 3],
+        w: &[T; 3],
+        i0: usize,
+        m: usize,
+        ref_pos: &[V3],
         rep: &mut ChunkReport,
     ) {
-        let dt = self.dt;
-        x[0] += v[0] * dt;
-        x[1] += v[1] * dt;
-        x[2] += v[2] * dt;
-        if let Some(r) = xref {
-            rep.max_disp2 = rep.max_disp2.max(norm2(sub(*x, *r)));
+        let held = ref_pos.len().saturating_sub(i0).min(m);
+        if held > 0 {
+            let d2 = lanes(norm2(sub(*x, T::load3(&ref_pos[i0..i0 + held]))));
+            for d2 in &d2.0[..held] {
+                rep.max_disp2 = rep.max_disp2.max(*d2);
+            }
         }
         let sum = x[0] + x[1] + x[2] + v[0] + v[1] + v[2] + w[0] + w[1] + w[2];
-        if !sum.is_finite() && rep.bad.is_none() {
-            for (field, val) in [("position", *x), ("velocity", *v), ("angular velocity", *w)] {
+        let finite = sum.lt(T::splat(f64::INFINITY)) & sum.gt(T::splat(f64::NEG_INFINITY));
+        let bad = T::bits(!finite) & ((1u16 << m) - 1) as u8;
+        if bad == 0 || rep.bad.is_some() {
+            return;
+        }
+        let (x, v, w) = (lanes3(*x), lanes3(*v), lanes3(*w));
+        for l in (0..m).filter(|l| bad >> l & 1 != 0) {
+            let fields = [("position", &x), ("velocity", &v), ("angular velocity", &w)];
+            for (field, val) in fields.map(|(f, a)| (f, at(a, l))) {
                 if let Some(bad) = val.iter().find(|c| !c.is_finite()) {
-                    rep.bad = Some((i, field, *bad));
-                    break;
+                    rep.bad = Some((i0 + l, field, *bad));
+                    return;
                 }
             }
         }
@@ -297,6 +488,9 @@ struct Fixed<'a> {
     mass: &'a [f64],
     blocked: &'a [u8],
     force: &'a [V3],
+    /// Principal moments of inertia and torques (empty for points without rotations).
+    inertia: &'a [V3],
+    torque: &'a [V3],
     ref_pos: &'a [V3],
     counted: Option<&'a [bool]>,
 }
@@ -360,6 +554,160 @@ mod tests {
 
     fn bits(v: &[V3]) -> Vec<u64> {
         v.iter().flatten().map(|x| x.to_bits()).collect()
+    }
+
+    /// The terms of a report, as bits.
+    fn report_bits(r: &ChunkReport) -> [u64; 9] {
+        [
+            r.kinetic_trans,
+            r.kinetic_rot,
+            r.gravity_work,
+            r.damping,
+            r.imposed_work,
+            r.gravity_fwd,
+            r.damping_fwd,
+            r.imposed_fwd,
+            r.max_disp2,
+        ]
+        .map(f64::to_bits)
+    }
+
+    /// A whole step of the points of [`sweep`], chunk by chunk on lanes `T` (`None`: one point
+    /// at a time on f64, with the same kick, booking and drift).
+    fn whole_step<T: Lanes>(
+        lanes: bool,
+        rot: bool,
+        blocked: &[u8],
+    ) -> (Vec<V3>, Vec<V3>, Vec<V3>, Vec<ChunkReport>) {
+        let n = blocked.len();
+        let [mut pos, mut vel, mut ang, force, torque, _] = points(n);
+        let mass: Vec<f64> = (0..n).map(|i| 1e-3 * (1.0 + (i % 7) as f64)).collect();
+        let inertia: Vec<V3> = mass.iter().map(|m| [1e-7 * m; 3]).collect();
+        let lf = Leapfrog {
+            dt: 1e-5,
+            gravity: [0.0, 0.0, -9.81],
+            damping: 0.2,
+            track_energy: true,
+        };
+        let ref_pos = pos.clone();
+        let counted: Vec<bool> = (0..n).map(|i| i % 5 != 1).collect();
+        let (inertia_r, torque_r): (&[V3], &[V3]) =
+            if rot { (&inertia, &torque) } else { (&[], &[]) };
+        let x = Fixed {
+            mass: &mass,
+            blocked,
+            force: &force,
+            inertia: inertia_r,
+            torque: torque_r,
+            ref_pos: &ref_pos,
+            counted: Some(&counted),
+        };
+        let mut reports = vec![ChunkReport::default(); n.div_ceil(CHUNK)];
+        let no_ang: &mut [V3] = &mut [];
+        for (ch, rep) in reports.iter_mut().enumerate() {
+            let r = ch * CHUNK..((ch + 1) * CHUNK).min(n);
+            let c = Chunk {
+                first: r.start,
+                pos: &mut pos[r.clone()],
+                vel: &mut vel[r.clone()],
+                ang_vel: if rot {
+                    &mut ang[r.clone()]
+                } else {
+                    &mut no_ang[..]
+                },
+                rep,
+            };
+            if lanes {
+                if rot {
+                    lf.chunk::<T, true>(Phase::Whole, c, &x);
+                } else {
+                    lf.chunk::<T, false>(Phase::Whole, c, &x);
+                }
+                continue;
+            }
+            for k in 0..c.pos.len() {
+                let i = c.first + k;
+                let (mut v, v_old) = (c.vel[k], c.vel[k]);
+                let mut w = if rot { c.ang_vel[k] } else { [0.0; 3] };
+                let w_old = w;
+                let b = blocked[i];
+                let free = (b != 0).then(|| std::array::from_fn(|d| b >> d & 1 == 0));
+                let (t, inertia) = if rot {
+                    (torque[i], inertia[i])
+                } else {
+                    ([0.0; 3], [0.0; 3])
+                };
+                let kick = if rot {
+                    lf.kick::<f64, true>(&mut v, &mut w, mass[i], inertia, free, force[i], t)
+                } else {
+                    lf.kick::<f64, false>(&mut v, &mut w, mass[i], inertia, free, force[i], t)
+                };
+                if counted[i] {
+                    let p = Predicted {
+                        m: mass[i],
+                        inertia,
+                        blocked: b,
+                        f: force[i],
+                        t,
+                        v_old,
+                        w_old,
+                        v,
+                        w,
+                        k: kick,
+                    };
+                    if rot {
+                        lf.book::<true>(&p, c.rep);
+                    } else {
+                        lf.book::<false>(&p, c.rep);
+                    }
+                }
+                lf.drift(&mut c.pos[k], &v);
+                c.rep.max_disp2 = c.rep.max_disp2.max(norm2(sub(c.pos[k], ref_pos[i])));
+                c.vel[k] = v;
+                if rot {
+                    c.ang_vel[k] = w;
+                }
+            }
+        }
+        (pos, vel, ang, reports)
+    }
+
+    #[test]
+    fn lanes_give_the_bits_of_one_point_at_a_time_on_every_instruction_set() {
+        // a short last group, blocked DOFs of every kind mixed within groups
+        let n = 2 * CHUNK + 7;
+        let blocked: Vec<u8> = (0..n)
+            .map(|i| [0, 0, 0, 0b100, 0b111000, DOF_ALL, 0, 0b1, 0, 0, 0][i % 11])
+            .collect();
+        for rot in [true, false] {
+            let want = whole_step::<F8>(false, rot, &blocked);
+            let mut runs = vec![whole_step::<F8>(true, rot, &blocked)];
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2
+                runs.push(unsafe { avx2_step(rot, &blocked) });
+            }
+            for got in &runs {
+                assert_eq!(bits(&got.0), bits(&want.0), "positions");
+                assert_eq!(bits(&got.1), bits(&want.1), "velocities");
+                assert_eq!(bits(&got.2), bits(&want.2), "angular velocities");
+                for (a, b) in got.3.iter().zip(&want.3) {
+                    assert_eq!(report_bits(a), report_bits(b));
+                }
+            }
+            let r = &want.3[0];
+            assert!(r.damping != 0.0 && r.imposed_work != 0.0 && r.max_disp2 > 0.0);
+            assert_eq!(r.kinetic_rot != 0.0, rot);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx")]
+    unsafe fn avx2_step(
+        rot: bool,
+        blocked: &[u8],
+    ) -> (Vec<V3>, Vec<V3>, Vec<V3>, Vec<ChunkReport>) {
+        whole_step::<crate::core::lanes::avx::A4>(true, rot, blocked)
     }
 
     #[test]
