@@ -9,6 +9,7 @@
 //! the tuple it is given, each source adding its own items in incidence order. A missing item
 //! adds an exact zero, so the bits do not depend on when tables are rebuilt either.
 
+use crate::core::lanes::{Lanes, F8};
 use crate::core::par::CHUNK;
 use crate::core::vec3::V3;
 use rayon::prelude::*;
@@ -60,8 +61,9 @@ pub trait ForceSource: Sync {
     /// it does not even add zeros).
     fn active(&self) -> bool;
     /// Adds what point `i` received at the last evaluation to the force `f` [N] and torque `t`
-    /// [N·m], in the source's fixed order.
-    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3);
+    /// [N·m], in the source's fixed order; `T`: the lanes of the instruction set the gather
+    /// runs on (a source may sum on them).
+    fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, t: &mut V3);
 }
 
 /// Force sources summed in a fixed order: a tuple of [`ForceSource`]s, first to last.
@@ -69,7 +71,7 @@ pub trait ForceSources: Sync {
     /// Which members are active, first to last (at most 8).
     fn active(&self) -> [bool; 8];
     /// Adds the active members' contributions to point `i`, first to last.
-    fn add_forces(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3);
+    fn add_forces<T: Lanes>(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3);
 }
 
 macro_rules! sources_tuple {
@@ -81,8 +83,8 @@ macro_rules! sources_tuple {
                 a
             }
             #[inline(always)]
-            fn add_forces(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3) {
-                $(if active[$k] { self.$k.add_forces(i, f, t); })+
+            fn add_forces<T: Lanes>(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3) {
+                $(if active[$k] { self.$k.add_forces::<T>(i, f, t); })+
             }
         }
     };
@@ -112,7 +114,7 @@ pub fn gather<S: ForceSources>(sources: &S, force: &mut [V3], torque: &mut [V3])
                     return unsafe { chunk_avx2(sources, &active, ch * CHUNK, force, torque) };
                 }
             }
-            gather_chunk(sources, &active, ch * CHUNK, force, torque)
+            gather_chunk::<F8, S>(sources, &active, ch * CHUNK, force, torque)
         });
     force.len() as u64
 }
@@ -126,12 +128,13 @@ unsafe fn chunk_avx2<S: ForceSources>(
     force: &mut [V3],
     torque: &mut [V3],
 ) {
-    gather_chunk(sources, active, first, force, torque)
+    gather_chunk::<crate::core::lanes::avx::A4, S>(sources, active, first, force, torque)
 }
 
-/// [`gather`] on the points `first..first + force.len()`, on the instruction set of the caller.
+/// [`gather`] on the points `first..first + force.len()`, on lanes `T` of the instruction set of
+/// the caller.
 #[inline(always)]
-fn gather_chunk<S: ForceSources>(
+fn gather_chunk<T: Lanes, S: ForceSources>(
     sources: &S,
     active: &[bool; 8],
     first: usize,
@@ -140,7 +143,7 @@ fn gather_chunk<S: ForceSources>(
 ) {
     for (k, (force, torque)) in force.iter_mut().zip(torque).enumerate() {
         let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-        sources.add_forces(active, first + k, &mut f, &mut t);
+        sources.add_forces::<T>(active, first + k, &mut f, &mut t);
         *force = f;
         *torque = t;
     }
@@ -171,7 +174,7 @@ mod tests {
         fn active(&self) -> bool {
             self.1
         }
-        fn add_forces(&self, i: usize, f: &mut V3, _t: &mut V3) {
+        fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, _t: &mut V3) {
             for c in 0..3 {
                 f[c] += self.0[c] * i as f64;
             }

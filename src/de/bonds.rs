@@ -9,6 +9,7 @@
 
 use super::store::{Bonded, Break, PairStore, Record, StoreCtx};
 use crate::core::incidence::{ForceSource, Incidence};
+use crate::core::lanes::Lanes;
 use crate::core::par::CHUNK;
 use crate::core::vec3::{add, norm2, scale, sub, V3};
 use crate::laws::contact::Bodies;
@@ -269,7 +270,7 @@ impl<L: BondLaw> ForceSource for Bonds<L> {
 
     /// Adds what DE `i` received from its bonds at the last evaluation to `f`, `t`.
     #[inline(always)]
-    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+    fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, t: &mut V3) {
         let slot = self.slot[i];
         if slot != NONE {
             let [fo, to] = self.total[slot as usize];

@@ -754,31 +754,36 @@ impl Contacts {
     }
 }
 
+/// The factor of a pair's force on its body 1, 2.
+const SIGN: [f64; 2] = [1.0, -1.0];
+
 impl ForceSource for Contacts {
     fn active(&self) -> bool {
         true
     }
 
     /// Σ over DE i's contact entries in canonical order: +f and a1·c as body 1 of a sphere
-    /// pair, −f and a2·c as body 2 or as the sphere of a wall pair. No branch on the side: −f
-    /// is f with its sign bit flipped (f + (−x) is f − x, bit for bit), the arm is the last
-    /// number of the slot's row `side`; the sums run on the slot's rows of four (the fourth
-    /// lane, a sum of arms, is dropped), each component by the same additions as on three.
+    /// pair, −f and a2·c as body 2 or as the sphere of a wall pair. On the slot's rows of four
+    /// in lanes (the fourth lane, a sum of arms, is dropped), without a branch on the side:
+    /// f + (−1)·x is f − x bit for bit, and the arm is the last number of the slot's row `side`.
     #[inline(always)]
-    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
-        let (mut fs, mut ts) = ([f[0], f[1], f[2], 0.0], [t[0], t[1], t[2], 0.0]);
+    fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, t: &mut V3) {
+        let four = |x: &[f64; 4]| T::from_fn(|l| if l < 4 { x[l] } else { 0.0 });
+        let (mut fs, mut ts) = (
+            four(&[f[0], f[1], f[2], 0.0]),
+            four(&[t[0], t[1], t[2], 0.0]),
+        );
         for &e in self.incidence.row(i) {
-            let [fa, ca] = &self.out[(e >> 1) as usize].0;
+            let rows = &self.out[(e >> 1) as usize].0;
             let side = (e & 1) as usize;
-            let flip = (side as u64) << 63;
-            let arm = self.out[(e >> 1) as usize].0[side][3];
-            for c in 0..4 {
-                fs[c] += f64::from_bits(fa[c].to_bits() ^ flip);
-                ts[c] += ca[c] * arm;
-            }
+            fs = fs + four(&rows[0]) * T::splat(SIGN[side]);
+            ts = ts + four(&rows[1]) * T::splat(rows[side][3]);
         }
-        *f = [fs[0], fs[1], fs[2]];
-        *t = [ts[0], ts[1], ts[2]];
+        let (mut fl, mut tl) = (F8::default(), F8::default());
+        fs.store(&mut fl, 0);
+        ts.store(&mut tl, 0);
+        *f = [fl.0[0], fl.0[1], fl.0[2]];
+        *t = [tl.0[0], tl.0[1], tl.0[2]];
     }
 }
 
@@ -1085,11 +1090,15 @@ mod tests {
             let (fi, ti) = want[i as usize];
             want[i as usize] = (sub(fi, f), add(ti, scale(cc, a2)));
         }
+        // on F8, and through the gather (AVX2 where the CPU has it)
+        let (mut force, mut torque) = (vec![[0.0; 3]; s.len()], vec![[0.0; 3]; s.len()]);
+        crate::core::incidence::gather(&(c,), &mut force, &mut torque);
         for (i, (wf, wt)) in want.iter().enumerate() {
             let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-            c.add_forces(i, &mut f, &mut t);
+            c.add_forces::<F8>(i, &mut f, &mut t);
             let b = |v: [V3; 2]| v.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(b([f, t]), b([*wf, *wt]), "DE {i}");
+            assert_eq!(b([force[i], torque[i]]), b([*wf, *wt]), "DE {i}, gathered");
         }
     }
 

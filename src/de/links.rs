@@ -832,7 +832,7 @@ impl ForceSource for Links {
         !self.is_empty()
     }
     #[inline(always)]
-    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3) {
+    fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, t: &mut V3) {
         self.add_own_forces(i, f, t)
     }
 }
