@@ -14,11 +14,14 @@ use crate::core::par::CHUNK;
 use crate::core::vec3::V3;
 use rayon::prelude::*;
 
-/// Row → items table (CSR): `items[start[r]..start[r + 1]]` are row r's items, in the order
-/// they were visited (increasing item order when visited so).
+/// Row → items table (CSR): row r holds `items[start[r]..start[r] + len[r]]`, in the order
+/// they were visited (increasing item order when visited so), within room for
+/// `start[r + 1] − start[r]` items: those visited as not held yet, which [`Incidence::insert`]
+/// adds in order when they come.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Incidence {
     start: Vec<u32>,
+    len: Vec<u32>,
     items: Vec<u32>,
 }
 
@@ -27,26 +30,51 @@ impl Incidence {
     /// (row, item) entry, in the order entries should keep within a row. `visit` is called
     /// twice (count, then fill) and must give the same entries both times.
     pub fn build(&mut self, rows: usize, visit: impl Fn(&mut dyn FnMut(u32, u32))) {
+        self.build_with_room(rows, |f| visit(&mut |r, item| f(r, item, true)));
+    }
+
+    /// [`Incidence::build`] where `visit` also says whether the row holds each item now; the
+    /// others only keep room in their row.
+    pub fn build_with_room(&mut self, rows: usize, visit: impl Fn(&mut dyn FnMut(u32, u32, bool))) {
         self.start.clear();
         self.start.resize(rows + 1, 0);
-        visit(&mut |r, _| self.start[r as usize + 1] += 1);
+        visit(&mut |r, _, _| self.start[r as usize + 1] += 1);
         for r in 0..rows {
             self.start[r + 1] += self.start[r];
         }
         self.items.clear();
         self.items.resize(self.start[rows] as usize, 0);
-        let mut fill: Vec<u32> = self.start[..rows].to_vec();
-        visit(&mut |r, item| {
-            let f = &mut fill[r as usize];
-            self.items[*f as usize] = item;
-            *f += 1;
+        self.len.clear();
+        self.len.resize(rows, 0);
+        visit(&mut |r, item, held| {
+            if held {
+                let (r, len) = (r as usize, &mut self.len[r as usize]);
+                self.items[(self.start[r] + *len) as usize] = item;
+                *len += 1;
+            }
         });
+    }
+
+    /// Inserts `item` into row `r` before the first item that `follows` it (at the end if
+    /// none), which keeps a row's order; the row has room for it (it was visited as not held).
+    pub fn insert(&mut self, r: usize, item: u32, follows: impl Fn(u32) -> bool) {
+        let (start, len) = (self.start[r] as usize, self.len[r] as usize);
+        assert!(
+            start + len < self.start[r + 1] as usize,
+            "no room in row {r}"
+        );
+        let row = &mut self.items[start..start + len + 1];
+        let at = row[..len].iter().position(|&x| follows(x)).unwrap_or(len);
+        row[at..].rotate_right(1);
+        row[at] = item;
+        self.len[r] += 1;
     }
 
     /// The items of row `r`.
     #[inline(always)]
     pub fn row(&self, r: usize) -> &[u32] {
-        &self.items[self.start[r] as usize..self.start[r + 1] as usize]
+        let start = self.start[r] as usize;
+        &self.items[start..start + self.len[r] as usize]
     }
 
     /// Number of rows.
@@ -167,6 +195,29 @@ mod tests {
         assert_eq!(inc.row(1), &[4]);
         assert_eq!(inc.row(2), &[7, 3]);
         assert!(inc.row(3).is_empty());
+    }
+
+    #[test]
+    fn rows_with_room_take_their_items_in_order() {
+        // items 10, 20, 30 of row 0 and 5 of row 1, of which 20 and 5 not held yet
+        let entries = [
+            (0u32, 10u32, true),
+            (1, 5, false),
+            (0, 20, false),
+            (0, 30, true),
+        ];
+        let mut inc = Incidence::default();
+        inc.build_with_room(2, |f| {
+            for &(r, i, held) in &entries {
+                f(r, i, held);
+            }
+        });
+        assert_eq!(inc.row(0), &[10, 30]);
+        assert!(inc.row(1).is_empty());
+        inc.insert(0, 20, |x| x > 20);
+        inc.insert(1, 5, |x| x > 5);
+        assert_eq!(inc.row(0), &[10, 20, 30]);
+        assert_eq!(inc.row(1), &[5]);
     }
 
     struct Const(V3, bool);

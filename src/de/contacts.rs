@@ -51,6 +51,9 @@ struct Block {
     /// Lane bits: left out by the law (a pair held by an intact bond, padding past the last
     /// pair).
     off: u8,
+    /// Lane bits: in contact at some evaluation since the pair was listed (kept across list
+    /// builds): the pairs the per-DE entries hold (the others' slots are exact zeros).
+    touched: u8,
 }
 
 impl Block {
@@ -129,17 +132,22 @@ pub struct Contacts {
     /// Force of the DEs on each wall at the last evaluation [N].
     pub wall_force: Vec<V3>,
     /// Per-DE entries (slot << 1 | side), side 0: body 1 of a sphere pair, 1: body 2 or the
-    /// sphere of a wall pair; bonded pairs are left out (their force is zero).
+    /// sphere of a wall pair: the free sphere pairs that touched since they were listed (the
+    /// others' slots are exact zeros, which change no sum; their rows keep room for them) and
+    /// the wall pairs.
     incidence: Incidence,
-    /// A bond broke since the entries were made: they must be made again.
-    stale: bool,
-    /// Contacts in force per task.
-    tallies: Vec<u64>,
+    /// Pair of the list in each slot of the kernel's order.
+    canon: Vec<u32>,
+    /// Per task: contacts in force, the slots of the pairs that touched for the first time since
+    /// they were listed (their entries are added before the gather, [`Contacts::refresh`]).
+    tallies: Vec<(u64, Vec<u32>)>,
     /// Energy terms per task of [`TASK_PAIRS`] pairs of the list.
     task_energy: Vec<ContactEnergy>,
-    /// For [`Contacts::place`], in list order: the history, whether held by a bond.
+    /// For [`Contacts::place`], in list order: the history, whether held by a bond, whether it
+    /// touched since it was listed.
     carried: Vec<ContactHistory>,
     held: Vec<bool>,
+    touched: Vec<bool>,
     spare_pairs: Vec<[u32; 2]>,
     spare_wall_pairs: Vec<[u32; 2]>,
     spare_wall_hist: Vec<ContactHistory>,
@@ -201,13 +209,14 @@ struct StepInput<'a> {
 }
 
 /// What one task writes: its blocks (the first is block b0), their slots and energy terms, the
-/// contacts in force.
+/// contacts in force and the slots of the pairs that touched for the first time since they
+/// were listed.
 struct Task<'a> {
     b0: usize,
     blocks: &'a mut [Block],
     out: &'a mut [Slot],
     energy: &'a mut [[f64; 2]],
-    active: &'a mut u64,
+    tally: &'a mut (u64, Vec<u32>),
 }
 
 /// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
@@ -246,7 +255,7 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
         ref mut blocks,
         ref mut out,
         energy: ref mut terms,
-        ref mut active,
+        ref mut tally,
     } = *task;
     let zero = T::splat(0.0);
     // arrays cut to n: one bounds check per row instead of one per array
@@ -287,6 +296,15 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
             let live = was | new;
             if live == 0 {
                 continue; // (the slots of pairs out of contact hold zeros)
+            }
+            let first = new & !bits_of(blk.touched);
+            if first != 0 {
+                blk.touched |= first << at;
+                tally.1.extend(
+                    (0..T::N)
+                        .filter(|l| first >> l & 1 != 0)
+                        .map(|l| (k + l) as u32),
+                );
             }
             for l in (0..T::N).filter(|l| new >> l & 1 != 0) {
                 let (a, b) = (i[l], j[l]);
@@ -362,7 +380,7 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
             T::rows([c[0], c[1], c[2], keep(pf.a2)], |l, row| {
                 slots[at + l].0[1] = row
             });
-            **active += ok.count_ones() as u64;
+            tally.0 += ok.count_ones() as u64;
             if energy && ok != 0 {
                 let (mut el, mut fr) = (F8::default(), F8::default());
                 ce.elastic.store(&mut el, 0);
@@ -442,13 +460,20 @@ impl Contacts {
         let mut carried = std::mem::take(&mut self.carried);
         carried.clear();
         carried.resize(self.nl.pairs.len(), ContactHistory::default());
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.clear();
+        touched.resize(self.nl.pairs.len(), false);
         carry_over(
             &self.spare_pairs,
             &self.nl.pairs,
             |a| self.history(a).active,
-            |a, k| carried[k] = self.history(a),
+            |a, k| {
+                carried[k] = self.history(a);
+                let (b, l) = self.lane_of(a);
+                touched[k] = self.blocks[b].touched >> l & 1 != 0;
+            },
         );
-        self.carried = carried;
+        (self.carried, self.touched) = (carried, touched);
         // pairs held by an intact bond (both lists sorted: merge)
         let held = &mut self.held;
         held.clear();
@@ -468,25 +493,27 @@ impl Contacts {
         self.place(s.len());
     }
 
-    /// Puts the sphere pairs of the list, with the history `carried` and held by a bond where
-    /// `held`, in the kernel's order: the contacts in force, the other free pairs, the pairs
-    /// held by a bond, each group in list order. Zeroes the slots and makes the per-DE entries
-    /// for `n` DEs.
+    /// Puts the sphere pairs of the list, with the history `carried`, held by a bond where
+    /// `held`, touched since they were listed where `touched`, in the kernel's order: the free
+    /// pairs in force or touched, the other free pairs, the pairs held by a bond, each group in
+    /// list order. Zeroes the slots and makes the per-DE entries for `n` DEs.
     fn place(&mut self, n: usize) {
         let np = self.nl.pairs.len();
-        let (carried, held) = (&self.carried, &self.held);
-        let group = |k: usize| match (held[k], carried[k].active) {
+        let (carried, held, touched) = (&self.carried, &self.held, &self.touched);
+        let group = |k: usize| match (held[k], carried[k].active || touched[k]) {
             (false, true) => 0,
             (false, false) => 1,
             (true, _) => 2,
         };
         self.pairs.clear();
+        self.canon.clear();
         self.slot_of.clear();
         self.slot_of.resize(np, 0);
         for g in 0..3 {
             for k in (0..np).filter(|&k| group(k) == g) {
                 self.slot_of[k] = self.pairs.len() as u32;
                 self.pairs.push(self.nl.pairs[k]);
+                self.canon.push(k as u32);
             }
         }
         empty_blocks(np, &mut self.blocks);
@@ -498,6 +525,10 @@ impl Contacts {
             let b = &mut self.blocks[e / W];
             b.set_history(e % W, &carried[k]);
             b.off |= (held[k] as u8) << (e % W);
+            b.touched |= ((carried[k].active || touched[k]) as u8) << (e % W);
+        }
+        for (_, firsts) in &mut self.tallies {
+            firsts.clear(); // (the entries are made anew)
         }
         self.energy.clear();
         self.energy.resize(self.pairs.len(), [0.0; 2]);
@@ -507,40 +538,60 @@ impl Contacts {
         self.index(n);
     }
 
-    /// Per-DE entries of the contacts in canonical order (pair order, then wall pairs),
-    /// without the pairs held by an intact bond.
+    /// Per-DE entries of the contacts in canonical order (pair order, then wall pairs): the
+    /// free sphere pairs that touched since they were listed, with room for the others, and
+    /// every wall pair.
     fn index(&mut self, n: usize) {
-        self.stale = false;
         let (pairs, slot_of, w0) = (&self.nl.pairs, &self.slot_of, self.wall_slot(0) as u32);
         let (blocks, walls) = (&self.blocks, &self.nl.wall_pairs);
-        self.incidence.build(n, |visit| {
+        self.incidence.build_with_room(n, |visit| {
             for (&[i, j], &e) in pairs.iter().zip(slot_of) {
-                if blocks[e as usize / W].off >> (e as usize % W) & 1 == 0 {
-                    visit(i, e << 1);
-                    visit(j, e << 1 | 1);
-                }
+                let b = &blocks[e as usize / W];
+                let held = (b.touched & !b.off) >> (e as usize % W) & 1 != 0;
+                visit(i, e << 1, held);
+                visit(j, e << 1 | 1, held);
             }
             for (k, &[_, i]) in walls.iter().enumerate() {
-                visit(i, (w0 + k as u32) << 1 | 1);
+                visit(i, (w0 + k as u32) << 1 | 1, true);
             }
         });
     }
 
-    /// Makes the entries again if a bond broke since they were made (before a gather).
-    pub fn refresh(&mut self, n: usize) {
-        if self.stale {
-            self.index(n);
+    /// Adds the entries of the pairs that touched for the first time at the last evaluation,
+    /// each in its place in canonical order (before a gather).
+    pub fn refresh(&mut self) {
+        let (np, w0) = (self.nl.pairs.len() as u32, self.wall_slot(0) as u32);
+        let canon = &self.canon;
+        // the position of an entry in canonical order (wall pairs after the sphere pairs)
+        let key = |x: u32| {
+            let slot = x >> 1;
+            if slot < w0 {
+                canon[slot as usize]
+            } else {
+                np + slot - w0
+            }
+        };
+        for (_, firsts) in &self.tallies {
+            for &e in firsts {
+                let k = canon[e as usize];
+                let [i, j] = self.nl.pairs[k as usize];
+                self.incidence.insert(i as usize, e << 1, |x| key(x) > k);
+                self.incidence
+                    .insert(j as usize, e << 1 | 1, |x| key(x) > k);
+            }
+        }
+        for (_, firsts) in &mut self.tallies {
+            firsts.clear();
         }
     }
 
     /// Makes the `pairs` (sorted or not; those not listed are ignored) frictional contacts from
-    /// now on: their bond broke.
+    /// now on: their bond broke (their entries come when they first touch).
     pub fn unbond(&mut self, pairs: &[[u32; 2]]) {
         for p in pairs {
             if let Ok(k) = self.nl.pairs.binary_search(p) {
                 let (b, l) = self.lane_of(k);
                 self.blocks[b].off &= !(1 << l);
-                self.stale = true;
             }
         }
     }
@@ -558,8 +609,8 @@ impl Contacts {
         e: &mut Energy,
     ) -> u64 {
         let nb = self.blocks.len();
-        self.tallies.clear();
-        self.tallies.resize(nb.div_ceil(TASK_BLOCKS), 0);
+        self.tallies
+            .resize_with(nb.div_ceil(TASK_BLOCKS), Default::default);
         let input = StepInput {
             s,
             mats,
@@ -574,14 +625,14 @@ impl Contacts {
             .zip(self.energy.par_chunks_mut(TASK_PAIRS))
             .zip(self.tallies.par_iter_mut())
             .enumerate()
-            .for_each(|(t, (((blocks, out), energy), active))| {
-                *active = 0;
+            .for_each(|(t, (((blocks, out), energy), tally))| {
+                tally.0 = 0;
                 let mut task = Task {
                     b0: t * TASK_BLOCKS,
                     blocks,
                     out,
                     energy,
-                    active,
+                    tally,
                 };
                 evaluate_blocks(&input, &mut task);
             });
@@ -608,7 +659,7 @@ impl Contacts {
                 e.friction += ce.friction;
             }
         }
-        self.tallies.iter().sum()
+        self.tallies.iter().map(|t| t.0).sum()
     }
 
     /// Evaluates the sphere–wall pairs and sums the DEs' force on each wall; energy terms (if
@@ -731,6 +782,8 @@ impl Contacts {
         let (sp, wp) = saved;
         let np = self.nl.pairs.len();
         self.held = (0..np).map(|k| self.is_held(k)).collect();
+        self.touched.clear();
+        self.touched.resize(np, false);
         let carried = &mut self.carried;
         carried.clear();
         carried.resize(np, ContactHistory::default());
@@ -1069,6 +1122,9 @@ mod tests {
         x.c.spheres(&x.s, &x.mats, dt, true, None, &mut e);
         let in_force = x.c.walls(&x.s, &x.mats, &walls, dt, true, None, &mut e);
         assert!(in_force > 10, "wall contacts {in_force}");
+        // pairs touched for the first time: their entries are added before the gather
+        assert!(x.c.tallies.iter().any(|t| !t.1.is_empty()));
+        x.c.refresh();
         // the pair forces from the slots, summed in the order of the pairs then of the walls
         let (s, c) = (&x.s, &x.c);
         let pf = |slot: &Slot| {
@@ -1113,7 +1169,7 @@ mod tests {
         // the portable kernel on the same pairs
         let c = &mut portable.c;
         let nb = c.blocks.len();
-        c.tallies = vec![0; nb.div_ceil(TASK_BLOCKS)];
+        c.tallies = vec![Default::default(); nb.div_ceil(TASK_BLOCKS)];
         let input = StepInput {
             s: &portable.s,
             mats: &portable.mats,
@@ -1122,7 +1178,7 @@ mod tests {
             energy: true,
             counted: None,
         };
-        for (t, (((blocks, out), energy), active)) in c
+        for (t, (((blocks, out), energy), tally)) in c
             .blocks
             .chunks_mut(TASK_BLOCKS)
             .zip(c.out[..nb * W].chunks_mut(TASK_PAIRS))
@@ -1135,7 +1191,7 @@ mod tests {
                 blocks,
                 out,
                 energy,
-                active,
+                tally,
             };
             blocks_simd::<F8>(&input, &mut task);
         }

@@ -230,7 +230,7 @@ impl DeSystem {
             DeStage::SteelBeams => bond_stage(&mut self.beams, s, c, &store_ctx, broke, e),
             DeStage::SteelConcrete => bond_stage(&mut self.interfaces, s, c, &store_ctx, broke, e),
             DeStage::Gather => {
-                c.refresh(s.len());
+                c.refresh();
                 let sources = (&*c, &self.links, &self.beams, &self.interfaces);
                 gather(&sources, &mut self.force, &mut self.torque)
             }
