@@ -127,7 +127,7 @@ impl NeighbourList {
             c
         };
         let cell_index = |c: [usize; 3]| (c[2] * dim[1] + c[1]) * dim[0] + c[0];
-        // Counting sort of DEs by cell.
+        // Counting sort of DEs by cell (each cell's DEs in increasing order).
         self.cell_of.clear();
         self.cell_of
             .extend(pos.iter().map(|p| cell_index(cell_coord(p)) as u32));
@@ -167,12 +167,11 @@ impl NeighbourList {
                                     continue;
                                 }
                                 let ci = cell_index([q[0] as usize, q[1] as usize, q[2] as usize]);
-                                for &j in &cell_items
-                                    [cell_start[ci] as usize..cell_start[ci + 1] as usize]
-                                {
-                                    if (j as usize) <= i {
-                                        continue;
-                                    }
+                                let cell = &cell_items
+                                    [cell_start[ci] as usize..cell_start[ci + 1] as usize];
+                                // a cell's DEs are in increasing order: those after i
+                                let after = cell.partition_point(|&j| j as usize <= i);
+                                for &j in &cell[after..] {
                                     let cut = range * (radius[i] + radius[j as usize]) + skin;
                                     if norm2(sub(pos[j as usize], pos[i])) < cut * cut {
                                         out.push([i as u32, j]);
