@@ -9,15 +9,19 @@
 //! the tuple it is given, each source adding its own items in incidence order. A missing item
 //! adds an exact zero, so the bits do not depend on when tables are rebuilt either.
 
+use crate::core::lanes::{Lanes, F8};
 use crate::core::par::CHUNK;
 use crate::core::vec3::V3;
 use rayon::prelude::*;
 
-/// Row → items table (CSR): `items[start[r]..start[r + 1]]` are row r's items, in the order
-/// they were visited (increasing item order when visited so).
+/// Row → items table (CSR): row r holds `items[start[r]..start[r] + len[r]]`, in the order
+/// they were visited (increasing item order when visited so), within room for
+/// `start[r + 1] − start[r]` items: those visited as not held yet, which [`Incidence::insert`]
+/// adds in order when they come.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Incidence {
     start: Vec<u32>,
+    len: Vec<u32>,
     items: Vec<u32>,
 }
 
@@ -26,26 +30,51 @@ impl Incidence {
     /// (row, item) entry, in the order entries should keep within a row. `visit` is called
     /// twice (count, then fill) and must give the same entries both times.
     pub fn build(&mut self, rows: usize, visit: impl Fn(&mut dyn FnMut(u32, u32))) {
+        self.build_with_room(rows, |f| visit(&mut |r, item| f(r, item, true)));
+    }
+
+    /// [`Incidence::build`] where `visit` also says whether the row holds each item now; the
+    /// others only keep room in their row.
+    pub fn build_with_room(&mut self, rows: usize, visit: impl Fn(&mut dyn FnMut(u32, u32, bool))) {
         self.start.clear();
         self.start.resize(rows + 1, 0);
-        visit(&mut |r, _| self.start[r as usize + 1] += 1);
+        visit(&mut |r, _, _| self.start[r as usize + 1] += 1);
         for r in 0..rows {
             self.start[r + 1] += self.start[r];
         }
         self.items.clear();
         self.items.resize(self.start[rows] as usize, 0);
-        let mut fill: Vec<u32> = self.start[..rows].to_vec();
-        visit(&mut |r, item| {
-            let f = &mut fill[r as usize];
-            self.items[*f as usize] = item;
-            *f += 1;
+        self.len.clear();
+        self.len.resize(rows, 0);
+        visit(&mut |r, item, held| {
+            if held {
+                let (r, len) = (r as usize, &mut self.len[r as usize]);
+                self.items[(self.start[r] + *len) as usize] = item;
+                *len += 1;
+            }
         });
+    }
+
+    /// Inserts `item` into row `r` before the first item that `follows` it (at the end if
+    /// none), which keeps a row's order; the row has room for it (it was visited as not held).
+    pub fn insert(&mut self, r: usize, item: u32, follows: impl Fn(u32) -> bool) {
+        let (start, len) = (self.start[r] as usize, self.len[r] as usize);
+        assert!(
+            start + len < self.start[r + 1] as usize,
+            "no room in row {r}"
+        );
+        let row = &mut self.items[start..start + len + 1];
+        let at = row[..len].iter().position(|&x| follows(x)).unwrap_or(len);
+        row[at..].rotate_right(1);
+        row[at] = item;
+        self.len[r] += 1;
     }
 
     /// The items of row `r`.
     #[inline(always)]
     pub fn row(&self, r: usize) -> &[u32] {
-        &self.items[self.start[r] as usize..self.start[r + 1] as usize]
+        let start = self.start[r] as usize;
+        &self.items[start..start + self.len[r] as usize]
     }
 
     /// Number of rows.
@@ -60,8 +89,9 @@ pub trait ForceSource: Sync {
     /// it does not even add zeros).
     fn active(&self) -> bool;
     /// Adds what point `i` received at the last evaluation to the force `f` [N] and torque `t`
-    /// [N·m], in the source's fixed order.
-    fn add_forces(&self, i: usize, f: &mut V3, t: &mut V3);
+    /// [N·m], in the source's fixed order; `T`: the lanes of the instruction set the gather
+    /// runs on (a source may sum on them).
+    fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, t: &mut V3);
 }
 
 /// Force sources summed in a fixed order: a tuple of [`ForceSource`]s, first to last.
@@ -69,7 +99,7 @@ pub trait ForceSources: Sync {
     /// Which members are active, first to last (at most 8).
     fn active(&self) -> [bool; 8];
     /// Adds the active members' contributions to point `i`, first to last.
-    fn add_forces(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3);
+    fn add_forces<T: Lanes>(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3);
 }
 
 macro_rules! sources_tuple {
@@ -81,8 +111,8 @@ macro_rules! sources_tuple {
                 a
             }
             #[inline(always)]
-            fn add_forces(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3) {
-                $(if active[$k] { self.$k.add_forces(i, f, t); })+
+            fn add_forces<T: Lanes>(&self, active: &[bool; 8], i: usize, f: &mut V3, t: &mut V3) {
+                $(if active[$k] { self.$k.add_forces::<T>(i, f, t); })+
             }
         }
     };
@@ -95,23 +125,56 @@ sources_tuple!(A 0, B 1, C 2, D 3, E 4);
 sources_tuple!(A 0, B 1, C 2, D 3, E 4, F 5);
 
 /// Sets `force[i]`, `torque[i]` to the sum of what the `sources` give point i, starting from
-/// zero, the sources in tuple order; points in parallel chunks of [`CHUNK`]. Returns the
-/// number of points.
-pub fn gather(sources: &impl ForceSources, force: &mut [V3], torque: &mut [V3]) -> u64 {
+/// zero, the sources in tuple order; points in parallel chunks of [`CHUNK`], each compiled for
+/// AVX2 where the CPU has it (the sums are IEEE additions and products, never fused: the same
+/// bits on any instruction set). Returns the number of points.
+pub fn gather<S: ForceSources>(sources: &S, force: &mut [V3], torque: &mut [V3]) -> u64 {
     let active = sources.active();
     force
         .par_chunks_mut(CHUNK)
         .zip(torque.par_chunks_mut(CHUNK))
         .enumerate()
         .for_each(|(ch, (force, torque))| {
-            for k in 0..force.len() {
-                let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
-                sources.add_forces(&active, ch * CHUNK + k, &mut f, &mut t);
-                force[k] = f;
-                torque[k] = t;
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU has the features the function is compiled for.
+                    return unsafe { chunk_avx2(sources, &active, ch * CHUNK, force, torque) };
+                }
             }
+            gather_chunk::<F8, S>(sources, &active, ch * CHUNK, force, torque)
         });
     force.len() as u64
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+unsafe fn chunk_avx2<S: ForceSources>(
+    sources: &S,
+    active: &[bool; 8],
+    first: usize,
+    force: &mut [V3],
+    torque: &mut [V3],
+) {
+    gather_chunk::<crate::core::lanes::avx::A4, S>(sources, active, first, force, torque)
+}
+
+/// [`gather`] on the points `first..first + force.len()`, on lanes `T` of the instruction set of
+/// the caller.
+#[inline(always)]
+fn gather_chunk<T: Lanes, S: ForceSources>(
+    sources: &S,
+    active: &[bool; 8],
+    first: usize,
+    force: &mut [V3],
+    torque: &mut [V3],
+) {
+    for (k, (force, torque)) in force.iter_mut().zip(torque).enumerate() {
+        let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+        sources.add_forces::<T>(active, first + k, &mut f, &mut t);
+        *force = f;
+        *torque = t;
+    }
 }
 
 #[cfg(test)]
@@ -134,12 +197,35 @@ mod tests {
         assert!(inc.row(3).is_empty());
     }
 
+    #[test]
+    fn rows_with_room_take_their_items_in_order() {
+        // items 10, 20, 30 of row 0 and 5 of row 1, of which 20 and 5 not held yet
+        let entries = [
+            (0u32, 10u32, true),
+            (1, 5, false),
+            (0, 20, false),
+            (0, 30, true),
+        ];
+        let mut inc = Incidence::default();
+        inc.build_with_room(2, |f| {
+            for &(r, i, held) in &entries {
+                f(r, i, held);
+            }
+        });
+        assert_eq!(inc.row(0), &[10, 30]);
+        assert!(inc.row(1).is_empty());
+        inc.insert(0, 20, |x| x > 20);
+        inc.insert(1, 5, |x| x > 5);
+        assert_eq!(inc.row(0), &[10, 20, 30]);
+        assert_eq!(inc.row(1), &[5]);
+    }
+
     struct Const(V3, bool);
     impl ForceSource for Const {
         fn active(&self) -> bool {
             self.1
         }
-        fn add_forces(&self, i: usize, f: &mut V3, _t: &mut V3) {
+        fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, _t: &mut V3) {
             for c in 0..3 {
                 f[c] += self.0[c] * i as f64;
             }

@@ -219,13 +219,23 @@ impl DeSystem {
                     0
                 }
             }
-            DeStage::SphereContacts => c.spheres(s, &self.materials, ctx.dt, counted, e),
-            DeStage::WallContacts => c.walls(s, &self.materials, &self.walls, ctx.dt, counted, e),
+            DeStage::SphereContacts => {
+                c.spheres(s, &self.materials, ctx.dt, ctx.track_energy, counted, e)
+            }
+            DeStage::WallContacts => c.walls(
+                s,
+                &self.materials,
+                &self.walls,
+                ctx.dt,
+                ctx.track_energy,
+                counted,
+                e,
+            ),
             DeStage::CohesiveLinks => bond_stage(&mut self.links, s, c, &store_ctx, broke, e),
             DeStage::SteelBeams => bond_stage(&mut self.beams, s, c, &store_ctx, broke, e),
             DeStage::SteelConcrete => bond_stage(&mut self.interfaces, s, c, &store_ctx, broke, e),
             DeStage::Gather => {
-                c.refresh(s.len());
+                c.refresh();
                 let sources = (&*c, &self.links, &self.beams, &self.interfaces);
                 gather(&sources, &mut self.force, &mut self.torque)
             }
@@ -355,6 +365,11 @@ impl DeSystem {
     /// Number of contacts in force (sphere–sphere, sphere–wall).
     pub fn contact_count(&self) -> (usize, usize) {
         self.contacts.count()
+    }
+
+    /// Number of candidate sphere pairs in the Verlet list.
+    pub fn candidate_count(&self) -> usize {
+        self.contacts.candidates().len()
     }
 
     /// Contacts in force with their history: (sphere pairs, (wall, sphere) pairs).
