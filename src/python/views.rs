@@ -295,7 +295,8 @@ impl DeView {
 
 #[pymethods]
 impl DeView {
-    /// Positions (n,3) [m], rows in scene order (YADE body-id order for scenes from YADE).
+    /// Positions (n,3) [m], rows in scene order (for scenes from `fracas_yade.from_yade`:
+    /// space-filling order, `ids` maps rows to YADE bodies).
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         Ok(de_ops::positions(py, &self.get(py)?.inner))

@@ -62,8 +62,10 @@ yp = np.array([tuple(O.bodies[i].state.pos) for i in ids])
 dx = np.abs(yp - sim.positions).max() / 0.005
 expect(dx < 1e-9, f"3000 steps with fixed/blocked/moving bodies agree (max |dx|/R = {dx:.2e})")
 expect(abs(sim.wall_positions[1] - O.bodies[piston].state.pos[2]) < 1e-12, "moving wall at the same place")
-expect(sim.positions[20].tobytes() == np.array([0.1, 0.1, 0.005]).tobytes(), "fixed sphere did not move")
-expect(sim.velocities[3, 0] == 0.0 and sim.velocities[3, 1] == 0.0 and sim.angular_velocities[3, 2] == 0.0,
+row = {i: k for k, i in enumerate(ids)}  # the fracas row of each YADE body
+expect(sim.positions[row[20]].tobytes() == np.array([0.1, 0.1, 0.005]).tobytes(), "fixed sphere did not move")
+expect(sim.velocities[row[3], 0] == 0.0 and sim.velocities[row[3], 1] == 0.0
+       and sim.angular_velocities[row[3], 2] == 0.0,
        "blocked x, y, Z DOFs kept their velocity (0)")
 
 # to_yade writes state back

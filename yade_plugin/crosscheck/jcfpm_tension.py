@@ -127,7 +127,7 @@ for i in range(n):
         b.state.blockedDOFs = "xyzXYZ"
 
 # ---- fracas from the same O ----
-scene = fracas_yade.from_yade(O)
+scene = fracas_yade.from_yade(O, order="ids")  # rows = body ids: the masks below index both
 scene.dt = None  # dt from the links' dt_crit, set below for both codes
 sim = fracas.Simulation(scene, dt_safety=DT_SAFETY, threads=1)
 links = fracas_yade.link_constants_from_yade(sim, O)

@@ -46,9 +46,9 @@ O.engines = [
 ]
 O.dt = 0.5 * utils.PWaveTimeStep()
 nsph = sum(1 for b in O.bodies if isinstance(b.shape, utils.Sphere))
-ids = [b.id for b in O.bodies if isinstance(b.shape, utils.Sphere)]
 
 sim = fracas.Simulation(fracas_yade.from_yade(O))
+ids = [int(i) for i in sim.ids]  # the YADE body of each fracas row
 rmean = float(np.mean(sim.radii))
 print(f"{nsph} spheres, {len(O.bodies) - nsph} walls, dt = {O.dt:.3e} s (fracas dt/dt_crit = {sim.dt / sim.dt_crit:.3f})")
 print(" step   max|dx|/Rmean   max|dv| [m/s]   contacts yade / fracas")

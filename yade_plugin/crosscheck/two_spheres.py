@@ -39,6 +39,7 @@ O.dt = 0.2 * utils.PWaveTimeStep()
 
 scene = fracas_yade.from_yade(O)
 sim = fracas.Simulation(scene)
+ids = [int(i) for i in sim.ids]  # the YADE body of each fracas row
 
 worst = 0.0
 contact_steps = 0
@@ -46,16 +47,16 @@ for chunk in range(STEPS // 100):
     O.run(100, True)
     contact_steps += 100 if len([i for i in O.interactions if i.isReal]) else 0
     sim.run(100)
-    yp = np.array([tuple(O.bodies[i].state.pos) for i in (a, b)])
-    yv = np.array([tuple(O.bodies[i].state.vel) for i in (a, b)])
-    yw = np.array([tuple(O.bodies[i].state.angVel) for i in (a, b)])
+    yp = np.array([tuple(O.bodies[i].state.pos) for i in ids])
+    yv = np.array([tuple(O.bodies[i].state.vel) for i in ids])
+    yw = np.array([tuple(O.bodies[i].state.angVel) for i in ids])
     dp = np.abs(yp - sim.positions).max() / R
     dv = np.abs(yv - sim.velocities).max()
     dw = np.abs(yw - sim.angular_velocities).max()
     worst = max(worst, dp)
     print(f"step {O.iter:5d}: max |dx|/R = {dp:.3e}  max |dv| = {dv:.3e} m/s  max |dw| = {dw:.3e} rad/s")
 
-spin_change = np.abs(sim.angular_velocities - np.array([[0, 30, 80], [-40, 0, 10]])).max()
+spin_change = np.abs(sim.angular_velocities - np.array([{a: [0, 30, 80], b: [-40, 0, 10]}[i] for i in ids])).max()
 print(f"two spheres: worst |dx|/R = {worst:.3e} over {STEPS} steps (dt = {O.dt:.3e} s); "
       f"spin changed by {spin_change:.3f} rad/s (friction acted)")
 ok = worst <= 1e-9 and spin_change > 1.0

@@ -15,7 +15,11 @@
       fe.sim.energy()                    # the fracas Simulation
 
 Conventions are YADE's (body ids, ``young``, ``poisson``, ``frictionAngle``, ``density``);
-arrays of a Simulation built by :func:`from_yade` are in increasing YADE body-id order.
+the rows of a Simulation built by :func:`from_yade` are its spheres in the space-filling
+(Morton) order of their positions, so that DEs close in space are close in memory (``makeCloud``
+numbers its spheres at random in space; ordered, the 20 000-sphere heap at rest of
+benches/pour_vs_yade.py runs 1.2-1.4× faster: BENCHMARKS.md); ``sim.ids`` gives each row's YADE
+body id (``order="ids"``: increasing body-id order instead).
 
 JCFpm (``JCFpmMat``, ``Law2_ScGeom_JCFpmPhys_JointedCohesiveFrictionalPM``)
 -----------------------------------------------------------------------------
@@ -111,6 +115,19 @@ def _check_engines(O):
     return factor
 
 
+def _morton_order(pos, radius):
+    """Row order of spheres along the Morton (Z-order) curve of cells one mean diameter wide
+    (ties in a cell keep increasing index): neighbours in space become neighbours in memory."""
+    cell = 2.0 * float(np.mean(radius))
+    c = np.floor((pos - pos.min(axis=0)) / cell).astype(np.uint64)
+    c = np.minimum(c, np.uint64(2**21 - 1))
+    code = np.zeros(len(pos), dtype=np.uint64)
+    for bit in range(21):
+        for axis in range(3):
+            code |= ((c[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
+    return np.argsort(code, kind="stable")
+
+
 def _cohesive(O):
     """The cohesive JCFpm interactions of O: {(id1, id2) with id1 < id2: phys}."""
     out = {}
@@ -134,10 +151,11 @@ def _jcfpm_range(O, factor):
     return worst * (1.0 + 1e-12)
 
 
-def from_yade(O=None, *, check_engines=True, interaction_range=None):
+def from_yade(O=None, *, check_engines=True, interaction_range=None, order="space"):
     """Builds a fracas scene from YADE's ``O``: every body must be a Sphere or a Wall with a
     FrictMat or JCFpmMat material (JCFpm: see the module doc; ``interaction_range`` γ_int [-]
-    overrides the one inferred). Interactions already in ``O`` are not carried over (a warning
+    overrides the one inferred). The spheres' rows are in Morton order of their positions
+    (``order="space"``) or of increasing body id (``order="ids"``); ``sim.ids`` maps rows to ids. Interactions already in ``O`` are not carried over (a warning
     says so; cohesive JCFpm ones become links at their current distances, warned about only if
     they carry force): call it before the first step or accept that contacts restart with zero
     shear force."""
@@ -233,6 +251,11 @@ def from_yade(O=None, *, check_engines=True, interaction_range=None):
             )
         else:
             raise YadeBridgeError(f"body {b.id} has shape {shape}; expected Sphere or Wall")
+    if order not in ("space", "ids"):
+        raise YadeBridgeError(f"from_yade: order is {order!r}; expected 'space' or 'ids'")
+    if rows["id"] and order == "space":
+        perm = _morton_order(np.array(rows["pos"], dtype=np.float64), np.array(rows["radius"], dtype=np.float64))
+        rows = {k: [v[p] for p in perm] for k, v in rows.items()}
     if rows["id"]:
         scene.add_spheres(
             np.array(rows["pos"], dtype=np.float64),
