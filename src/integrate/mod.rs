@@ -114,6 +114,18 @@ struct Predicted {
     k: Kick<f64>,
 }
 
+/// The lanes of [`Predicted`] that [`Leapfrog::book_free`] needs.
+#[derive(Clone, Copy)]
+struct Booked<T> {
+    m: T,
+    inertia: [T; 3],
+    v_old: [T; 3],
+    w_old: [T; 3],
+    v: [T; 3],
+    w: [T; 3],
+    k: Kick<T>,
+}
+
 /// A chunk of points (the first is point `first`) and its report.
 struct Chunk<'a> {
     first: usize,
@@ -278,7 +290,18 @@ impl Leapfrog {
                     })
                 });
                 let k = self.kick::<T, ROT>(&mut v, &mut w, mass, inertia, free, f, t);
-                if self.track_energy {
+                if self.track_energy && free.is_none() {
+                    let lanes = Booked {
+                        m: mass,
+                        inertia,
+                        v_old,
+                        w_old,
+                        v,
+                        w,
+                        k,
+                    };
+                    self.book_free::<T, ROT>(&lanes, i0, m, x.counted, rep);
+                } else if self.track_energy {
                     let (v_old, w_old, vn, wn) =
                         (lanes3(v_old), lanes3(w_old), lanes3(v), lanes3(w));
                     let (a0, a, al0, al) = (lanes3(k.a0), lanes3(k.a), lanes3(k.al0), lanes3(k.al));
@@ -379,6 +402,77 @@ impl Leapfrog {
             }
         }
         Kick { a0, a, al0, al }
+    }
+
+    /// [`Self::book`] for `m` points `i0..` with no blocked DOF, [`Lanes::N`] at a time: the
+    /// terms computed on the lanes by the same operations, then added point by point in point
+    /// order (the same bits as one point at a time).
+    #[inline(always)]
+    fn book_free<T: Lanes, const ROT: bool>(
+        &self,
+        p: &Booked<T>,
+        i0: usize,
+        m: usize,
+        counted: Option<&[bool]>,
+        rep: &mut ChunkReport,
+    ) {
+        let (dt, half) = (T::splat(self.dt), T::splat(0.5));
+        let Booked {
+            m: mass,
+            inertia,
+            v_old,
+            w_old,
+            v,
+            w,
+            k: Kick { a0, a, al0, al },
+        } = *p;
+        // c·½·x·dt per DOF: the work of the forces c over half a step at speeds x (loops: as
+        // closures, LLVM left them uninlined, outside the caller's AVX2 code)
+        let mut damp = [[F8::default(); 3]; 2];
+        let mut grav = [[F8::default(); 3]; 2];
+        let mut rot = [[F8::default(); 3]; 2];
+        for d in 0..3 {
+            let drag = mass * (a[d] - a0[d]);
+            let weight = mass * T::splat(self.gravity[d]);
+            for (n, x) in [v_old[d], v[d]].into_iter().enumerate() {
+                (drag * half * x * dt).store(&mut damp[n][d], 0);
+                (weight * half * x * dt).store(&mut grav[n][d], 0);
+            }
+            if ROT {
+                let spin = inertia[d] * (al[d] - al0[d]);
+                for (n, x) in [w_old[d], w[d]].into_iter().enumerate() {
+                    (spin * half * x * dt).store(&mut rot[n][d], 0);
+                }
+            }
+        }
+        let [damp, damp_fwd] = damp;
+        let [grav, grav_fwd] = grav;
+        let [rot, rot_fwd] = rot;
+        let (mut kin, mut kin_rot) = (F8::default(), F8::default());
+        (half * mass * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2])).store(&mut kin, 0);
+        if ROT {
+            (half
+                * (inertia[0] * w_old[0] * w[0]
+                    + inertia[1] * w_old[1] * w[1]
+                    + inertia[2] * w_old[2] * w[2]))
+                .store(&mut kin_rot, 0);
+        }
+        for l in (0..m).filter(|&l| counted.is_none_or(|c| c[i0 + l])) {
+            for d in 0..3 {
+                rep.damping -= damp[d].0[l];
+                rep.damping_fwd -= damp_fwd[d].0[l];
+                rep.gravity_work += grav[d].0[l];
+                rep.gravity_fwd += grav_fwd[d].0[l];
+                if ROT {
+                    rep.damping -= rot[d].0[l];
+                    rep.damping_fwd -= rot_fwd[d].0[l];
+                }
+            }
+            rep.kinetic_trans += kin.0[l];
+            if ROT {
+                rep.kinetic_rot += kin_rot.0[l];
+            }
+        }
     }
 
     /// Adds the energy terms of one point's predict phase to `rep`.
