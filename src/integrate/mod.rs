@@ -766,6 +766,27 @@ mod tests {
         (pos, vel, ang, reports)
     }
 
+    /// The whole step of the points `blocked` on the lanes of every instruction set against
+    /// one point at a time: the same bits of every state and report; returns the first report.
+    fn lanes_against_one_point(rot: bool, blocked: &[u8]) -> ChunkReport {
+        let want = whole_step::<F8>(false, rot, blocked);
+        let mut runs = vec![whole_step::<F8>(true, rot, blocked)];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2
+            runs.push(unsafe { avx2_step(rot, blocked) });
+        }
+        for got in &runs {
+            assert_eq!(bits(&got.0), bits(&want.0), "positions");
+            assert_eq!(bits(&got.1), bits(&want.1), "velocities");
+            assert_eq!(bits(&got.2), bits(&want.2), "angular velocities");
+            for (a, b) in got.3.iter().zip(&want.3) {
+                assert_eq!(report_bits(a), report_bits(b));
+            }
+        }
+        want.3[0]
+    }
+
     #[test]
     fn lanes_give_the_bits_of_one_point_at_a_time_on_every_instruction_set() {
         // a short last group, blocked DOFs of every kind mixed within groups
@@ -774,23 +795,20 @@ mod tests {
             .map(|i| [0, 0, 0, 0b100, 0b111000, DOF_ALL, 0, 0b1, 0, 0, 0][i % 11])
             .collect();
         for rot in [true, false] {
-            let want = whole_step::<F8>(false, rot, &blocked);
-            let mut runs = vec![whole_step::<F8>(true, rot, &blocked)];
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2
-                runs.push(unsafe { avx2_step(rot, &blocked) });
-            }
-            for got in &runs {
-                assert_eq!(bits(&got.0), bits(&want.0), "positions");
-                assert_eq!(bits(&got.1), bits(&want.1), "velocities");
-                assert_eq!(bits(&got.2), bits(&want.2), "angular velocities");
-                for (a, b) in got.3.iter().zip(&want.3) {
-                    assert_eq!(report_bits(a), report_bits(b));
-                }
-            }
-            let r = &want.3[0];
+            let r = lanes_against_one_point(rot, &blocked);
             assert!(r.damping != 0.0 && r.imposed_work != 0.0 && r.max_disp2 > 0.0);
+            assert_eq!(r.kinetic_rot != 0.0, rot);
+        }
+    }
+
+    #[test]
+    fn free_points_book_their_energy_on_the_lanes_with_the_same_bits() {
+        // no blocked DOF: every group of every instruction set books its terms on the lanes
+        let blocked = vec![0; 2 * CHUNK + 7];
+        for rot in [true, false] {
+            let r = lanes_against_one_point(rot, &blocked);
+            assert!(r.damping != 0.0 && r.gravity_work != 0.0 && r.kinetic_trans != 0.0);
+            assert_eq!(r.imposed_work, 0.0);
             assert_eq!(r.kinetic_rot != 0.0, rot);
         }
     }
