@@ -611,6 +611,20 @@ mod tests {
         [v3(1.0), v3(2.0), v3(30.0), v3(1e-3), v3(5e-6), v3(1.0)]
     }
 
+    /// Masses and inertias of `n` test points, and a damped leapfrog with gravity that tracks
+    /// energy.
+    fn masses_and_leapfrog(n: usize) -> (Vec<f64>, Vec<V3>, Leapfrog) {
+        let mass: Vec<f64> = (0..n).map(|i| 1e-3 * (1.0 + (i % 7) as f64)).collect();
+        let inertia = mass.iter().map(|m| [1e-7 * m; 3]).collect();
+        let lf = Leapfrog {
+            dt: 1e-5,
+            gravity: [0.0, 0.0, -9.81],
+            damping: 0.2,
+            track_energy: true,
+        };
+        (mass, inertia, lf)
+    }
+
     fn sweep(
         phases: &[Phase],
         rot: bool,
@@ -618,14 +632,7 @@ mod tests {
     ) -> (Vec<V3>, Vec<V3>, Vec<V3>, Vec<ChunkReport>) {
         let n = blocked.len();
         let [mut pos, mut vel, mut ang, force, torque, _] = points(n);
-        let mass: Vec<f64> = (0..n).map(|i| 1e-3 * (1.0 + (i % 7) as f64)).collect();
-        let inertia: Vec<V3> = mass.iter().map(|m| [1e-7 * m; 3]).collect();
-        let lf = Leapfrog {
-            dt: 1e-5,
-            gravity: [0.0, 0.0, -9.81],
-            damping: 0.2,
-            track_energy: true,
-        };
+        let (mass, inertia, lf) = masses_and_leapfrog(n);
         let ref_pos = pos.clone();
         let mut reports = Vec::new();
         for &ph in phases {
@@ -675,14 +682,7 @@ mod tests {
     ) -> (Vec<V3>, Vec<V3>, Vec<V3>, Vec<ChunkReport>) {
         let n = blocked.len();
         let [mut pos, mut vel, mut ang, force, torque, _] = points(n);
-        let mass: Vec<f64> = (0..n).map(|i| 1e-3 * (1.0 + (i % 7) as f64)).collect();
-        let inertia: Vec<V3> = mass.iter().map(|m| [1e-7 * m; 3]).collect();
-        let lf = Leapfrog {
-            dt: 1e-5,
-            gravity: [0.0, 0.0, -9.81],
-            damping: 0.2,
-            track_energy: true,
-        };
+        let (mass, inertia, lf) = masses_and_leapfrog(n);
         let ref_pos = pos.clone();
         let counted: Vec<bool> = (0..n).map(|i| i % 5 != 1).collect();
         let (inertia_r, torque_r): (&[V3], &[V3]) =
