@@ -8,7 +8,7 @@ use crate::de::records::PairRecords;
 use crate::de::DeSystem;
 use crate::model::{Clock, Model};
 use crate::pipeline::Pipeline;
-use crate::scene::{Scene, Settings};
+use crate::scene::{DtPolicy, Scene, Settings};
 use crate::state::energy::Energy;
 use crate::system::Piece;
 use std::sync::Arc;
@@ -16,11 +16,15 @@ use std::sync::Arc;
 /// How a simulation is set up beyond its scene.
 #[derive(Debug, Clone)]
 pub struct SimOptions {
-    /// Time step; overrides the scene's. None: the scene's, else `dt_safety`·dt_crit [s].
+    /// Time step; overrides the scene's. None: the scene's, else safety·dt_crit [s].
     pub dt: Option<f64>,
-    /// Fraction of dt_crit taken when no time step is given [-].
-    pub dt_safety: f64,
-    /// Run even if dt > dt_crit.
+    /// Fraction of dt_crit taken when no dt is given and kept by [`DtPolicy::Adapt`];
+    /// overrides the scene's (None: the scene's, else 0.5) [-].
+    pub dt_safety: Option<f64>,
+    /// What a new dt_crit does to dt; overrides the scene's (None: adapt when no dt is
+    /// given, stop when one is).
+    pub dt_policy: Option<DtPolicy>,
+    /// Run even if dt > dt_crit (the guards stay on).
     pub allow_unstable: bool,
     /// Accumulate the energy terms (a few flops per DE and contact).
     pub track_energy: bool,
@@ -34,7 +38,8 @@ impl Default for SimOptions {
     fn default() -> Self {
         SimOptions {
             dt: None,
-            dt_safety: 0.5,
+            dt_safety: None,
+            dt_policy: None,
             allow_unstable: false,
             track_energy: true,
             threads: None,
@@ -80,6 +85,7 @@ pub struct Simulation {
     pipeline: Pipeline,
     pool: Option<Arc<rayon::ThreadPool>>,
     allow_unstable: bool,
+    checks_by_caller: bool,
 }
 
 impl Simulation {
@@ -92,14 +98,20 @@ impl Simulation {
                 return Err(FracasError::scene("dt", None, dt, "a finite value > 0"));
             }
         }
-        if !(opts.dt_safety > 0.0 && opts.dt_safety <= 1.0) {
-            return Err(FracasError::scene(
-                "dt_safety",
-                None,
-                opts.dt_safety,
-                "a value in (0, 1]",
-            ));
-        }
+        let mut scene = scene;
+        let st = &mut scene.settings;
+        st.dt = opts.dt.or(st.dt);
+        st.dt_safety = opts.dt_safety.or(st.dt_safety);
+        st.dt_policy = Some(
+            opts.dt_policy
+                .or(st.dt_policy)
+                .unwrap_or(if st.dt.is_some() {
+                    DtPolicy::Stop
+                } else {
+                    DtPolicy::Adapt
+                }),
+        );
+        scene.validate()?;
         let pool = pool(opts.threads)?;
         let Scene {
             materials,
@@ -124,26 +136,29 @@ impl Simulation {
             Some(p) => p.install(build),
             None => build(),
         };
+        let clock = Clock {
+            step: 0,
+            time: 0.0,
+            dt: 0.0,
+            dt_prev: 0.0,
+            dt_crit: f64::INFINITY,
+            policy: settings.dt_policy.unwrap_or(DtPolicy::Adapt),
+            safety: settings.dt_safety,
+        };
         let mut model = Model {
             de,
             settings,
-            clock: Clock {
-                step: 0,
-                time: 0.0,
-                dt: 0.0,
-                dt_crit: f64::INFINITY,
-                dt_auto: None,
-            },
+            clock,
             energy: Energy::default(),
             track_energy: opts.track_energy,
+            speed_scale: 0.0,
         };
+        model.speed_scale = model.speed_scale_now();
         let dt_crit = model.dt_crit();
-        let dt = match opts.dt.or(model.settings.dt) {
+        let safety = model.clock.safety();
+        let dt = match model.settings.dt {
             Some(dt) => dt,
-            None if dt_crit.is_finite() => {
-                model.clock.dt_auto = Some(opts.dt_safety);
-                opts.dt_safety * dt_crit
-            }
+            None if dt_crit.is_finite() => safety * dt_crit,
             None => {
                 return Err(FracasError::scene(
                     "dt",
@@ -153,10 +168,20 @@ impl Simulation {
                 ))
             }
         };
-        if dt > dt_crit && !opts.allow_unstable {
-            return Err(FracasError::TimeStep { dt, dt_crit });
-        }
+        let dt = match model.clock.policy {
+            DtPolicy::Stop if dt > dt_crit && !opts.allow_unstable => {
+                return Err(FracasError::TimeStep {
+                    step: 0,
+                    dt,
+                    dt_crit,
+                })
+            }
+            // a given dt above the target starts at it
+            DtPolicy::Adapt => dt.min(safety * dt_crit),
+            _ => dt,
+        };
         model.clock.dt = dt;
+        model.clock.dt_prev = dt;
         model.clock.dt_crit = dt_crit;
         model.settings.dt = Some(dt);
         let pipeline = Pipeline::build(&model.facts());
@@ -171,6 +196,7 @@ impl Simulation {
             model,
             pool,
             allow_unstable: opts.allow_unstable,
+            checks_by_caller: false,
         })
     }
 
@@ -232,24 +258,30 @@ impl Simulation {
             None => build(),
         }?;
         settings.dt = Some(run.dt);
-        let model = Model {
+        let clock = Clock {
+            step: run.step,
+            time: run.time,
+            dt: run.dt,
+            dt_prev: run.dt,
+            dt_crit: run.dt_crit,
+            policy: settings.dt_policy.unwrap_or(DtPolicy::Stop),
+            safety: settings.dt_safety,
+        };
+        let mut model = Model {
             de,
             settings,
-            clock: Clock {
-                step: run.step,
-                time: run.time,
-                dt: run.dt,
-                dt_crit: run.dt_crit,
-                dt_auto: None,
-            },
+            clock,
             energy: run.energy,
             track_energy: run.track_energy,
+            speed_scale: 0.0,
         };
+        model.speed_scale = model.speed_scale_now();
         Ok(Simulation {
             pipeline: Pipeline::build(&model.facts()),
             model,
             pool,
-            allow_unstable: true,
+            allow_unstable: false,
+            checks_by_caller: false,
         })
     }
 
@@ -301,9 +333,61 @@ impl Simulation {
         })
     }
 
-    /// One step of the pipeline.
+    /// One step of the pipeline, after the stability check when one is due
+    /// ([`Settings::check_interval`]; a distributed run makes it over all ranks instead, see
+    /// [`Simulation::set_checks_by_caller`]).
     pub fn step(&mut self) -> Result<()> {
+        if !self.checks_by_caller && self.model.check_due() {
+            let h = self.model.health();
+            let e = self.model.energy;
+            self.model.check(&h, &e, self.allow_unstable)?;
+        }
         self.pipeline.step(&mut self.model)
+    }
+
+    /// Leaves the stability checks to the caller, which calls [`Simulation::check`] with
+    /// the whole run's health and energy when [`Simulation::check_due`] (the ranks of a
+    /// distributed run).
+    pub fn set_checks_by_caller(&mut self) {
+        self.checks_by_caller = true;
+    }
+
+    /// Whether the coming step starts with a stability check.
+    pub fn check_due(&self) -> bool {
+        self.model.check_due()
+    }
+
+    /// This simulation's health: dt_crit, fastest DE, deepest contact (over its counted rows).
+    pub fn health(&mut self) -> crate::system::Health {
+        self.model.health()
+    }
+
+    /// The stability check on the health `h` and energy `e` of the whole run (guards, then
+    /// the time-step policy; [`crate::model`]).
+    pub fn check(&mut self, h: &crate::system::Health, e: &Energy) -> Result<()> {
+        self.model.check(h, e, self.allow_unstable)
+    }
+
+    /// Estimates dt_crit of the state as it stands (a run read from a file: `fracas check`,
+    /// `run` and `run --restart` then report the same figure for the same file); dt stays.
+    pub fn estimate_dt_crit(&mut self) -> f64 {
+        self.model.clock.dt_crit = self.model.dt_crit();
+        self.model.clock.dt_crit
+    }
+
+    /// Lets dt exceed dt_crit under [`DtPolicy::Stop`] (the guards stay on).
+    pub fn set_allow_unstable(&mut self, allow: bool) {
+        self.allow_unstable = allow;
+    }
+
+    /// Sets the speed scale of the guard (the whole run's, for a rank) [m/s].
+    pub fn set_speed_scale(&mut self, v: f64) {
+        self.model.speed_scale = v;
+    }
+
+    /// The speed scale of the speed guard [m/s].
+    pub fn speed_scale(&self) -> f64 {
+        self.model.speed_scale
     }
 
     /// The DE subsystem (spheres, walls, forces, contacts, bond stores).
@@ -394,8 +478,9 @@ impl Simulation {
         }
         let dt_crit = self.model.dt_crit();
         let clock = &mut self.model.clock;
-        let dt = match clock.dt_auto {
-            Some(safety) if dt_crit.is_finite() => safety * dt_crit,
+        let safety = clock.safety();
+        let dt = match clock.policy {
+            DtPolicy::Adapt if dt_crit.is_finite() => safety * dt_crit,
             _ => clock.dt,
         };
         if dt > dt_crit && !self.allow_unstable {
@@ -404,10 +489,15 @@ impl Simulation {
                 let law = links.law(k);
                 links.set_params(k, p, law);
             }
-            return Err(FracasError::TimeStep { dt, dt_crit });
+            return Err(FracasError::TimeStep {
+                step: 0,
+                dt,
+                dt_crit,
+            });
         }
         clock.dt_crit = dt_crit;
         clock.dt = dt;
+        clock.dt_prev = dt;
         self.model.settings.dt = Some(dt);
         log::info!("link constants replaced: dt_crit = {dt_crit:e} s, dt = {dt:e} s");
         Ok(())
@@ -419,7 +509,7 @@ impl Simulation {
     pub fn dt(&self) -> f64 {
         self.model.clock.dt
     }
-    /// Critical time step estimated at start [s].
+    /// Critical time step at the last estimate (start, restart, stability checks) [s].
     pub fn dt_crit(&self) -> f64 {
         self.model.clock.dt_crit
     }
@@ -452,14 +542,19 @@ impl Simulation {
         self.model.output(rows)
     }
 
-    /// The current state as a scene (for checkpoints and export).
+    /// The current state as a scene (for checkpoints and export): dt the current one, with
+    /// the run's time-step policy.
     pub fn to_scene(&self) -> Scene {
         let de = &self.model.de;
+        let mut settings = self.model.settings.clone();
+        settings.dt = Some(self.model.clock.dt);
+        settings.dt_policy = Some(self.model.clock.policy);
+        settings.dt_safety = self.model.clock.safety;
         Scene {
             materials: de.materials().to_vec(),
             spheres: de.spheres.clone(),
             walls: de.walls.clone(),
-            settings: self.model.settings.clone(),
+            settings,
             beams: de.beams().pairs.clone(),
             interfaces: de.interface_specs().to_vec(),
         }

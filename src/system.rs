@@ -15,8 +15,10 @@ pub struct StepCtx {
     pub step: u64,
     /// Time at its start [s].
     pub time: f64,
-    /// Time step [s].
+    /// Time step t_{n+1} − t_n [s].
     pub dt: f64,
+    /// The previous step's, t_n − t_{n−1} (= dt at the first step and while it stays) [s].
+    pub dt_prev: f64,
     /// Accumulate the energy terms.
     pub track_energy: bool,
 }
@@ -75,6 +77,77 @@ pub struct Piece {
     pub cell_fields: Vec<Field>,
 }
 
+/// The fastest point of a subsystem: speed of its fastest material point |v| + |ω|·r [m/s]
+/// and its id.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Fastest {
+    /// Speed [m/s].
+    pub speed: f64,
+    /// Id of the point (DE id).
+    pub id: u64,
+}
+
+/// The deepest contact of a subsystem: overlap as a fraction of the smaller radius [-] and
+/// the ids of the DE and of its partner.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Deepest {
+    /// Overlap / smaller radius [-].
+    pub fraction: f64,
+    /// Id of the DE.
+    pub id: u64,
+    /// Id of the partner (a DE, or a wall when `wall`).
+    pub partner: u64,
+    /// Whether the partner is a wall.
+    pub wall: bool,
+}
+
+/// What a subsystem tells a stability check (`crate::model` applies the policy and guards).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Health {
+    /// Critical time step [s].
+    pub dt_crit: f64,
+    /// The fastest point.
+    pub fastest: Fastest,
+    /// The deepest contact.
+    pub deepest: Deepest,
+}
+
+impl Default for Health {
+    fn default() -> Self {
+        Health {
+            dt_crit: f64::INFINITY,
+            fastest: Fastest::default(),
+            deepest: Deepest::default(),
+        }
+    }
+}
+
+impl Health {
+    /// The worse of two reports (smaller dt_crit, faster point, deeper contact; ties go to the
+    /// smaller ids, so that the result does not depend on the order of combination).
+    pub fn worse(self, o: Health) -> Health {
+        let key_f = |f: &Fastest| (f.speed, std::cmp::Reverse(f.id));
+        let key_d = |d: &Deepest| (d.fraction, std::cmp::Reverse((d.id, d.partner, d.wall)));
+        Health {
+            dt_crit: self.dt_crit.min(o.dt_crit),
+            fastest: if key_f(&o.fastest).partial_cmp(&key_f(&self.fastest))
+                == Some(std::cmp::Ordering::Greater)
+            {
+                o.fastest
+            } else {
+                self.fastest
+            },
+            deepest: if key_d(&o.deepest).partial_cmp(&key_d(&self.deepest))
+                == Some(std::cmp::Ordering::Greater)
+            {
+                o.deepest
+            } else {
+                self.deepest
+            },
+        }
+    }
+}
+
 /// What the model asks of every subsystem.
 pub trait Subsystem: Send {
     /// Name in reports.
@@ -84,6 +157,12 @@ pub trait Subsystem: Send {
     /// Its own bound on the time step (explicit central difference), with its lumped masses
     /// [s]; infinity if nothing bounds it.
     fn dt_crit(&self) -> f64;
+    /// Its critical time step, fastest point and deepest contact, over the points it counts
+    /// (a rank's own, in a distributed run), its neighbour lists brought up to date first.
+    fn health(&mut self) -> Health;
+    /// The speed that bounds its points' motion, before the guard's factor: the fastest wave
+    /// speed of its materials plus the fastest current and imposed speeds [m/s].
+    fn speed_scale(&self) -> f64;
     /// Advances its points by one step (or one phase of it) from the forces of the last
     /// gather, adding the step's kinetic energy and external works to `e`; returns the points
     /// moved. A non-finite value is an error naming the point and the step.

@@ -82,7 +82,7 @@ fn collide(
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.01,
+            dt_safety: Some(0.01),
             ..Default::default()
         },
     )
@@ -168,7 +168,7 @@ fn head_on_equal_spheres_duration_and_restitution() {
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.01,
+            dt_safety: Some(0.01),
             ..Default::default()
         },
     )
@@ -236,7 +236,7 @@ fn block_sliding_decelerates_at_mu_g() {
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.1,
+            dt_safety: Some(0.1),
             ..Default::default()
         },
     )
@@ -317,7 +317,7 @@ fn rolling_without_slip_down_a_slope() {
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.2,
+            dt_safety: Some(0.2),
             ..Default::default()
         },
     )

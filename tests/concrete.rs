@@ -115,7 +115,10 @@ impl Switches {
 #[test]
 fn single_link_follows_the_law_breaks_at_dmax_then_becomes_a_frictional_contact() {
     let t0 = Instant::now();
-    let (sc, mat, d_init) = pair();
+    let (mut sc, mat, d_init) = pair();
+    // velocities are switched from outside during the run (`Switches` books that energy
+    // itself), which the energy guard would take for energy created
+    sc.settings.guards.energy = f64::INFINITY;
     let dt = 1e-6;
     let s_int = PI * R.powi(2);
     let (kn, _) = mat.stiffness(s_int, d_init);
@@ -721,7 +724,7 @@ fn impact(dt_safety: f64, max_steps: u64) -> (Simulation, usize, Impact) {
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety,
+            dt_safety: Some(dt_safety),
             ..Default::default()
         },
     )

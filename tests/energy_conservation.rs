@@ -13,7 +13,7 @@
 //! reports is exactly this sum, to round-off.
 
 use fracas::laws::contact::FrictMat;
-use fracas::scene::Scene;
+use fracas::scene::{DtPolicy, Scene};
 use fracas::state::spheres::Wall;
 use fracas::{SimOptions, Simulation};
 
@@ -208,7 +208,7 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
     let mut relax = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.5,
+            dt_safety: Some(0.5),
             track_energy: false,
             ..Default::default()
         },
@@ -233,7 +233,10 @@ fn energy_balance_over_1e5_steps_at_half_dt_crit_with_persistent_contacts() {
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.5,
+            dt_safety: Some(0.5),
+            // a fixed dt: the balance of the integrator itself (a dt that adapts moves the
+            // leapfrog's shadow energy at each change)
+            dt_policy: Some(DtPolicy::Stop),
             ..Default::default()
         },
     )
@@ -292,7 +295,10 @@ fn energy_balance_over_1e5_steps_at_small_dt() {
     let mut sim = Simulation::new(
         packing(),
         SimOptions {
-            dt_safety: 0.02,
+            dt_safety: Some(0.02),
+            // a fixed dt: the balance of the integrator itself (a dt that adapts moves the
+            // leapfrog's shadow energy at each change)
+            dt_policy: Some(DtPolicy::Stop),
             ..Default::default()
         },
     )
@@ -397,7 +403,10 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
     let mut sim = Simulation::new(
         sc,
         SimOptions {
-            dt_safety: 0.5,
+            dt_safety: Some(0.5),
+            // a fixed dt: the balance of the integrator itself (a dt that adapts moves the
+            // leapfrog's shadow energy at each change)
+            dt_policy: Some(DtPolicy::Stop),
             ..Default::default()
         },
     )

@@ -60,7 +60,9 @@ fn dt_above_dt_crit_is_refused_unless_allowed() {
         .err()
         .expect("refused");
         match &err {
-            FracasError::TimeStep { dt: d, dt_crit: c } => {
+            FracasError::TimeStep {
+                dt: d, dt_crit: c, ..
+            } => {
                 assert_eq!(*d, dt);
                 assert_eq!(*c, dt_crit);
             }

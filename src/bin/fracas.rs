@@ -15,6 +15,7 @@ use clap::{ArgAction, Args, Parser, Subcommand};
 use fracas::io::container::{Kind, Reader};
 use fracas::io::{checkpoint, scene_file, vtk::Series};
 use fracas::pipeline::Pipeline;
+use fracas::scene::DtPolicy;
 use fracas::{FracasError, SimOptions, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
@@ -39,12 +40,8 @@ enum Command {
     Check {
         /// Scene or checkpoint file (.fracas).
         file: PathBuf,
-        /// Time step [s] (default: the scene's, else 0.5 dt_crit).
-        #[arg(long)]
-        dt: Option<f64>,
-        /// Accept dt > dt_crit.
-        #[arg(long)]
-        allow_unstable: bool,
+        #[command(flatten)]
+        step: StepArgs,
     },
     /// Run a scene (or continue a checkpoint), writing VTK frames, energy.csv, checkpoints and
     /// final.fracas into the output directory.
@@ -74,15 +71,42 @@ struct RunArgs {
     /// Threads (per rank under MPI; default: all cores).
     #[arg(long, value_name = "T")]
     threads: Option<usize>,
-    /// Time step [s] (default: the scene's, else 0.5 dt_crit).
-    #[arg(long, conflicts_with = "restart")]
-    dt: Option<f64>,
-    /// Accept dt > dt_crit.
-    #[arg(long, conflicts_with = "restart")]
-    allow_unstable: bool,
+    #[command(flatten)]
+    step: StepArgs,
     /// Do not track the energy terms.
     #[arg(long, conflicts_with = "restart")]
     no_energy: bool,
+}
+
+/// How the time step is chosen and checked (a checkpoint keeps its own dt and policy).
+#[derive(Args)]
+struct StepArgs {
+    /// Time step [s] (default: the scene's, else dt_safety x dt_crit).
+    #[arg(long, conflicts_with = "restart")]
+    dt: Option<f64>,
+    /// Fraction of dt_crit taken without --dt and kept by the adapt policy (default: the
+    /// scene's, else 0.5).
+    #[arg(long, value_name = "S", conflicts_with = "restart")]
+    dt_safety: Option<f64>,
+    /// What a new estimate of dt_crit does: adapt dt, or stop with an error when dt exceeds
+    /// dt_crit (default: the scene's, else adapt without --dt, stop with it).
+    #[arg(long, value_name = "POLICY", value_parser = ["adapt", "stop"], conflicts_with = "restart")]
+    dt_policy: Option<String>,
+    /// Accept dt > dt_crit (the guards against blow-ups stay on).
+    #[arg(long)]
+    allow_unstable: bool,
+}
+
+impl StepArgs {
+    fn options(&self) -> Result<SimOptions, FracasError> {
+        Ok(SimOptions {
+            dt: self.dt,
+            dt_safety: self.dt_safety,
+            dt_policy: self.dt_policy.as_deref().map(DtPolicy::parse).transpose()?,
+            allow_unstable: self.allow_unstable,
+            ..Default::default()
+        })
+    }
 }
 
 impl RunArgs {
@@ -91,31 +115,26 @@ impl RunArgs {
     }
 }
 
-/// A simulation from a scene or checkpoint file (whichever `path` holds).
-fn open(
-    path: &Path,
-    dt: Option<f64>,
-    allow_unstable: bool,
-    no_energy: bool,
-    threads: Option<usize>,
-) -> Result<Simulation, FracasError> {
+/// A simulation from a scene or checkpoint file (whichever `path` holds); a checkpoint keeps
+/// its dt and policy (`opts.allow_unstable` applies to it too).
+fn open(path: &Path, opts: SimOptions) -> Result<Simulation, FracasError> {
     if Reader::open(path)?.kind == Kind::Checkpoint {
-        return checkpoint::read_checkpoint(path, threads);
+        let mut sim = checkpoint::read_checkpoint(path, opts.threads)?;
+        sim.set_allow_unstable(opts.allow_unstable);
+        return Ok(sim);
     }
-    let opts = SimOptions {
-        dt,
-        allow_unstable,
-        track_energy: !no_energy,
-        threads,
-        ..Default::default()
-    };
     Simulation::new(scene_file::load_scene(path)?, opts)
 }
 
 fn build(a: &RunArgs) -> Result<Simulation, FracasError> {
+    let opts = SimOptions {
+        track_energy: !a.no_energy,
+        threads: a.threads,
+        ..a.step.options()?
+    };
     match (&a.restart, &a.scene) {
-        (Some(ck), _) => checkpoint::read_checkpoint(ck, a.threads),
-        (None, Some(sc)) => open(sc, a.dt, a.allow_unstable, a.no_energy, a.threads),
+        (Some(ck), _) => open(ck, opts),
+        (None, Some(sc)) => open(sc, opts),
         (None, None) => unreachable!("clap requires SCENE or --restart"),
     }
 }
@@ -133,7 +152,7 @@ fn summary(sim: &Simulation) -> String {
     format!(
         "DEs: {}  walls: {}  materials: {}  contacts: {} + {} with walls  cohesive links: {} intact of {} ({:.2} per DE)\n\
          gravity: {:?} m/s2  damping: {}\n\
-         dt = {:.6e} s  dt_crit = {:.6e} s  dt/dt_crit = {:.4}\n\
+         dt = {:.6e} s  dt_crit = {:.6e} s  dt/dt_crit = {:.4}  (dt policy: {}, safety {}, checked every {} steps)\n\
          stages (+ called for by the scene, - not):\n{}\
          pipeline: {}",
         de.spheres.len(),
@@ -149,19 +168,29 @@ fn summary(sim: &Simulation) -> String {
         sim.dt(),
         sim.dt_crit(),
         sim.dt() / sim.dt_crit(),
+        sim.model().clock.policy.name(),
+        sim.model().clock.safety(),
+        sim.settings().check_interval,
         Pipeline::explain(&sim.model().facts()),
         stages.join(" -> ")
     )
 }
 
-/// Header of `energy.csv` (energies in J, time in s).
+/// Header of `energy.csv`, units in the names: the time step and dt_crit at the last
+/// estimate, the energy terms, the balance error absolute (invariant − initial, J) and
+/// relative to the largest term.
 const ENERGY_HEADER: &str =
-    "step,time,kinetic_trans,kinetic_rot,elastic,friction,fracture,plastic,damping,gravity_work,imposed_work,balance_error\n";
+    "step,time_s,dt_s,dt_crit_s,kinetic_trans_J,kinetic_rot_J,elastic_J,friction_J,fracture_J,plastic_J,damping_J,gravity_work_J,imposed_work_J,balance_error_J,balance_error_rel\n";
 
-/// One row of `energy.csv`.
-fn energy_line(step: u64, time: f64, e: &fracas::Energy) -> String {
+/// One row of `energy.csv`: the state of `s` (a rank's local simulation has the run's clock)
+/// with the energy accounts `e` (the run's).
+fn energy_line(s: &Simulation, e: &fracas::Energy) -> String {
     format!(
-        "{step},{time:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+        "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+        s.step_count(),
+        s.time(),
+        s.dt(),
+        s.dt_crit(),
         e.kinetic_trans,
         e.kinetic_rot,
         e.elastic,
@@ -171,6 +200,7 @@ fn energy_line(step: u64, time: f64, e: &fracas::Energy) -> String {
         e.damping,
         e.gravity_work,
         e.imposed_work,
+        e.balance_absolute(),
         e.balance_error()
     )
 }
@@ -217,7 +247,7 @@ fn run(a: &RunArgs) -> Result<(), FracasError> {
         let done = s.step_count() - first;
         if done % vtk_every == 0 || done == steps {
             series.write_frame(s)?;
-            energy_csv.push_str(&energy_line(s.step_count(), s.time(), &s.energy()));
+            energy_csv.push_str(&energy_line(s, &s.energy()));
             std::fs::write(&energy_path, &energy_csv)
                 .map_err(|e| FracasError::io(&energy_path, e))?;
         }
@@ -256,10 +286,16 @@ fn run(a: &RunArgs) -> Result<(), FracasError> {
     );
     if sim.tracks_energy() {
         println!(
-            "energy [J]: kinetic {:.6e} + {:.6e} rot, elastic {:.6e}, friction {:.6e}, damping {:.6e}, gravity work {:.6e}, imposed work {:.6e}; balance error {:.3e}",
-            e.kinetic_trans, e.kinetic_rot, e.elastic, e.friction, e.damping, e.gravity_work, e.imposed_work, e.balance_error()
+            "energy [J]: kinetic {:.6e} + {:.6e} rot, elastic {:.6e}, friction {:.6e}, fracture {:.6e}, plastic {:.6e}, damping {:.6e}, gravity work {:.6e}, imposed work {:.6e}; balance error {:.3e} J ({:.3e} of the largest term, {:.6e} J)",
+            e.kinetic_trans, e.kinetic_rot, e.elastic, e.friction, e.fracture, e.plastic, e.damping, e.gravity_work, e.imposed_work, e.balance_absolute(), e.balance_error(), e.scale()
         );
     }
+    println!(
+        "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (dt/dt_crit = {:.4})",
+        sim.dt(),
+        sim.dt_crit(),
+        sim.dt() / sim.dt_crit()
+    );
     println!(
         "output: {} ({} VTK frames, final checkpoint {})",
         out.display(),
@@ -314,11 +350,7 @@ fn main() {
         }
     }
     let result = match &cli.command {
-        Command::Check {
-            file,
-            dt,
-            allow_unstable,
-        } => open(file, *dt, *allow_unstable, false, None).map(|sim| {
+        Command::Check { file, step } => step.options().and_then(|o| open(file, o)).map(|sim| {
             println!("{}", summary(&sim));
             println!("scene OK: {}", file.display());
         }),
@@ -395,30 +427,29 @@ mod distributed {
         let energy_path = out.join("energy.csv");
         let mut energy_csv = String::from(ENERGY_HEADER);
         let track = d.local().tracks_energy();
-        let mut frame = |d: &Distributed<&MpiComm>,
-                         series: &mut Series|
-         -> Result<(), FracasError> {
-            let sim = d.local();
-            let r = series.write_ranks(
-                sim.step_count(),
-                sim.time(),
-                &sim.output(Some(&d.owned_rows())),
-                d.comm().rank(),
-                d.comm().size(),
-            );
-            d.agree(r)?;
-            if track {
-                let e = d.energy();
-                if d.comm().rank() == 0 {
-                    energy_csv.push_str(&energy_line(d.local().step_count(), d.local().time(), &e));
-                    on_rank0(d, || {
-                        std::fs::write(&energy_path, &energy_csv)
-                            .map_err(|e| FracasError::io(&energy_path, e))
-                    });
+        let mut frame =
+            |d: &Distributed<&MpiComm>, series: &mut Series| -> Result<(), FracasError> {
+                let sim = d.local();
+                let r = series.write_ranks(
+                    sim.step_count(),
+                    sim.time(),
+                    &sim.output(Some(&d.owned_rows())),
+                    d.comm().rank(),
+                    d.comm().size(),
+                );
+                d.agree(r)?;
+                if track {
+                    let e = d.energy();
+                    if d.comm().rank() == 0 {
+                        energy_csv.push_str(&energy_line(d.local(), &e));
+                        on_rank0(d, || {
+                            std::fs::write(&energy_path, &energy_csv)
+                                .map_err(|e| FracasError::io(&energy_path, e))
+                        });
+                    }
                 }
-            }
-            Ok(())
-        };
+                Ok(())
+            };
         frame(&d, &mut series)?;
         let first = d.local().step_count();
         let bar = if rank0 {

@@ -16,13 +16,26 @@ pub enum FracasError {
         value: String,
         expected: String,
     },
-    /// The time step is above the critical one and the run was not told to go on.
+    /// The time step is above the critical one (at `step`) and the run was not told to go on.
     #[error(
-        "time step dt = {dt:e} s exceeds the critical time step dt_crit = {dt_crit:e} s \
-         (dt/dt_crit = {:.3}); lower dt or allow it explicitly (allow_unstable / --allow-unstable)",
+        "time step dt = {dt:e} s exceeds the critical time step dt_crit = {dt_crit:e} s at step \
+         {step} (dt/dt_crit = {:.3}); lower dt, let it adapt (dt_policy \"adapt\") or allow it \
+         explicitly (allow_unstable / --allow-unstable)",
         dt / dt_crit
     )]
-    TimeStep { dt: f64, dt_crit: f64 },
+    TimeStep { step: u64, dt: f64, dt_crit: f64 },
+    /// A guard against a blow-up that stays finite tripped (`crate::scene::Guards`).
+    #[error(
+        "run stopped by the {guard} guard at step {step} (t = {time:e} s): {detail} \
+         (tolerance guards.{guard} = {tolerance})"
+    )]
+    Guard {
+        guard: String,
+        step: u64,
+        time: f64,
+        detail: String,
+        tolerance: f64,
+    },
     /// A scene or checkpoint file that cannot be read (corrupt, truncated, wrong version).
     #[error("cannot read {path}: {reason}")]
     Format { path: String, reason: String },

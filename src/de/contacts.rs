@@ -747,6 +747,11 @@ impl Contacts {
         &self.nl.pairs
     }
 
+    /// Candidate sphere pairs and sphere–wall pairs ([wall, row]) of the Verlet list.
+    pub fn candidate_lists(&self) -> (&[[u32; 2]], &[[u32; 2]]) {
+        (&self.nl.pairs, &self.nl.wall_pairs)
+    }
+
     /// Number of contacts in force (sphere–sphere, sphere–wall).
     pub fn count(&self) -> (usize, usize) {
         (

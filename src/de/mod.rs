@@ -15,6 +15,7 @@
 pub mod bonds;
 pub mod contacts;
 pub mod critical;
+pub mod health;
 pub mod links;
 pub mod rebar;
 pub mod records;
@@ -30,7 +31,7 @@ use crate::laws::{BondStiffness, Material};
 use crate::scene::{InterfaceSpec, Settings};
 use crate::state::energy::Energy;
 use crate::state::spheres::{Spheres, Wall};
-use crate::system::{Field, Phase, Piece, StepCtx, Subsystem, Values};
+use crate::system::{Field, Health, Phase, Piece, StepCtx, Subsystem, Values};
 use bonds::Bonds;
 use contacts::{Contacts, SavedContacts};
 use links::Links;
@@ -122,8 +123,12 @@ pub struct DeSystem {
     broken_now: Vec<[u32; 2]>,
     reports: Vec<ChunkReport>,
     max_disp2: f64,
-    /// Rows whose energy terms count (None: all).
+    /// Rows whose energy terms count and that bound dt_crit (None: all).
     counted: Option<Vec<bool>>,
+    /// Blocked DOFs of the rows as the scene has them, for dt_crit (None: as they are).
+    scene_blocked: Option<Vec<u8>>,
+    /// What dt_crit needs of each DE beyond its pairs (made with `scene_blocked`).
+    floors: critical::Floors,
 }
 
 impl DeSystem {
@@ -168,7 +173,10 @@ impl DeSystem {
             reports: Vec::new(),
             max_disp2: 0.0,
             counted: None,
+            scene_blocked: None,
+            floors: critical::Floors::default(),
         };
+        de.floors = critical::Floors::new(&de.spheres, None, &de.walls, &de.materials);
         de.rebuild_neighbours();
         de
     }
@@ -205,20 +213,7 @@ impl DeSystem {
         };
         let (s, c, broke) = (&self.spheres, &mut self.contacts, &mut self.broken_now);
         Ok(match stage {
-            DeStage::NeighbourSearch => {
-                if self.contacts.needs_rebuild(self.max_disp2, &self.walls) {
-                    self.rebuild_neighbours();
-                    self.max_disp2 = 0.0;
-                    log::debug!(
-                        "step {}: Verlet lists rebuilt, {} candidate pairs",
-                        ctx.step,
-                        self.contacts.candidates().len()
-                    );
-                    1
-                } else {
-                    0
-                }
-            }
+            DeStage::NeighbourSearch => self.refresh_neighbours() as u64,
             DeStage::SphereContacts => {
                 c.spheres(s, &self.materials, ctx.dt, ctx.track_energy, counted, e)
             }
@@ -248,6 +243,20 @@ impl DeSystem {
         })
     }
 
+    /// Rebuilds the Verlet lists if the skin may have closed; returns whether it did.
+    fn refresh_neighbours(&mut self) -> bool {
+        if !(self.contacts_on && self.contacts.needs_rebuild(self.max_disp2, &self.walls)) {
+            return false;
+        }
+        self.rebuild_neighbours();
+        self.max_disp2 = 0.0;
+        log::debug!(
+            "Verlet lists rebuilt, {} candidate pairs",
+            self.contacts.candidates().len()
+        );
+        true
+    }
+
     fn rebuild_neighbours(&mut self) {
         let bonded: [&dyn Bonded; 3] = [&self.links, &self.beams, &self.interfaces];
         self.contacts.rebuild(&self.spheres, &self.walls, &bonded);
@@ -269,7 +278,9 @@ impl DeSystem {
         self.visit_stores(&mut springs);
         critical::critical_dt(
             &self.spheres,
-            &self.walls,
+            self.scene_blocked.as_deref(),
+            self.counted.as_deref(),
+            &self.floors,
             &self.materials,
             self.contacts.candidates(),
             &springs.1,
@@ -405,20 +416,30 @@ impl DeSystem {
     }
 
     /// Counts the energy terms of these rows only (and the pairs whose first row is one of
-    /// them, and their wall forces); None: all rows. For the ranks of a distributed run, whose
-    /// energies then add up to the whole simulation's.
-    pub fn set_counted(&mut self, counted: Option<Vec<bool>>) -> Result<()> {
-        if let Some(c) = &counted {
-            if c.len() != self.spheres.len() {
-                return Err(FracasError::scene(
-                    "counted rows",
-                    None,
-                    c.len(),
-                    format!("one flag per sphere ({})", self.spheres.len()),
-                ));
+    /// them, and their wall forces), and bounds the critical time step by them only, with the
+    /// blocked DOFs `scene_blocked` (None: all rows, as they are). For the ranks of a
+    /// distributed run, whose energies then add up to the whole simulation's and whose ghosts,
+    /// blocked locally, enter the estimate as the scene has them.
+    pub fn set_rank_rows(&mut self, rows: Option<(Vec<bool>, Vec<u8>)>) -> Result<()> {
+        if let Some((c, b)) = &rows {
+            for (what, len) in [("counted rows", c.len()), ("scene blocked DOFs", b.len())] {
+                if len != self.spheres.len() {
+                    return Err(FracasError::scene(
+                        what,
+                        None,
+                        len,
+                        format!("one value per sphere ({})", self.spheres.len()),
+                    ));
+                }
             }
         }
-        self.counted = counted;
+        (self.counted, self.scene_blocked) = rows.unzip();
+        self.floors = critical::Floors::new(
+            &self.spheres,
+            self.scene_blocked.as_deref(),
+            &self.walls,
+            &self.materials,
+        );
         Ok(())
     }
 
@@ -593,9 +614,25 @@ impl Subsystem for DeSystem {
         DeSystem::dt_crit(self)
     }
 
+    fn health(&mut self) -> Health {
+        self.refresh_neighbours();
+        let counted = self.counted.as_deref();
+        let (pairs, wall_pairs) = self.contacts.candidate_lists();
+        Health {
+            dt_crit: self.dt_crit(),
+            fastest: health::fastest(&self.spheres, counted),
+            deepest: health::deepest(&self.spheres, &self.walls, pairs, wall_pairs, counted),
+        }
+    }
+
+    fn speed_scale(&self) -> f64 {
+        health::speed_scale(&self.spheres, &self.walls, &self.materials)
+    }
+
     fn integrate(&mut self, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
         let lf = Leapfrog {
             dt: ctx.dt,
+            dt_prev: ctx.dt_prev,
             gravity: self.gravity,
             damping: self.damping,
             track_energy: ctx.track_energy,
@@ -637,9 +674,9 @@ impl Subsystem for DeSystem {
     fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 3]) {
         // the walls' imposed work, trapezoidal: back half here, forward half to the next step
         for (w, f) in self.walls.iter().zip(&self.contacts.wall_force) {
-            let half = 0.5 * f[w.axis as usize] * w.velocity * ctx.dt;
-            e.imposed_work -= half;
-            fwd[2] -= half;
+            let push = |dt: f64| 0.5 * f[w.axis as usize] * w.velocity * dt;
+            e.imposed_work -= push(ctx.dt_prev);
+            fwd[2] -= push(ctx.dt);
         }
     }
 

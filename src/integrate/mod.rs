@@ -4,8 +4,10 @@
 //! With v the velocity half a step back and F, T the forces at time t:
 //! a = F/m + g and α = T/I per free DOF (a blocked DOF has a = 0 and keeps its velocity, which
 //! is how motion is imposed); non-viscous damping a_k ← a_k·(1 − λ·sign(a_k·(v_k + a_k·dt/2)))
-//! (YADE `cundallDamp2nd`); v ← v + a·dt, ω ← ω + α·dt (the predict phase), x ← x + v·dt (the
-//! finish phase). A step that corrects velocities between the two (the bridging multipliers)
+//! (YADE `cundallDamp2nd`); v ← v + a·h, ω ← ω + α·h (the predict phase), x ← x + v·dt (the
+//! finish phase), with h = ½·(dt_prev + dt) the step between the velocities at t_n ± ½ (the
+//! variable-step central difference, Belytschko et al., *Nonlinear Finite Elements*, §6.2:
+//! h = dt while the time step stays, bit for bit). A step that corrects velocities between the two (the bridging multipliers)
 //! runs the phases as two sweeps; otherwise one sweep does both point by point, with the same
 //! operations and bits.
 //!
@@ -51,8 +53,10 @@ pub struct ChunkReport {
 /// Integration parameters.
 #[derive(Debug, Clone, Copy)]
 pub struct Leapfrog {
-    /// Time step [s].
+    /// Time step t_{n+1} − t_n [s].
     pub dt: f64,
+    /// The previous step's, t_n − t_{n−1} (= dt while it stays) [s].
+    pub dt_prev: f64,
     /// Gravity [m/s²].
     pub gravity: V3,
     /// Damping coefficient λ [-].
@@ -136,6 +140,12 @@ struct Chunk<'a> {
 }
 
 impl Leapfrog {
+    /// h = ½·(dt_prev + dt): the velocity step (= dt, bit for bit, when they are equal).
+    #[inline(always)]
+    fn kick_step(&self) -> f64 {
+        0.5 * (self.dt_prev + self.dt)
+    }
+
     /// Makes `phase` of one step for the points `p`; fills one report per chunk of [`CHUNK`]
     /// points (a predict or whole phase starts them anew, a finish phase adds to them), with
     /// the energy terms of the `counted` points (None: all) and the largest squared
@@ -350,7 +360,7 @@ impl Leapfrog {
     #[inline(always)]
     fn damped<T: Real>(&self, a0: T, v: T) -> T {
         if self.damping != 0.0 {
-            let s = sign(a0 * (v + T::splat(0.5 * self.dt) * a0));
+            let s = sign(a0 * (v + T::splat(0.5 * self.kick_step()) * a0));
             a0 * (T::splat(1.0) - T::splat(self.damping) * s)
         } else {
             a0
@@ -371,7 +381,7 @@ impl Leapfrog {
         f: [T; 3],
         t: [T; 3],
     ) -> Kick<T> {
-        let dt = T::splat(self.dt);
+        let dt = T::splat(self.kick_step());
         let g = self.gravity.map(T::splat);
         // the accelerations of every DOF, free or not, then the free ones applied
         let a0 = [f[0] / m + g[0], f[1] / m + g[1], f[2] / m + g[2]];
@@ -416,7 +426,7 @@ impl Leapfrog {
         counted: Option<&[bool]>,
         rep: &mut ChunkReport,
     ) {
-        let (dt, half) = (T::splat(self.dt), T::splat(0.5));
+        let (steps, half) = ([T::splat(self.dt_prev), T::splat(self.dt)], T::splat(0.5));
         let Booked {
             m: mass,
             inertia,
@@ -426,7 +436,8 @@ impl Leapfrog {
             w,
             k: Kick { a0, a, al0, al },
         } = *p;
-        // c·½·x·dt per DOF: the work of the forces c over half a step at speeds x (loops: as
+        // c·½·x·dt per DOF: the work of the forces c over half a step at speeds x (the back
+        // half over dt_prev) (loops: as
         // closures, LLVM left them uninlined, outside the caller's AVX2 code)
         let mut damp = [[F8::default(); 3]; 2];
         let mut grav = [[F8::default(); 3]; 2];
@@ -435,13 +446,13 @@ impl Leapfrog {
             let drag = mass * (a[d] - a0[d]);
             let weight = mass * T::splat(self.gravity[d]);
             for (n, x) in [v_old[d], v[d]].into_iter().enumerate() {
-                (drag * half * x * dt).store(&mut damp[n][d], 0);
-                (weight * half * x * dt).store(&mut grav[n][d], 0);
+                (drag * half * x * steps[n]).store(&mut damp[n][d], 0);
+                (weight * half * x * steps[n]).store(&mut grav[n][d], 0);
             }
             if ROT {
                 let spin = inertia[d] * (al[d] - al0[d]);
                 for (n, x) in [w_old[d], w[d]].into_iter().enumerate() {
-                    (spin * half * x * dt).store(&mut rot[n][d], 0);
+                    (spin * half * x * steps[n]).store(&mut rot[n][d], 0);
                 }
             }
         }
@@ -477,7 +488,7 @@ impl Leapfrog {
 
     /// Adds the energy terms of one point's predict phase to `rep`.
     fn book<const ROT: bool>(&self, p: &Predicted, rep: &mut ChunkReport) {
-        let dt = self.dt;
+        let (back, dt) = (self.dt_prev, self.dt);
         let Predicted {
             m,
             inertia,
@@ -493,28 +504,28 @@ impl Leapfrog {
         if blocked != DOF_ALL {
             for k in 0..3 {
                 if blocked & (DOF_X << k) == 0 {
-                    rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * dt;
+                    rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * back;
                     rep.damping_fwd -= m * (a[k] - a0[k]) * 0.5 * v[k] * dt;
-                    rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * dt;
+                    rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * back;
                     rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
                 } else if v[k] != 0.0 {
-                    rep.imposed_work -= 0.5 * f[k] * v[k] * dt;
+                    rep.imposed_work -= 0.5 * f[k] * v[k] * back;
                     rep.imposed_fwd -= 0.5 * f[k] * v[k] * dt;
                 }
                 if !ROT {
                     continue;
                 }
                 if blocked & (DOF_X << (3 + k)) == 0 {
-                    rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * dt;
+                    rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * back;
                     rep.damping_fwd -= inertia[k] * (al[k] - al0[k]) * 0.5 * w[k] * dt;
                 } else if w[k] != 0.0 {
-                    rep.imposed_work -= 0.5 * t[k] * w[k] * dt;
+                    rep.imposed_work -= 0.5 * t[k] * w[k] * back;
                     rep.imposed_fwd -= 0.5 * t[k] * w[k] * dt;
                 }
             }
         } else {
             for k in 0..3 {
-                rep.imposed_work -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
+                rep.imposed_work -= 0.5 * (f[k] * v[k] * back + t[k] * w[k] * back);
                 rep.imposed_fwd -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
             }
         }
@@ -618,6 +629,7 @@ mod tests {
         let inertia = mass.iter().map(|m| [1e-7 * m; 3]).collect();
         let lf = Leapfrog {
             dt: 1e-5,
+            dt_prev: 1e-5,
             gravity: [0.0, 0.0, -9.81],
             damping: 0.2,
             track_energy: true,

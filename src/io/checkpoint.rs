@@ -99,5 +99,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
         energy: Energy::from_row(&e),
         track_energy: run.track_energy,
     };
-    Simulation::resume(scene, &counts, records, state, threads, true)
+    let mut sim = Simulation::resume(scene, &counts, records, state, threads, true)?;
+    sim.estimate_dt_crit();
+    Ok(sim)
 }

@@ -11,10 +11,12 @@
 //! (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
 //! friction + fracture + plastic + damping − gravity work − imposed work = constant.
 
+mod stability;
+
 use crate::de::{DeFacts, DeSystem};
-use crate::scene::Settings;
+use crate::scene::{DtPolicy, Settings};
 use crate::state::energy::Energy;
-use crate::system::{Piece, StepCtx, Subsystem};
+use crate::system::{Health, Piece, StepCtx, Subsystem};
 
 /// Where a run is in time.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,12 +25,24 @@ pub struct Clock {
     pub step: u64,
     /// Simulated time [s].
     pub time: f64,
-    /// Time step [s].
+    /// Time step of the coming step [s].
     pub dt: f64,
-    /// Critical time step (the smallest of the subsystems') [s].
+    /// Time step of the last step made (= dt unless a stability check just changed it) [s].
+    pub dt_prev: f64,
+    /// Critical time step at the last estimate (the smallest of the subsystems') [s].
     pub dt_crit: f64,
-    /// Some(safety) when dt was not given: dt = safety·dt_crit follows dt_crit.
-    pub dt_auto: Option<f64>,
+    /// What a new estimate of dt_crit does to dt.
+    pub policy: DtPolicy,
+    /// The fraction of dt_crit the user gave (None: 0.5, see [`Clock::safety`]).
+    pub safety: Option<f64>,
+}
+
+impl Clock {
+    /// The fraction of dt_crit taken when no dt is given, and the target of
+    /// [`DtPolicy::Adapt`]: as given, else 0.5 [-].
+    pub fn safety(&self) -> f64 {
+        self.safety.unwrap_or(0.5)
+    }
 }
 
 /// What the pipeline is built from (evaluated once, by `crate::pipeline::Pipeline::build`).
@@ -53,6 +67,9 @@ pub struct Model {
     pub energy: Energy,
     /// Whether the energy terms are accumulated.
     pub track_energy: bool,
+    /// The speed that bounds the points' motion before the guard's factor and the
+    /// gravity term (see [`crate::scene::Guards::speed`]) [m/s].
+    pub speed_scale: f64,
 }
 
 impl Model {
@@ -82,6 +99,22 @@ impl Model {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The worst of the subsystems' health reports.
+    pub fn health(&mut self) -> Health {
+        self.subsystems_mut()
+            .into_iter()
+            .map(|s| s.health())
+            .fold(Health::default(), Health::worse)
+    }
+
+    /// The fastest wave, current and imposed speed of the subsystems [m/s].
+    pub fn speed_scale_now(&self) -> f64 {
+        self.subsystems()
+            .iter()
+            .map(|s| s.speed_scale())
+            .fold(0.0, f64::max)
+    }
+
     /// Points moved by all subsystems (DEs, FE nodes).
     pub fn points(&self) -> usize {
         self.subsystems().iter().map(|s| s.points()).sum()
@@ -93,6 +126,7 @@ impl Model {
             step: self.clock.step,
             time: self.clock.time,
             dt: self.clock.dt,
+            dt_prev: self.clock.dt_prev,
             track_energy: self.track_energy,
         }
     }

@@ -28,7 +28,7 @@
 //! bits.
 //!
 //! Energies: each rank counts its own DEs, the pairs whose first DE it owns and their wall
-//! forces ([`crate::de::DeSystem::set_counted`]), and keeps what its earlier local simulations
+//! forces ([`crate::de::DeSystem::set_rank_rows`]), and keeps what its earlier local simulations
 //! accumulated; [`Distributed::energy`] sums the ranks (the serial values to round-off). Wall
 //! forces are the rank's part of the sum.
 //!
@@ -50,6 +50,7 @@ use crate::simulation::{RunState, SimOptions, Simulation};
 use crate::state::energy::Energy;
 use crate::state::kinematics::DOF_ALL;
 use crate::state::spheres::Wall;
+use crate::system::Health;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -171,6 +172,8 @@ pub struct Distributed<C: Comm> {
     r_max: f64,
     /// Longest intact bond at the last decomposition (all ranks) [m].
     link_reach: f64,
+    /// The speed guard's scale of the whole run (see [`Simulation::speed_scale`]) [m/s].
+    speed_scale: f64,
     /// `stats.compute_seconds` at the last decomposition.
     compute_at_decomposition: f64,
     /// Ruptures of the pairs whose first DE this rank owned when they broke (each logged once
@@ -230,6 +233,7 @@ impl<C: Comm> Distributed<C> {
             skin: de.verlet_skin(),
             r_max: s.radius.iter().copied().fold(0.0, f64::max),
             link_reach: de.longest_bond(),
+            speed_scale: global.speed_scale(),
             compute_at_decomposition: 0.0,
             log: PairRecords::default(),
             id_row: HashMap::new(),
@@ -327,8 +331,11 @@ impl<C: Comm> Distributed<C> {
         // are dropped, as the serial list rebuild drops them
         let mut sim =
             self.simulation_of(&rows, pairs, walls, (step, time), Energy::default(), false)?;
-        sim.de_mut()
-            .set_counted(Some(owner.iter().map(|&o| o == me).collect()))?;
+        let scene_blocked = got.des.iter().map(|r| r.row.blocked).collect();
+        sim.de_mut().set_rank_rows(Some((
+            owner.iter().map(|&o| o == me).collect(),
+            scene_blocked,
+        )))?;
         self.sim = sim;
         self.blocked = got.des.iter().map(|r| r.row.blocked).collect();
         self.id_row = got
@@ -404,11 +411,32 @@ impl<C: Comm> Distributed<C> {
             energy,
             track_energy: self.opts.track_energy,
         };
-        Simulation::resume(scene, &counts, pairs, run, self.opts.threads, strict)
+        let mut sim = Simulation::resume(scene, &counts, pairs, run, self.opts.threads, strict)?;
+        sim.set_checks_by_caller();
+        sim.set_speed_scale(self.speed_scale);
+        sim.set_allow_unstable(self.opts.allow_unstable);
+        Ok(sim)
+    }
+
+    /// The worst health over the ranks (collective; the same on every rank).
+    fn health(&mut self) -> Health {
+        let mine = self.sim.health();
+        self.comm
+            .all_gather(encode(&mine))
+            .iter()
+            .map(|b| decode(b, "health").unwrap_or_default())
+            .fold(Health::default(), Health::worse)
     }
 
     /// One step on every rank; a failure on any rank fails every rank with the same error.
     pub fn step(&mut self) -> Result<()> {
+        if self.sim.check_due() {
+            // the stability check on the whole run: every rank takes the same decision
+            let (h, e) = (self.health(), self.energy());
+            let r = self.sim.check(&h, &e);
+            self.agree(r)?;
+            (self.dt, self.dt_crit) = (self.sim.dt(), self.sim.dt_crit());
+        }
         let t0 = std::time::Instant::now();
         let stepped = self.sim.run(1);
         self.stats.compute_seconds += t0.elapsed().as_secs_f64();

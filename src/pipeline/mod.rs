@@ -205,6 +205,7 @@ impl Pipeline {
         }
         m.clock.step += 1;
         m.clock.time += ctx.dt;
+        m.clock.dt_prev = ctx.dt;
         Ok(())
     }
 

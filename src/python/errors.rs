@@ -1,6 +1,6 @@
 //! The `fracas.FracasError` hierarchy: `SceneError(FracasError, ValueError)` ⊃ `TimeStepError`,
 //! `FormatError(FracasError, ValueError)`, `FracasIOError(FracasError, OSError)`,
-//! `NumericError(FracasError, ArithmeticError)`, made once at module init; the library's
+//! `NumericError(FracasError, ArithmeticError)` ⊃ `GuardError`, made once at module init; the library's
 //! errors become them by kind ([`to_py`]), keeping the message (field, id, value).
 
 use crate::core::error::FracasError as RErr;
@@ -9,13 +9,14 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyType};
 
 static ERRORS: PyOnceLock<Vec<Py<PyType>>> = PyOnceLock::new();
-const ERROR_NAMES: [&str; 6] = [
+const ERROR_NAMES: [&str; 7] = [
     "FracasError",
     "SceneError",
     "TimeStepError",
     "FormatError",
     "FracasIOError",
     "NumericError",
+    "GuardError",
 ];
 
 fn make_errors(py: Python<'_>) -> PyResult<Vec<Py<PyType>>> {
@@ -61,7 +62,13 @@ fn make_errors(py: Python<'_>) -> PyResult<Vec<Py<PyType>>> {
         ],
         "A non-finite value appeared during a run; the message says where and when.",
     )?;
-    Ok(vec![base, scene, dt, fmt, io, num])
+    let guard = mk(
+        "GuardError",
+        vec![num.bind(py).clone().into_any()],
+        "A guard stopped a run blowing up while its values stayed finite (energy created, \
+         speed, overlap); the message names the guard, the step, the ids and the tolerance.",
+    )?;
+    Ok(vec![base, scene, dt, fmt, io, num, guard])
 }
 
 /// Creates the exception classes (once) and adds them to the module `m`.
@@ -89,6 +96,7 @@ pub(super) fn to_py(e: RErr) -> PyErr {
             RErr::Format { .. } => 3,
             RErr::Io { .. } => 4,
             RErr::Numeric { .. } => 5,
+            RErr::Guard { .. } => 6,
             RErr::Rank { .. } => 0,
         };
         PyErr::from_type(err_class(py, k), e.to_string())

@@ -8,7 +8,7 @@ use crate::core::error::FracasError as RErr;
 use crate::io::scene_file;
 use crate::laws::interface::InterfaceMat;
 use crate::laws::Material;
-use crate::scene::{InterfaceSpec, Scene as RScene};
+use crate::scene::{DtPolicy, InterfaceSpec, Scene as RScene};
 use crate::state::kinematics::DOF_ALL;
 use crate::state::spheres::Wall;
 use numpy::{PyArray1, PyArray2};
@@ -420,7 +420,7 @@ impl Scene {
     fn set_damping(&mut self, d: f64) {
         self.inner.settings.damping = d;
     }
-    /// Time step [s], or None to take 0.5·dt_crit.
+    /// Time step [s], or None to take dt_safety·dt_crit and follow it.
     #[getter]
     fn dt(&self) -> Option<f64> {
         self.inner.settings.dt
@@ -428,6 +428,70 @@ impl Scene {
     #[setter]
     fn set_dt(&mut self, dt: Option<f64>) {
         self.inner.settings.dt = dt;
+    }
+    /// What a new estimate of dt_crit does to dt: "adapt" (dt kept within [0.8, 1]·dt_safety·
+    /// dt_crit), "stop" (TimeStepError when dt > dt_crit), or None (adapt without a dt, stop
+    /// with one).
+    #[getter]
+    fn dt_policy(&self) -> Option<&'static str> {
+        self.inner.settings.dt_policy.map(DtPolicy::name)
+    }
+    #[setter]
+    fn set_dt_policy(&mut self, p: Option<&str>) -> PyResult<()> {
+        self.inner.settings.dt_policy = p.map(DtPolicy::parse).transpose().map_err(to_py)?;
+        Ok(())
+    }
+    /// Fraction of dt_crit taken when dt is None and kept by "adapt", in (0, 1], or None (0.5).
+    #[getter]
+    fn dt_safety(&self) -> Option<f64> {
+        self.inner.settings.dt_safety
+    }
+    #[setter]
+    fn set_dt_safety(&mut self, s: Option<f64>) {
+        self.inner.settings.dt_safety = s;
+    }
+    /// Steps between stability checks (dt_crit estimated again, guards evaluated), ≥ 1.
+    #[getter]
+    fn check_interval(&self) -> u64 {
+        self.inner.settings.check_interval
+    }
+    #[setter]
+    fn set_check_interval(&mut self, k: u64) {
+        self.inner.settings.check_interval = k;
+    }
+    /// Guard tolerances as a dict: `energy` (energy created / largest energy term, 0.5),
+    /// `speed` (multiple of the scene's speed bound, 1), `overlap` (contact overlap / smaller
+    /// radius, 0.5); each > 0, `float("inf")` turns one off. Set with a dict of some of them.
+    #[getter]
+    fn guards<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let g = self.inner.settings.guards;
+        let d = PyDict::new(py);
+        d.set_item("energy", g.energy)?;
+        d.set_item("speed", g.speed)?;
+        d.set_item("overlap", g.overlap)?;
+        Ok(d)
+    }
+    #[setter]
+    fn set_guards(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let mut g = self.inner.settings.guards;
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            let v: f64 = v.extract()?;
+            match key.as_str() {
+                "energy" => g.energy = v,
+                "speed" => g.speed = v,
+                "overlap" => g.overlap = v,
+                _ => {
+                    return Err(scene_err(
+                        &format!("guards[{key:?}]"),
+                        v,
+                        "a guard among \"energy\", \"speed\", \"overlap\"",
+                    ))
+                }
+            }
+        }
+        self.inner.settings.guards = g;
+        Ok(())
     }
     /// Verlet skin [m], or None for 0.25 × the mean radius.
     #[getter]

@@ -6,6 +6,7 @@ use super::errors::{scene_err, to_py};
 use super::scene::Scene;
 use super::views::{de_ops, DeView, FeView};
 use crate::io::{checkpoint, vtk::Series};
+use crate::scene::DtPolicy;
 use crate::simulation::{SimOptions, Simulation as RSim};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -23,12 +24,15 @@ pub struct Simulation {
 
 #[pymethods]
 impl Simulation {
-    /// Validates `scene`, builds the pipeline and estimates dt_crit. `dt` [s] overrides the
-    /// scene's (default dt_safety·dt_crit); dt > dt_crit raises TimeStepError unless
-    /// `allow_unstable`. `threads`: size of the simulation's own thread pool (default: rayon's
+    /// Validates `scene`, builds the pipeline and estimates dt_crit. `dt` [s], `dt_safety`
+    /// and `dt_policy` ("adapt" or "stop") override the scene's: without a dt, dt =
+    /// dt_safety·dt_crit (0.5) and follows dt_crit as it changes ("adapt", re-estimated every
+    /// `scene.check_interval` steps); with one, dt stays and dt > dt_crit raises
+    /// TimeStepError ("stop") unless `allow_unstable`, which does not lift the guards
+    /// (GuardError). `threads`: size of the simulation's own thread pool (default: rayon's
     /// global pool, RAYON_NUM_THREADS).
     #[new]
-    #[pyo3(signature = (scene, dt = None, *, allow_unstable = false, track_energy = true, threads = None, dt_safety = 0.5, create_links = true))]
+    #[pyo3(signature = (scene, dt = None, *, allow_unstable = false, track_energy = true, threads = None, dt_safety = None, dt_policy = None, create_links = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -37,13 +41,16 @@ impl Simulation {
         allow_unstable: bool,
         track_energy: bool,
         threads: Option<usize>,
-        dt_safety: f64,
+        dt_safety: Option<f64>,
+        dt_policy: Option<&str>,
         create_links: bool,
     ) -> PyResult<Self> {
         let sc = scene.inner.clone();
+        let dt_policy = dt_policy.map(DtPolicy::parse).transpose().map_err(to_py)?;
         let opts = SimOptions {
             dt,
             dt_safety,
+            dt_policy,
             allow_unstable,
             track_energy,
             threads,
@@ -81,7 +88,7 @@ impl Simulation {
     fn dt(&self) -> f64 {
         self.inner.dt()
     }
-    /// Critical time step estimated at start [s].
+    /// Critical time step at the last estimate (start, restart, stability checks) [s].
     #[getter]
     fn dt_crit(&self) -> f64 {
         self.inner.dt_crit()

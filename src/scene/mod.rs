@@ -30,10 +30,97 @@ pub struct Settings {
     /// lattice model or an elastic identification test; no neighbour search is done).
     #[serde(default = "yes")]
     pub contacts: bool,
+    /// What the run does when dt_crit changes; None: [`DtPolicy::Adapt`] when `dt` is None,
+    /// [`DtPolicy::Stop`] when it is given.
+    #[serde(default)]
+    pub dt_policy: Option<DtPolicy>,
+    /// Fraction of dt_crit taken when `dt` is None, and kept by [`DtPolicy::Adapt`] [-], in
+    /// (0, 1]; None: 0.5.
+    #[serde(default)]
+    pub dt_safety: Option<f64>,
+    /// Steps between two stability checks: dt_crit estimated again and the [`Guards`]
+    /// evaluated (≥ 1; default 50: a check costs about three steps of a settled heap).
+    #[serde(default = "fifty")]
+    pub check_interval: u64,
+    /// Tolerances of the guards against blow-ups that stay finite.
+    #[serde(default)]
+    pub guards: Guards,
 }
 
 fn yes() -> bool {
     true
+}
+
+fn fifty() -> u64 {
+    50
+}
+
+/// What a run does when a stability check finds a new critical time step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum DtPolicy {
+    /// dt follows the estimate (YADE's GlobalStiffnessTimeStepper habit): it is kept within
+    /// [0.8, 1]·safety·dt_crit and set to 0.9·safety·dt_crit when it leaves that band (a
+    /// scene whose stiffness does not change keeps its first dt, and its bits).
+    Adapt,
+    /// dt stays; the run stops with a time-step error naming the step when dt exceeds
+    /// dt_crit (unless it allows unstable steps). The limit is dt_crit itself, not the
+    /// safety fraction: dt_crit is a Gershgorin bound, below the true limit, and a run started
+    /// at safety·dt_crit would stop at the first fluctuation of its estimate.
+    Stop,
+}
+
+impl DtPolicy {
+    /// The policy's name in scene files, Python and the CLI.
+    pub fn name(self) -> &'static str {
+        match self {
+            DtPolicy::Adapt => "adapt",
+            DtPolicy::Stop => "stop",
+        }
+    }
+
+    /// The policy named `name` ("adapt" or "stop").
+    pub fn parse(name: &str) -> Result<DtPolicy> {
+        match name {
+            "adapt" => Ok(DtPolicy::Adapt),
+            "stop" => Ok(DtPolicy::Stop),
+            _ => Err(FracasError::scene(
+                "dt_policy",
+                None,
+                format!("{name:?}"),
+                "\"adapt\" or \"stop\"",
+            )),
+        }
+    }
+}
+
+/// Tolerances of the guards that stop a run blowing up while its values stay finite (checked
+/// every [`Settings::check_interval`] steps; on by default; `f64::INFINITY` turns one off).
+/// Unstable time steps allowed by the user lift the time-step check, not these.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Guards {
+    /// Energy created: the run stops when kinetic + elastic + dissipated − external work
+    /// exceeds its first value by more than this fraction of the largest energy term [-]
+    /// (default 0.5, needs energy tracking: above the leapfrog's contact-switching drift,
+    /// which is not booked yet and reaches 5 % in 10⁴ steps of a bouncing packing at 0.5
+    /// dt_crit).
+    pub energy: f64,
+    /// Speed: the run stops when a DE moves faster than this multiple of the scene's bound:
+    /// the fastest wave speed √(E/ρ) of its materials + the fastest initial or imposed speed
+    /// (DEs, walls) + |g|·t [-] (default 1).
+    pub speed: f64,
+    /// Overlap: the run stops when two DEs in contact (or a DE and a wall) overlap by more
+    /// than this fraction of the smaller radius [-] (default 0.5).
+    pub overlap: f64,
+}
+
+impl Default for Guards {
+    fn default() -> Self {
+        Guards {
+            energy: 0.5,
+            speed: 1.0,
+            overlap: 0.5,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -44,6 +131,10 @@ impl Default for Settings {
             dt: None,
             verlet_skin: None,
             contacts: true,
+            dt_policy: None,
+            dt_safety: None,
+            check_interval: 50,
+            guards: Guards::default(),
         }
     }
 }

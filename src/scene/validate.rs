@@ -332,6 +332,40 @@ impl Scene {
         if let Some(skin) = st.verlet_skin {
             positive("verlet_skin", None, skin)?;
         }
+        if let Some(safety) = st.dt_safety {
+            finite_in(
+                "dt_safety",
+                None,
+                safety,
+                f64::MIN_POSITIVE,
+                1.0,
+                "a value in (0, 1]",
+            )?;
+        }
+        if st.check_interval == 0 {
+            return Err(FracasError::scene(
+                "check_interval",
+                None,
+                0,
+                "at least 1 step",
+            ));
+        }
+        let g = &st.guards;
+        for (name, v) in [
+            ("guards.energy", g.energy),
+            ("guards.speed", g.speed),
+            ("guards.overlap", g.overlap),
+        ] {
+            // infinity turns a guard off; 0, negative or NaN would trip it always or never
+            if !(v > 0.0) {
+                return Err(FracasError::scene(
+                    name,
+                    None,
+                    v,
+                    "a tolerance > 0 (inf turns the guard off)",
+                ));
+            }
+        }
         Ok(())
     }
 }

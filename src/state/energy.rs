@@ -99,12 +99,9 @@ impl Energy {
             - self.imposed_work
     }
 
-    /// |invariant − initial| relative to the largest energy term, kinetic + elastic included.
-    pub fn balance_error(&self) -> f64 {
-        if !self.started {
-            return 0.0;
-        }
-        let scale = [
+    /// The largest energy term, kinetic + elastic included (the scale of the balance) [J].
+    pub fn scale(&self) -> f64 {
+        [
             self.kinetic_trans + self.kinetic_rot + self.elastic,
             self.initial.abs(),
             self.friction,
@@ -115,8 +112,24 @@ impl Energy {
             self.imposed_work.abs(),
         ]
         .into_iter()
-        .fold(f64::MIN_POSITIVE, f64::max);
-        (self.invariant() - self.initial).abs() / scale
+        .fold(f64::MIN_POSITIVE, f64::max)
+    }
+
+    /// invariant − initial: energy created (> 0) or lost (< 0) by the integration [J].
+    pub fn balance_absolute(&self) -> f64 {
+        if self.started {
+            self.invariant() - self.initial
+        } else {
+            0.0
+        }
+    }
+
+    /// |invariant − initial| relative to the largest energy term ([`Energy::scale`]).
+    pub fn balance_error(&self) -> f64 {
+        if !self.started {
+            return 0.0;
+        }
+        self.balance_absolute().abs() / self.scale()
     }
 }
 

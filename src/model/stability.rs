@@ -1,0 +1,106 @@
+//! The stability check every [`crate::scene::Settings::check_interval`] steps: the guards
+//! against blow-ups that stay finite ([`crate::scene::Guards`]: energy created, speed,
+//! overlap), then the time-step policy on the new estimate of dt_crit
+//! ([`crate::scene::DtPolicy`]). A serial run checks its own health; a distributed run
+//! combines the ranks' reports ([`Health::worse`]) and sums their energies first, so that
+//! every rank takes the same decision.
+
+use super::Model;
+use crate::core::error::{FracasError, Result};
+use crate::scene::DtPolicy;
+use crate::state::energy::Energy;
+use crate::system::Health;
+
+/// The band of [`DtPolicy::Adapt`]: dt stays while within [LOW, 1]·safety·dt_crit, else it
+/// is set to SET·safety·dt_crit.
+const LOW: f64 = 0.8;
+const SET: f64 = 0.9;
+
+impl Model {
+    /// Whether the coming step starts with a stability check.
+    pub fn check_due(&self) -> bool {
+        let k = self.settings.check_interval.max(1);
+        self.clock.step > 0 && self.clock.step % k == 0
+    }
+
+    /// The guards, then the time-step policy, on `h` (the run's health) and `energy` (the
+    /// run's accounts); `allow_unstable` lifts the time-step limit of [`DtPolicy::Stop`], not
+    /// the guards. An error names the guard, the step, the time and the ids.
+    pub fn check(&mut self, h: &Health, energy: &Energy, allow_unstable: bool) -> Result<()> {
+        let g = self.settings.guards;
+        let (step, time) = (self.clock.step, self.clock.time);
+        let trip = |guard: &str, tolerance: f64, detail: String| FracasError::Guard {
+            guard: guard.into(),
+            step,
+            time,
+            detail,
+            tolerance,
+        };
+        if self.track_energy && energy.started {
+            let created = energy.invariant() - energy.initial;
+            let scale = energy.scale();
+            if created > g.energy * scale {
+                return Err(trip(
+                    "energy",
+                    g.energy,
+                    format!(
+                        "{created:.6e} J created since the start ({:.3e} of the largest energy term, {scale:.6e} J)",
+                        created / scale
+                    ),
+                ));
+            }
+        }
+        let gravity = crate::core::vec3::norm2(self.settings.gravity).sqrt();
+        let bound = g.speed * (self.speed_scale + gravity * time);
+        let f = h.fastest;
+        if f.speed > bound {
+            return Err(trip(
+                "speed",
+                g.speed,
+                format!(
+                    "DE id {} moves at {:.6e} m/s, beyond the scene's bound {bound:.6e} m/s (wave, initial and imposed speeds {:.6e} m/s + |g|·t)",
+                    f.id, f.speed, self.speed_scale
+                ),
+            ));
+        }
+        let d = h.deepest;
+        if d.fraction > g.overlap {
+            let partner = if d.wall { "wall" } else { "DE" };
+            return Err(trip(
+                "overlap",
+                g.overlap,
+                format!(
+                    "DE id {} and {partner} id {} overlap by {:.4} of the smaller radius",
+                    d.id, d.partner, d.fraction
+                ),
+            ));
+        }
+        let c = &mut self.clock;
+        c.dt_crit = h.dt_crit;
+        let safety = c.safety();
+        match c.policy {
+            DtPolicy::Adapt if h.dt_crit.is_finite() => {
+                let target = safety * h.dt_crit;
+                if !(c.dt <= target && c.dt >= LOW * target) {
+                    log::info!(
+                        "step {step}: dt {:e} s -> {:e} s (dt_crit {:e} s)",
+                        c.dt,
+                        SET * target,
+                        h.dt_crit
+                    );
+                    c.dt = SET * target;
+                    self.settings.dt = Some(c.dt);
+                }
+            }
+            DtPolicy::Stop if c.dt > h.dt_crit && !allow_unstable => {
+                return Err(FracasError::TimeStep {
+                    step,
+                    dt: c.dt,
+                    dt_crit: h.dt_crit,
+                });
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
