@@ -28,6 +28,19 @@ def small_scene(n=50, seed=0, walls=True, gravity=(0.0, 0.0, -9.81)):
     return sc
 
 
+def meeting_pair(sc, dt, centre=(0.0, 0.0, 0.0), ids=(41, 42), steps=16):
+    """Adds two DEs that meet centre on centre at ``centre`` after ``steps`` steps of ``dt``
+    (powers of two, and ``centre`` a round number: the motion is exact in floating point), of
+    a material too soft to slow them (young 1e-150 Pa): the step they meet, their contact
+    normal is 0/0, a NaN. (Coincident centres at set-up are refused by Scene.validate.)"""
+    m = sc.add_material(young=1e-150, poisson=0.3, frictionAngle=0.5, density=2600)
+    a = 2.0**-8
+    v = a / (steps * dt)
+    c = np.asarray(centre, float)
+    sc.add_spheres(np.array([c - (a, 0, 0), c + (a, 0, 0)]), np.full(2, a / 4), m,
+                   vel=np.array([[v, 0, 0], [-v, 0, 0]]), ids=np.array(ids))
+
+
 @pytest.fixture
 def scene():
     return small_scene()

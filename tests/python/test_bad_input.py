@@ -5,7 +5,7 @@ import pytest
 
 import fracas
 import fracas.calibrate
-from conftest import run_cli, small_scene
+from conftest import meeting_pair, run_cli, small_scene
 
 
 def base():
@@ -98,21 +98,21 @@ def test_dt_above_critical_is_refused_unless_allowed(scene):
         fracas.Simulation(scene, dt=-1.0)
 
 
-def coincident_spheres():
-    """Two spheres with the same centre: the contact normal is 0/0, the forces NaN."""
+def meeting_spheres():
+    """Two DEs that meet centre on centre at step 16 (conftest.meeting_pair)."""
     sc = base()
-    sc.add_spheres(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), np.array([0.005, 0.004]), ids=np.array([41, 42]))
-    sc.dt = 1e-5
+    sc.dt = 2.0**-11
+    meeting_pair(sc, sc.dt)
     return sc
 
 
 def test_non_finite_values_stop_the_run_with_where_and_when():
-    sim2 = fracas.Simulation(coincident_spheres())
+    sim2 = fracas.Simulation(meeting_spheres())
     with pytest.raises(fracas.NumericError) as e:
-        sim2.run(10)
+        sim2.run(100)
     msg = str(e.value)
-    assert "numerical blow-up at step 0" in msg and "DE id 41" in msg and "NaN" in msg, msg
-    assert sim2.step == 0 and sim2.positions.shape == (2, 3)  # state stays readable
+    assert "numerical blow-up at step 16" in msg and "DE id 41" in msg and "NaN" in msg, msg
+    assert sim2.step == 16 and sim2.positions.shape == (2, 3)  # state stays readable
 
 
 def test_corrupt_and_truncated_files(tmp_path, scene):

@@ -70,10 +70,10 @@ def test_usage_and_run_errors_are_one_line(tmp_path):
     r = run_cli("check", p, "--dt", 1.0)
     assert r.returncode == 1
     assert r.stderr.count("\n") == 1 and "exceeds the critical time step" in r.stderr
-    from test_bad_input import coincident_spheres
+    from test_bad_input import meeting_spheres
 
     q = tmp_path / "nan.fracas"
-    coincident_spheres().save(str(q))
+    meeting_spheres().save(str(q))
     r = run_cli("run", q, "--steps", 100, "--out", tmp_path / "o")
     assert r.returncode == 1 and "numerical blow-up" in r.stderr.splitlines()[-1]
     assert (tmp_path / "o" / "des.pvd").exists(), "output written before the failure stays"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import fracas
-from conftest import FRACAS_BIN, run_cli
+from conftest import FRACAS_BIN, meeting_pair, run_cli
 
 MPIRUN = shutil.which("mpirun")
 pytestmark = pytest.mark.skipif(MPIRUN is None, reason="mpirun (openmpi-bin) not installed")
@@ -97,10 +97,10 @@ def test_impact_bit_identical_on_1_to_4_ranks_and_restart_on_another_count(tmp_p
 
 def test_failure_on_one_rank_stops_every_rank_with_one_message(tmp_path):
     sc = impact_scene(cells=4)
-    # two steel spheres at the same point, far from the block: their contact normal is 0/0,
-    # a NaN on the one rank that owns them, at the first step
-    steel = 1
-    sc.add_spheres(np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), np.array([0.005, 0.005]), steel)
+    # two DEs meeting centre on centre far from the block, at step 16: their contact normal is
+    # 0/0, a NaN on the one rank that owns them
+    sc.dt = 2.0 ** np.floor(np.log2(0.5 * fracas.Simulation(sc).dt_crit))
+    meeting_pair(sc, sc.dt, centre=(1.0, 1.0, 1.0), ids=(10_000, 10_001))
     scene = tmp_path / "bad.fracas"
     sc.save(str(scene))
     r = mpirun(3, "run", scene, "--steps", 50, "--out", tmp_path / "out", timeout=120)
