@@ -202,7 +202,8 @@ impl Simulation {
             beams: vec![],
             interfaces,
         };
-        scene.validate()?;
+        // the values only: the DEs are where the run has pressed them, not a set-up
+        scene.validate_values()?;
         if !(run.dt.is_finite() && run.dt > 0.0) {
             return Err(FracasError::scene("dt", None, run.dt, "a finite value > 0"));
         }

@@ -70,18 +70,21 @@ pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
     })
 }
 
-/// Validates `scene` and writes it to `path`.
+/// Validates the values of `scene` and writes it to `path` (a description: its geometry is
+/// checked when a run is set up from it, [`Scene::validate`]).
 pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
-    scene.validate()?;
+    scene.validate_values()?;
     let mut w = Writer::default();
     write_spheres(&mut w, &scene.spheres, Some(&scene.beams));
     w.write(path, Kind::Scene, scene_meta(scene))
 }
 
-/// Reads a scene file (or the scene part of a checkpoint) and validates it.
+/// Reads a scene file (or the scene part of a checkpoint) and validates its values (its
+/// geometry is checked when a run is set up from it, [`Scene::validate`]: a scene whose DEs
+/// overlap can be loaded and mended).
 pub fn load_scene(path: &Path) -> Result<Scene> {
     let r = Reader::open(path)?;
     let scene = read_scene_parts(&r)?;
-    scene.validate()?;
+    scene.validate_values()?;
     Ok(scene)
 }

@@ -12,6 +12,7 @@ use crate::core::vec3::V3;
 use crate::laws::Material;
 use crate::state::spheres::{Spheres, Wall};
 
+mod geometry;
 mod validate;
 pub(crate) use validate::{finite3, positive};
 
@@ -30,10 +31,30 @@ pub struct Settings {
     /// lattice model or an elastic identification test; no neighbour search is done).
     #[serde(default = "yes")]
     pub contacts: bool,
+    /// The largest initial overlap Ra + Rb − D of two DEs that [`Scene::validate`] accepts, as
+    /// a fraction of the smaller radius; finite and > 0, default [`MAX_OVERLAP`] = 0.25 [-].
+    /// Packings start with small or no overlaps (measured: YADE's makeCloud and
+    /// `fracas.pack.dense_box` 0, randomDensePack 0.009, `dense_box(overlap='keep')` 0.03, a
+    /// YADE JCFpm block on a jittered lattice 0.07, the tests' deliberately pressed lattices up
+    /// to 0.19); a set-up mistake (a second packing over the first, DEs placed over others,
+    /// radii in the wrong unit) overlaps by the order of a radius, and its contacts would throw
+    /// the DEs apart in the first step. A scene that goes on from a run's state, overlaps and
+    /// velocities together, may raise it (`dense_box` does between its compression phases).
+    /// Checked besides, whatever this value: no steel DE may overlap a concrete DE, no two
+    /// centres coincide ([`Scene::validate`]).
+    #[serde(default = "max_overlap")]
+    pub max_overlap: f64,
 }
+
+/// Default of [`Settings::max_overlap`] [-].
+pub const MAX_OVERLAP: f64 = 0.25;
 
 fn yes() -> bool {
     true
+}
+
+fn max_overlap() -> f64 {
+    MAX_OVERLAP
 }
 
 impl Default for Settings {
@@ -44,6 +65,7 @@ impl Default for Settings {
             dt: None,
             verlet_skin: None,
             contacts: true,
+            max_overlap: MAX_OVERLAP,
         }
     }
 }

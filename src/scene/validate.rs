@@ -1,5 +1,6 @@
 //! Validation of a scene description: every value a run relies on, checked once, with an
-//! error naming the field, the id and the value.
+//! error naming the field, the id and the value; then the geometry a run starts from
+//! ([`super::geometry`]).
 
 use super::Scene;
 use crate::core::error::{FracasError, Result};
@@ -8,8 +9,18 @@ use crate::laws::Material;
 use crate::state::kinematics::{DOF_ALL, DOF_X};
 
 impl Scene {
-    /// Checks everything a run relies on; the error names the field, the id and the value.
+    /// Checks everything a run relies on: the values, then the initial geometry (overlaps of
+    /// steel and concrete, beyond [`super::Settings::max_overlap`], coincident centres); the
+    /// error names the field, the id and the value.
     pub fn validate(&self) -> Result<()> {
+        self.validate_values()?;
+        self.validate_geometry()
+    }
+
+    /// Checks the values alone (each body and setting, the bars as built), not how the DEs lie
+    /// among each other: for a scene being built up piece by piece, and for a run resumed from
+    /// a checkpoint, whose DEs are where the run has pressed them.
+    pub(crate) fn validate_values(&self) -> Result<()> {
         let nmat = self.materials.len();
         let angle = "an angle in [0, pi/2) rad";
         let right = std::f64::consts::FRAC_PI_2 - 1e-12;
@@ -332,6 +343,7 @@ impl Scene {
         if let Some(skin) = st.verlet_skin {
             positive("verlet_skin", None, skin)?;
         }
+        positive("max_overlap", None, st.max_overlap)?;
         Ok(())
     }
 }

@@ -56,6 +56,23 @@ impl Spheres {
         self.pos.is_empty()
     }
 
+    /// Keeps the spheres of the rows `i` with `keep[i]` (one entry per sphere), in their order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn rows<T>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        rows(&mut self.id, keep);
+        rows(&mut self.pos, keep);
+        rows(&mut self.vel, keep);
+        rows(&mut self.ang_vel, keep);
+        rows(&mut self.radius, keep);
+        rows(&mut self.mass, keep);
+        rows(&mut self.inertia, keep);
+        rows(&mut self.material, keep);
+        rows(&mut self.blocked, keep);
+    }
+
     /// The spheres as points with rotations, acted on by `force` [N] and `torque` [N·m] (one
     /// per sphere), for the integrator.
     pub fn points<'a>(&'a mut self, force: &'a [V3], torque: &'a [V3]) -> Points<'a> {
