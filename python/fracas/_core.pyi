@@ -134,6 +134,7 @@ class Scene:
     dt: Optional[float]
     verlet_skin: Optional[float]
     contacts: bool
+    max_overlap: float
     def add_concrete_material(
         self,
         *,
@@ -185,6 +186,7 @@ class Scene:
         range: float = 1.25,
         name: Optional[str] = None,
     ) -> int: ...
+    def remove_concrete_near_steel(self, gap: float = 0.0) -> npt.NDArray[np.uint64]: ...
     @property
     def beams(self) -> npt.NDArray[np.uint64]: ...
     @property

@@ -343,6 +343,9 @@ def dense_box(
             sc.add_wall(float(lo[k]), axis=k, sense=1, material=m, velocity=v)
             sc.add_wall(float(hi[k]), axis=k, sense=-1, material=m, velocity=-v)
         sc.damping = damping
+        # each phase goes on from the last one's state, velocities included: its transient
+        # overlaps (up to 0.23 of a radius measured) are the compression's, not a set-up's
+        sc.max_overlap = 1.0
         return sc
 
     # time step: the loose cloud's estimate (one contact per DE) over √Z_max

@@ -8,7 +8,7 @@ use crate::core::error::FracasError as RErr;
 use crate::io::scene_file;
 use crate::laws::interface::InterfaceMat;
 use crate::laws::Material;
-use crate::scene::{InterfaceSpec, Scene as RScene};
+use crate::scene::{positive, InterfaceSpec, Scene as RScene};
 use crate::state::kinematics::DOF_ALL;
 use crate::state::spheres::Wall;
 use numpy::{PyArray1, PyArray2};
@@ -149,7 +149,7 @@ impl Scene {
             .add_bar(next, &pts, diameter, material)
             .map_err(to_py)?;
         // a bar crossing another, or reusing an id, is refused whole
-        if let Err(e) = self.inner.validate() {
+        if let Err(e) = self.inner.validate_values() {
             self.truncate(n0);
             self.inner.beams.truncate(b0);
             return Err(to_py(e));
@@ -206,7 +206,7 @@ impl Scene {
             concrete,
             law,
         });
-        if let Err(e) = self.inner.validate() {
+        if let Err(e) = self.inner.validate_values() {
             self.inner.interfaces.pop();
             return Err(to_py(e));
         }
@@ -257,7 +257,7 @@ impl Scene {
                 s.blocked[r] = b[n];
             }
         }
-        if let Err(e) = self.inner.validate() {
+        if let Err(e) = self.inner.validate_values() {
             self.inner.spheres = old;
             return Err(to_py(e));
         }
@@ -347,7 +347,7 @@ impl Scene {
             }
         }
         // report the first bad value now, naming the body id
-        if let Err(e) = self.inner.validate() {
+        if let Err(e) = self.inner.validate_values() {
             self.truncate(start);
             return Err(to_py(e));
         }
@@ -392,7 +392,7 @@ impl Scene {
             velocity,
             material: material as u32,
         });
-        if let Err(e) = self.inner.validate() {
+        if let Err(e) = self.inner.validate_values() {
             self.inner.walls.pop();
             return Err(to_py(e));
         }
@@ -446,6 +446,32 @@ impl Scene {
     #[setter]
     fn set_contacts(&mut self, on: bool) {
         self.inner.settings.contacts = on;
+    }
+    /// The largest initial overlap Ra + Rb − D of two DEs that `validate` accepts, as a
+    /// fraction of the smaller radius (finite, > 0; default 0.25: above what packings
+    /// start with, below a set-up mistake; see fracas::scene::Settings::max_overlap) [-].
+    #[getter]
+    fn max_overlap(&self) -> f64 {
+        self.inner.settings.max_overlap
+    }
+    #[setter]
+    fn set_max_overlap(&mut self, f: f64) -> PyResult<()> {
+        positive("max_overlap", None, f).map_err(to_py)?;
+        self.inner.settings.max_overlap = f;
+        Ok(())
+    }
+    /// Removes the concrete DEs whose surface comes closer than `gap` [m] to a steel DE's
+    /// (centre distance < Rc + Rs + gap; gap = 0: those overlapping the steel, which `validate`
+    /// refuses), as fracas_yade.rc.build_beam removes the concrete around its bars: after
+    /// `add_bar` through a packing. The other DEs keep their order. Returns the ids removed.
+    #[pyo3(signature = (gap = 0.0))]
+    fn remove_concrete_near_steel<'py>(
+        &mut self,
+        py: Python<'py>,
+        gap: f64,
+    ) -> PyResult<Bound<'py, PyArray1<u64>>> {
+        let ids = self.inner.remove_concrete_near_steel(gap).map_err(to_py)?;
+        Ok(PyArray1::from_vec(py, ids))
     }
     /// Number of spheres.
     #[getter]
@@ -529,16 +555,20 @@ impl Scene {
         }
         Ok(l)
     }
-    /// Checks the whole scene; raises SceneError naming the field, id and value.
+    /// Checks the whole scene: the values (each addition has checked its own already), then
+    /// the initial geometry: no steel DE overlapping a concrete DE (remove them with
+    /// `remove_concrete_near_steel`), no coincident centres, no other overlap beyond
+    /// `max_overlap`. Raises SceneError naming the field, id and value. `fracas.Simulation`
+    /// and `fracas check` check the same; `save` and `load` the values only.
     fn validate(&self) -> PyResult<()> {
         self.inner.validate().map_err(to_py)
     }
-    /// Writes the scene file (validated first).
+    /// Writes the scene file (its values validated first; the geometry is checked at set-up).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         py.detach(|| scene_file::save_scene(&self.inner, &path))
             .map_err(to_py)
     }
-    /// Reads a scene file.
+    /// Reads a scene file (its values validated; the geometry is checked at set-up).
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
         py.detach(|| scene_file::load_scene(&path))

@@ -5,6 +5,7 @@ import pytest
 
 import fracas
 import fracas.calibrate
+import fracas.pack
 from conftest import meeting_pair, run_cli, small_scene
 
 
@@ -241,3 +242,77 @@ def test_bad_bars_and_interfaces_are_named():
         sc.add_interface(s, c, **law)
     with pytest.raises(fracas.SceneError, match=r"bar diameter > 4 mm"):
         fracas.interface_defaults(40e6, 0.003)
+
+
+def block_with_bar():
+    """A concrete block (fracas.pack.dense_box, 4 mm DEs) crossed along x by a 10 mm bar with
+    its interface law, the concrete DEs the bar overlaps still there."""
+    pos, rad = fracas.pack.dense_box(0.04, 0.004, 0.2, seed=2)
+    sc = fracas.Scene()
+    c = sc.add_concrete_material(**fracas.calibrate.default_params())
+    sc.add_spheres(pos, rad, c)
+    s = sc.add_steel_material(**STEEL)
+    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    mid = 0.5 * (lo + hi)
+    sc.add_bar([[lo[0] - 0.01, mid[1], mid[2]], [hi[0] + 0.01, mid[1], mid[2]]], 0.01, s, first_id=10_000)
+    sc.add_interface(s, c, **{**fracas.interface_defaults(40e6, 0.01), "range": 2.0})
+    return sc
+
+
+def test_bar_through_concrete_is_refused_until_the_concrete_is_removed(tmp_path):
+    import re
+
+    sc = block_with_bar()
+    with pytest.raises(fracas.SceneError) as e:
+        sc.validate()
+    msg = str(e.value)
+    print(msg)
+    m = re.search(r"steel-concrete overlap of id (\d+) is concrete DE id (\d+) overlapping it by \S+ m "
+                  r"\((\S+) of the smaller radius\); (\d+) steel-concrete pair\(s\) overlap in all", msg)
+    assert m and int(m.group(1)) >= 10_000 and int(m.group(2)) < 10_000 and float(m.group(3)) > 0, msg
+    assert "Scene.remove_concrete_near_steel()" in msg
+    with pytest.raises(fracas.SceneError, match="steel-concrete overlap"):
+        fracas.Simulation(sc)
+    # a scene file keeps it; fracas check names it in one line
+    p = tmp_path / "bar.fracas"
+    sc.save(str(p))
+    r = run_cli("check", p)
+    assert r.returncode == 1 and r.stderr.count("\n") == 1, r.stderr
+    assert "steel-concrete overlap" in r.stderr and "remove_concrete_near_steel" in r.stderr, r.stderr
+    # the named call removes them: the scene builds and stays at rest
+    n = sc.num_spheres
+    removed = sc.remove_concrete_near_steel()
+    assert int(m.group(4)) >= len(removed) > 0 and sc.num_spheres == n - len(removed)
+    assert np.all(removed < 10_000) and not np.isin(removed, sc.ids).any()
+    assert np.all(sc.ids[sc.beams] >= 10_000)
+    sc.validate()
+    sim = fracas.Simulation(sc)
+    assert len(sim.interfaces()["area"]) > 0, "the bar is bonded to the concrete left around it"
+    sim.run(100)
+    vmax = np.linalg.norm(sim.velocities, axis=1).max()
+    assert vmax < 1.0, f"fastest DE after 100 steps: {vmax} m/s"
+
+
+def test_coincident_centres_and_large_overlaps_are_named():
+    sc = base()
+    sc.add_spheres(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]), np.array([0.005, 0.004]), ids=np.array([41, 42]))
+    with pytest.raises(fracas.SceneError, match="coincident centres of id 41 is DE ids 41 and 42 have coincident centres"):
+        sc.validate()
+    with pytest.raises(fracas.SceneError, match="coincident centres"):
+        fracas.Simulation(sc)
+    sc = base()
+    sc.add_spheres(np.array([[0.0, 0.0, 0.0], [0.006, 0.0, 0.0]]), np.array([0.005, 0.004]), ids=np.array([41, 42]))
+    with pytest.raises(fracas.SceneError,
+                       match=r"initial overlap of id 41 is 3.000e-3 m with DE id 42 \(0.750 of the smaller radius\)"):
+        fracas.Simulation(sc)
+    assert sc.max_overlap == 0.25
+    sc.max_overlap = 0.8
+    fracas.Simulation(sc)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, np.nan])
+def test_max_overlap_must_be_positive(bad):
+    sc = base()
+    with pytest.raises(fracas.SceneError, match="max_overlap is"):
+        sc.max_overlap = bad
+    assert sc.max_overlap == 0.25, "a refused value is not set"
