@@ -20,7 +20,7 @@ impl Model {
     /// Whether the coming step starts with a stability check.
     pub fn check_due(&self) -> bool {
         let k = self.settings.check_interval.max(1);
-        self.clock.step > 0 && self.clock.step % k == 0
+        self.clock.step > 0 && self.clock.step.is_multiple_of(k)
     }
 
     /// The guards, then the time-step policy, on `h` (the run's health) and `energy` (the
