@@ -11,8 +11,28 @@ Progress goes to the ``logging`` logger ``fracas.calibrate``: INFO for the steps
 Uniaxial test (:func:`uniaxial`)
 --------------------------------
 * **Specimen**: the DEs ``pos``, ``radius`` (e.g. :func:`fracas.pack.dense_box`), all of one
-  concrete material, along ``axis``. Cross-section A = product of the two lateral extents of
-  the bounding box of the spheres [m²].
+  concrete material, a prism or a cylinder along ``axis``, as ``section`` says (default
+  ``'box'``, what :func:`fracas.pack.dense_box` makes). Cross-section A [m²], recorded in
+  ``Uniaxial.area`` and ``Uniaxial.section``:
+
+  - ``'box'``: A = width × depth, the two lateral extents of the spheres' bounding box (on a
+    dense_box packing, the walls' box to 0.01 r_mean: the outer spheres overlap the walls by
+    that); ``('box', width, depth)`` gives them (along the lateral axes in increasing order);
+  - ``'cylinder'``: A = π·R², R the radius of the smallest cylinder about the axis through the
+    DEs' volume centroid that holds every sphere, max(ρ_i + r_i) (ρ_i the distance of centre i
+    from that axis: the DEs' outer surface, not their centres'); ``('cylinder', R)`` gives R,
+    e.g. the radius of the mould or core the specimen was made in (a cylinder cored out of a
+    dense_box cube, 900 DEs: the DEs' R is the core's + 0.03 r_mean).
+
+  The DEs must fit the shape, else ValueError (the figures: cores and sawn prisms of
+  1500- and 3000-DE dense_box cubes, 3 seeds): a box's corners hold a sphere within 2 r_mean
+  (sawn prisms: 0.9–1.4, cored cylinders 2.9–5.5 r_mean, R = 6.7–13 r_mean), a cylinder's DEs
+  reach no farther from the axis than the half-widths of their bounding box, within 1 r_mean
+  (cored cylinders: 0.15–0.55, sawn square prisms ≥ 1.7 r_mean); the section is the same along
+  the axis: each grip's DEs reach the specimen's faces (box) or its radius (cylinder) within 1
+  r_mean (sawn prisms: ≤ 0.7, cored cylinders ≤ 0.22 r_mean, a cylinder loaded across ≥ 1.46
+  r_mean); given dimensions lie between 0.25 r_mean inside the DEs' surface and 1 r_mean beyond
+  it (per side). A cylinder taken for a box would read σ low by π/4 (−21 %).
 * **Grips**: the DEs whose centres are within ``grip``·2·r_mean of either end (1.5 DE
   diameters by default) are blocked and move at ±v along the axis (blocked DOFs keep their
   velocity, as in YADE). ``grip_dofs='all'`` (default) blocks all six DOFs: rigid glued
@@ -38,8 +58,8 @@ Uniaxial test (:func:`uniaxial`)
   imposed work and dissipated 150 J in damping). :func:`uniaxial` warns when contacts are on
   and the packing overlaps.
 * **Stress**: σ = ±(F_bottom − F_top)/(2·A), F the axial force of the specimen on each grip
-  (the sum of ``Simulation.forces`` over the grip DEs; the grips' internal forces cancel),
-  the mean of the two ends to cancel most of the inertia.
+  (the sum of ``Simulation.forces`` over the grip DEs; the grips' internal forces cancel;
+  recorded in ``Uniaxial.grip_forces``), the mean of the two ends to cancel most of the inertia.
 * **Extensometer**: the DEs (free) whose centres lie within ``gauge``·L0/2 of mid-height give
   the axial and lateral strains by least squares of their displacements on their initial
   coordinates, ε_k = Σ(u_k − ū_k)(x_k − x̄_k)/Σ(x_k − x̄_k)² per axis; lateral strain =
@@ -348,7 +368,7 @@ class Uniaxial:
     axis: int
     strain_rate: float  #: [1/s]
     params: dict
-    area: float  #: cross-section A [m²]
+    area: float  #: cross-section A [m²] (``section`` says which and how)
     length: float  #: gauge length L0 [m]
     dt: float  #: time step [s]
     steps: int
@@ -356,6 +376,7 @@ class Uniaxial:
     time: np.ndarray  #: [s]
     strain: np.ndarray  #: grip strain, positive in the loading sense [-]
     stress: np.ndarray  #: [Pa], positive in the loading sense
+    grip_forces: np.ndarray  #: (records, 2) axial force of the specimen on the bottom and top grip [N]
     strain_axial: np.ndarray  #: extensometer axial strain, loading sense [-]
     strain_lateral: np.ndarray  #: extensometer lateral strain (expansion positive) [-]
     kinetic: np.ndarray  #: kinetic energy of the free DEs [J]
@@ -376,6 +397,10 @@ class Uniaxial:
     stopped: str = ""  #: why the test ended
     links: int = 0  #: cohesive links at t = 0
     energy_balance_error: float = float("nan")  #: fracas' relative energy balance error at the end
+    #: the section behind ``area``: dict(shape='box', width=, depth=) (A = width·depth, along the
+    #: lateral axes in increasing order) or dict(shape='cylinder', radius=) (A = π·radius²) [m],
+    #: with source 'given' (``section``'s dimensions) or 'DEs' (the spheres' extent)
+    section: dict = field(default_factory=dict)
 
     def summary(self):
         return (
@@ -403,6 +428,73 @@ def _slope(x, y):
     return float(((x - xm) * (y - ym)).sum() / ((x - xm) ** 2).sum())
 
 
+def _section(section, pos, radius, axis, grips):
+    """The cross-section area A [m²] of the specimen (pos, radius) normal to ``axis`` and the
+    dict of ``Uniaxial.section``; ValueError when ``section`` is unknown or does not fit the DEs
+    (module doc, "Specimen"). grips: the boolean masks of the two grips."""
+    shape, dims = (section, ()) if isinstance(section, str) else (None, ())
+    if isinstance(section, (tuple, list)) and section and isinstance(section[0], str):
+        shape, dims = section[0], tuple(section[1:])
+    want = {"box": 2, "cylinder": 1}.get(shape)
+    try:
+        ok = want is not None and len(dims) in (0, want) and all(math.isfinite(d) and d > 0 for d in map(float, dims))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"uniaxial: section {section!r}: expected 'box', 'cylinder', ('box', width, depth) or "
+                         "('cylinder', radius), dimensions > 0 [m]")
+    lat = [k for k in range(3) if k != axis]
+    rm = float(radius.mean())
+    q = pos[:, lat]
+
+    def extent(m):
+        return (q[m] - radius[m, None]).min(0), (q[m] + radius[m, None]).max(0)
+
+    lo, hi = extent(slice(None))
+    what = f"uniaxial: section {section!r} along axis {'xyz'[axis]}"
+    if shape == "box":
+        # a prism's DEs fill the corners of their lateral bounding box
+        corners = np.array([[x, y] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])])
+        gap = float(max((np.linalg.norm(q - k, axis=1) - radius).min() for k in corners))
+        if gap > 2.0 * rm:
+            raise ValueError(f"{what}: the DEs leave a corner of their lateral bounding box empty ({gap / rm:.2f} r_mean "
+                             "to the nearest sphere); expected a prism filling it (within 2 r_mean); a cylinder: "
+                             "section='cylinder'")
+        measured = hi - lo
+        # how far short of the specimen's faces each grip's DEs stop
+        short = [float(max((glo - lo).max(), (hi - ghi).max())) for glo, ghi in map(extent, grips)]
+    else:
+        # a cylinder's DEs reach as far from the axis (through their volume centroid) as the
+        # half-widths of their bounding box
+        w = radius**3
+        rho = np.linalg.norm(q - (q * w[:, None]).sum(0) / w.sum(), axis=1) + radius
+        r_out = float(rho.max())
+        gap = r_out - float(0.5 * (hi - lo).min())
+        if gap > rm:
+            raise ValueError(f"{what}: the DEs reach {r_out:.6g} m from the axis, {gap / rm:.2f} r_mean beyond the "
+                             "half-width of their lateral bounding box; expected a cylinder (within 1 r_mean); a "
+                             "prism: section='box'")
+        measured = np.array([r_out])
+        short = [r_out - float(rho[g].max()) for g in grips]
+    # the section is the same along the axis: each grip spans it
+    for name, gap in zip(("bottom", "top"), short):
+        if gap > rm:
+            raise ValueError(f"{what}: the {name} grip's DEs stop {gap / rm:.2f} r_mean short of the specimen's lateral "
+                             "surface; expected a prism or a cylinder along the loading axis (within 1 r_mean)")
+    size = np.array(dims, float) if dims else measured
+    if dims:
+        # the given surface: at most 0.25 r_mean inside the DEs' and 1 r_mean beyond it (per side)
+        slack = (size - measured) / (2.0 if shape == "box" else 1.0)
+        if slack.min() < -0.25 * rm or slack.max() > rm:
+            dims_de = ", ".join(f"{v:.6g}" for v in measured)
+            raise ValueError(f"{what}: the DEs' {'width, depth' if shape == 'box' else 'radius'} {dims_de} m; expected "
+                             f"the given dimensions within -0.25 and +1 r_mean ({rm:.3g} m) per side of the DEs'")
+    source = "given" if dims else "DEs"
+    if shape == "box":
+        return float(size[0] * size[1]), dict(shape="box", width=float(size[0]), depth=float(size[1]), source=source)
+    return math.pi * float(size[0]) ** 2, dict(shape="cylinder", radius=float(size[0]), source=source)
+
+
 def uniaxial(
     pos,
     radius,
@@ -410,6 +502,7 @@ def uniaxial(
     mode="tension",
     axis=2,
     *,
+    section="box",
     strain_rate=None,
     transits=None,
     max_strain=None,
@@ -430,6 +523,8 @@ def uniaxial(
 
     pos (n,3) [m], radius (n,) [m]; params: keyword arguments of
     ``Scene.add_concrete_material``; mode 'tension' or 'compression'; axis 0, 1, 2;
+    section: the specimen's shape for the cross-section A, 'box' (default), 'cylinder',
+    ('box', width, depth) or ('cylinder', radius) [m] (module doc, "Specimen");
     strain_rate [1/s] (default from ``transits``); max_strain: grip strain at which to stop
     (default 40·ε_ref, elastic tests 2e-5); stop_drop: stop once σ < stop_drop·peak after
     the peak (tension 0.05, compression 0.6); damping: YADE non-viscous λ (default
@@ -459,7 +554,6 @@ def uniaxial(
     lat = [k for k in range(3) if k != axis]
     lo = (pos - radius[:, None]).min(0)
     hi = (pos + radius[:, None]).max(0)
-    area = float((hi[lat[0]] - lo[lat[0]]) * (hi[lat[1]] - lo[lat[1]]))
     cut_lo = x.min() + grip * 2.0 * rm
     cut_hi = x.max() - grip * 2.0 * rm
     bot = x <= cut_lo
@@ -468,6 +562,7 @@ def uniaxial(
     L0 = float(cut_hi - cut_lo)
     if L0 <= 0 or free.sum() < 10:
         raise ValueError(f"uniaxial: specimen too short along axis {axis} for grips of {grip} diameters")
+    area, sec = _section(section, pos, radius, axis, (bot, top))
     xc = 0.5 * (cut_lo + cut_hi)
     E = p["young"]
     rho = p["density"]
@@ -534,14 +629,15 @@ def uniaxial(
 
     steps_ref = eps_ref / (strain_rate * dt)
     every = max(5, int(steps_ref / records))
-    rec = {k: [] for k in ("time", "strain", "stress", "ax", "lat", "kin", "el", "frac", "damp", "broken")}
+    rec = {k: [] for k in ("time", "strain", "stress", "force", "ax", "lat", "kin", "el", "frac", "damp", "broken")}
     peak, peak_i, stopped = -np.inf, 0, "max_strain"
     step = 0
     while True:
         sim.run(every)
         step += every
         f = sim.forces[:, axis]
-        stress = sgn * (f[bot].sum() - f[top].sum()) / (2.0 * area)
+        fb, ft = f[bot].sum(), f[top].sum()
+        stress = sgn * (fb - ft) / (2.0 * area)
         u = sim.positions[mid] - X0
         uc = u - u.mean(0)
         eps = (uc * Xc).sum(0) / den
@@ -553,6 +649,7 @@ def uniaxial(
         rec["time"].append(sim.time)
         rec["strain"].append(strain)
         rec["stress"].append(stress)
+        rec["force"].append((fb, ft))
         rec["ax"].append(sgn * eps[axis])
         rec["lat"].append(0.5 * (eps[lat[0]] + eps[lat[1]]))
         rec["kin"].append(kin)
@@ -588,6 +685,7 @@ def uniaxial(
         time=arr["time"],
         strain=arr["strain"],
         stress=arr["stress"],
+        grip_forces=arr["force"].reshape(-1, 2),
         strain_axial=arr["ax"],
         strain_lateral=arr["lat"],
         kinetic=arr["kin"],
@@ -599,6 +697,7 @@ def uniaxial(
         stopped=stopped,
         links=links,
         energy_balance_error=float(sim.energy()["balance_error"]),
+        section=sec,
     )
     _analyse(res, elastic, elastic_range)
     res.seconds = time.perf_counter() - t0

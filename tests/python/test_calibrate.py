@@ -22,6 +22,21 @@ def specimen():
 
 
 @pytest.fixture(scope="module")
+def cylinder(specimen):
+    """A cylinder cored along z out of the cube: the DEs wholly within R of its axis (about
+    1150 DEs), and R."""
+    pos, radius, _ = specimen
+    lo, hi = (pos - radius[:, None]).min(0), (pos + radius[:, None]).max(0)
+    c = 0.5 * (lo + hi)
+    R = 0.48 * float((hi - lo)[:2].min())
+    keep = np.hypot(pos[:, 0] - c[0], pos[:, 1] - c[1]) + radius <= R
+    return pos[keep], radius[keep], R
+
+
+ELASTIC = calibrate.default_params(alpha=1.0, beta=1.0, gamma=1.0, interactionRange=1.35)
+
+
+@pytest.fixture(scope="module")
 def elastic_params(specimen):
     """α, β, γ identified on the specimen (elastic part of identify)."""
     pos, radius, _ = specimen
@@ -85,6 +100,74 @@ def test_elastic_tension_scales_with_young(specimen):
     # stiffer shear springs (larger Ks/Kn = (1 - alpha nu)/(1 + nu)) lower the macroscopic nu
     c = calibrate.uniaxial(pos, radius, dict(p, poisson=0.05), "tension", elastic=True)
     assert c.nu < a.nu
+
+
+def test_cylinder_stress_is_the_grip_force_over_pi_r2(specimen, cylinder):
+    """section=('cylinder', R): σ = (F_bottom − F_top)/(2·π·R²) record by record; 'cylinder'
+    alone takes R from the DEs' outer surface; the cored cylinder's E is that of a prism sawn out
+    of the same cube (the same material and cut surface), where the bounding box's area would
+    make it π/4 of it. (Either is some 24 % below the cube's E: cut surfaces are softer than
+    the wall-packed faces of dense_box.)"""
+    pos, radius, R = cylinder
+    kw = dict(elastic=True, grip_dofs="axial")
+    a = calibrate.uniaxial(pos, radius, ELASTIC, "tension", section=("cylinder", R), **kw)
+    assert a.section == dict(shape="cylinder", radius=R, source="given") and a.area == math.pi * R**2
+    f = a.grip_forces
+    assert f.shape == (len(a.stress), 2) and np.all(f[5:, 0] > 0) and np.all(f[5:, 1] < 0)
+    np.testing.assert_allclose(a.stress, (f[:, 0] - f[:, 1]) / (2.0 * math.pi * R**2), rtol=1e-12)
+    c = (pos * radius[:, None] ** 3).sum(0) / (radius**3).sum()  # the DEs' volume centroid
+    r_out = float((np.hypot(pos[:, 0] - c[0], pos[:, 1] - c[1]) + radius).max())
+    b = calibrate.uniaxial(pos, radius, ELASTIC, "tension", section="cylinder", **kw)
+    assert b.section == dict(shape="cylinder", radius=pytest.approx(r_out, rel=1e-14), source="DEs")
+    assert abs(r_out / R - 1.0) < 0.01, (r_out, R)  # measured: + 0.03 r_mean
+    np.testing.assert_allclose(b.stress * r_out**2, a.stress * R**2, rtol=1e-12)
+    # a square prism sawn out of the cube, of side 2·R (the same cut surface per section area)
+    sp, sr, _ = specimen
+    keep = np.all(np.abs(sp[:, :2] - c[:2]) + sr[:, None] <= R, axis=1)
+    sawn = calibrate.uniaxial(sp[keep], sr[keep], ELASTIC, "tension", section=("box", 2 * R, 2 * R), **kw)
+    assert abs(a.E / sawn.E - 1.0) < 0.06, (a.E, sawn.E)  # measured +3.2 % (R = 0.4, 0.3 of the side: +3.8, −1.8 %)
+
+
+def test_prism_stress_is_the_grip_force_over_its_section(specimen):
+    """The cube in compression along x: section=('box', width, depth) with dense_box's walls
+    (the specimen as built) gives σ = −(F_bottom − F_top)/(2·width·depth); the default 'box' the
+    spheres' bounding box, a hair inside the walls."""
+    pos, radius, info = specimen
+    w, d = (info.hi - info.lo)[1:]
+    a = calibrate.uniaxial(pos, radius, ELASTIC, "compression", axis=0, section=("box", w, d), elastic=True)
+    assert a.section == dict(shape="box", width=w, depth=d, source="given") and a.area == w * d
+    f = a.grip_forces
+    np.testing.assert_allclose(a.stress, -(f[:, 0] - f[:, 1]) / (2.0 * w * d), rtol=1e-12)
+    assert a.stress[-1] > 0
+    ext = ((pos + radius[:, None]).max(0) - (pos - radius[:, None]).min(0))[1:]
+    b = calibrate.uniaxial(pos, radius, ELASTIC, "compression", axis=0, elastic=True)
+    assert b.section == dict(shape="box", width=ext[0], depth=ext[1], source="DEs") and b.area == ext[0] * ext[1]
+    assert abs(b.area / a.area - 1.0) < 2e-3, (a.area, b.area)  # measured: +1.3e-3
+    np.testing.assert_allclose(b.stress * b.area, a.stress * a.area, rtol=1e-12)
+
+
+def test_bad_or_inconsistent_section(specimen, cylinder):
+    """A section of unknown shape or form, or one that the DEs do not fit, is a ValueError naming
+    ``section``, its value and what was expected, raised before any step."""
+    pos, radius, _ = specimen
+    cp, cr, R = cylinder
+    p = ELASTIC
+    for bad in ("sphere", "prism", 0.01, ("cylinder", R, R), ("box", 0.1), ("cylinder", -R), ("cylinder", "R"), ()):
+        with pytest.raises(ValueError, match=r"section .*: expected 'box', 'cylinder', \('box', width, depth\)"):
+            calibrate.uniaxial(cp, cr, p, section=bad)
+    with pytest.raises(ValueError, match="section 'box' along axis z: .* corner .* empty.*section='cylinder'"):
+        calibrate.uniaxial(cp, cr, p)  # a cylinder taken for the default box: σ π/4 too low
+    with pytest.raises(ValueError, match="section 'cylinder' along axis z: .*expected a cylinder.*section='box'"):
+        calibrate.uniaxial(pos, radius, p, section="cylinder")
+    for r in (1.2 * R, 0.95 * R):
+        with pytest.raises(ValueError, match=r"section \('cylinder', .*the DEs' radius .* m; expected the given"):
+            calibrate.uniaxial(cp, cr, p, section=("cylinder", r))
+    ext = (pos + radius[:, None]).max(0) - (pos - radius[:, None]).min(0)
+    with pytest.raises(ValueError, match=r"section \('box', .*the DEs' width, depth .* m; expected the given"):
+        calibrate.uniaxial(pos, radius, p, section=("box", ext[0], 0.9 * ext[1]))
+    # a cylinder loaded across: its section changes along the axis
+    with pytest.raises(ValueError, match="section 'box' along axis x: the bottom grip's DEs stop .*expected a prism or a"):
+        calibrate.uniaxial(cp, cr, p, axis=0)
 
 
 def test_tension_peak_scales_with_strength(specimen, elastic_params):
