@@ -25,14 +25,16 @@ Uniaxial test (:func:`uniaxial`)
     dense_box cube, 900 DEs: the DEs' R is the core's + 0.03 r_mean).
 
   The DEs must fit the shape, else ValueError (the figures: cores and sawn prisms of
-  1500- and 3000-DE dense_box cubes, 3 seeds): a box's corners hold a sphere within 2 r_mean
-  (sawn prisms: 0.9–1.4, cored cylinders 2.9–5.5 r_mean, R = 6.7–13 r_mean), a cylinder's DEs
+  1500- and 3000-DE dense_box cubes, 3 seeds; two 1350-DE YADE randomDensePack cubes): a box's
+  corners hold a sphere within 2.5 r_mean (sawn prisms: 0.9–1.4, randomDensePack 0.9–1.7,
+  cored cylinders 2.9–5.5 r_mean, R = 6.7–13 r_mean), a cylinder's DEs
   reach no farther from the axis than the half-widths of their bounding box, within 1 r_mean
   (cored cylinders: 0.15–0.55, sawn square prisms ≥ 1.7 r_mean); the section is the same along
   the axis: each grip's DEs reach the specimen's faces (box) or its radius (cylinder) within 1
-  r_mean (sawn prisms: ≤ 0.7, cored cylinders ≤ 0.22 r_mean, a cylinder loaded across ≥ 1.46
-  r_mean); given dimensions lie between 0.25 r_mean inside the DEs' surface and 1 r_mean beyond
-  it (per side). A cylinder taken for a box would read σ low by π/4 (−21 %).
+  r_mean (sawn prisms and randomDensePack: ≤ 0.72, cored cylinders ≤ 0.22 r_mean, a cylinder
+  loaded across ≥ 1.46 r_mean); given dimensions lie between 0.25 r_mean inside the DEs'
+  surface and 1 r_mean beyond it (per side). A cylinder taken for a box would read σ low by π/4
+  (−21 %).
 * **Grips**: the DEs whose centres are within ``grip``·2·r_mean of either end (1.5 DE
   diameters by default) are blocked and move at ±v along the axis (blocked DOFs keep their
   velocity, as in YADE). ``grip_dofs='all'`` (default) blocks all six DOFs: rigid glued
@@ -456,9 +458,9 @@ def _section(section, pos, radius, axis, grips):
         # a prism's DEs fill the corners of their lateral bounding box
         corners = np.array([[x, y] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])])
         gap = float(max((np.linalg.norm(q - k, axis=1) - radius).min() for k in corners))
-        if gap > 2.0 * rm:
+        if gap > 2.5 * rm:
             raise ValueError(f"{what}: the DEs leave a corner of their lateral bounding box empty ({gap / rm:.2f} r_mean "
-                             "to the nearest sphere); expected a prism filling it (within 2 r_mean); a cylinder: "
+                             "to the nearest sphere); expected a prism filling it (within 2.5 r_mean); a cylinder: "
                              "section='cylinder'")
         measured = hi - lo
         # how far short of the specimen's faces each grip's DEs stop
