@@ -2,6 +2,13 @@
 
 The local parameters of ``Scene.add_concrete_material`` are not the concrete's: α, β, γ belong
 to the packing (its algorithm, size ratio and interaction range) and T, C0, Φi, ζ to the links.
+They hold for one packing only, its radius distribution, density (solid fraction) and
+cohesive links per DE (γ_int): :data:`IDENTIFIED` is a ``fracas.pack.dense_box`` packing's;
+on any other packing, identify them on it (476 s on 10 000 DEs)::
+
+    cal = fracas.calibrate.identify(pos, radius)   # target: E, ν, σt, σc, Gf (default TARGET)
+    scene.add_concrete_material(**cal.params)
+
 This module finds them from simulated quasi-static uniaxial tests on the packing itself
 (Hentz, Daudeville & Donzé 2004; docs/ARCHITECTURE.md §7): :func:`uniaxial` runs one test, :func:`identify` runs the
 whole chain and returns a :class:`Calibration`. SI units throughout: Pa, m, s, J, N/m.
@@ -34,7 +41,10 @@ Uniaxial test (:func:`uniaxial`)
   r_mean (sawn prisms and randomDensePack: ≤ 0.72, cored cylinders ≤ 0.22 r_mean, a cylinder
   loaded across ≥ 1.46 r_mean); given dimensions lie between 0.25 r_mean inside the DEs'
   surface and 1 r_mean beyond it (per side). A cylinder taken for a box would read σ low by π/4
-  (−21 %).
+  (−21 %). The surface matters too: at the same parameters (α = β = γ = 1), a cylinder cored out
+  of the tests' 1500-DE cube (R = 0.48 × its side) and a square prism sawn out of it (side 2R)
+  read E = 32.0 and 31.0 GPa, the cube 40.6 GPa: cut faces are softer than dense_box's
+  wall-packed ones, so the parameters belong to the specimen's making as well as its packing.
 * **Grips**: the DEs whose centres are within ``grip``·2·r_mean of either end (1.5 DE
   diameters by default) are blocked and move at ±v along the axis (blocked DOFs keep their
   velocity, as in YADE). ``grip_dofs='all'`` (default) blocks all six DOFs: rigid glued
