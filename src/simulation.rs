@@ -152,8 +152,9 @@ impl Simulation {
             energy: Energy::default(),
             track_energy: opts.track_energy,
             speed_scale: 0.0,
+            energy_floor: 0.0,
         };
-        model.speed_scale = model.speed_scale_now();
+        model.set_guard_scales();
         let dt_crit = model.dt_crit();
         let safety = model.clock.safety();
         let dt = match model.settings.dt {
@@ -275,8 +276,9 @@ impl Simulation {
             energy: run.energy,
             track_energy: run.track_energy,
             speed_scale: 0.0,
+            energy_floor: 0.0,
         };
-        model.speed_scale = model.speed_scale_now();
+        model.set_guard_scales();
         Ok(Simulation {
             pipeline: Pipeline::build(&model.facts()),
             model,
@@ -381,14 +383,15 @@ impl Simulation {
         self.allow_unstable = allow;
     }
 
-    /// Sets the speed scale of the guard (the whole run's, for a rank) [m/s].
-    pub fn set_speed_scale(&mut self, v: f64) {
-        self.model.speed_scale = v;
+    /// Sets the scales of the speed and energy guards (the whole run's, for a rank): [m/s], [J].
+    pub fn set_guard_scales(&mut self, (speed, energy): (f64, f64)) {
+        self.model.speed_scale = speed;
+        self.model.energy_floor = energy;
     }
 
-    /// The speed scale of the speed guard [m/s].
-    pub fn speed_scale(&self) -> f64 {
-        self.model.speed_scale
+    /// The scales of the speed and energy guards [m/s], [J].
+    pub fn guard_scales(&self) -> (f64, f64) {
+        (self.model.speed_scale, self.model.energy_floor)
     }
 
     /// The DE subsystem (spheres, walls, forces, contacts, bond stores).

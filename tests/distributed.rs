@@ -496,3 +496,65 @@ fn reinforced_impact_is_bit_identical_on_1_to_3_ranks() {
         );
     }
 }
+
+/// The time step adapted as a heap forms (the stability checks of every rank combined):
+/// the same dt at every step and the same bits on 1, 2 and 3 ranks, across a restart too.
+#[test]
+fn an_adapting_time_step_keeps_the_bits_on_1_to_3_ranks_and_across_a_restart() {
+    const N: u64 = 1500;
+    let serial = {
+        let mut sim = Simulation::new(common::drop_into_box(), opts()).unwrap();
+        let dt0 = sim.dt();
+        sim.run(N).unwrap();
+        assert!(
+            sim.dt() < 0.8 * dt0,
+            "dt adapted: {dt0:e} -> {:e}",
+            sim.dt()
+        );
+        (sim.dt(), sim.de().spheres.clone())
+    };
+    let dir = std::env::temp_dir().join(format!("fracas-dist-dt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ck = dir.join("half.fracas");
+    // np 1, 2, 3 whole; then np 2 to a checkpoint and np 3 from it
+    for (np, from, steps, save) in [
+        (1, None, N, None),
+        (2, None, N, None),
+        (3, None, N, None),
+        (2, None, N / 2 + 7, Some(ck.clone())),
+        (3, Some(ck.clone()), N - N / 2 - 7, None),
+    ] {
+        let handles: Vec<_> = ThreadComm::world(np)
+            .into_iter()
+            .map(|comm| {
+                let (from, save) = (from.clone(), save.clone());
+                std::thread::spawn(move || {
+                    let global = match &from {
+                        Some(ck) => fracas::io::checkpoint::read_checkpoint(ck, Some(1)).unwrap(),
+                        None => Simulation::new(common::drop_into_box(), opts()).unwrap(),
+                    };
+                    let mut d = Distributed::new(&global, comm, opts()).unwrap();
+                    drop(global);
+                    d.run(steps).unwrap();
+                    let g = d.gather_simulation().unwrap();
+                    if let (Some(sim), Some(path)) = (&g, &save) {
+                        fracas::io::checkpoint::write_checkpoint(sim, path).unwrap();
+                    }
+                    g.map(|sim| (sim.dt(), sim.de().spheres.clone()))
+                })
+            })
+            .collect();
+        let got = handles
+            .into_iter()
+            .filter_map(|h| h.join().unwrap())
+            .next()
+            .unwrap();
+        if save.is_some() {
+            continue;
+        }
+        assert_eq!(got.0.to_bits(), serial.0.to_bits(), "np {np}: dt");
+        assert_eq!(bits(&got.1.pos), bits(&serial.1.pos), "np {np}: positions");
+        assert_eq!(bits(&got.1.vel), bits(&serial.1.vel), "np {np}: velocities");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

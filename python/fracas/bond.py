@@ -701,7 +701,7 @@ def _specimen(interface, *, fck, bar_diameter, embedded_length, width, bar_offse
     sc.add_interface(ms, mc, name=itf.get("name"), **itf_kw)
     sc.damping = float(damping)
     sc.contacts = bool(contacts)
-    sim = fracas.Simulation(sc, track_energy=True, dt_safety=dt_safety, threads=threads)
+    sim = fracas.Simulation(sc, track_energy=True, dt_safety=dt_safety, dt_policy="stop", threads=threads)
     geo = dict(d=d, L=n_b * d, W=W, n_b=n_b, nc=nc, z_lo=z_lo, z_hi=z_hi, sgn=sgn, on_plate=on_plate,
                steel_rows=nc + np.arange(len(sid)), driven_rows=nc + driven, block=tuple(float(x) for x in hi - lo))
     return sc, sim, itf, geo

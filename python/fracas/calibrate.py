@@ -627,7 +627,7 @@ def uniaxial(
         damping = DAMPING
     sc.damping = damping
     sc.contacts = bool(contacts)
-    sim = fracas.Simulation(sc, threads=threads, track_energy=True, dt_safety=dt_safety)
+    sim = fracas.Simulation(sc, threads=threads, track_energy=True, dt_safety=dt_safety, dt_policy="stop")
     dt = sim.dt
     links = sim.num_links[1]
     mass = 4.0 / 3.0 * np.pi * radius**3 * rho

@@ -70,6 +70,9 @@ pub struct Model {
     /// The speed that bounds the points' motion before the guard's factor and the
     /// gravity term (see [`crate::scene::Guards::speed`]) [m/s].
     pub speed_scale: f64,
+    /// The smallest energy scale of the energy guard: 1e-12·½·M·speed_scale² (M the points'
+    /// mass) [J].
+    pub energy_floor: f64,
 }
 
 impl Model {
@@ -113,6 +116,13 @@ impl Model {
             .iter()
             .map(|s| s.speed_scale())
             .fold(0.0, f64::max)
+    }
+
+    /// Sets the guards' scales from the subsystems as they stand.
+    pub fn set_guard_scales(&mut self) {
+        self.speed_scale = self.speed_scale_now();
+        let mass: f64 = self.de.spheres.mass.iter().sum();
+        self.energy_floor = 1e-12 * 0.5 * mass * self.speed_scale.powi(2);
     }
 
     /// Points moved by all subsystems (DEs, FE nodes).

@@ -38,14 +38,16 @@ impl Model {
         };
         if self.track_energy && energy.started {
             let created = energy.invariant() - energy.initial;
-            let scale = energy.scale();
+            // the scale: the largest energy term, at least 1e-12 of the scene's ½·M·c² (a
+            // scene at rest holds round-off energies only)
+            let scale = energy.scale().max(self.energy_floor);
             if created > g.energy * scale {
                 return Err(trip(
                     "energy",
                     g.energy,
                     format!(
-                        "{created:.6e} J created since the start ({:.3e} of the largest energy term, {scale:.6e} J)",
-                        created / scale
+                        "{created:.6e} J created since the start ({:.3e} of the largest energy term, {scale:.6e} J); the fastest DE: id {} at {:.6e} m/s",
+                        created / scale, h.fastest.id, h.fastest.speed
                     ),
                 ));
             }

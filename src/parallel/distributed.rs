@@ -172,8 +172,8 @@ pub struct Distributed<C: Comm> {
     r_max: f64,
     /// Longest intact bond at the last decomposition (all ranks) [m].
     link_reach: f64,
-    /// The speed guard's scale of the whole run (see [`Simulation::speed_scale`]) [m/s].
-    speed_scale: f64,
+    /// The guards' scales of the whole run (see [`Simulation::guard_scales`]).
+    guard_scales: (f64, f64),
     /// `stats.compute_seconds` at the last decomposition.
     compute_at_decomposition: f64,
     /// Ruptures of the pairs whose first DE this rank owned when they broke (each logged once
@@ -233,7 +233,7 @@ impl<C: Comm> Distributed<C> {
             skin: de.verlet_skin(),
             r_max: s.radius.iter().copied().fold(0.0, f64::max),
             link_reach: de.longest_bond(),
-            speed_scale: global.speed_scale(),
+            guard_scales: global.guard_scales(),
             compute_at_decomposition: 0.0,
             log: PairRecords::default(),
             id_row: HashMap::new(),
@@ -413,7 +413,7 @@ impl<C: Comm> Distributed<C> {
         };
         let mut sim = Simulation::resume(scene, &counts, pairs, run, self.opts.threads, strict)?;
         sim.set_checks_by_caller();
-        sim.set_speed_scale(self.speed_scale);
+        sim.set_guard_scales(self.guard_scales);
         sim.set_allow_unstable(self.opts.allow_unstable);
         Ok(sim)
     }

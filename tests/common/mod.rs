@@ -161,3 +161,56 @@ pub fn reinforced_impact_scene(v_impact: f64) -> (Scene, Vec<Vec<usize>>) {
     });
     (sc, bars)
 }
+
+/// 8×8×8 polydisperse spheres dropped from a loose lattice into a box under gravity: no
+/// contact at t = 0, a heap after a few thousand steps.
+pub fn drop_into_box() -> Scene {
+    let mut sc = Scene::default();
+    let m = sc.add_material(FrictMat {
+        name: "grain".into(),
+        young: 1e7,
+        poisson: 0.3,
+        friction_angle: 0.5,
+        density: 2600.0,
+    });
+    let mut seed = 7u64;
+    use fracas::state::spheres::Wall;
+    let (n, spacing) = (8, 0.013);
+    let mut id = 0;
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let r = 0.004 + 0.002 * lcg(&mut seed);
+                let p = [
+                    0.008 + i as f64 * spacing,
+                    0.008 + j as f64 * spacing,
+                    0.008 + k as f64 * spacing,
+                ];
+                let row = sc.add_sphere(id, p, r, m);
+                sc.spheres.vel[row] = [0.2 * (lcg(&mut seed) - 0.5), 0.0, -0.3];
+                id += 1;
+            }
+        }
+    }
+    let side = 0.008 + n as f64 * spacing;
+    for (axis, sense, position) in [
+        (0, 1, 0.0),
+        (0, -1, side),
+        (1, 1, 0.0),
+        (1, -1, side),
+        (2, 1, 0.0),
+    ] {
+        sc.walls.push(Wall {
+            id: 10_000 + sc.walls.len() as u64,
+            axis,
+            sense,
+            position,
+            velocity: 0.0,
+            material: m,
+        });
+    }
+    sc.settings.gravity = [0.0, 0.0, -9.81];
+    sc.settings.damping = 0.2;
+    sc.settings.check_interval = 20;
+    sc
+}

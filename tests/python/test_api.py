@@ -15,7 +15,9 @@ def test_run_returns_float64_state_in_scene_order(scene):
     for arr in (sim.positions, sim.velocities, sim.angular_velocities, sim.forces, sim.torques):
         assert arr.dtype == np.float64 and arr.shape == (scene.num_spheres, 3)
     assert (sim.ids == ids).all()
-    assert sim.step == 200 and sim.time == pytest.approx(200 * sim.dt)
+    # dt follows dt_crit as contacts form (dt_policy "adapt"), within [0.8, 1]·0.5·dt_crit
+    assert sim.step == 200 and sim.time > 0
+    assert 0.4 * sim.dt_crit <= sim.dt <= 0.5 * sim.dt_crit
     assert np.all(sim.positions[:, 2] < scene.positions[:, 2] + 0.01)  # falls
 
 

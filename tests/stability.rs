@@ -1,0 +1,139 @@
+//! Hard cases stay stable, or stop saying why: the critical time step followed as contacts
+//! form (the adapt policy) or enforced (the stop policy), and the guards that stop a run
+//! blowing up while its values stay finite (src/model/stability.rs).
+
+mod common;
+use common::drop_into_box;
+use fracas::scene::{DtPolicy, Scene};
+use fracas::{FracasError, SimOptions, Simulation};
+
+#[test]
+fn the_adapted_time_step_follows_the_contacts_and_stays_below_safety_times_dt_crit() {
+    let mut sim = Simulation::new(drop_into_box(), SimOptions::default()).unwrap();
+    let (dt0, crit0) = (sim.dt(), sim.dt_crit());
+    assert_eq!(dt0, 0.5 * crit0, "starts at safety·dt_crit");
+    let mut worst: f64 = 0.0;
+    for _ in 0..300 {
+        sim.run(20).unwrap();
+        // the estimate of the coming check (made before its step) bounds the dt it keeps
+        worst = worst.max(sim.dt() / sim.dt_crit());
+    }
+    let (c, w) = sim.de().contact_count();
+    println!(
+        "dt {dt0:.4e} -> {:.4e} s, dt_crit {crit0:.4e} -> {:.4e} s, worst dt/dt_crit {worst:.4}, contacts {c} + {w}",
+        sim.dt(),
+        sim.dt_crit()
+    );
+    assert!(c > 512, "a heap formed: {c} contacts");
+    assert!(
+        sim.dt_crit() < 0.7 * crit0,
+        "dt_crit fell as contacts formed"
+    );
+    assert!(worst <= 0.5, "dt stayed ≤ 0.5·dt_crit: {worst}");
+    assert!(sim.dt() >= 0.8 * 0.5 * sim.dt_crit(), "and within the band");
+}
+
+#[test]
+fn a_given_time_step_stops_with_a_named_error_when_contacts_make_it_unstable() {
+    let sc = drop_into_box();
+    let crit0 = Simulation::new(sc.clone(), SimOptions::default())
+        .unwrap()
+        .dt_crit();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt: Some(0.95 * crit0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(sim.model().clock.policy, DtPolicy::Stop);
+    let err = sim.run(6000).unwrap_err();
+    println!("{err}");
+    match err {
+        FracasError::TimeStep { step, dt, dt_crit } => {
+            assert!(
+                step > 0 && step % 20 == 0 && dt > dt_crit,
+                "{step} {dt} {dt_crit}"
+            )
+        }
+        e => panic!("expected a time-step error, got {e}"),
+    }
+}
+
+/// The bouncing box of the issue: the same scene at k·dt_crit with unstable steps allowed.
+fn unstable(factor: f64) -> (Result<(), FracasError>, u64) {
+    let sc = drop_into_box();
+    let crit0 = Simulation::new(sc.clone(), SimOptions::default())
+        .unwrap()
+        .dt_crit();
+    let mut sim = Simulation::new(
+        sc,
+        SimOptions {
+            dt: Some(factor * crit0),
+            allow_unstable: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let r = sim.run(20_000);
+    (r, sim.step_count())
+}
+
+#[test]
+fn unstable_steps_allowed_still_stop_at_a_guard_naming_what_where_and_when() {
+    for factor in [2.0, 4.0, 8.0] {
+        let (r, steps) = unstable(factor);
+        let err = r.expect_err("a blow-up is stopped");
+        println!("{factor} dt_crit: stopped after {steps} steps: {err}");
+        match &err {
+            FracasError::Guard {
+                guard,
+                step,
+                detail,
+                ..
+            } => {
+                assert!(["energy", "speed", "overlap"].contains(&guard.as_str()));
+                assert!(detail.contains("id "), "names the DE: {detail}");
+                assert_eq!(*step, steps);
+            }
+            FracasError::Numeric { .. } => panic!("a guard must stop it before a NaN: {err}"),
+            e => panic!("expected a guard error, got {e}"),
+        }
+    }
+}
+
+#[test]
+fn a_normal_run_never_trips_a_guard() {
+    // the drop into the box at the default time step (adapt), every guard on: impacts,
+    // contacts forming and opening, a heap at rest
+    let mut sim = Simulation::new(drop_into_box(), SimOptions::default()).unwrap();
+    sim.run(6000).unwrap();
+    assert!(sim.energy().balance_error() < 0.5);
+}
+
+#[test]
+fn bad_stability_settings_are_named_errors() {
+    let named = |f: &dyn Fn(&mut Scene), field: &str| {
+        let mut sc = drop_into_box();
+        f(&mut sc);
+        match Simulation::new(sc, SimOptions::default()) {
+            Err(FracasError::Scene { field: got, .. }) => assert_eq!(got, field),
+            Err(e) => panic!("{field}: {e}"),
+            Ok(_) => panic!("{field}: accepted"),
+        }
+    };
+    named(&|s| s.settings.guards.energy = 0.0, "guards.energy");
+    named(&|s| s.settings.guards.speed = -1.0, "guards.speed");
+    named(&|s| s.settings.guards.overlap = f64::NAN, "guards.overlap");
+    named(&|s| s.settings.check_interval = 0, "check_interval");
+    named(&|s| s.settings.dt_safety = Some(1.5), "dt_safety");
+    assert!(matches!(
+        DtPolicy::parse("shrink"),
+        Err(FracasError::Scene { field, .. }) if field == "dt_policy"
+    ));
+    // infinity turns a guard off
+    let mut sc = drop_into_box();
+    sc.settings.guards.energy = f64::INFINITY;
+    assert!(Simulation::new(sc, SimOptions::default()).is_ok());
+}
