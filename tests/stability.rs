@@ -33,20 +33,26 @@ fn the_adapted_time_step_follows_the_contacts_and_stays_below_safety_times_dt_cr
     assert!(sim.dt() >= 0.8 * 0.5 * sim.dt_crit(), "and within the band");
 }
 
-#[test]
-fn a_given_time_step_stops_with_a_named_error_when_contacts_make_it_unstable() {
+/// The drop into the box at a given dt = `factor`·dt_crit (of t = 0).
+fn at(factor: f64, allow_unstable: bool) -> Simulation {
     let sc = drop_into_box();
     let crit0 = Simulation::new(sc.clone(), SimOptions::default())
         .unwrap()
         .dt_crit();
-    let mut sim = Simulation::new(
+    Simulation::new(
         sc,
         SimOptions {
-            dt: Some(0.95 * crit0),
+            dt: Some(factor * crit0),
+            allow_unstable,
             ..Default::default()
         },
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn a_given_time_step_stops_with_a_named_error_when_contacts_make_it_unstable() {
+    let mut sim = at(0.95, false);
     assert_eq!(sim.model().clock.policy, DtPolicy::Stop);
     let err = sim.run(6000).unwrap_err();
     println!("{err}");
@@ -63,19 +69,7 @@ fn a_given_time_step_stops_with_a_named_error_when_contacts_make_it_unstable() {
 
 /// The bouncing box of the issue: the same scene at k·dt_crit with unstable steps allowed.
 fn unstable(factor: f64) -> (Result<(), FracasError>, u64) {
-    let sc = drop_into_box();
-    let crit0 = Simulation::new(sc.clone(), SimOptions::default())
-        .unwrap()
-        .dt_crit();
-    let mut sim = Simulation::new(
-        sc,
-        SimOptions {
-            dt: Some(factor * crit0),
-            allow_unstable: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut sim = at(factor, true);
     let r = sim.run(20_000);
     (r, sim.step_count())
 }
