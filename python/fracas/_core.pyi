@@ -17,6 +17,7 @@ class TimeStepError(SceneError): ...
 class FormatError(FracasError, ValueError): ...
 class FracasIOError(FracasError, OSError): ...
 class NumericError(FracasError, ArithmeticError): ...
+class GuardError(NumericError): ...
 
 def interface_defaults(fck: float, bar_diameter: float) -> dict[str, Any]: ...
 
@@ -135,6 +136,10 @@ class Scene:
     verlet_skin: Optional[float]
     contacts: bool
     max_overlap: float
+    dt_policy: Optional[str]  # "adapt" | "stop" | None
+    dt_safety: Optional[float]
+    check_interval: int
+    guards: dict[str, float]  # energy, speed, overlap
     def add_concrete_material(
         self,
         *,
@@ -281,7 +286,8 @@ class Simulation:
         allow_unstable: bool = False,
         track_energy: bool = True,
         threads: Optional[int] = None,
-        dt_safety: float = 0.5,
+        dt_safety: Optional[float] = None,
+        dt_policy: Optional[str] = None,
         create_links: bool = True,
     ) -> None: ...
     def run(self, steps: int) -> None: ...
