@@ -21,23 +21,31 @@ fn opts() -> SimOptions {
     }
 }
 
-fn serial() -> (Spheres, Vec<Crack>) {
+/// The gathered DEs, the ruptures in (step, ids) order and the links' (intact, held) counts.
+type Outcome = (Spheres, Vec<Crack>, [usize; 2]);
+
+fn outcome(sim: &Simulation) -> Outcome {
+    let l = sim.de().links();
+    let mut cracks = l.cracks.to_vec();
+    cracks.sort_by_key(|c| (c.step, c.ids));
+    (sim.de().spheres.clone(), cracks, [l.intact, l.len()])
+}
+
+fn serial() -> Outcome {
     let (sc, _) = impact_scene(200.0, 0.2);
     let mut sim = Simulation::new(sc, opts()).unwrap();
     sim.run(STEPS).unwrap();
-    let mut cracks = sim.de().links().cracks.to_vec();
-    cracks.sort_by_key(|c| (c.step, c.ids));
-    (sim.de().spheres.clone(), cracks)
+    outcome(&sim)
 }
 
-fn distributed(np: usize) -> (Spheres, Vec<Crack>, Vec<Stats>) {
+fn distributed(np: usize) -> (Outcome, Vec<Stats>) {
     distributed_with(np, fracas::parallel::distributed::Rebalance::default())
 }
 
 fn distributed_with(
     np: usize,
     rebalance: fracas::parallel::distributed::Rebalance,
-) -> (Spheres, Vec<Crack>, Vec<Stats>) {
+) -> (Outcome, Vec<Stats>) {
     let handles: Vec<_> = ThreadComm::world(np)
         .into_iter()
         .map(|comm| {
@@ -48,11 +56,7 @@ fn distributed_with(
                 d.set_rebalance(rebalance);
                 drop(global);
                 d.run(STEPS).unwrap();
-                let g = d.gather_simulation().unwrap().map(|sim| {
-                    let mut cracks = sim.de().links().cracks.to_vec();
-                    cracks.sort_by_key(|c| (c.step, c.ids));
-                    (sim.de().spheres.clone(), cracks)
-                });
+                let g = d.gather_simulation().unwrap().map(|sim| outcome(&sim));
                 (g, d.stats())
             })
         })
@@ -66,8 +70,7 @@ fn distributed_with(
             result = Some(g);
         }
     }
-    let (sp, cracks) = result.unwrap();
-    (sp, cracks, stats)
+    (result.unwrap(), stats)
 }
 
 fn bits(v: &[[f64; 3]]) -> Vec<[u64; 3]> {
@@ -76,10 +79,12 @@ fn bits(v: &[[f64; 3]]) -> Vec<[u64; 3]> {
 
 #[test]
 fn impact_is_bit_identical_on_1_to_4_ranks() {
-    let (s1, c1) = serial();
+    let (s1, c1, n1) = serial();
     assert!(c1.len() > 100, "the impact breaks links: {}", c1.len());
     for np in 2..=4 {
-        let (s, c, stats) = distributed(np);
+        let ((s, c, n), stats) = distributed(np);
+        // broken links whose DEs flew apart are held by no rank, yet gathered
+        assert_eq!(n, n1, "np {np}: links (intact, held)");
         assert_eq!(s.id, s1.id, "np {np}: every DE once, in global order");
         let first_diff = (0..s1.len()).find(|&i| s.pos[i] != s1.pos[i] || s.vel[i] != s1.vel[i]);
         assert_eq!(
@@ -168,14 +173,14 @@ fn leg(
 
 #[test]
 fn repartitions_forced_mid_run_keep_the_bits() {
-    let (s1, c1) = serial();
+    let (s1, c1, n1) = serial();
     // threshold 0 on the measured time: new cuts at every decomposition 300 steps after the last
     let force = fracas::parallel::distributed::Rebalance {
         threshold: 0.0,
         min_interval: 300,
         measure: fracas::parallel::distributed::Imbalance::Time,
     };
-    let (s, c, stats) = distributed_with(3, force);
+    let ((s, c, n), stats) = distributed_with(3, force);
     assert!(
         stats[0].repartitions >= 3,
         "repartitions: {}",
@@ -184,6 +189,7 @@ fn repartitions_forced_mid_run_keep_the_bits() {
     assert_eq!(bits(&s.pos), bits(&s1.pos), "positions");
     assert_eq!(bits(&s.vel), bits(&s1.vel), "velocities");
     assert_eq!(c.len(), c1.len(), "ruptures");
+    assert_eq!(n, n1, "links (intact, held)");
     eprintln!(
         "np 3 with {} forced repartitions: bit-identical to serial after {STEPS} steps",
         stats[0].repartitions
@@ -192,7 +198,7 @@ fn repartitions_forced_mid_run_keep_the_bits() {
 
 #[test]
 fn checkpoint_written_on_2_ranks_resumes_on_3_bit_identical() {
-    let (s1, c1) = serial();
+    let (s1, c1, _) = serial();
     let dir = std::env::temp_dir().join(format!("fracas-dist-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ck = dir.join("np2.fracas");

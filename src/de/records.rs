@@ -143,6 +143,29 @@ impl PairRecords {
         for_each_store!(retain!(self, keep,));
     }
 
+    /// Takes out the store pairs (not the contacts) whose first row `ours` accepts and whose
+    /// second row is not `present`: pairs that only the owner of their first DE carries
+    /// forward (a broken link between DEs that separated beyond a rank's reach), kept aside
+    /// so that a gathered state holds every pair whatever the decomposition.
+    pub fn take_dangling(
+        &mut self,
+        ours: impl Fn(u32) -> bool,
+        present: impl Fn(u32) -> bool,
+    ) -> PairRecords {
+        let mut out = PairRecords::default();
+        macro_rules! take {
+            ($s:ident, $o:ident, $store:ident) => {
+                let (away, kept) = std::mem::take(&mut $s.$store.pairs)
+                    .into_iter()
+                    .partition(|x| ours(x.pair[0]) && !present(x.pair[1]));
+                $s.$store.pairs = kept;
+                $o.$store.pairs = away;
+            };
+        }
+        for_each_store!(take!(self, out,));
+        out
+    }
+
     /// Appends `other`'s records and ruptures.
     pub fn append(&mut self, mut other: PairRecords) {
         self.contacts.append(&mut other.contacts);

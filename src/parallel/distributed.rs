@@ -179,6 +179,10 @@ pub struct Distributed<C: Comm> {
     /// Ruptures of the pairs whose first DE this rank owned when they broke (each logged once
     /// over the ranks).
     log: PairRecords,
+    /// Pairs whose first DE this rank owned at a decomposition while no rank held both DEs
+    /// (broken links whose DEs separated), in global rows: inert, carried to the gathered
+    /// state so that it holds every pair at any rank count.
+    dangling: PairRecords,
     id_row: HashMap<u64, u32>,
     stats: Stats,
     rebalance: Rebalance,
@@ -236,6 +240,7 @@ impl<C: Comm> Distributed<C> {
             guard_scales: global.guard_scales(),
             compute_at_decomposition: 0.0,
             log: PairRecords::default(),
+            dangling: PairRecords::default(),
             id_row: HashMap::new(),
             stats: Stats::default(),
             rebalance: Rebalance::default(),
@@ -273,7 +278,6 @@ impl<C: Comm> Distributed<C> {
         d.log = got.pairs.take_breaks();
         d.log
             .retain_breaks(|ids| row_of.get(&ids[0]).is_some_and(|&k| owner[k] == me));
-        got.pairs.map_rows(|r| take[r as usize].then_some(r));
         d.stats.halo = d.reach(d.r_max);
         // each rank builds its own part: agree, so that a failure stops every rank
         let walls = de.walls.clone();
@@ -322,7 +326,12 @@ impl<C: Comm> Distributed<C> {
             })
             .collect();
         let mut pairs = got.pairs;
-        pairs.map_rows(|g| global.binary_search(&g).ok().map(|x| x as u32));
+        let local = |g: u32| global.binary_search(&g).ok();
+        let dangling = pairs.take_dangling(
+            |g| local(g).is_some_and(|x| owner[x] == me),
+            |g| local(g).is_some(),
+        );
+        pairs.map_rows(|g| local(g).map(|x| x as u32));
         // bonds between two ghosts are not evaluated here (their owners do it; their history
         // comes back with the next decomposition)
         let mine = |r: u32| owner[r as usize] == me;
@@ -337,6 +346,7 @@ impl<C: Comm> Distributed<C> {
             scene_blocked,
         )))?;
         self.sim = sim;
+        self.dangling.append(dangling);
         self.blocked = got.des.iter().map(|r| r.row.blocked).collect();
         self.id_row = got
             .des
@@ -786,6 +796,7 @@ impl<C: Comm> Distributed<C> {
         let mut pairs = de.records().route(&to_rank0, 1).remove(0);
         pairs.map_rows(|r| Some(self.global[r as usize]));
         pairs.append(self.log.clone());
+        pairs.append(self.dangling.clone());
         msg.pairs = pairs;
         let mut msgs = vec![vec![]; self.comm.size()];
         msgs[0] = encode(&msg);
