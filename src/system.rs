@@ -169,8 +169,8 @@ pub trait Subsystem: Send {
     fn integrate(&mut self, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64>;
     /// Work terms that belong to the end of the step (e.g. walls moved by imposed velocity),
     /// added to `e`; `fwd` receives the forward halves that belong to the next step's balance
-    /// (gravity, damping, imposed: the trapezoidal rule of `crate::model`).
-    fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 3]);
+    /// (gravity, damping, imposed, pair: the quadrature of `crate::model`).
+    fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 4]);
     /// Output pieces of the points in `rows` (None: all): for a distributed run, the rank's own.
     fn output(&self, rows: Option<&[usize]>) -> Vec<Piece>;
 }

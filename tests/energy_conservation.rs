@@ -9,8 +9,9 @@
 //! penetration) it is zero while the contact stays closed and stays straight (V quadratic),
 //! ½·kn·u_{n−1}·u_n < 0 when it closes between two samples, −½·kn·u_{n−1}·u_n > 0 when it
 //! opens, and O(kn·u·|Δx|³/D²) from the turning of the normal (D the distance of the centres).
-//! `balance_residual_is_the_leapfrog_switching_defect` checks that the residual the library
-//! reports is exactly this sum, to round-off.
+//! `balance_residual_is_the_leapfrog_switching_defect` checks that the switching energy the
+//! library books (`Energy::switching`) is exactly this sum, to round-off, and that the balance
+//! with it booked closes to round-off.
 
 use fracas::laws::contact::FrictMat;
 use fracas::scene::{DtPolicy, Scene};
@@ -85,7 +86,11 @@ fn packing() -> Scene {
 }
 
 struct Samples {
+    /// Largest energy created by the integration (switching included), relative to the
+    /// largest term.
     max_error: f64,
+    /// Largest balance error with the switching booked (round-off).
+    max_balance: f64,
     with_contacts: usize,
     ke_min: f64,
     ke_max: f64,
@@ -98,6 +103,7 @@ struct Samples {
 fn sample(sim: &mut Simulation, steps: u64) -> Samples {
     let mut s = Samples {
         max_error: 0.0,
+        max_balance: 0.0,
         with_contacts: 0,
         ke_min: f64::INFINITY,
         ke_max: 0.0,
@@ -108,7 +114,8 @@ fn sample(sim: &mut Simulation, steps: u64) -> Samples {
     for k in 1..=steps / 1000 {
         sim.run(1000).unwrap();
         let e = sim.energy();
-        s.max_error = s.max_error.max(e.balance_error());
+        s.max_error = s.max_error.max(e.created().abs() / e.scale());
+        s.max_balance = s.max_balance.max(e.balance_error());
         let (c, w) = sim.de().contact_count();
         if c + w > 0 {
             s.with_contacts += 1;
@@ -119,9 +126,14 @@ fn sample(sim: &mut Simulation, steps: u64) -> Samples {
         s.el_min = s.el_min.min(e.elastic);
         s.el_max = s.el_max.max(e.elastic);
         if [1, 3, 10, 30, 100].contains(&k) || k == steps / 1000 {
-            s.log += &format!("  step {:>6}: balance error {:.3e}, kinetic {:.4e} J, elastic {:.4e} J, contacts {:?}\n", sim.step_count(), e.balance_error(), ke, e.elastic, (c, w));
+            s.log += &format!("  step {:>6}: created {:.3e}, balance error with the switching booked {:.1e}, kinetic {:.4e} J, elastic {:.4e} J, contacts {:?}\n", sim.step_count(), e.created().abs() / e.scale(), e.balance_error(), ke, e.elastic, (c, w));
         }
     }
+    assert!(
+        s.max_balance < 1e-10,
+        "balance with the switching booked: {:e}",
+        s.max_balance
+    );
     s
 }
 
@@ -393,9 +405,10 @@ fn add_defects(d: &mut Defects, prev: &[V3], cur: &[V3], rad: &[f64], walls: &[W
     }
 }
 
-/// invariant − initial reported by the library = Σ of the per-step trapezoid defects computed
-/// here from the positions alone, to round-off, at dt = 0.5·dt_crit; and the closing/opening
-/// events carry almost all of it.
+/// The switching energy booked by the library = invariant − initial = Σ of the per-step
+/// trapezoid defects computed here from the positions alone, to round-off, at dt = 0.5·dt_crit;
+/// the closing/opening events carry almost all of it, and the balance with the switching
+/// booked closes to round-off.
 #[test]
 fn balance_residual_is_the_leapfrog_switching_defect() {
     let sc = packing();
@@ -426,6 +439,7 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
     };
     let steps = 20_000;
     let mut worst: f64 = 0.0;
+    let mut worst_balance: f64 = 0.0;
     let mut log = String::new();
     for k in 1..steps {
         sim.step().unwrap(); // balance of t_k
@@ -435,15 +449,19 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
         let drift = e.invariant() - e.initial;
         let total = d.closing + d.opening + d.closed;
         let scale = e.kinetic_trans + e.kinetic_rot + e.elastic;
-        worst = worst.max((drift - total).abs() / scale);
+        worst = worst
+            .max((drift - total).abs() / scale)
+            .max((e.switching() - total).abs() / scale);
+        worst_balance = worst_balance.max(e.balance_error());
         if k % 5000 == 0 {
             log += &format!(
-                "  step {k:>6}: invariant - initial {drift:+.6e} J = closing {:+.4e} ({} events) + opening {:+.4e} ({} events) + closed {:+.4e}; residual {:+.2e} J; balance error {:.3e}\n",
+                "  step {k:>6}: invariant - initial {drift:+.6e} J = closing {:+.4e} ({} events) + opening {:+.4e} ({} events) + closed {:+.4e}; booked switching {:+.6e} J, residual {:+.2e} J; balance error {:.3e}\n",
                 d.closing,
                 d.n_closing,
                 d.opening,
                 d.n_opening,
                 d.closed,
+                e.switching(),
                 drift - total,
                 e.balance_error()
             );
@@ -451,13 +469,17 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
     }
     let e = sim.energy();
     println!(
-        "dt = {:.4e} s = 0.5 dt_crit, worst |residual|/energy {worst:.2e}\n{log}",
+        "dt = {:.4e} s = 0.5 dt_crit, worst |residual|/energy {worst:.2e}, worst balance error with the switching booked {worst_balance:.2e}\n{log}",
         sim.dt()
     );
     // every step's defect is exactly accounted for: round-off on a sum of ~1e4 terms of ~1e-4 J
     assert!(
         worst < 1e-10,
-        "library balance differs from the trapezoid defects by {worst:e} of the energy"
+        "library balance or switching differs from the trapezoid defects by {worst:e} of the energy"
+    );
+    assert!(
+        worst_balance < 1e-10,
+        "balance with the switching booked: {worst_balance:e}"
     );
     // closing takes energy, opening gives it back, and the switching sum dominates the drift
     assert!(d.n_closing > 1000 && d.n_opening > 1000);
@@ -469,8 +491,8 @@ fn balance_residual_is_the_leapfrog_switching_defect() {
         d.closing + d.opening
     );
     assert!(
-        e.balance_error() > 1e-4,
-        "at 0.5 dt_crit the switching error is expected to exceed 1e-4"
+        e.switching().abs() > 1e-4 * e.scale(),
+        "at 0.5 dt_crit the switching energy is expected to exceed 1e-4 of the energy"
     );
 }
 

@@ -663,20 +663,25 @@ impl Subsystem for DeSystem {
                 e.gravity_work += r.gravity_work;
                 e.damping += r.damping;
                 e.imposed_work += r.imposed_work;
+                e.pair_work += r.pair_work;
                 e.carried[0] += r.gravity_fwd;
                 e.carried[1] += r.damping_fwd;
                 e.carried[2] += r.imposed_fwd;
+                e.carried[3] += r.pair_fwd;
             }
         }
         Ok(self.spheres.len() as u64)
     }
 
-    fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 3]) {
-        // the walls' imposed work, trapezoidal: back half here, forward half to the next step
+    fn end_step(&mut self, ctx: &StepCtx, e: &mut Energy, fwd: &mut [f64; 4]) {
+        // the walls' imposed work, trapezoidal: back half here, forward half to the next step;
+        // the contacts' forces on the walls work the opposite (pair work)
         for (w, f) in self.walls.iter().zip(&self.contacts.wall_force) {
             let push = |dt: f64| 0.5 * f[w.axis as usize] * w.velocity * dt;
             e.imposed_work -= push(ctx.dt_prev);
+            e.pair_work += push(ctx.dt_prev);
             fwd[2] -= push(ctx.dt);
+            fwd[3] += push(ctx.dt);
         }
     }
 

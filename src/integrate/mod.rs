@@ -20,7 +20,7 @@
 use crate::core::lanes::{Lanes, Real, F8, W};
 use crate::core::par::CHUNK;
 use crate::core::vec3::{norm2, sub, V3};
-use crate::state::kinematics::{Points, DOF_ALL, DOF_X};
+use crate::state::kinematics::{Points, DOF_X};
 use crate::system::Phase;
 use rayon::prelude::*;
 
@@ -37,6 +37,8 @@ pub struct ChunkReport {
     pub damping: f64,
     /// Work of the supports imposing velocities on blocked DOFs [J].
     pub imposed_work: f64,
+    /// Work of the points' forces F and torques T (the pair forces), every DOF [J].
+    pub pair_work: f64,
     /// Forward half of the gravity work: force at t_n times half the displacement t_n → t_{n+1},
     /// which belongs to the balance of t_{n+1} [J].
     pub gravity_fwd: f64,
@@ -44,6 +46,8 @@ pub struct ChunkReport {
     pub damping_fwd: f64,
     /// Forward half of the imposed work [J].
     pub imposed_fwd: f64,
+    /// Forward half of the pair work [J].
+    pub pair_fwd: f64,
     /// Largest squared displacement since the last neighbour build [m²].
     pub max_disp2: f64,
     /// First point of the chunk with a non-finite position or velocity (row, field, value).
@@ -123,6 +127,8 @@ struct Predicted {
 struct Booked<T> {
     m: T,
     inertia: [T; 3],
+    f: [T; 3],
+    t: [T; 3],
     v_old: [T; 3],
     w_old: [T; 3],
     v: [T; 3],
@@ -304,6 +310,8 @@ impl Leapfrog {
                     let lanes = Booked {
                         m: mass,
                         inertia,
+                        f,
+                        t,
                         v_old,
                         w_old,
                         v,
@@ -426,39 +434,47 @@ impl Leapfrog {
         counted: Option<&[bool]>,
         rep: &mut ChunkReport,
     ) {
-        let (steps, half) = ([T::splat(self.dt_prev), T::splat(self.dt)], T::splat(0.5));
+        let (h, half) = (T::splat(self.kick_step()), T::splat(0.5));
         let Booked {
             m: mass,
             inertia,
+            f,
+            t,
             v_old,
             w_old,
             v,
             w,
             k: Kick { a0, a, al0, al },
         } = *p;
-        // c·½·x·dt per DOF: the work of the forces c over half a step at speeds x (the back
-        // half over dt_prev) (loops: as
-        // closures, LLVM left them uninlined, outside the caller's AVX2 code)
+        // c·½·x·h per DOF: the work of the forces c over half a step at speeds x, in the
+        // leapfrog's quadrature (module doc) (loops: as closures, LLVM left them uninlined,
+        // outside the caller's AVX2 code)
         let mut damp = [[F8::default(); 3]; 2];
         let mut grav = [[F8::default(); 3]; 2];
         let mut rot = [[F8::default(); 3]; 2];
+        let mut pair = [[F8::default(); 3]; 2];
+        let mut turn = [[F8::default(); 3]; 2];
         for d in 0..3 {
             let drag = mass * (a[d] - a0[d]);
             let weight = mass * T::splat(self.gravity[d]);
             for (n, x) in [v_old[d], v[d]].into_iter().enumerate() {
-                (drag * half * x * steps[n]).store(&mut damp[n][d], 0);
-                (weight * half * x * steps[n]).store(&mut grav[n][d], 0);
+                (drag * half * x * h).store(&mut damp[n][d], 0);
+                (weight * half * x * h).store(&mut grav[n][d], 0);
+                (f[d] * half * x * h).store(&mut pair[n][d], 0);
             }
             if ROT {
                 let spin = inertia[d] * (al[d] - al0[d]);
                 for (n, x) in [w_old[d], w[d]].into_iter().enumerate() {
-                    (spin * half * x * steps[n]).store(&mut rot[n][d], 0);
+                    (spin * half * x * h).store(&mut rot[n][d], 0);
+                    (t[d] * half * x * h).store(&mut turn[n][d], 0);
                 }
             }
         }
         let [damp, damp_fwd] = damp;
         let [grav, grav_fwd] = grav;
         let [rot, rot_fwd] = rot;
+        let [pair, pair_fwd] = pair;
+        let [turn, turn_fwd] = turn;
         let (mut kin, mut kin_rot) = (F8::default(), F8::default());
         (half * mass * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2])).store(&mut kin, 0);
         if ROT {
@@ -474,9 +490,13 @@ impl Leapfrog {
                 rep.damping_fwd -= damp_fwd[d].0[l];
                 rep.gravity_work += grav[d].0[l];
                 rep.gravity_fwd += grav_fwd[d].0[l];
+                rep.pair_work += pair[d].0[l];
+                rep.pair_fwd += pair_fwd[d].0[l];
                 if ROT {
                     rep.damping -= rot[d].0[l];
                     rep.damping_fwd -= rot_fwd[d].0[l];
+                    rep.pair_work += turn[d].0[l];
+                    rep.pair_fwd += turn_fwd[d].0[l];
                 }
             }
             rep.kinetic_trans += kin.0[l];
@@ -488,7 +508,7 @@ impl Leapfrog {
 
     /// Adds the energy terms of one point's predict phase to `rep`.
     fn book<const ROT: bool>(&self, p: &Predicted, rep: &mut ChunkReport) {
-        let (back, dt) = (self.dt_prev, self.dt);
+        let h = self.kick_step();
         let Predicted {
             m,
             inertia,
@@ -501,33 +521,31 @@ impl Leapfrog {
             w,
             k: Kick { a0, a, al0, al },
         } = *p;
-        if blocked != DOF_ALL {
-            for k in 0..3 {
-                if blocked & (DOF_X << k) == 0 {
-                    rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * back;
-                    rep.damping_fwd -= m * (a[k] - a0[k]) * 0.5 * v[k] * dt;
-                    rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * back;
-                    rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * dt;
-                } else if v[k] != 0.0 {
-                    rep.imposed_work -= 0.5 * f[k] * v[k] * back;
-                    rep.imposed_fwd -= 0.5 * f[k] * v[k] * dt;
-                }
-                if !ROT {
-                    continue;
-                }
-                if blocked & (DOF_X << (3 + k)) == 0 {
-                    rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * back;
-                    rep.damping_fwd -= inertia[k] * (al[k] - al0[k]) * 0.5 * w[k] * dt;
-                } else if w[k] != 0.0 {
-                    rep.imposed_work -= 0.5 * t[k] * w[k] * back;
-                    rep.imposed_fwd -= 0.5 * t[k] * w[k] * dt;
-                }
+        for k in 0..3 {
+            let free = blocked & (DOF_X << k) == 0;
+            if free {
+                rep.damping -= m * (a[k] - a0[k]) * 0.5 * v_old[k] * h;
+                rep.damping_fwd -= m * (a[k] - a0[k]) * 0.5 * v[k] * h;
+                rep.gravity_work += m * self.gravity[k] * 0.5 * v_old[k] * h;
+                rep.gravity_fwd += m * self.gravity[k] * 0.5 * v[k] * h;
+            } else if v[k] != 0.0 {
+                rep.imposed_work -= f[k] * 0.5 * v_old[k] * h;
+                rep.imposed_fwd -= f[k] * 0.5 * v[k] * h;
             }
-        } else {
-            for k in 0..3 {
-                rep.imposed_work -= 0.5 * (f[k] * v[k] * back + t[k] * w[k] * back);
-                rep.imposed_fwd -= 0.5 * (f[k] * v[k] * dt + t[k] * w[k] * dt);
+            rep.pair_work += f[k] * 0.5 * v_old[k] * h;
+            rep.pair_fwd += f[k] * 0.5 * v[k] * h;
+            if !ROT {
+                continue;
             }
+            if blocked & (DOF_X << (3 + k)) == 0 {
+                rep.damping -= inertia[k] * (al[k] - al0[k]) * 0.5 * w_old[k] * h;
+                rep.damping_fwd -= inertia[k] * (al[k] - al0[k]) * 0.5 * w[k] * h;
+            } else if w[k] != 0.0 {
+                rep.imposed_work -= t[k] * 0.5 * w_old[k] * h;
+                rep.imposed_fwd -= t[k] * 0.5 * w[k] * h;
+            }
+            rep.pair_work += t[k] * 0.5 * w_old[k] * h;
+            rep.pair_fwd += t[k] * 0.5 * w[k] * h;
         }
         rep.kinetic_trans += 0.5 * m * (v_old[0] * v[0] + v_old[1] * v[1] + v_old[2] * v[2]);
         if ROT {
@@ -603,7 +621,7 @@ struct Fixed<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::state::kinematics::Rotations;
+    use crate::state::kinematics::{Rotations, DOF_ALL};
 
     /// `n` points with random state, forces and blocked DOFs.
     fn points(n: usize) -> [Vec<V3>; 6] {

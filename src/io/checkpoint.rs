@@ -3,7 +3,7 @@
 //! `beam_pairs` the bars' rows), `link_counts` (u32 n×2: each DE's cohesive links at t = 0 and
 //! broken), `pair_records` (u8: the DE subsystem's [`PairRecords`] — contacts in force, every
 //! store's pairs with constants and history, the rupture logs — postcard-encoded, every float
-//! bit for bit), `energy` (f64 1×14, [`Energy::to_row`]) and, in the header, the run counters
+//! bit for bit), `energy` (f64 1×17, [`Energy::to_row`]) and, in the header, the run counters
 //! (`run`: step, time, dt, dt_crit, energy tracking, `layout`). Restarting rebuilds the
 //! neighbour lists, re-attaches the history and continues bit-identically (see
 //! [`Simulation::resume`]).
@@ -18,7 +18,7 @@ use std::path::Path;
 
 /// Layout of the checkpoint arrays this version writes (1: the per-store arrays of fracas
 /// before the pair records).
-const LAYOUT: u32 = 2;
+const LAYOUT: u32 = 3;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 struct RunMeta {
@@ -88,7 +88,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
     let bytes = r.u8s("pair_records", None)?;
     let records: PairRecords = postcard::from_bytes(&bytes)
         .map_err(|e| r.error(format!("pair_records cannot be decoded: {e}")))?;
-    let [e] = r.f64_rows::<14>("energy", Some(1))?[..] else {
+    let [e] = r.f64_rows::<17>("energy", Some(1))?[..] else {
         unreachable!("one row checked")
     };
     let state = RunState {

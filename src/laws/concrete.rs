@@ -290,7 +290,7 @@ pub fn cohesive_links<T: Real>(
         }
     }
     let un = r1 + r2 - d;
-    let fs = shear_trial(
+    let [fs, prev] = shear_trial(
         n,
         alpha,
         r1,
@@ -304,7 +304,7 @@ pub fn cohesive_links<T: Real>(
     );
     s.started = T::mask(true);
     let cap = (p.cohesion + law.tan_phi_i * fnorm).max(zero);
-    let (fs, slip, sliding) = cap_shear(fs, cap * cap, alpha * p.ks);
+    let (fs, slip, sliding) = cap_shear(fs, prev, cap * cap, alpha * p.ks);
     s.shear = fs;
     s.sliding = sliding;
     s.fn_last = fnorm;

@@ -116,7 +116,9 @@ pub struct Bodies<T: Real = f64> {
 /// the shear force `shear` of the previous step along with the contact plane (by n_old × n and
 /// the mean spin about n_old) and decrements it by ks·Δu_s; updates `normal` to `n`. `alpha`
 /// is YADE's (R1 + R2)/(R1 + R2 − u_N), computed by the caller (the laws need it too). Shared
-/// by every law on sphere pairs so that all follow the same kinematics.
+/// by every law on sphere pairs so that all follow the same kinematics. Returns the trial force
+/// and the previous force carried into the new plane (what [`cap_shear`] books the slip
+/// from).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn shear_trial<T: Real>(
@@ -130,7 +132,7 @@ pub fn shear_trial<T: Real>(
     ks: T,
     is_new: T::Mask,
     dt: f64,
-) -> [T; 3] {
+) -> [[T; 3]; 2] {
     let zero = [T::splat(0.0); 3];
     let mut orth = cross(*normal, n);
     let angle = T::splat(dt * 0.5) * dot(*normal, add(b.w1, b.w2));
@@ -151,14 +153,17 @@ pub fn shear_trial<T: Real>(
     let mut fs = shear;
     fs = sub(fs, cross(fs, orth));
     fs = sub(fs, cross(fs, twist));
-    sub(fs, scale(shear_inc, ks))
+    [sub(fs, scale(shear_inc, ks)), fs]
 }
 
-/// Caps the shear force at `max_fs2` = |F_S|max² (YADE's order of operations); returns the
-/// capped force, the energy dissipated by the slip, ((F_trial − F_S)/ks)·F_S [J], and where
-/// it was capped.
+/// Caps the trial shear force `fs` = F_prev − ks·Δu (`prev`: F_prev) at `max_fs2` = |F_S|max²
+/// (YADE's order of operations); returns the capped force, the energy dissipated by the slip
+/// and where it was capped. The dissipation is the trapezoidal work of the spring's force
+/// over the step, ½·(F_prev + F_S)·Δu, less the change of its stored energy,
+/// (|F_S|² − |F_prev|²)/(2·ks): (F_trial − F_S)·(F_prev + F_S)/(2·ks) [J], so that a contact
+/// sliding steadily books no switching energy (`crate::state::energy`).
 #[inline(always)]
-pub fn cap_shear<T: Real>(fs: [T; 3], max_fs2: T, ks: T) -> ([T; 3], T, T::Mask) {
+pub fn cap_shear<T: Real>(fs: [T; 3], prev: [T; 3], max_fs2: T, ks: T) -> ([T; 3], T, T::Mask) {
     let zero = T::splat(0.0);
     let fs2 = norm2(fs);
     let over = fs2.gt(max_fs2);
@@ -169,7 +174,7 @@ pub fn cap_shear<T: Real>(fs: [T; 3], max_fs2: T, ks: T) -> ([T; 3], T, T::Mask)
     let capped = scale(fs, ratio);
     let d = T::select(
         ks.gt(zero),
-        dot(scale(sub(fs, capped), T::splat(1.0) / ks), capped),
+        dot(sub(fs, capped), add(prev, capped)) / (T::splat(2.0) * ks),
         zero,
     );
     (
@@ -199,7 +204,7 @@ pub fn cundall_strack<T: Real>(
 ) -> (PairForce<T>, ContactEnergy<T>) {
     let (zero, half) = (T::splat(0.0), T::splat(0.5));
     let alpha = (r1 + r2) / (r1 + r2 - un);
-    let fs = shear_trial(
+    let [fs, prev] = shear_trial(
         n,
         alpha,
         r1,
@@ -216,7 +221,7 @@ pub fn cundall_strack<T: Real>(
     // the shear spring the bodies feel: shear_trial scales the relative displacement by
     // α = (R1 + R2)/(R1 + R2 − u_N)
     let ks_felt = h.ks * (r1 + r2) / (r1 + r2 - un);
-    let (fs, friction, _) = cap_shear(fs, norm2(fnv) * (h.tan_phi * h.tan_phi), ks_felt);
+    let (fs, friction, _) = cap_shear(fs, prev, norm2(fnv) * (h.tan_phi * h.tan_phi), ks_felt);
     h.shear = fs;
     let elastic = if energy {
         half * (T::select(h.kn.gt(zero), norm2(fnv) / h.kn, zero)
@@ -318,9 +323,10 @@ mod tests {
         assert!((pf.f[0] - 4.0 * alpha).abs() < 1e-12 && e.friction == 0.0);
         let (_, e) = cundall_strack(n, un, 0.01, 0.01, &b, &mut h, false, dt, true);
         assert!((h.shear[0] + 5.0).abs() < 1e-12, "capped at mu F_N");
-        // trial 8α N, slip (8α − 5)/(α·ks) (the displacement the force works on: the shear
-        // kinematics counts it α times), dissipation slip·5
-        assert!((e.friction - (8.0 * alpha - 5.0) / (alpha * ks) * 5.0).abs() < 1e-15);
+        // trial 8α N from 4α N, capped at 5 N: slip (8α − 5)/(α·ks) (the displacement the force
+        // works on: the shear kinematics counts it α times) under the mean force (4α + 5)/2
+        let slip = (8.0 * alpha - 5.0) / (alpha * ks);
+        assert!((e.friction - slip * 0.5 * (4.0 * alpha + 5.0)).abs() < 1e-15);
     }
 
     #[test]

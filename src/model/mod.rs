@@ -5,11 +5,14 @@
 //! [`crate::system::Subsystem`].
 //!
 //! **Energy accounts.** The balance of t_n (kinetic ½·m·v_{n−½}·v_{n+½}, elastic at x_n) takes
-//! the trapezoidal work ½·(F_{n−1} + F_n)·(x_n − x_{n−1}) of the external and damping forces:
-//! the back half of this step's forces and the forward half of the last step's (carried); this
-//! step's forward half waits for the next balance. The back halves of the first step
+//! the work of every force F_n (gravity, damping, supports, pairs) in the leapfrog's quadrature,
+//! ½·F_n·(v_{n−½} + v_{n+½})·h_n with h_n = ½·(dt_{n−1} + dt_n) (the trapezoidal rule
+//! ½·(F_{n−1} + F_n)·(x_n − x_{n−1}) while dt stays): the back half ½·F_n·v_{n−½}·h_n of this
+//! step's forces and the forward half of the last step's (carried); this step's forward half
+//! waits for the next balance. The kinetic energy changes by exactly these works. The back halves of the first step
 //! (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
-//! friction + fracture + plastic + damping − gravity work − imposed work = constant.
+//! friction + fracture + plastic + damping − gravity work − imposed work − switching =
+//! constant, to round-off ([`crate::state::energy::Energy`]).
 
 mod stability;
 
@@ -154,12 +157,14 @@ impl Model {
         en.gravity_work += e.gravity_work + en.carried[0];
         en.damping += e.damping + en.carried[1];
         en.imposed_work += e.imposed_work + en.carried[2];
+        en.pair_work += e.pair_work + en.carried[3];
         let mut next = e.carried;
         for s in self.subsystems_mut() {
             s.end_step(ctx, &mut en, &mut next);
         }
         if !en.started {
             en.initial = en.invariant();
+            en.pair_initial = en.pair_account();
             en.started = true;
         }
         en.carried = next;

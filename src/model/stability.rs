@@ -37,7 +37,7 @@ impl Model {
             tolerance,
         };
         if self.track_energy && energy.started {
-            let created = energy.invariant() - energy.initial;
+            let created = energy.created();
             // the scale: the largest energy term, at least 1e-12 of the scene's ½·M·c² (a
             // scene at rest holds round-off energies only)
             let scale = energy.scale().max(self.energy_floor);

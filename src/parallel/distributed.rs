@@ -190,8 +190,9 @@ pub struct Distributed<C: Comm> {
     /// Energy terms accumulated by this rank's earlier local simulations (and, on rank 0, the
     /// state the run started from): friction, fracture, damping, gravity and imposed works.
     energy_before: Energy,
-    /// The invariant of the whole run at its first step (known to every rank once set).
-    initial: Option<f64>,
+    /// The invariant and the pair account of the whole run at its first step (known to every
+    /// rank once set; [`Energy::initial`], [`Energy::pair_initial`]).
+    initial: Option<[f64; 2]>,
     /// Kinetic and elastic energies of the previous local simulation, reported until the new
     /// one has made a step (they are those of the last force evaluation) [J].
     last_state_energy: [f64; 3],
@@ -252,7 +253,7 @@ impl<C: Comm> Distributed<C> {
         // the run continues the energy accounts of the state it starts from (once: rank 0)
         let e0 = global.energy();
         if e0.started {
-            d.initial = Some(e0.initial);
+            d.initial = Some([e0.initial, e0.pair_initial]);
             if d.comm.rank() == 0 {
                 d.energy_before = cumulative(&e0);
             }
@@ -463,8 +464,9 @@ impl<C: Comm> Distributed<C> {
         r?;
         if self.initial.is_none() && self.sim.tracks_energy() {
             // the first step of the run: the invariant of the whole at its start
-            let mine = self.sim.energy().initial;
-            self.initial = Some(self.sum_over_ranks(&[mine])[0]);
+            let e = self.sim.energy();
+            let sum = self.sum_over_ranks(&[e.initial, e.pair_initial]);
+            self.initial = Some([sum[0], sum[1]]);
         }
         // the ghosts' true displacements count for the local list rebuilds
         self.sim.de_mut().refresh_max_displacement();
@@ -727,12 +729,14 @@ impl<C: Comm> Distributed<C> {
             [local.kinetic_trans, local.kinetic_rot, local.elastic] = self.last_state_energy;
         }
         let e = add_energy(&self.energy_before, &local);
-        let v: [f64; 14] = self
+        let v: [f64; 17] = self
             .sum_over_ranks(&e.to_row())
             .try_into()
-            .expect("14 terms");
+            .expect("17 terms");
+        let [initial, pair_initial] = self.initial.unwrap_or_default();
         Energy {
-            initial: self.initial.unwrap_or(0.0),
+            initial,
+            pair_initial,
             started: self.initial.is_some(),
             ..Energy::from_row(&v)
         }
@@ -840,6 +844,7 @@ fn cumulative(e: &Energy) -> Energy {
         damping: e.damping + e.carried[1],
         gravity_work: e.gravity_work + e.carried[0],
         imposed_work: e.imposed_work + e.carried[2],
+        pair_work: e.pair_work + e.carried[3],
         ..Energy::default()
     }
 }
@@ -856,6 +861,7 @@ fn add_energy(a: &Energy, b: &Energy) -> Energy {
         damping: a.damping + b.damping,
         gravity_work: a.gravity_work + b.gravity_work,
         imposed_work: a.imposed_work + b.imposed_work,
+        pair_work: a.pair_work + b.pair_work,
         ..*b
     }
 }

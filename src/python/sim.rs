@@ -104,9 +104,12 @@ impl Simulation {
         self.inner.step_count()
     }
     /// Energy terms [J] at the last force evaluation: kinetic (trans, rot), elastic, and
-    /// accumulated friction, fracture, plastic, damping, gravity_work, imposed_work;
-    /// `total` = kinetic + elastic, `balance_error` relative (see the docs of
-    /// fracas::simulation::Energy).
+    /// accumulated friction, fracture, plastic, damping, gravity_work, imposed_work, pair_work
+    /// and `switching` (energy created by the time discretisation of the pair forces: contacts
+    /// opening or closing between steps); `total` = kinetic + elastic; `created` (all the
+    /// energy created, switching included, J), `balance_error_J` (created − switching: the
+    /// integration's round-off) and `balance_error` (the same relative to the largest term).
+    /// See the docs of fracas::state::energy::Energy.
     fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         if !self.inner.tracks_energy() {
             return Err(scene_err(
@@ -128,6 +131,10 @@ impl Simulation {
         d.set_item("gravity_work", e.gravity_work)?;
         d.set_item("imposed_work", e.imposed_work)?;
         d.set_item("total", e.kinetic_trans + e.kinetic_rot + e.elastic)?;
+        d.set_item("pair_work", e.pair_work)?;
+        d.set_item("switching", e.switching())?;
+        d.set_item("created", e.created())?;
+        d.set_item("balance_error_J", e.balance_absolute())?;
         d.set_item("balance_error", e.balance_error())?;
         Ok(d)
     }
