@@ -20,6 +20,7 @@ pub mod pipeline;
 pub mod scene;
 pub mod simulation;
 pub mod state;
+pub mod suite;
 pub mod system;
 
 #[cfg(feature = "python")]

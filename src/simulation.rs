@@ -513,6 +513,11 @@ impl Simulation {
     pub fn dt(&self) -> f64 {
         self.model.clock.dt
     }
+    /// The speed guard's bound before its tolerance: wave, initial and imposed speeds + |g|·t
+    /// [m/s].
+    pub fn speed_bound(&self) -> f64 {
+        self.model.speed_bound()
+    }
     /// Critical time step at the last estimate (start, restart, stability checks) [s].
     pub fn dt_crit(&self) -> f64 {
         self.model.clock.dt_crit

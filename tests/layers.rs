@@ -17,6 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["coupling", "contact"],
     &["model", "pipeline", "simulation"],
     &["io", "parallel"],
+    &["suite"],
     &["python", "bin", "lib"],
 ];
 

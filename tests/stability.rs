@@ -1,10 +1,12 @@
 //! Hard cases stay stable, or stop saying why: the critical time step followed as contacts
 //! form (the adapt policy) or enforced (the stop policy), and the guards that stop a run
-//! blowing up while its values stay finite (src/model/stability.rs).
+//! blowing up while its values stay finite (src/model/stability.rs); the small versions of the
+//! stability suite (src/suite/stability.rs, `fracas stability --small`).
 
 mod common;
 use common::drop_into_box;
 use fracas::scene::{DtPolicy, Scene};
+use fracas::suite::stability::{cases, run, table, Size};
 use fracas::{FracasError, SimOptions, Simulation};
 
 #[test]
@@ -103,7 +105,34 @@ fn a_normal_run_never_trips_a_guard() {
     // contacts forming and opening, a heap at rest
     let mut sim = Simulation::new(drop_into_box(), SimOptions::default()).unwrap();
     sim.run(6000).unwrap();
-    assert!(sim.energy().balance_error() < 0.5);
+    let e = sim.energy();
+    assert!(
+        e.balance_error() < 1e-10,
+        "balance with the switching booked: {:e}",
+        e.balance_error()
+    );
+}
+
+#[test]
+fn the_stability_suite_passes_its_thresholds() {
+    let out: Vec<_> = cases(Size::Small).iter().map(run).collect();
+    println!("{}", table(&out));
+    for o in &out {
+        assert!(o.failures().is_empty(), "{}: {:?}", o.name, o.failures());
+    }
+    // the cases are what they say: the impacts break the blocks, free systems report their
+    // momentum, the 0.9 case runs near its limit, the 2-rank run is compared
+    let by = |k: usize| &out[k];
+    for k in [0, 1, 2, 3, 7] {
+        assert!(
+            by(k).broken.unwrap() > 0.1 && by(k).momentum.is_some(),
+            "{}",
+            by(k).name
+        );
+    }
+    assert!(by(5).dt_ratio > 0.85, "dt/dt_crit {}", by(5).dt_ratio);
+    assert_eq!(by(7).identical, Some(true));
+    assert!(out.iter().all(|o| o.steps > 1000 && o.error.is_none()));
 }
 
 #[test]

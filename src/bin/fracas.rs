@@ -46,6 +46,17 @@ enum Command {
     /// Run a scene (or continue a checkpoint), writing VTK frames, energy.csv, checkpoints and
     /// final.fracas into the output directory.
     Run(RunArgs),
+    /// Run the stability suite (hard cases: impacts, stiffness and radius ratios, dt near
+    /// dt_crit, a long undamped run, 2 ranks) and print its table; exit status 1 if a case
+    /// misses a threshold.
+    Stability {
+        /// The small versions (seconds each) instead of the full ones (minutes in all).
+        #[arg(long)]
+        small: bool,
+        /// Also write the table (Markdown) to this file.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Args)]
@@ -378,9 +389,52 @@ fn main() {
             std::process::exit(code)
         }
         Command::Run(a) => run(a),
+        Command::Stability { small, out } => stability(*small, out.as_deref()),
     };
     if let Err(e) = result {
         std::process::exit(report(&e));
+    }
+}
+
+/// `fracas stability`: every case in turn (its row printed as it ends), then the table.
+fn stability(small: bool, out: Option<&Path>) -> fracas::Result<()> {
+    use fracas::suite::stability::{cases, run, table, Size};
+    let size = if small { Size::Small } else { Size::Full };
+    let mut outcomes = vec![];
+    for case in cases(size) {
+        eprintln!("running: {} ({} steps)", case.name, case.steps);
+        let o = run(&case);
+        eprint!(
+            "{}",
+            table(std::slice::from_ref(&o))
+                .lines()
+                .last()
+                .unwrap_or_default()
+        );
+        eprintln!();
+        outcomes.push(o);
+    }
+    let t = table(&outcomes);
+    println!("{t}");
+    if let Some(path) = out {
+        std::fs::write(path, &t).map_err(|e| FracasError::io(path, e))?;
+    }
+    let failed: Vec<&str> = outcomes
+        .iter()
+        .filter(|o| !o.failures().is_empty())
+        .map(|o| o.name.as_str())
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(FracasError::format(
+            "stability suite",
+            format!(
+                "{} case(s) missed a threshold: {}",
+                failed.len(),
+                failed.join("; ")
+            ),
+        ))
     }
 }
 

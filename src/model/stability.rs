@@ -17,6 +17,12 @@ const LOW: f64 = 0.8;
 const SET: f64 = 0.9;
 
 impl Model {
+    /// The speed no point may exceed now, tolerance apart: the wave, initial and imposed
+    /// speeds of the scene ([`Model::speed_scale`]) + |g|·t [m/s].
+    pub fn speed_bound(&self) -> f64 {
+        self.speed_scale + crate::core::vec3::norm2(self.settings.gravity).sqrt() * self.clock.time
+    }
+
     /// Whether the coming step starts with a stability check.
     pub fn check_due(&self) -> bool {
         let k = self.settings.check_interval.max(1);
@@ -52,8 +58,7 @@ impl Model {
                 ));
             }
         }
-        let gravity = crate::core::vec3::norm2(self.settings.gravity).sqrt();
-        let bound = g.speed * (self.speed_scale + gravity * time);
+        let bound = g.speed * self.speed_bound();
         let f = h.fastest;
         if f.speed > bound {
             return Err(trip(

@@ -774,9 +774,9 @@ impl<C: Comm> Distributed<C> {
 
     /// The whole simulation on rank 0 (None elsewhere), as the serial run would hold it:
     /// DEs in global row order, the contacts and bonds with their histories, the ruptures of
-    /// every rank (sorted by step, then ids) and the per-DE link counts (links broken long
-    /// ago between DEs now far apart are not held by any rank; the counts keep them). For
-    /// output and checkpoints, which therefore restart with any number of ranks.
+    /// every rank (sorted by step, then ids), the per-DE link counts and the run's energy
+    /// accounts. For output and checkpoints, which therefore restart with any number of
+    /// ranks.
     pub fn gather_simulation(&self) -> Result<Option<Simulation>> {
         let energy = self.energy();
         let me = self.comm.rank() as u32;

@@ -1,0 +1,241 @@
+//! Scenes of the check suites and the integration tests: a cohesive concrete block hit by a
+//! steel sphere, grains poured into a box, grains rattling in a closed box. Deterministic
+//! (one linear congruential generator), so that a scene has the same bits on every machine.
+
+use crate::laws::concrete::ConcreteMat;
+use crate::laws::contact::FrictMat;
+use crate::scene::Scene;
+use crate::state::spheres::Wall;
+
+/// Mean DE radius of the concrete blocks [m].
+pub const R0: f64 = 0.005;
+
+/// An ordinary concrete (E 30 GPa, ft 3 MPa, c 10 MPa) with interaction range
+/// `interaction_range`.
+pub fn concrete(interaction_range: f64) -> ConcreteMat {
+    ConcreteMat {
+        name: "concrete".into(),
+        young: 30e9,
+        poisson: 0.2,
+        density: 2400.0,
+        alpha: 3.0,
+        beta: 1.0,
+        gamma: 1.0,
+        tensile_strength: 3e6,
+        cohesion: 10e6,
+        friction_angle: 0.5,
+        softening: 1.0,
+        residual_friction_angle: 0.5,
+        interaction_range,
+    }
+}
+
+/// A steel projectile material (frictional contact only), E 200 GPa.
+pub fn steel() -> FrictMat {
+    FrictMat {
+        name: "steel".into(),
+        young: 200e9,
+        poisson: 0.25,
+        friction_angle: 0.5,
+        density: 7800.0,
+    }
+}
+
+/// A deterministic uniform draw in [0, 1).
+pub fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*seed >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A free cohesive concrete block hit by a steel sphere.
+#[derive(Debug, Clone, Copy)]
+pub struct Impact {
+    /// FCC cells per side: 4·cells³ DEs of radii R0·(1 ± spread).
+    pub cells: usize,
+    /// Radius spread [-].
+    pub spread: f64,
+    /// Speed of the projectile, downwards [m/s].
+    pub speed: f64,
+    /// Young's modulus of the projectile [Pa].
+    pub steel_young: f64,
+    /// Projectile radius over R0 [-].
+    pub radius_ratio: f64,
+}
+
+impl Impact {
+    /// The block of the integration tests: 4000 DEs, E 200 GPa, a projectile of 3·R0.
+    pub fn block(speed: f64, spread: f64) -> Impact {
+        Impact {
+            cells: 10,
+            spread,
+            speed,
+            steel_young: 200e9,
+            radius_ratio: 3.0,
+        }
+    }
+
+    /// The scene (no gravity, no walls: momentum is conserved) and the projectile's row. The
+    /// projectile starts 0.5·R0 above the block's top face, over the centre of the block.
+    pub fn scene(&self) -> (Scene, usize) {
+        let mut sc = Scene::default();
+        let m = sc.add_material(concrete(1.3));
+        let p = sc.add_material(FrictMat {
+            young: self.steel_young,
+            ..steel()
+        });
+        let a = 2.42 * R0 * 2f64.sqrt();
+        let n = self.cells;
+        let basis = [
+            [0.0, 0.0, 0.0],
+            [0.5, 0.5, 0.0],
+            [0.5, 0.0, 0.5],
+            [0.0, 0.5, 0.5],
+        ];
+        let mut seed = 4242u64;
+        let mut id = 0;
+        let mut top: f64 = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    for b in &basis {
+                        let mut x = [
+                            (i as f64 + b[0]) * a,
+                            (j as f64 + b[1]) * a,
+                            (k as f64 + b[2]) * a,
+                        ];
+                        for c in &mut x {
+                            *c += 0.005 * R0 * (2.0 * lcg(&mut seed) - 1.0);
+                        }
+                        let r = R0 * (1.0 - self.spread + 2.0 * self.spread * lcg(&mut seed));
+                        sc.add_sphere(id, x, r, m);
+                        top = top.max(x[2] + r);
+                        id += 1;
+                    }
+                }
+            }
+        }
+        let rp = self.radius_ratio * R0;
+        let c = 0.5 * (n as f64 - 0.5) * a;
+        let row = sc.add_sphere(id, [c, c, top + 0.5 * R0 + rp], rp, p);
+        sc.spheres.vel[row] = [0.0, 0.0, -self.speed];
+        (sc, row)
+    }
+}
+
+/// A box of five walls (open at the top) of side `side` around the origin corner, of material
+/// `m`.
+fn open_box(sc: &mut Scene, side: f64, m: u32) {
+    for (axis, sense, position) in [
+        (0, 1, 0.0),
+        (0, -1, side),
+        (1, 1, 0.0),
+        (1, -1, side),
+        (2, 1, 0.0),
+    ] {
+        sc.walls.push(Wall {
+            id: 10_000 + sc.walls.len() as u64,
+            axis,
+            sense,
+            position,
+            velocity: 0.0,
+            material: m,
+        });
+    }
+}
+
+/// A soft frictional grain material (E 10 MPa, tan φ 0.5).
+fn grain() -> FrictMat {
+    FrictMat {
+        name: "grain".into(),
+        young: 1e7,
+        poisson: 0.3,
+        friction_angle: 0.5,
+        density: 2600.0,
+    }
+}
+
+/// 8×8×8 polydisperse spheres dropped from a loose lattice into a box under gravity, damping
+/// 0.2: no contact at t = 0, a heap after a few thousand steps.
+pub fn drop_into_box() -> Scene {
+    let mut sc = Scene::default();
+    let m = sc.add_material(grain());
+    let mut seed = 7u64;
+    let (n, spacing) = (8, 0.013);
+    let mut id = 0;
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let r = 0.004 + 0.002 * lcg(&mut seed);
+                let p = [
+                    0.008 + i as f64 * spacing,
+                    0.008 + j as f64 * spacing,
+                    0.008 + k as f64 * spacing,
+                ];
+                let row = sc.add_sphere(id, p, r, m);
+                sc.spheres.vel[row] = [0.2 * (lcg(&mut seed) - 0.5), 0.0, -0.3];
+                id += 1;
+            }
+        }
+    }
+    open_box(&mut sc, 0.008 + n as f64 * spacing, m);
+    sc.settings.gravity = [0.0, 0.0, -9.81];
+    sc.settings.damping = 0.2;
+    sc.settings.check_interval = 20;
+    sc
+}
+
+/// One grain of radius 10 mm dropped on 400 grains of radius 1 mm (±20 %) lying loose in a
+/// box, under gravity, undamped: contacts between DEs of radius ratio 10 (mass ratio 1000).
+pub fn big_on_small() -> Scene {
+    let mut sc = Scene::default();
+    let m = sc.add_material(grain());
+    let mut seed = 11u64;
+    let (n, layers, spacing, r) = (10, 4, 0.0026, 0.001);
+    let mut id = 0;
+    for k in 0..layers {
+        for j in 0..n {
+            for i in 0..n {
+                let p = [
+                    0.0015 + i as f64 * spacing,
+                    0.0015 + j as f64 * spacing,
+                    0.0015 + k as f64 * spacing,
+                ];
+                let row = sc.add_sphere(id, p, r * (0.8 + 0.4 * lcg(&mut seed)), m);
+                sc.spheres.vel[row] = [0.0, 0.0, -0.1 * lcg(&mut seed)];
+                id += 1;
+            }
+        }
+    }
+    let side = 0.0015 + n as f64 * spacing;
+    let big = sc.add_sphere(id, [0.5 * side, 0.5 * side, 0.025], 0.01, m);
+    sc.spheres.vel[big] = [0.0, 0.0, -0.5];
+    open_box(&mut sc, side, m);
+    sc.settings.gravity = [0.0, 0.0, -9.81];
+    sc
+}
+
+/// 8×8×8 grains (radii 4–6 mm) with random velocities of up to 0.5 m/s rattling in a closed
+/// box, no gravity, no damping: contacts open and close all the time, friction dissipates.
+pub fn rattling_box() -> Scene {
+    let mut sc = drop_into_box();
+    let mut seed = 3u64;
+    for v in &mut sc.spheres.vel {
+        *v = [0.0; 3].map(|_| lcg(&mut seed) - 0.5);
+    }
+    let top = sc.walls[1].position;
+    let m = sc.walls[0].material;
+    sc.walls.push(Wall {
+        id: 10_000 + sc.walls.len() as u64,
+        axis: 2,
+        sense: -1,
+        position: top,
+        velocity: 0.0,
+        material: m,
+    });
+    sc.settings.gravity = [0.0; 3];
+    sc.settings.damping = 0.0;
+    sc.settings.check_interval = 50;
+    sc
+}

@@ -1,0 +1,431 @@
+//! The stability suite: hard cases run to the end, each reporting what a blow-up would show —
+//! an error (NaN, a guard, the time-step limit), the largest dt/dt_crit, the momentum error of
+//! a free system, the energy balance (the switching term booked) and the switching term
+//! itself, the fastest DE against the speed guard's bound, the fraction of links broken, and
+//! for the distributed case whether 2 ranks give the serial run's bits. `fracas stability`
+//! prints the table (docs/stability.md holds one, with the command); tests/stability.rs runs
+//! the small versions against [`Outcome::failures`]' thresholds. The FE, bridging and contact
+//! issues add their hard cases here.
+
+use super::scenes::{big_on_small, drop_into_box, rattling_box, Impact};
+use crate::core::error::FracasError;
+use crate::parallel::distributed::Distributed;
+use crate::parallel::ThreadComm;
+use crate::scene::Scene;
+use crate::{SimOptions, Simulation};
+use std::time::Instant;
+
+/// Momentum error allowed to a free system, relative to its initial momentum [-].
+pub const MOMENTUM: f64 = 1e-12;
+/// Energy balance error allowed (the switching term booked), relative to the largest term [-].
+pub const BALANCE: f64 = 5e-3;
+
+/// The small versions (seconds each, for the tests) or the full ones (the table in docs/).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Size {
+    /// 864-DE blocks, a few thousand steps.
+    Small,
+    /// 4000-DE blocks, up to 10⁵ steps.
+    Full,
+}
+
+/// One case: a scene, the steps to run, options, and on how many ranks.
+pub struct Case {
+    /// What the case is.
+    pub name: String,
+    /// The scene.
+    pub scene: Scene,
+    /// Steps to run.
+    pub steps: u64,
+    /// Time-step options (dt safety, policy).
+    pub opts: SimOptions,
+    /// 1: serial; more: a distributed run on that many ranks (threads of this process),
+    /// compared with the serial run bit for bit.
+    pub ranks: usize,
+}
+
+/// What one case gave.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The case's name.
+    pub name: String,
+    /// DEs of the scene.
+    pub des: usize,
+    /// Steps run.
+    pub steps: u64,
+    /// The error that stopped the run (NaN, guard, time step), if any.
+    pub error: Option<String>,
+    /// Largest dt/dt_crit at the checks [-].
+    pub dt_ratio: f64,
+    /// Largest |P − P₀|/|P₀| (systems without walls, gravity or supports) [-].
+    pub momentum: Option<f64>,
+    /// Largest balance error with the switching booked, relative [-].
+    pub balance: f64,
+    /// |switching| at the end relative to the largest energy term [-].
+    pub switching: f64,
+    /// Largest speed over the speed guard's bound (before its tolerance) [-].
+    pub speed: f64,
+    /// Broken / initial cohesive links at the end (scenes with links).
+    pub broken: Option<f64>,
+    /// Whether the distributed run gave the serial run's positions and velocities bit for bit.
+    pub identical: Option<bool>,
+    /// Wall-clock time [s].
+    pub seconds: f64,
+}
+
+impl Outcome {
+    /// The thresholds this outcome misses (empty: it passes): no error, dt ≤ dt_crit, momentum
+    /// within [`MOMENTUM`], balance within [`BALANCE`], speeds within their bound, the same
+    /// bits on 2 ranks.
+    pub fn failures(&self) -> Vec<String> {
+        let mut out = vec![];
+        if let Some(e) = &self.error {
+            out.push(format!("stopped: {e}"));
+        }
+        if self.dt_ratio > 1.0 {
+            out.push(format!("dt/dt_crit reached {:.3}", self.dt_ratio));
+        }
+        if let Some(p) = self.momentum.filter(|&p| !(p <= MOMENTUM)) {
+            out.push(format!("momentum error {p:.2e} > {MOMENTUM:e}"));
+        }
+        if !(self.balance <= BALANCE) {
+            out.push(format!("balance error {:.2e} > {BALANCE:e}", self.balance));
+        }
+        if !(self.speed <= 1.0) {
+            out.push(format!("speed {:.3} of its bound", self.speed));
+        }
+        if self.identical == Some(false) {
+            out.push("2 ranks differ from the serial run".into());
+        }
+        out
+    }
+}
+
+/// The cases of the suite at `size`.
+pub fn cases(size: Size) -> Vec<Case> {
+    let pick = |small: u64, full: u64| if size == Size::Small { small } else { full };
+    let cells = if size == Size::Small { 6 } else { 10 };
+    let impact = |speed: f64, steel_young: f64, radius_ratio: f64| Impact {
+        cells,
+        spread: 0.2,
+        speed,
+        steel_young,
+        radius_ratio,
+    };
+    let adapting = SimOptions::default();
+    let case = |name: String, scene: Scene, steps: u64, opts: SimOptions, ranks: usize| Case {
+        name,
+        scene,
+        steps,
+        opts,
+        ranks,
+    };
+    let blocks = pick(2000, 4000);
+    vec![
+        case(
+            "steel sphere (3·R0) into a free concrete block at 50 m/s".into(),
+            impact(50.0, 200e9, 3.0).scene().0,
+            blocks,
+            adapting.clone(),
+            1,
+        ),
+        case(
+            "the same at 200 m/s".into(),
+            impact(200.0, 200e9, 3.0).scene().0,
+            blocks,
+            adapting.clone(),
+            1,
+        ),
+        case(
+            "steel/concrete stiffness ratio 10 (E 300 GPa), 100 m/s".into(),
+            impact(100.0, 300e9, 3.0).scene().0,
+            blocks,
+            adapting.clone(),
+            1,
+        ),
+        case(
+            "steel/concrete stiffness ratio 100 (E 3 TPa), 100 m/s".into(),
+            impact(100.0, 3e12, 3.0).scene().0,
+            blocks,
+            adapting.clone(),
+            1,
+        ),
+        case(
+            "radius ratio 10: a 10 mm grain dropped on 1 mm grains, undamped".into(),
+            big_on_small(),
+            pick(5000, 20000),
+            adapting.clone(),
+            1,
+        ),
+        case(
+            "dt = 0.9·dt_crit (adapting) while a pour forms its contacts".into(),
+            drop_into_box(),
+            pick(4000, 20000),
+            SimOptions {
+                dt_safety: Some(0.9),
+                ..SimOptions::default()
+            },
+            1,
+        ),
+        case(
+            "long undamped run: grains rattling in a closed box".into(),
+            rattling_box(),
+            pick(20000, 100000),
+            adapting.clone(),
+            1,
+        ),
+        case(
+            "the 200 m/s impact on 2 ranks".into(),
+            impact(200.0, 200e9, 3.0).scene().0,
+            blocks,
+            adapting,
+            2,
+        ),
+    ]
+}
+
+/// Σ m·v over the DEs [kg·m/s].
+fn momentum(sim: &Simulation) -> [f64; 3] {
+    let s = &sim.de().spheres;
+    let mut p = [0.0; 3];
+    for (m, v) in s.mass.iter().zip(&s.vel) {
+        for k in 0..3 {
+            p[k] += m * v[k];
+        }
+    }
+    p
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// Whether the scene conserves momentum: no walls, no gravity, no blocked DOF.
+fn free(sc: &Scene) -> bool {
+    sc.walls.is_empty()
+        && sc.settings.gravity == [0.0; 3]
+        && sc.spheres.blocked.iter().all(|&b| b == 0)
+}
+
+/// What the samples of a run tracked.
+struct Track {
+    p0: [f64; 3],
+    dt_ratio: f64,
+    momentum: f64,
+    balance: f64,
+    speed: f64,
+}
+
+impl Track {
+    fn sample(&mut self, sim: &Simulation) {
+        self.dt_ratio = self.dt_ratio.max(sim.dt() / sim.dt_crit());
+        let dp = momentum(sim);
+        let err = norm([0, 1, 2].map(|k| dp[k] - self.p0[k])) / norm(self.p0);
+        self.momentum = self.momentum.max(err);
+        self.balance = self.balance.max(sim.energy().balance_error());
+        let fastest = sim
+            .de()
+            .spheres
+            .vel
+            .iter()
+            .map(|&v| norm(v))
+            .fold(0.0, f64::max);
+        self.speed = self.speed.max(fastest / sim.speed_bound());
+    }
+}
+
+fn broken(sim: &Simulation) -> Option<f64> {
+    let l = sim.de().links();
+    (l.len() > 0).then(|| 1.0 - l.intact as f64 / l.len() as f64)
+}
+
+/// Runs `case` (serially, sampling at every stability check; or on `case.ranks` ranks and
+/// serially, comparing the final states).
+pub fn run(case: &Case) -> Outcome {
+    let start = Instant::now();
+    let mut out = Outcome {
+        name: case.name.clone(),
+        des: case.scene.spheres.len(),
+        steps: 0,
+        error: None,
+        dt_ratio: 0.0,
+        momentum: None,
+        balance: 0.0,
+        switching: 0.0,
+        speed: 0.0,
+        broken: None,
+        identical: None,
+        seconds: 0.0,
+    };
+    let opts = SimOptions {
+        track_energy: true,
+        ..case.opts.clone()
+    };
+    let serial = match Simulation::new(case.scene.clone(), opts.clone()) {
+        Ok(s) => s,
+        Err(e) => {
+            out.error = Some(e.to_string());
+            return out;
+        }
+    };
+    let mut track = Track {
+        p0: momentum(&serial),
+        dt_ratio: 0.0,
+        momentum: 0.0,
+        balance: 0.0,
+        speed: 0.0,
+    };
+    let mut sim = serial;
+    let chunk = case.scene.settings.check_interval.max(1);
+    let result = if case.ranks > 1 {
+        distributed(case, &opts)
+    } else {
+        Ok(None)
+    };
+    // the serial run (the reference of a distributed case)
+    while out.steps < case.steps && out.error.is_none() {
+        let k = chunk.min(case.steps - out.steps);
+        match sim.run(k) {
+            Ok(()) => out.steps += k,
+            Err(e) => out.error = Some(e.to_string()),
+        }
+        track.sample(&sim);
+    }
+    let mut last = sim;
+    match result {
+        Ok(Some(d)) => {
+            let same = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+                a.iter()
+                    .flatten()
+                    .map(|x| x.to_bits())
+                    .eq(b.iter().flatten().map(|x| x.to_bits()))
+            };
+            let (a, b) = (&d.de().spheres, &last.de().spheres);
+            out.identical = Some(same(&a.pos, &b.pos) && same(&a.vel, &b.vel));
+            // the distributed run's own figures
+            track.balance = track.balance.max(d.energy().balance_error());
+            track.sample(&d);
+            last = d;
+        }
+        Ok(None) => {}
+        Err(e) => out.error = Some(format!("on {} ranks: {e}", case.ranks)),
+    }
+    let e = last.energy();
+    out.switching = e.switching().abs() / e.scale();
+    out.dt_ratio = track.dt_ratio;
+    out.momentum = free(&case.scene).then_some(track.momentum);
+    out.balance = track.balance;
+    out.speed = track.speed;
+    out.broken = broken(&last);
+    out.seconds = start.elapsed().as_secs_f64();
+    out
+}
+
+/// `case` on `case.ranks` ranks (threads of this process): the gathered final state (with the
+/// run's energy accounts).
+fn distributed(case: &Case, opts: &SimOptions) -> Result<Option<Simulation>, FracasError> {
+    let handles: Vec<_> = ThreadComm::world(case.ranks)
+        .into_iter()
+        .map(|comm| {
+            let (scene, steps) = (case.scene.clone(), case.steps);
+            let opts = SimOptions {
+                threads: Some(1),
+                ..opts.clone()
+            };
+            std::thread::spawn(move || -> Result<Option<Simulation>, FracasError> {
+                let global = Simulation::new(scene, opts.clone())?;
+                let mut d = Distributed::new(&global, comm, opts)?;
+                drop(global);
+                d.run(steps)?;
+                d.gather_simulation()
+            })
+        })
+        .collect();
+    let mut gathered = None;
+    for h in handles {
+        match h.join() {
+            Ok(r) => {
+                if let Some(s) = r? {
+                    gathered = Some(s);
+                }
+            }
+            Err(_) => return Err(FracasError::format("stability suite", "a rank panicked")),
+        }
+    }
+    Ok(gathered)
+}
+
+/// The outcomes as a Markdown table (one row per case), with a verdict column.
+pub fn table(outcomes: &[Outcome]) -> String {
+    let mut t = String::from(
+        "| case | DEs | steps | stopped by | max dt/dt_crit | momentum error | balance error | switching | max speed / bound | links broken | np 2 = np 1 | verdict | s |\n\
+         |---|--:|--:|---|--:|--:|--:|--:|--:|--:|---|---|--:|\n",
+    );
+    let opt = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("—".to_string(), f);
+    for o in outcomes {
+        let fails = o.failures();
+        t += &format!(
+            "| {} | {} | {} | {} | {:.3} | {} | {:.1e} | {:.2e} | {:.3} | {} | {} | {} | {:.1} |\n",
+            o.name,
+            o.des,
+            o.steps,
+            o.error.as_deref().unwrap_or("—"),
+            o.dt_ratio,
+            opt(o.momentum, &|p| format!("{p:.1e}")),
+            o.balance,
+            o.switching,
+            o.speed,
+            opt(o.broken, &|b| format!("{:.1} %", 100.0 * b)),
+            o.identical.map_or("—", |s| if s { "yes" } else { "NO" }),
+            if fails.is_empty() {
+                "pass".to_string()
+            } else {
+                format!("FAIL: {}", fails.join("; "))
+            },
+            o.seconds
+        );
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_outcome_past_any_threshold_fails_naming_it() {
+        let ok = Outcome {
+            name: "x".into(),
+            des: 1,
+            steps: 1,
+            error: None,
+            dt_ratio: 0.5,
+            momentum: Some(1e-15),
+            balance: 1e-14,
+            switching: 0.1,
+            speed: 0.5,
+            broken: None,
+            identical: Some(true),
+            seconds: 0.0,
+        };
+        assert!(ok.failures().is_empty());
+        let bad: [(&str, fn(&mut Outcome)); 7] = [
+            ("stopped", |o| o.error = Some("guard".into())),
+            ("dt/dt_crit", |o| o.dt_ratio = 1.01),
+            ("momentum", |o| o.momentum = Some(2e-12)),
+            ("momentum", |o| o.momentum = Some(f64::NAN)),
+            ("balance", |o| o.balance = 6e-3),
+            ("speed", |o| o.speed = f64::NAN),
+            ("2 ranks", |o| o.identical = Some(false)),
+        ];
+        for (what, f) in bad {
+            let mut o = ok.clone();
+            f(&mut o);
+            let fails = o.failures();
+            assert!(
+                fails.len() == 1 && fails[0].contains(what),
+                "{what}: {fails:?}"
+            );
+        }
+    }
+}
