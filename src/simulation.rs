@@ -6,7 +6,7 @@
 use crate::core::error::{FracasError, Result};
 use crate::de::records::PairRecords;
 use crate::de::DeSystem;
-use crate::model::{Clock, Model};
+use crate::model::{CheckSchedule, Clock, Model};
 use crate::pipeline::Pipeline;
 use crate::scene::{DtPolicy, Scene, Settings};
 use crate::state::energy::Energy;
@@ -77,6 +77,8 @@ pub struct RunState {
     pub energy: Energy,
     /// Whether the energy terms are accumulated.
     pub track_energy: bool,
+    /// When the next stability check comes.
+    pub checks: CheckSchedule,
 }
 
 /// A running simulation.
@@ -144,6 +146,8 @@ impl Simulation {
             dt_crit: f64::INFINITY,
             policy: settings.dt_policy.unwrap_or(DtPolicy::Adapt),
             safety: settings.dt_safety,
+            worst_ratio: 0.0,
+            checks: CheckSchedule::start(settings.check_interval),
         };
         let mut model = Model {
             de,
@@ -268,6 +272,8 @@ impl Simulation {
             dt_crit: run.dt_crit,
             policy: settings.dt_policy.unwrap_or(DtPolicy::Stop),
             safety: settings.dt_safety,
+            worst_ratio: 0.0,
+            checks: run.checks,
         };
         let mut model = Model {
             de,
@@ -298,6 +304,7 @@ impl Simulation {
             dt_crit: c.dt_crit,
             energy: self.model.energy,
             track_energy: self.model.track_energy,
+            checks: c.checks,
         }
     }
 
@@ -517,6 +524,12 @@ impl Simulation {
     /// [m/s].
     pub fn speed_bound(&self) -> f64 {
         self.model.speed_bound()
+    }
+    /// The largest dt/dt_crit of this simulation: at the stability checks (dt the one used up
+    /// to the check) and now [-].
+    pub fn worst_dt_ratio(&self) -> f64 {
+        let c = &self.model.clock;
+        c.worst_ratio.max(c.dt / c.dt_crit)
     }
     /// Critical time step at the last estimate (start, restart, stability checks) [s].
     pub fn dt_crit(&self) -> f64 {

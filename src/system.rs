@@ -154,6 +154,8 @@ pub trait Subsystem: Send {
     fn name(&self) -> &'static str;
     /// Points it integrates (DEs, FE nodes).
     fn points(&self) -> usize;
+    /// The total lumped mass of its points [kg].
+    fn mass(&self) -> f64;
     /// Its own bound on the time step (explicit central difference), with its lumped masses
     /// [s]; infinity if nothing bounds it.
     fn dt_crit(&self) -> f64;

@@ -93,7 +93,8 @@ Measurements (one record every slip_max/``records``)
   1/K_concrete), the stick slope of the loaded-end curve that a rigid bar in an elastic block
   should show.
 * **Energy**: ``energy_balance_error``, fracas' relative balance error at the end (work of the
-  imposed motions = kinetic + elastic + dissipated; ``energy_balance_max`` over the records);
+  imposed motions = kinetic + elastic + dissipated + the contact switching energy, which is
+  booked: round-off; ``energy_balance_max`` over the records);
   ``friction`` the slip work of the links [J].
 * **Quasi-static indicator**: ``quasi_static`` = max K/W_el over the records before the peak
   with F ≥ 10 % of the peak, K the kinetic energy of the free DEs (translations and rotations;

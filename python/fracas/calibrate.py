@@ -408,7 +408,7 @@ class Uniaxial:
     quasi_static_post: float = float("nan")  #: max K/W_el over the test [-]
     stopped: str = ""  #: why the test ended
     links: int = 0  #: cohesive links at t = 0
-    energy_balance_error: float = float("nan")  #: fracas' relative energy balance error at the end
+    energy_balance_error: float = float("nan")  #: fracas' relative energy balance error at the end (switching booked)
     #: the section behind ``area``: dict(shape='box', width=, depth=) (A = width·depth, along the
     #: lateral axes in increasing order) or dict(shape='cylinder', radius=) (A = π·radius²) [m],
     #: with source 'given' (``section``'s dimensions) or 'DEs' (the spheres' extent)

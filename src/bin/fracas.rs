@@ -305,10 +305,11 @@ fn run(a: &RunArgs) -> Result<(), FracasError> {
         );
     }
     println!(
-        "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (dt/dt_crit = {:.4})",
+        "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (dt/dt_crit = {:.4}; the largest over the run's checks {:.4})",
         sim.dt(),
         sim.dt_crit(),
-        sim.dt() / sim.dt_crit()
+        sim.dt() / sim.dt_crit(),
+        sim.worst_dt_ratio()
     );
     println!(
         "output: {} ({} VTK frames, final checkpoint {})",
@@ -586,6 +587,12 @@ mod distributed {
                 st.time_imbalance,
                 st.repartitions,
                 if st.repartitions > 0 { format!(" (the last one to {:.3})", st.imbalance_after_repartition) } else { String::new() }
+            );
+            println!(
+                "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (the largest dt/dt_crit over the run's checks {:.4})",
+                d.local().dt(),
+                d.local().dt_crit(),
+                d.worst_dt_ratio()
             );
             println!(
                 "output: {} (final checkpoint {})",

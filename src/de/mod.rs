@@ -610,6 +610,10 @@ impl Subsystem for DeSystem {
         self.spheres.len()
     }
 
+    fn mass(&self) -> f64 {
+        self.spheres.mass.iter().sum()
+    }
+
     fn dt_crit(&self) -> f64 {
         DeSystem::dt_crit(self)
     }

@@ -12,6 +12,7 @@ use super::container::{Kind, Reader, Writer};
 use super::scene_file::{read_scene_parts, scene_meta, write_spheres};
 use crate::core::error::Result;
 use crate::de::records::PairRecords;
+use crate::model::CheckSchedule;
 use crate::simulation::{RunState, Simulation};
 use crate::state::energy::Energy;
 use std::path::Path;
@@ -29,6 +30,8 @@ struct RunMeta {
     track_energy: bool,
     #[serde(default = "first_layout")]
     layout: u32,
+    /// The stability checks' schedule (layout 3 on).
+    checks: Option<CheckSchedule>,
 }
 
 fn first_layout() -> u32 {
@@ -56,6 +59,7 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
         dt_crit: run.dt_crit,
         track_energy: run.track_energy,
         layout: LAYOUT,
+        checks: Some(run.checks),
     };
     let mut header = scene_meta(&scene);
     header["run"] = serde_json::to_value(&meta).expect("run metadata serialises");
@@ -98,6 +102,9 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
         dt_crit: run.dt_crit,
         energy: Energy::from_row(&e),
         track_energy: run.track_energy,
+        checks: run
+            .checks
+            .ok_or_else(|| r.error("the run's check schedule is missing".to_string()))?,
     };
     let mut sim = Simulation::resume(scene, &counts, records, state, threads, true)?;
     sim.estimate_dt_crit();

@@ -15,6 +15,7 @@
 //! constant, to round-off ([`crate::state::energy::Energy`]).
 
 mod stability;
+pub use stability::CheckSchedule;
 
 use crate::de::{DeFacts, DeSystem};
 use crate::scene::{DtPolicy, Settings};
@@ -38,6 +39,11 @@ pub struct Clock {
     pub policy: DtPolicy,
     /// The fraction of dt_crit the user gave (None: 0.5, see [`Clock::safety`]).
     pub safety: Option<f64>,
+    /// The largest dt/dt_crit met at a stability check since the model was built, dt the one
+    /// used up to the check (before the policy changes it) [-].
+    pub worst_ratio: f64,
+    /// When the next stability check comes ([`CheckSchedule`]).
+    pub checks: CheckSchedule,
 }
 
 impl Clock {
@@ -124,7 +130,7 @@ impl Model {
     /// Sets the guards' scales from the subsystems as they stand.
     pub fn set_guard_scales(&mut self) {
         self.speed_scale = self.speed_scale_now();
-        let mass: f64 = self.de.spheres.mass.iter().sum();
+        let mass: f64 = self.subsystems().iter().map(|s| s.mass()).sum();
         self.energy_floor = 1e-12 * 0.5 * mass * self.speed_scale.powi(2);
     }
 

@@ -4,6 +4,14 @@
 //! ([`crate::scene::DtPolicy`]). A serial run checks its own health; a distributed run
 //! combines the ranks' reports ([`Health::worse`]) and sums their energies first, so that
 //! every rank takes the same decision.
+//!
+//! The checks follow a schedule ([`CheckSchedule`]): every `check_interval` steps while the
+//! stiffness is steady; when dt_crit fell far enough between two checks that the dt in use
+//! passed the policy's limit (safety·dt_crit when adapting, dt_crit when stopping), the
+//! interval halves (down to 1) so that a forming heap is followed closely; it doubles back
+//! (up to `check_interval`) once dt_crit moves by less than 5 % between checks. The schedule
+//! depends on the run's dt_crit only, so it is the same at any rank count, and it travels with
+//! checkpoints and decompositions.
 
 use super::Model;
 use crate::core::error::{FracasError, Result};
@@ -11,10 +19,32 @@ use crate::scene::DtPolicy;
 use crate::state::energy::Energy;
 use crate::system::Health;
 
-/// The band of [`DtPolicy::Adapt`]: dt stays while within [LOW, 1]·safety·dt_crit, else it
-/// is set to SET·safety·dt_crit.
+/// The band of [`DtPolicy::Adapt`]: dt stays while within [LOW, 1]·safety·dt_crit; above, it
+/// is cut to SET·safety·dt_crit at once; below, it rises towards that by at most a factor
+/// RISE per check (a dt_crit that rises is often a collision ending, and the next one would
+/// find dt too long).
 const LOW: f64 = 0.8;
 const SET: f64 = 0.9;
+const RISE: f64 = 1.1;
+/// dt_crit is steady when it changed by less than this between two checks [-].
+const STEADY: f64 = 0.05;
+
+/// When the next stability check comes, and the interval in use (≤ `check_interval`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct CheckSchedule {
+    /// Step that begins with the next check.
+    pub next: u64,
+    /// Steps between checks now.
+    pub every: u64,
+}
+
+impl CheckSchedule {
+    /// The schedule of a run starting at step 0: every `interval` steps.
+    pub fn start(interval: u64) -> CheckSchedule {
+        let every = interval.max(1);
+        CheckSchedule { next: every, every }
+    }
+}
 
 impl Model {
     /// The speed no point may exceed now, tolerance apart: the wave, initial and imposed
@@ -25,8 +55,7 @@ impl Model {
 
     /// Whether the coming step starts with a stability check.
     pub fn check_due(&self) -> bool {
-        let k = self.settings.check_interval.max(1);
-        self.clock.step > 0 && self.clock.step.is_multiple_of(k)
+        self.clock.step > 0 && self.clock.step >= self.clock.checks.next
     }
 
     /// The guards, then the time-step policy, on `h` (the run's health) and `energy` (the
@@ -83,19 +112,38 @@ impl Model {
             ));
         }
         let c = &mut self.clock;
-        c.dt_crit = h.dt_crit;
         let safety = c.safety();
+        let limit = match c.policy {
+            DtPolicy::Adapt => safety,
+            DtPolicy::Stop => 1.0,
+        };
+        let max = self.settings.check_interval.max(1);
+        let s = &mut c.checks;
+        s.every = if c.dt > limit * h.dt_crit {
+            (s.every / 2).max(1)
+        } else if (h.dt_crit - c.dt_crit).abs() < STEADY * c.dt_crit {
+            (2 * s.every).min(max)
+        } else {
+            s.every.min(max)
+        };
+        s.next = step + s.every;
+        c.dt_crit = h.dt_crit;
+        c.worst_ratio = c.worst_ratio.max(c.dt / h.dt_crit);
         match c.policy {
             DtPolicy::Adapt if h.dt_crit.is_finite() => {
                 let target = safety * h.dt_crit;
                 if !(c.dt <= target && c.dt >= LOW * target) {
+                    let dt = if c.dt > target {
+                        SET * target
+                    } else {
+                        (SET * target).min(RISE * c.dt)
+                    };
                     log::info!(
-                        "step {step}: dt {:e} s -> {:e} s (dt_crit {:e} s)",
+                        "step {step}: dt {:e} s -> {dt:e} s (dt_crit {:e} s)",
                         c.dt,
-                        SET * target,
                         h.dt_crit
                     );
-                    c.dt = SET * target;
+                    c.dt = dt;
                     self.settings.dt = Some(c.dt);
                 }
             }

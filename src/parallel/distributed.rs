@@ -45,6 +45,7 @@ use crate::core::error::{FracasError, Result};
 use crate::core::vec3::{norm2, sub, V3};
 use crate::de::records::{spheres_of, DeRow, PairRecords};
 use crate::laws::Material;
+use crate::model::CheckSchedule;
 use crate::scene::{InterfaceSpec, Scene, Settings};
 use crate::simulation::{RunState, SimOptions, Simulation};
 use crate::state::energy::Energy;
@@ -168,6 +169,10 @@ pub struct Distributed<C: Comm> {
     opts: SimOptions,
     dt: f64,
     dt_crit: f64,
+    /// The largest dt/dt_crit at the checks of the whole run [-].
+    worst_ratio: f64,
+    /// The run's check schedule (carried into each new local simulation).
+    checks: CheckSchedule,
     skin: f64,
     r_max: f64,
     /// Longest intact bond at the last decomposition (all ranks) [m].
@@ -235,6 +240,8 @@ impl<C: Comm> Distributed<C> {
             opts,
             dt: global.dt(),
             dt_crit: global.dt_crit(),
+            worst_ratio: 0.0,
+            checks: global.run_state().checks,
             skin: de.verlet_skin(),
             r_max: s.radius.iter().copied().fold(0.0, f64::max),
             link_reach: de.longest_bond(),
@@ -421,12 +428,19 @@ impl<C: Comm> Distributed<C> {
             dt_crit: self.dt_crit,
             energy,
             track_energy: self.opts.track_energy,
+            checks: self.checks,
         };
         let mut sim = Simulation::resume(scene, &counts, pairs, run, self.opts.threads, strict)?;
         sim.set_checks_by_caller();
         sim.set_guard_scales(self.guard_scales);
         sim.set_allow_unstable(self.opts.allow_unstable);
         Ok(sim)
+    }
+
+    /// The largest dt/dt_crit of the run: at the stability checks (dt the one used up to the
+    /// check) and now; the same on every rank [-].
+    pub fn worst_dt_ratio(&self) -> f64 {
+        self.worst_ratio.max(self.dt / self.dt_crit)
     }
 
     /// The worst health over the ranks (collective; the same on every rank).
@@ -444,9 +458,11 @@ impl<C: Comm> Distributed<C> {
         if self.sim.check_due() {
             // the stability check on the whole run: every rank takes the same decision
             let (h, e) = (self.health(), self.energy());
+            self.worst_ratio = self.worst_ratio.max(self.dt / h.dt_crit);
             let r = self.sim.check(&h, &e);
             self.agree(r)?;
             (self.dt, self.dt_crit) = (self.sim.dt(), self.sim.dt_crit());
+            self.checks = self.sim.run_state().checks;
         }
         let t0 = std::time::Instant::now();
         let stepped = self.sim.run(1);

@@ -76,8 +76,9 @@ fn fifty() -> u64 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DtPolicy {
     /// dt follows the estimate (YADE's GlobalStiffnessTimeStepper habit): it is kept within
-    /// [0.8, 1]·safety·dt_crit and set to 0.9·safety·dt_crit when it leaves that band (a
-    /// scene whose stiffness does not change keeps its first dt, and its bits).
+    /// [0.8, 1]·safety·dt_crit, cut to 0.9·safety·dt_crit when above, raised towards it by
+    /// at most 10 % per check when below (a scene whose stiffness does not change keeps its
+    /// first dt, and its bits).
     Adapt,
     /// dt stays; the run stops with a time-step error naming the step when dt exceeds
     /// dt_crit (unless it allows unstable steps). The limit is dt_crit itself, not the
