@@ -77,3 +77,27 @@ def test_usage_and_run_errors_are_one_line(tmp_path):
     r = run_cli("run", q, "--steps", 100, "--out", tmp_path / "o")
     assert r.returncode == 1 and "numerical blow-up" in r.stderr.splitlines()[-1]
     assert (tmp_path / "o" / "des.pvd").exists(), "output written before the failure stays"
+
+
+def test_stability_suite_command_prints_its_table_and_passes(tmp_path):
+    out = tmp_path / "table.md"
+    r = run_cli("stability", "--small", "--out", out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    assert len(rows) == 8 and all("| pass |" in row for row in rows), r.stdout
+    assert out.read_text() in r.stdout + "\n"
+    assert "the 200 m/s impact on 2 ranks" in rows[-1] and "| yes |" in rows[-1]
+
+
+def test_energy_csv_books_the_switching_and_closes_to_round_off(tmp_path):
+    p = tmp_path / "s.fracas"
+    small_scene(n=64, seed=2).save(str(p))
+    out = tmp_path / "out"
+    r = run_cli("run", p, "--steps", 400, "--vtk-every", 100, "--out", out)
+    assert r.returncode == 0, r.stderr
+    lines = (out / "energy.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    assert head[-4:] == ["pair_work_J", "switching_J", "balance_error_J", "balance_error_rel"]
+    last = dict(zip(head, map(float, lines[-1].split(","))))
+    assert last["balance_error_rel"] < 1e-12 and last["switching_J"] != 0.0
+    assert "contact switching" in r.stdout
