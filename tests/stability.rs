@@ -130,7 +130,7 @@ fn the_stability_suite_passes_its_thresholds() {
             by(k).name
         );
     }
-    assert!(by(5).dt_ratio > 0.85, "dt/dt_crit {}", by(5).dt_ratio);
+    assert!(by(5).dt_met > 0.85, "dt/dt_crit {}", by(5).dt_met);
     assert_eq!(by(7).identical, Some(true));
     assert!(out.iter().all(|o| o.steps > 1000 && o.error.is_none()));
 }

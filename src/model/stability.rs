@@ -9,7 +9,10 @@
 //! stiffness is steady; when dt_crit fell far enough between two checks that the dt in use
 //! passed the policy's limit (safety·dt_crit when adapting, dt_crit when stopping), the
 //! interval halves (down to 1) so that a forming heap is followed closely; it doubles back
-//! (up to `check_interval`) once dt_crit moves by less than 5 % between checks. The schedule
+//! (up to `check_interval`) once dt_crit moves by less than 5 % between checks. A contact
+//! that forms between two checks can stiffen a DE's rows at once (one contact more on a DE
+//! with one lowers its dt_crit by 1 − 1/√2 = 29 %): the dt in use then exceeds its limit until
+//! the next check, which the largest ratio met at the checks shows ([`Clock::worst_ratio`]). The schedule
 //! depends on the run's dt_crit only, so it is the same at any rank count, and it travels with
 //! checkpoints and decompositions.
 
@@ -117,18 +120,9 @@ impl Model {
             DtPolicy::Adapt => safety,
             DtPolicy::Stop => 1.0,
         };
-        let max = self.settings.check_interval.max(1);
-        let s = &mut c.checks;
-        s.every = if c.dt > limit * h.dt_crit {
-            (s.every / 2).max(1)
-        } else if (h.dt_crit - c.dt_crit).abs() < STEADY * c.dt_crit {
-            (2 * s.every).min(max)
-        } else {
-            s.every.min(max)
-        };
-        s.next = step + s.every;
+        let (dt_used, crit_before) = (c.dt, c.dt_crit);
         c.dt_crit = h.dt_crit;
-        c.worst_ratio = c.worst_ratio.max(c.dt / h.dt_crit);
+        c.worst_ratio = c.worst_ratio.max(dt_used / h.dt_crit);
         match c.policy {
             DtPolicy::Adapt if h.dt_crit.is_finite() => {
                 let target = safety * h.dt_crit;
@@ -156,6 +150,18 @@ impl Model {
             }
             _ => {}
         }
+        // the schedule: sooner when dt passed its limit, later when dt_crit is steady
+        let fall = 1.0 - h.dt_crit / crit_before;
+        let max = self.settings.check_interval.max(1);
+        let s = &mut c.checks;
+        s.every = if dt_used > limit * h.dt_crit {
+            (s.every / 2).max(1)
+        } else if fall.abs() < STEADY {
+            (2 * s.every).min(max)
+        } else {
+            s.every.min(max)
+        };
+        s.next = step + s.every;
         Ok(())
     }
 }

@@ -60,9 +60,10 @@ def test_energy_dict_and_balance(scene):
 
 
 def test_energy_balance_converges_with_dt_when_frictionless():
-    """Falling frictionless spheres bouncing on a floor: gravity work = kinetic + elastic up to
-    the leapfrog's error at contact onset/release, O(dt²) (measured 1.8e-2, 7e-4, 3e-5 at
-    dt/dt_crit = 0.5, 0.1, 0.02)."""
+    """Falling frictionless spheres bouncing on a floor: gravity work = kinetic + elastic + the
+    switching energy (the leapfrog's error at contact onset/release, O(dt²): measured 1.8e-2,
+    7e-4, 3e-5 at dt/dt_crit = 0.5, 0.1, 0.02), which is booked: the balance closes to
+    round-off, and the switching term converges with dt."""
     errors = []
     for ds in (0.4, 0.04):
         base = small_scene()
@@ -75,7 +76,8 @@ def test_energy_balance_converges_with_dt_when_frictionless():
         sim.run(int(0.12 / sim.dt))
         e = sim.energy()
         assert e["friction"] == 0 and e["gravity_work"] > 1e-3
-        errors.append(e["balance_error"])
+        assert e["balance_error"] < 1e-10, "the balance closes with the switching booked"
+        errors.append(abs(e["switching"]) / e["gravity_work"])
     assert errors[1] < 1e-3 and errors[1] < errors[0] / 10, errors
 
 
