@@ -1,27 +1,15 @@
-//! What the Rust benchmarks share: the concrete of the benchmark blocks, the bars' steel, a deterministic
-//! random draw, the process CPU time and medians.
+//! What the Rust benchmarks share: the concrete of the benchmark blocks, the bars' steel, the
+//! suite's deterministic random draw, the process CPU time and medians.
 #![allow(dead_code)]
 
 use fracas::laws::concrete::ConcreteMat;
+#[allow(unused_imports)]
+pub use fracas::suite::scenes::lcg;
 
-/// The concrete of `benches/cohesive_vs_yade.py` (interaction range 1.2: the 12 nearest FCC
-/// neighbours are linked).
+/// The concrete of `benches/cohesive_vs_yade.py` (the suite's concrete with interaction range
+/// 1.2: the 12 nearest FCC neighbours are linked).
 pub fn concrete() -> ConcreteMat {
-    ConcreteMat {
-        name: "concrete".into(),
-        young: 30e9,
-        poisson: 0.2,
-        density: 2400.0,
-        alpha: 3.0,
-        beta: 1.0,
-        gamma: 1.0,
-        tensile_strength: 3e6,
-        cohesion: 10e6,
-        friction_angle: 0.5,
-        softening: 1.0,
-        residual_friction_angle: 0.5,
-        interaction_range: 1.2,
-    }
+    fracas::suite::scenes::concrete(1.2)
 }
 
 /// Reinforcing steel B500 (E 200 GPa, σy 500 MPa, Et = E/100, σr 620 MPa, εmax 5 %).
@@ -37,14 +25,6 @@ pub fn steel() -> fracas::laws::steel::SteelMat {
         rupture_strain: 0.05,
         friction_angle: 0.5,
     }
-}
-
-/// A deterministic uniform draw in [0, 1).
-pub fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// CPU time of this process (all threads), from /proc/self/stat (clock ticks of 10 ms) [s].
