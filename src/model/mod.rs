@@ -9,8 +9,8 @@
 //! ½·F_n·(v_{n−½} + v_{n+½})·h_n with h_n = ½·(dt_{n−1} + dt_n) (the trapezoidal rule
 //! ½·(F_{n−1} + F_n)·(x_n − x_{n−1}) while dt stays): the back half ½·F_n·v_{n−½}·h_n of this
 //! step's forces and the forward half of the last step's (carried); this step's forward half
-//! waits for the next balance. The kinetic energy changes by exactly these works. The back halves of the first step
-//! (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
+//! waits for the next balance. The kinetic energy changes by exactly these works. The back
+//! halves of the first step (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
 //! friction + fracture + plastic + damping − gravity work − imposed work − switching =
 //! constant, to round-off ([`crate::state::energy::Energy`]).
 

@@ -12,9 +12,9 @@
 //! (up to `check_interval`) once dt_crit moves by less than 5 % between checks. A contact
 //! that forms between two checks can stiffen a DE's rows at once (one contact more on a DE
 //! with one lowers its dt_crit by 1 − 1/√2 = 29 %): the dt in use then exceeds its limit until
-//! the next check, which the largest ratio met at the checks shows ([`Clock::worst_ratio`]). The schedule
-//! depends on the run's dt_crit only, so it is the same at any rank count, and it travels with
-//! checkpoints and decompositions.
+//! the next check, which the largest ratio met at the checks shows
+//! ([`super::Clock::worst_ratio`]). The schedule depends on the run's dt_crit only, so it is
+//! the same at any rank count, and it travels with checkpoints and decompositions.
 
 use super::Model;
 use crate::core::error::{FracasError, Result};
