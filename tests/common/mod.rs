@@ -3,6 +3,7 @@
 
 use fracas::scene::Scene;
 
+#[allow(unused_imports)]
 pub use fracas::suite::scenes::{concrete, drop_into_box, lcg, steel, R0};
 
 /// The cohesive FCC block of 4000 DEs (radii R0·(1 ± spread)) and a steel projectile of radius
