@@ -326,7 +326,6 @@ pub fn run(case: &Case) -> Outcome {
             let (a, b) = (&d.de().spheres, &last.de().spheres);
             out.identical = Some(same(&a.pos, &b.pos) && same(&a.vel, &b.vel));
             // the distributed run's own figures
-            track.balance = track.balance.max(d.energy().balance_error());
             track.sample(&d);
             last = d;
         }
