@@ -12,6 +12,7 @@ use crate::scene::{DtPolicy, Scene, Settings};
 use crate::state::energy::Energy;
 use crate::system::Piece;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// How a simulation is set up beyond its scene.
 #[derive(Debug, Clone)]
@@ -79,6 +80,8 @@ pub struct RunState {
     pub track_energy: bool,
     /// When the next stability check comes.
     pub checks: CheckSchedule,
+    /// The largest dt/dt_crit of the run's steps so far ([`Clock::worst_ratio`]) [-].
+    pub worst_ratio: f64,
 }
 
 /// A running simulation.
@@ -188,6 +191,7 @@ impl Simulation {
         model.clock.dt = dt;
         model.clock.dt_prev = dt;
         model.clock.dt_crit = dt_crit;
+        model.clock.worst_ratio = dt / dt_crit;
         model.settings.dt = Some(dt);
         let pipeline = Pipeline::build(&model.facts());
         log::info!(
@@ -272,7 +276,7 @@ impl Simulation {
             dt_crit: run.dt_crit,
             policy: settings.dt_policy.unwrap_or(DtPolicy::Stop),
             safety: settings.dt_safety,
-            worst_ratio: 0.0,
+            worst_ratio: run.worst_ratio,
             checks: run.checks,
         };
         let mut model = Model {
@@ -305,6 +309,7 @@ impl Simulation {
             energy: self.model.energy,
             track_energy: self.model.track_energy,
             checks: c.checks,
+            worst_ratio: c.worst_ratio,
         }
     }
 
@@ -343,39 +348,78 @@ impl Simulation {
         })
     }
 
-    /// One step of the pipeline, after the stability check when one is due
-    /// ([`Settings::check_interval`]; a distributed run makes it over all ranks instead, see
-    /// [`Simulation::set_checks_by_caller`]).
+    /// One step of the pipeline: its forces, then the stability check when one is due
+    /// ([`Settings::check_interval`]) or when a contact formed at this step lowered dt_crit
+    /// past the policy's limit ([`Model::tripwire`]), then its advance (a distributed run
+    /// makes the check over all ranks instead, see [`Simulation::set_checks_by_caller`]).
     pub fn step(&mut self) -> Result<()> {
-        if !self.checks_by_caller && self.model.check_due() {
-            let h = self.model.health();
-            let e = self.model.energy;
-            self.model.check(&h, &e, self.allow_unstable)?;
+        self.pipeline.forces(&mut self.model)?;
+        if !self.checks_by_caller {
+            let t0 = Instant::now();
+            let formed = self.model.formed_dt_crit();
+            let tripped = self.model.tripwire(formed, self.allow_unstable);
+            let checked = tripped || self.model.check_due();
+            if checked {
+                let h = self.model.health();
+                let e = self.model.energy;
+                self.model.check(&h, &e, self.allow_unstable, tripped)?;
+            }
+            self.pipeline
+                .count_check(checked, t0.elapsed().as_secs_f64());
         }
-        self.pipeline.step(&mut self.model)
+        self.pipeline.advance(&mut self.model)
+    }
+
+    /// The forces of the coming step (the first half of [`Simulation::step`], for a caller
+    /// that makes the checks: a distributed run).
+    pub fn forces(&mut self) -> Result<()> {
+        self.install(|s| s.pipeline.forces(&mut s.model))
+    }
+
+    /// Counts the check of a caller that makes them ([`Pipeline::count_check`]).
+    pub fn count_check(&mut self, checked: bool, seconds: f64) {
+        self.pipeline.count_check(checked, seconds);
+    }
+
+    /// The advance of the step whose forces [`Simulation::forces`] made.
+    pub fn advance(&mut self) -> Result<()> {
+        self.install(|s| s.pipeline.advance(&mut s.model))
     }
 
     /// Leaves the stability checks to the caller, which calls [`Simulation::check`] with
-    /// the whole run's health and energy when [`Simulation::check_due`] (the ranks of a
-    /// distributed run).
+    /// the whole run's health and energy between [`Simulation::forces`] and
+    /// [`Simulation::advance`] when [`Simulation::check_due`] or when the tripwire on the
+    /// smallest [`Simulation::formed_dt_crit`] of the ranks says so (a distributed run).
     pub fn set_checks_by_caller(&mut self) {
         self.checks_by_caller = true;
     }
 
-    /// Whether the coming step starts with a stability check.
+    /// Whether the coming step has a scheduled stability check.
     pub fn check_due(&self) -> bool {
         self.model.check_due()
     }
 
+    /// The critical time step of the counted DEs that gained a contact at the pending step's
+    /// forces (None: none did) [s] ([`Model::formed_dt_crit`]).
+    pub fn formed_dt_crit(&mut self) -> Option<f64> {
+        self.install(|s| s.model.formed_dt_crit())
+    }
+
+    /// Whether `formed` (the whole run's [`Simulation::formed_dt_crit`]) calls for a check
+    /// now ([`Model::tripwire`]).
+    pub fn tripwire(&mut self, formed: Option<f64>) -> bool {
+        self.model.tripwire(formed, self.allow_unstable)
+    }
+
     /// This simulation's health: dt_crit, fastest DE, deepest contact (over its counted rows).
     pub fn health(&mut self) -> crate::system::Health {
-        self.model.health()
+        self.install(|s| s.model.health())
     }
 
     /// The stability check on the health `h` and energy `e` of the whole run (guards, then
-    /// the time-step policy; [`crate::model`]).
-    pub fn check(&mut self, h: &crate::system::Health, e: &Energy) -> Result<()> {
-        self.model.check(h, e, self.allow_unstable)
+    /// the time-step policy; [`crate::model`]); `tripped`: called by the tripwire.
+    pub fn check(&mut self, h: &crate::system::Health, e: &Energy, tripped: bool) -> Result<()> {
+        self.model.check(h, e, self.allow_unstable, tripped)
     }
 
     /// Estimates dt_crit of the state as it stands (a run read from a file: `fracas check`,
@@ -509,6 +553,7 @@ impl Simulation {
         clock.dt_crit = dt_crit;
         clock.dt = dt;
         clock.dt_prev = dt;
+        clock.worst_ratio = dt / dt_crit;
         self.model.settings.dt = Some(dt);
         log::info!("link constants replaced: dt_crit = {dt_crit:e} s, dt = {dt:e} s");
         Ok(())
@@ -525,8 +570,8 @@ impl Simulation {
     pub fn speed_bound(&self) -> f64 {
         self.model.speed_bound()
     }
-    /// The largest dt/dt_crit of this simulation: at the stability checks (dt the one used up
-    /// to the check) and now [-].
+    /// The largest dt/dt_crit of the run's steps ([`crate::model::Clock::worst_ratio`]) and
+    /// now [-].
     pub fn worst_dt_ratio(&self) -> f64 {
         let c = &self.model.clock;
         c.worst_ratio.max(c.dt / c.dt_crit)

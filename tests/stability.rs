@@ -9,30 +9,83 @@ use fracas::scene::{DtPolicy, Scene};
 use fracas::suite::stability::{cases, run, table, Size};
 use fracas::{FracasError, SimOptions, Simulation};
 
+/// What [`Simulation::step`] does, step by step through its parts (forces, tripwire, check,
+/// advance), with the full estimate of dt_crit made after each step's forces (the stiffness
+/// the step meets): the largest dt/dt_crit of the steps, the checks made, those tripped, and
+/// the first step whose dt exceeded its dt_crit, if any.
+struct Watched {
+    worst: f64,
+    checks: u64,
+    trips: u64,
+    first_unstable: Option<u64>,
+}
+
+fn watched(sim: &mut Simulation, steps: u64) -> Result<Watched, FracasError> {
+    sim.set_checks_by_caller();
+    let mut w = Watched {
+        worst: 0.0,
+        checks: 0,
+        trips: 0,
+        first_unstable: None,
+    };
+    for _ in 0..steps {
+        sim.forces()?;
+        let formed = sim.formed_dt_crit();
+        let tripped = sim.tripwire(formed);
+        if tripped || sim.check_due() {
+            let (h, e) = (sim.health(), sim.energy());
+            sim.check(&h, &e, tripped)?;
+            w.checks += 1;
+            w.trips += tripped as u64;
+        }
+        let crit = sim.health().dt_crit;
+        w.worst = w.worst.max(sim.dt() / crit);
+        if sim.dt() > crit && w.first_unstable.is_none() {
+            w.first_unstable = Some(sim.step_count());
+        }
+        sim.advance()?;
+    }
+    Ok(w)
+}
+
 #[test]
-fn the_adapted_time_step_follows_the_contacts_and_stays_below_safety_times_dt_crit() {
+fn the_adapted_time_step_stays_below_safety_times_dt_crit_at_every_step() {
     let mut sim = Simulation::new(drop_into_box(), SimOptions::default()).unwrap();
     let (dt0, crit0) = (sim.dt(), sim.dt_crit());
     assert_eq!(dt0, 0.5 * crit0, "starts at safety·dt_crit");
-    let mut worst: f64 = 0.0;
-    for _ in 0..300 {
-        sim.run(20).unwrap();
-        // the estimate of the coming check (made before its step) bounds the dt it keeps
-        worst = worst.max(sim.dt() / sim.dt_crit());
-    }
-    let (c, w) = sim.de().contact_count();
+    let steps = 6000;
+    let w = watched(&mut sim, steps).unwrap();
+    let (c, walls) = sim.de().contact_count();
     println!(
-        "dt {dt0:.4e} -> {:.4e} s, dt_crit {crit0:.4e} -> {:.4e} s, worst dt/dt_crit {worst:.4}, contacts {c} + {w}",
+        "dt {dt0:.4e} -> {:.4e} s, dt_crit {crit0:.4e} -> {:.4e} s, the steps' largest dt/dt_crit {:.6} (reported {:.6}), {} checks of which {} tripped by a contact formed, contacts {c} + {walls}",
         sim.dt(),
-        sim.dt_crit()
+        sim.dt_crit(),
+        w.worst,
+        sim.worst_dt_ratio(),
+        w.checks,
+        w.trips
     );
     assert!(c > 512, "a heap formed: {c} contacts");
     assert!(
         sim.dt_crit() < 0.7 * crit0,
         "dt_crit fell as contacts formed"
     );
-    assert!(worst <= 0.5, "dt stayed ≤ 0.5·dt_crit: {worst}");
+    assert!(w.trips > 0, "contacts formed between checks tripped some");
+    assert!(w.worst <= 0.5, "every step kept dt ≤ 0.5·dt_crit: {}", w.worst);
+    assert_eq!(
+        sim.worst_dt_ratio(),
+        w.worst,
+        "the reported figure is the steps' largest"
+    );
     assert!(sim.dt() >= 0.8 * 0.5 * sim.dt_crit(), "and within the band");
+    // the parts make the same run as the steps
+    let mut plain = Simulation::new(drop_into_box(), SimOptions::default()).unwrap();
+    plain.run(steps).unwrap();
+    let bits = |s: &Simulation| -> Vec<u64> {
+        s.de().spheres.pos.iter().flatten().map(|x| x.to_bits()).collect()
+    };
+    assert_eq!(bits(&plain), bits(&sim));
+    assert_eq!(plain.worst_dt_ratio(), sim.worst_dt_ratio());
 }
 
 /// The drop into the box at a given dt = `factor`·dt_crit (of t = 0).
@@ -58,11 +111,14 @@ fn a_given_time_step_stops_with_a_named_error_when_contacts_make_it_unstable() {
     assert_eq!(sim.model().clock.policy, DtPolicy::Stop);
     let err = sim.run(6000).unwrap_err();
     println!("{err}");
+    // the first step whose dt exceeds the dt_crit of its forces, the run carried past it
+    let mut free = at(0.95, true);
+    let first = watched(&mut free, 6000).unwrap().first_unstable;
     match err {
         FracasError::TimeStep { step, dt, dt_crit } => {
             assert!(
-                step > 0 && step % 20 == 0 && dt > dt_crit,
-                "{step} {dt} {dt_crit}"
+                step > 0 && Some(step) == first && dt > dt_crit,
+                "{step} ({first:?}) {dt} {dt_crit}"
             )
         }
         e => panic!("expected a time-step error, got {e}"),

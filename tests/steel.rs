@@ -99,7 +99,12 @@ fn axial_wave_travels_at_the_bar_speed() {
     let n = 300;
     let (mut sc, rows) = bar(n, 0.0);
     sc.spheres.blocked[rows[0]] = DOF_X;
-    let mut sim = Simulation::new(sc, SimOptions::default()).unwrap();
+    // one dt for the whole run (the samples are steps apart): the stop policy keeps it
+    let opts = SimOptions {
+        dt_policy: Some(fracas::scene::DtPolicy::Stop),
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(sc, opts).unwrap();
     let dt = sim.dt();
     let tau = 100e-6;
     let (s1, s2) = (rows[50], rows[200]);
@@ -124,6 +129,7 @@ fn axial_wave_travels_at_the_bar_speed() {
         c / c_bar - 1.0
     );
     assert!((c / c_bar - 1.0).abs() < 0.02);
+    assert_eq!(sim.dt(), dt, "the samples are dt apart");
 }
 
 #[test]

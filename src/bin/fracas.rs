@@ -305,7 +305,7 @@ fn run(a: &RunArgs) -> Result<(), FracasError> {
         );
     }
     println!(
-        "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (dt/dt_crit = {:.4}; the largest over the run's checks {:.4})",
+        "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (dt/dt_crit = {:.4}; the largest of the run's steps {:.4}, at the checks and at every contact formed)",
         sim.dt(),
         sim.dt_crit(),
         sim.dt() / sim.dt_crit(),
@@ -589,7 +589,7 @@ mod distributed {
                 if st.repartitions > 0 { format!(" (the last one to {:.3})", st.imbalance_after_repartition) } else { String::new() }
             );
             println!(
-                "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (the largest dt/dt_crit over the run's checks {:.4})",
+                "dt = {:.6e} s, dt_crit = {:.6e} s at the last estimate (the largest dt/dt_crit of the run's steps {:.4}, at the checks and at every contact formed)",
                 d.local().dt(),
                 d.local().dt_crit(),
                 d.worst_dt_ratio()

@@ -336,6 +336,18 @@ impl<L: BondLaw> PairStore for Bonds<L> {
         r
     }
 
+    fn pairs_of(&self, i: usize, f: &mut dyn FnMut(usize)) {
+        let Some(&t) = self.slot.get(i).filter(|&&t| t != NONE) else {
+            return;
+        };
+        let r = self.own_of[t as usize];
+        if r != NONE {
+            let r = r as usize;
+            (self.own_start[r]..self.own_start[r + 1]).for_each(|k| f(k as usize));
+        }
+        self.incoming.row(t as usize).iter().for_each(|&k| f(k as usize));
+    }
+
     fn stiffness(&self, k: usize, s: &Spheres) -> BondStiffness {
         let [i, j] = self.pairs[k];
         let (iu, ju) = (i as usize, j as usize);

@@ -21,6 +21,7 @@
 //! the energy terms are left per pair too and summed in pair order. Nothing therefore depends
 //! on the kernel's order.
 
+use super::critical::Partner;
 use super::store::Bonded;
 use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::lanes::{gather3, lane, Lanes, F8, W};
@@ -138,9 +139,10 @@ pub struct Contacts {
     incidence: Incidence,
     /// Pair of the list in each slot of the kernel's order.
     canon: Vec<u32>,
-    /// Per task: contacts in force, the slots of the pairs that touched for the first time since
-    /// they were listed (their entries are added before the gather, [`Contacts::refresh`]).
-    tallies: Vec<(u64, Vec<u32>)>,
+    /// Per task of the last evaluation of the sphere pairs ([`Tally`]).
+    tallies: Vec<Tally>,
+    /// The wall pairs whose contact formed at the last evaluation of the wall pairs.
+    walls_formed: Vec<u32>,
     /// Energy terms per task of [`TASK_PAIRS`] pairs of the list.
     task_energy: Vec<ContactEnergy>,
     /// For [`Contacts::place`], in list order: the history, whether held by a bond, whether it
@@ -208,15 +210,27 @@ struct StepInput<'a> {
     counted: Option<&'a [bool]>,
 }
 
-/// What one task writes: its blocks (the first is block b0), their slots and energy terms, the
-/// contacts in force and the slots of the pairs that touched for the first time since they
-/// were listed.
+/// What one task counts of its pairs at an evaluation.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Tally {
+    /// Contacts in force.
+    in_force: u64,
+    /// Slots of the pairs that touched for the first time since they were listed (their
+    /// entries are added before the gather, [`Contacts::refresh`], which empties this).
+    firsts: Vec<u32>,
+    /// Slots of the pairs whose contact formed at this evaluation (the stiffness of their
+    /// DEs rose: [`Contacts::formed`]).
+    formed: Vec<u32>,
+}
+
+/// What one task writes: its blocks (the first is block b0), their slots and energy terms,
+/// and its [`Tally`].
 struct Task<'a> {
     b0: usize,
     blocks: &'a mut [Block],
     out: &'a mut [Slot],
     energy: &'a mut [[f64; 2]],
-    tally: &'a mut (u64, Vec<u32>),
+    tally: &'a mut Tally,
 }
 
 /// Evaluates the blocks of a task with AVX2 where the CPU has it (every path computes the same
@@ -300,7 +314,7 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
             let first = new & !bits_of(blk.touched);
             if first != 0 {
                 blk.touched |= first << at;
-                tally.1.extend(
+                tally.firsts.extend(
                     (0..T::N)
                         .filter(|l| first >> l & 1 != 0)
                         .map(|l| (k + l) as u32),
@@ -380,7 +394,15 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
             T::rows([c[0], c[1], c[2], keep(pf.a2)], |l, row| {
                 slots[at + l].0[1] = row
             });
-            tally.0 += ok.count_ones() as u64;
+            tally.in_force += ok.count_ones() as u64;
+            let formed = new & ok;
+            if formed != 0 {
+                tally.formed.extend(
+                    (0..T::N)
+                        .filter(|l| formed >> l & 1 != 0)
+                        .map(|l| (k + l) as u32),
+                );
+            }
             if energy && ok != 0 {
                 let (mut el, mut fr) = (F8::default(), F8::default());
                 ce.elastic.store(&mut el, 0);
@@ -445,7 +467,7 @@ impl Contacts {
     }
 
     /// Whether sphere pair k of the list is held by an intact bond.
-    fn is_held(&self, k: usize) -> bool {
+    pub fn is_held(&self, k: usize) -> bool {
         let (b, l) = self.lane_of(k);
         self.blocks[b].off >> l & 1 != 0
     }
@@ -527,9 +549,11 @@ impl Contacts {
             b.off |= (held[k] as u8) << (e % W);
             b.touched |= ((carried[k].active || touched[k]) as u8) << (e % W);
         }
-        for (_, firsts) in &mut self.tallies {
-            firsts.clear(); // (the entries are made anew)
+        for t in &mut self.tallies {
+            t.firsts.clear(); // (the entries are made anew)
+            t.formed.clear();
         }
+        self.walls_formed.clear();
         self.energy.clear();
         self.energy.resize(self.pairs.len(), [0.0; 2]);
         self.out.clear();
@@ -571,8 +595,8 @@ impl Contacts {
                 np + slot - w0
             }
         };
-        for (_, firsts) in &self.tallies {
-            for &e in firsts {
+        for t in &self.tallies {
+            for &e in &t.firsts {
                 let k = canon[e as usize];
                 let [i, j] = self.nl.pairs[k as usize];
                 self.incidence.insert(i as usize, e << 1, |x| key(x) > k);
@@ -580,8 +604,8 @@ impl Contacts {
                     .insert(j as usize, e << 1 | 1, |x| key(x) > k);
             }
         }
-        for (_, firsts) in &mut self.tallies {
-            firsts.clear();
+        for t in &mut self.tallies {
+            t.firsts.clear();
         }
     }
 
@@ -626,7 +650,8 @@ impl Contacts {
             .zip(self.tallies.par_iter_mut())
             .enumerate()
             .for_each(|(t, (((blocks, out), energy), tally))| {
-                tally.0 = 0;
+                tally.in_force = 0;
+                tally.formed.clear();
                 let mut task = Task {
                     b0: t * TASK_BLOCKS,
                     blocks,
@@ -659,7 +684,7 @@ impl Contacts {
                 e.friction += ce.friction;
             }
         }
-        self.tallies.iter().map(|t| t.0).sum()
+        self.tallies.iter().map(|t| t.in_force).sum()
     }
 
     /// Evaluates the sphere–wall pairs and sums the DEs' force on each wall; energy terms (if
@@ -680,6 +705,7 @@ impl Contacts {
         for f in &mut self.wall_force {
             *f = [0.0; 3];
         }
+        self.walls_formed.clear();
         let w0 = self.wall_slot(0);
         for (k, &[w, i]) in self.nl.wall_pairs.iter().enumerate() {
             let (w, i) = (w as usize, i as usize);
@@ -732,6 +758,9 @@ impl Contacts {
             };
             let (pf, ce) = cundall_strack(n, un, r, r, &b, h, is_new, dt, energy);
             *slot = pf.into();
+            if is_new {
+                self.walls_formed.push(k as u32);
+            }
             if counted.is_none_or(|c| c[i]) {
                 self.wall_force[w] = add(self.wall_force[w], pf.f);
                 e.elastic += ce.elastic;
@@ -740,6 +769,36 @@ impl Contacts {
             active += 1;
         }
         active
+    }
+
+    /// Calls `f(row)` for both DEs of every sphere pair and the DE of every wall pair whose
+    /// contact formed at the last evaluation (a DE may come more than once).
+    pub fn formed(&self, mut f: impl FnMut(u32)) {
+        for t in &self.tallies {
+            for &e in &t.formed {
+                let [i, j] = self.pairs[e as usize];
+                f(i);
+                f(j);
+            }
+        }
+        for &k in &self.walls_formed {
+            f(self.nl.wall_pairs[k as usize][1]);
+        }
+    }
+
+    /// Calls `f` for every sphere and wall that may touch DE row `i` (after the gather of a
+    /// step: its free candidate pairs that touched since the list was built, which hold every
+    /// pair in contact now, and its wall pairs), in canonical order.
+    pub fn partners(&self, i: usize, f: &mut dyn FnMut(Partner)) {
+        let w0 = self.wall_slot(0);
+        for &x in self.incidence.row(i) {
+            let slot = (x >> 1) as usize;
+            f(if slot < w0 {
+                Partner::Sphere(self.pairs[slot][(x & 1) as usize ^ 1])
+            } else {
+                Partner::Wall(self.nl.wall_pairs[slot - w0][0])
+            });
+        }
     }
 
     /// Candidate sphere pairs of the Verlet list (the contacts in force among them).
@@ -1128,7 +1187,7 @@ mod tests {
         let in_force = x.c.walls(&x.s, &x.mats, &walls, dt, true, None, &mut e);
         assert!(in_force > 10, "wall contacts {in_force}");
         // pairs touched for the first time: their entries are added before the gather
-        assert!(x.c.tallies.iter().any(|t| !t.1.is_empty()));
+        assert!(x.c.tallies.iter().any(|t| !t.firsts.is_empty()));
         x.c.refresh();
         // the pair forces from the slots, summed in the order of the pairs then of the walls
         let (s, c) = (&x.s, &x.c);

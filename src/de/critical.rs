@@ -208,74 +208,91 @@ impl Floors {
     }
 }
 
-/// Critical time step [s] of spheres `s` with the current contacts among `pairs` (sphere rows
-/// whose centres are within the sum of radii count), the intact bonds `bonds` (cohesive links,
-/// beam and interface links: rows and stiffnesses), the DEs' `floors` and the materials.
-/// `blocked` overrides the spheres' blocked DOFs (a rank's ghosts, blocked locally, count with
-/// their scene's); only the rows in `counted` (None: all) bound the figure. Infinity if
-/// nothing can move.
-///
-/// Each DE's row sums are accumulated in fixed point (units of 2⁻³²·k_ref/m, see [`Floors`],
-/// each term rounded up, by one unit at most): integer sums do not depend on the order of the pairs, so the figure
-/// has the same bits whatever the Verlet list, the thread count or the decomposition, and a
-/// time step that follows it keeps the run's bits invariant.
-#[allow(clippy::too_many_arguments)]
-pub fn critical_dt(
-    s: &Spheres,
-    blocked: Option<&[u8]>,
-    counted: Option<&[bool]>,
-    floors: &Floors,
-    mats: &[Material],
-    pairs: &[[u32; 2]],
-    bonds: &[([u32; 2], BondStiffness)],
-) -> f64 {
-    use rayon::prelude::*;
-    let n = s.len();
-    let blocked = blocked.unwrap_or(&s.blocked);
-    let scale_of = |i: usize| scales(s.mass[i], s.inertia[i], blocked[i]);
-    let reference = &floors.reference;
-    let mut rows = vec![[0u64; 6]; n];
-    let mut add = |i: usize, r: [f64; 6]| {
-        let units = floors.units[i];
-        for (acc, x) in rows[i].iter_mut().zip(r) {
-            // truncated + 1: rounded up; `as` saturates: an absurd stiffness gives a tiny
-            // dt, never a wrapped sum
-            *acc = acc.saturating_add((x * units) as u64 + 1);
-        }
-    };
-    let touching = pairs.iter().filter_map(|&[i, j]| {
-        let (iu, ju) = (i as usize, j as usize);
-        let dist = norm2(sub(s.pos[ju], s.pos[iu])).sqrt();
-        let (ri, rj) = (s.radius[iu], s.radius[ju]);
+/// The springs of the DEs for [`critical_dt`]: the candidate sphere pairs of the Verlet list
+/// that no intact bond holds and the sphere–wall pairs ([wall, row]) — those whose bodies
+/// touch count, with the contact law's stiffnesses —, and the intact bonds (cohesive links,
+/// beam and interface links: rows and stiffnesses).
+#[derive(Clone, Copy)]
+pub struct Springs<'a> {
+    /// Candidate sphere pairs.
+    pub pairs: &'a [[u32; 2]],
+    /// Whether candidate pair k is free (held by no intact bond: the contact law acts on it).
+    pub free: &'a dyn Fn(usize) -> bool,
+    /// Candidate sphere–wall pairs, [wall, row].
+    pub wall_pairs: &'a [[u32; 2]],
+    /// The walls.
+    pub walls: &'a [Wall],
+    /// Intact bonds.
+    pub bonds: &'a [([u32; 2], BondStiffness)],
+}
+
+/// What acts on one DE, for [`critical_dt_of`]: a sphere that may touch it (a free candidate
+/// pair), a wall that may touch it, an intact bond.
+#[derive(Clone, Copy)]
+pub enum Partner {
+    /// The other sphere's row.
+    Sphere(u32),
+    /// The wall's index.
+    Wall(u32),
+    /// The bond's rows (i < j) and stiffnesses.
+    Bond([u32; 2], BondStiffness),
+}
+
+/// What the row sums read: spheres, blocked DOFs, floors, materials, walls.
+struct Bodies<'a> {
+    s: &'a Spheres,
+    blocked: &'a [u8],
+    floors: &'a Floors,
+    mats: &'a [Material],
+    walls: &'a [Wall],
+}
+
+impl Bodies<'_> {
+    fn scales(&self, i: usize) -> Scales {
+        scales(self.s.mass[i], self.s.inertia[i], self.blocked[i])
+    }
+
+    /// The contact spring of rows `i`, `j` if they touch (the contact law's constants, arms
+    /// r − u_N/2 in the order i, j).
+    fn contact(&self, i: usize, j: usize) -> Option<BondStiffness> {
+        let s = self.s;
+        let dist = norm2(sub(s.pos[j], s.pos[i])).sqrt();
+        let (ri, rj) = (s.radius[i], s.radius[j]);
         (dist <= ri + rj).then(|| {
             let (kn, ks, _) = pair_contact(
-                &mats[s.material[iu] as usize],
+                &self.mats[s.material[i] as usize],
                 ri,
-                &mats[s.material[ju] as usize],
+                &self.mats[s.material[j] as usize],
                 rj,
             );
             let un = ri + rj - dist;
-            (
-                [i, j],
-                BondStiffness {
-                    kn,
-                    ks,
-                    arms: [ri - 0.5 * un, rj - 0.5 * un],
-                    k_bend: 0.0,
-                    k_twist: 0.0,
-                },
-            )
+            BondStiffness {
+                kn,
+                ks,
+                arms: [ri - 0.5 * un, rj - 0.5 * un],
+                k_bend: 0.0,
+                k_twist: 0.0,
+            }
         })
-    });
-    for ([i, j], k) in touching.chain(bonds.iter().copied()) {
-        let (i, j) = (i as usize, j as usize);
-        let d = sub(s.pos[j], s.pos[i]);
+    }
+
+    /// The row sums of `own` for spring `k` joining rows `pair` (`own` one of them; None for
+    /// coincident centres). Both bodies get the figures of the same operations whichever
+    /// asks, so a row has the same bits in [`critical_dt`] and [`critical_dt_of`].
+    fn spring_rows(&self, own: usize, pair: [u32; 2], k: &BondStiffness) -> Option<[f64; 6]> {
+        let (i, j) = (pair[0] as usize, pair[1] as usize);
+        let d = sub(self.s.pos[j], self.s.pos[i]);
         let dist = norm2(d).sqrt();
         if dist == 0.0 {
-            continue;
+            return None;
         }
         let n = [d[0].abs() / dist, d[1].abs() / dist, d[2].abs() / dist];
-        let spring = |arm, arm_other| Spring {
+        let (other, arm, arm_other) = if own == i {
+            (j, k.arms[0], k.arms[1])
+        } else {
+            (i, k.arms[1], k.arms[0])
+        };
+        let sp = Spring {
             n,
             arm,
             arm_other,
@@ -284,23 +301,164 @@ pub fn critical_dt(
             k_bend: k.k_bend,
             k_twist: k.k_twist,
         };
-        let (si, sj) = (scale_of(i), scale_of(j));
-        add(i, own_rows(&spring(k.arms[0], k.arms[1]), si, sj));
-        add(j, own_rows(&spring(k.arms[1], k.arms[0]), sj, si));
+        Some(own_rows(&sp, self.scales(own), self.scales(other)))
     }
-    let lambda = (0..n)
-        .into_par_iter()
-        .filter(|&i| counted.is_none_or(|c| c[i]))
-        .map(|i| {
-            let summed = rows[i].iter().copied().max().unwrap_or(0) as f64 / UNITS * reference[i];
-            summed.max(floors.floor[i])
-        })
-        .reduce(|| 0.0, f64::max);
+
+    /// The row sums of row `i` for wall `w` if they touch (the law's test: |distance to the
+    /// plane| ≤ r): a spring to a body of infinite mass with the law's arm r − u_N/2.
+    fn wall_rows(&self, w: usize, i: usize) -> Option<[f64; 6]> {
+        let (s, wall) = (self.s, &self.walls[w]);
+        let ax = wall.axis as usize;
+        let r = s.radius[i];
+        let dist = (s.pos[i][ax] - wall.position).abs();
+        if dist > r {
+            return None;
+        }
+        let (kn, ks, _) = pair_contact(
+            &self.mats[wall.material as usize],
+            r,
+            &self.mats[s.material[i] as usize],
+            r,
+        );
+        let mut n = [0.0; 3];
+        n[ax] = 1.0;
+        let arm = r - 0.5 * (r - dist);
+        let sp = Spring {
+            n,
+            arm,
+            arm_other: arm,
+            kn,
+            ks,
+            k_bend: 0.0,
+            k_twist: 0.0,
+        };
+        Some(own_rows(&sp, self.scales(i), WALL))
+    }
+
+    /// Adds `r`, the row sums of one spring of row `i`, to its fixed-point sums `acc`.
+    fn add(&self, acc: &mut [u64; 6], i: usize, r: [f64; 6]) {
+        let units = self.floors.units[i];
+        for (acc, x) in acc.iter_mut().zip(r) {
+            // truncated + 1: rounded up; `as` saturates: an absurd stiffness gives a tiny
+            // dt, never a wrapped sum
+            *acc = acc.saturating_add((x * units) as u64 + 1);
+        }
+    }
+
+    /// λ of row `i` from its fixed-point sums: the largest row, at least its floor [1/s²].
+    fn lambda(&self, i: usize, acc: &[u64; 6]) -> f64 {
+        let summed = acc.iter().copied().max().unwrap_or(0) as f64 / UNITS * self.floors.reference[i];
+        summed.max(self.floors.floor[i])
+    }
+}
+
+fn dt_of(lambda: f64) -> f64 {
     if lambda > 0.0 {
         2.0 / lambda.sqrt()
     } else {
         f64::INFINITY
     }
+}
+
+/// Critical time step [s] of spheres `s` with the springs `springs`, the DEs' `floors` and
+/// the materials. `blocked` overrides the spheres' blocked DOFs (a rank's ghosts, blocked
+/// locally, count with their scene's); only the rows in `counted` (None: all) bound the
+/// figure, and a spring with no counted body is skipped before its distance test (a rank's
+/// ghost pairs). Infinity if nothing can move.
+///
+/// Each DE's row sums are accumulated in fixed point (units of 2⁻³²·k_ref/m, see [`Floors`],
+/// each term rounded up, by one unit at most): integer sums do not depend on the order of the
+/// springs, so the figure has the same bits whatever the Verlet list, the thread count or the
+/// decomposition, and a time step that follows it keeps the run's bits invariant.
+pub fn critical_dt(
+    s: &Spheres,
+    blocked: Option<&[u8]>,
+    counted: Option<&[bool]>,
+    floors: &Floors,
+    mats: &[Material],
+    springs: &Springs,
+) -> f64 {
+    use rayon::prelude::*;
+    let b = Bodies {
+        s,
+        blocked: blocked.unwrap_or(&s.blocked),
+        floors,
+        mats,
+        walls: springs.walls,
+    };
+    let wanted = |i: u32| counted.is_none_or(|c| c[i as usize]);
+    let mut rows = vec![[0u64; 6]; s.len()];
+    let touching = springs.pairs.iter().enumerate().filter_map(|(k, &[i, j])| {
+        let near = (wanted(i) || wanted(j)) && (springs.free)(k);
+        near.then(|| b.contact(i as usize, j as usize).map(|c| ([i, j], c)))?
+    });
+    let bonds = springs
+        .bonds
+        .iter()
+        .filter(|([i, j], _)| wanted(*i) || wanted(*j))
+        .copied();
+    for (pair, k) in touching.chain(bonds) {
+        for own in pair.map(|x| x as usize) {
+            if let Some(r) = b.spring_rows(own, pair, &k) {
+                b.add(&mut rows[own], own, r);
+            }
+        }
+    }
+    for &[w, i] in springs.wall_pairs.iter().filter(|p| wanted(p[1])) {
+        if let Some(r) = b.wall_rows(w as usize, i as usize) {
+            b.add(&mut rows[i as usize], i as usize, r);
+        }
+    }
+    let lambda = (0..s.len())
+        .into_par_iter()
+        .filter(|&i| counted.is_none_or(|c| c[i]))
+        .map(|i| b.lambda(i, &rows[i]))
+        .reduce(|| 0.0, f64::max);
+    dt_of(lambda)
+}
+
+/// [`critical_dt`] bounded by the rows `des` alone, from their own springs: `partners(i, f)`
+/// calls `f` for every [`Partner`] of row i (the spheres and walls that may touch it, its
+/// intact bonds). A DE's row sums hold its own springs only, so the figure is the one
+/// [`critical_dt`] gives with only `des` counted (the same bits), at the cost of their
+/// springs alone.
+pub fn critical_dt_of(
+    s: &Spheres,
+    blocked: Option<&[u8]>,
+    floors: &Floors,
+    mats: &[Material],
+    walls: &[Wall],
+    des: &[u32],
+    partners: impl Fn(u32, &mut dyn FnMut(Partner)),
+) -> f64 {
+    let b = Bodies {
+        s,
+        blocked: blocked.unwrap_or(&s.blocked),
+        floors,
+        mats,
+        walls,
+    };
+    let lambda = des
+        .iter()
+        .map(|&i| {
+            let own = i as usize;
+            let mut acc = [0u64; 6];
+            partners(i, &mut |p| {
+                let r = match p {
+                    Partner::Sphere(j) => b
+                        .contact(own.min(j as usize), own.max(j as usize))
+                        .and_then(|k| b.spring_rows(own, [i.min(j), i.max(j)], &k)),
+                    Partner::Wall(w) => b.wall_rows(w as usize, own),
+                    Partner::Bond(pair, k) => b.spring_rows(own, pair, &k),
+                };
+                if let Some(r) = r {
+                    b.add(&mut acc, own, r);
+                }
+            });
+            b.lambda(own, &acc)
+        })
+        .fold(0.0, f64::max);
+    dt_of(lambda)
 }
 
 #[cfg(test)]
@@ -311,6 +469,16 @@ mod tests {
 
     fn floors(sc: &Scene) -> Floors {
         Floors::new(&sc.spheres, None, &sc.walls, &sc.materials)
+    }
+
+    fn spheres_only(pairs: &[[u32; 2]]) -> Springs<'_> {
+        Springs {
+            pairs,
+            free: &|_| true,
+            wall_pairs: &[],
+            walls: &[],
+            bonds: &[],
+        }
     }
 
     #[test]
@@ -334,8 +502,7 @@ mod tests {
             None,
             &floors(&sc),
             &sc.materials,
-            &[[0, 1]],
-            &[],
+            &spheres_only(&[[0, 1]]),
         );
         let kn = 1e7 * 0.01;
         let exact = 2.0 / (2.0 * kn / sc.spheres.mass[0]).sqrt();
@@ -483,8 +650,7 @@ mod tests {
             None,
             &floors(&sc),
             &sc.materials,
-            &pairs,
-            &[],
+            &spheres_only(&pairs),
         );
         let mut shuffled: Vec<[u32; 2]> = pairs.iter().rev().map(|&[i, j]| [j, i]).collect();
         shuffled.rotate_left(17);
@@ -494,8 +660,7 @@ mod tests {
             None,
             &floors(&sc),
             &sc.materials,
-            &shuffled,
-            &[],
+            &spheres_only(&shuffled),
         );
         assert_eq!(a.to_bits(), b.to_bits());
         // a subset of rows counted gives a figure ≥ (fewer rows bound it)
@@ -506,8 +671,7 @@ mod tests {
             Some(&counted),
             &floors(&sc),
             &sc.materials,
-            &pairs,
-            &[],
+            &spheres_only(&pairs),
         );
         assert!(
             c >= a
@@ -517,9 +681,76 @@ mod tests {
                     None,
                     &floors(&sc),
                     &sc.materials,
-                    &[],
-                    &[]
+                    &spheres_only(&[])
                 )
         );
+        // the figure of all rows is the smallest of the figures of each row alone, bit for
+        // bit (the springs of the other rows, skipped, change no counted row)
+        let alone = (0..40)
+            .map(|k| {
+                let one: Vec<bool> = (0..40).map(|i| i == k).collect();
+                critical_dt(
+                    &sc.spheres,
+                    None,
+                    Some(&one),
+                    &floors(&sc),
+                    &sc.materials,
+                    &spheres_only(&pairs),
+                )
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(alone.to_bits(), a.to_bits());
+    }
+
+    #[test]
+    fn a_wall_in_contact_adds_its_spring_to_the_row() {
+        // DE 0 sits on a stiffer wall, DE 1 (all DOFs blocked) presses on it from above;
+        // rotations of 0 blocked, no shear stiffness: its vertical DOF is one mass between two
+        // springs, exact limit 2/√((kn_wall + kn_pair)/m), above its floor (the stiffest
+        // single contact)
+        let mut sc = Scene::default();
+        let mat = |name: &str, young| FrictMat {
+            name: name.into(),
+            young,
+            poisson: 0.0,
+            friction_angle: 0.5,
+            density: 2600.0,
+        };
+        let m = sc.add_material(mat("a", 1e7));
+        let hard = sc.add_material(mat("wall", 1e8));
+        let r = 0.01;
+        sc.add_sphere(0, [0.0, 0.0, r - 1e-4], r, m);
+        sc.add_sphere(1, [0.0, 0.0, 3.0 * r - 3e-4], r, m);
+        sc.spheres.blocked = vec![0b111_000, 0b111_111];
+        sc.walls.push(Wall {
+            id: 2,
+            axis: 2,
+            sense: 1,
+            position: 0.0,
+            velocity: 0.0,
+            material: hard,
+        });
+        let springs = Springs {
+            pairs: &[[0, 1]],
+            free: &|_| true,
+            wall_pairs: &[[0, 0]],
+            walls: &sc.walls,
+            bonds: &[],
+        };
+        let dt = critical_dt(&sc.spheres, None, None, &floors(&sc), &sc.materials, &springs);
+        let (kw, _, _) = pair_contact(&sc.materials[hard as usize], r, &sc.materials[m as usize], r);
+        let kn = 1e7 * r;
+        let exact = 2.0 / ((kw + kn) / sc.spheres.mass[0]).sqrt();
+        let below = (exact - dt) / exact;
+        assert!(
+            (0.0..=2f64.powi(-33) + 4.0 * f64::EPSILON).contains(&below),
+            "{dt} vs {exact}: {below:e}"
+        );
+        let no_wall = Springs {
+            wall_pairs: &[],
+            ..springs
+        };
+        let without = critical_dt(&sc.spheres, None, None, &floors(&sc), &sc.materials, &no_wall);
+        assert!(without > dt * 1.05, "{without} vs {dt}");
     }
 }

@@ -900,6 +900,11 @@ impl PairStore for Links {
         (e, active)
     }
 
+    fn pairs_of(&self, i: usize, f: &mut dyn FnMut(usize)) {
+        (self.own_start[i]..self.own_start[i + 1]).for_each(|k| f(k as usize));
+        self.incoming.row(i).iter().for_each(|&k| f(k as usize));
+    }
+
     /// Kn, Ks of the link, its forces acting at the contact point of ScGeom (arms r − un/2).
     fn stiffness(&self, k: usize, s: &Spheres) -> BondStiffness {
         let [i, j] = self.pairs[k];

@@ -100,6 +100,26 @@ pub trait StoreVisitor {
     fn visit<S: PairStore>(&mut self, store: &S);
 }
 
+/// Hands the intact bonds of DE row `i` to `f` as [`critical::Partner`]s.
+struct BondsOf<'a> {
+    s: &'a Spheres,
+    i: u32,
+    f: &'a mut dyn FnMut(critical::Partner),
+}
+
+impl StoreVisitor for BondsOf<'_> {
+    fn visit<S: PairStore>(&mut self, store: &S) {
+        store.pairs_of(self.i as usize, &mut |k| {
+            if !store.is_broken(k) {
+                (self.f)(critical::Partner::Bond(
+                    store.pairs()[k],
+                    store.stiffness(k, self.s),
+                ));
+            }
+        });
+    }
+}
+
 /// The DE subsystem.
 #[derive(Debug)]
 pub struct DeSystem {
@@ -129,6 +149,8 @@ pub struct DeSystem {
     scene_blocked: Option<Vec<u8>>,
     /// What dt_crit needs of each DE beyond its pairs (made with `scene_blocked`).
     floors: critical::Floors,
+    /// The rows of [`DeSystem::formed_dt_crit`] (kept to reuse its memory).
+    formed: Vec<u32>,
 }
 
 impl DeSystem {
@@ -175,6 +197,7 @@ impl DeSystem {
             counted: None,
             scene_blocked: None,
             floors: critical::Floors::default(),
+            formed: Vec::new(),
         };
         de.floors = critical::Floors::new(&de.spheres, None, &de.walls, &de.materials);
         de.rebuild_neighbours();
@@ -264,27 +287,77 @@ impl DeSystem {
 
     /// Critical time step of the DEs with their current contacts and intact bonds [s].
     pub fn dt_crit(&self) -> f64 {
-        struct Springs<'a>(&'a Spheres, Vec<([u32; 2], BondStiffness)>);
-        impl StoreVisitor for Springs<'_> {
+        self.dt_crit_of(self.counted.as_deref())
+    }
+
+    /// [`DeSystem::dt_crit`] bounded by the rows `rows` only (None: all; the springs with no
+    /// such row are skipped) [s].
+    fn dt_crit_of(&self, rows: Option<&[bool]>) -> f64 {
+        struct Bonds<'a>(&'a Spheres, Option<&'a [bool]>, Vec<([u32; 2], BondStiffness)>);
+        impl StoreVisitor for Bonds<'_> {
             fn visit<S: PairStore>(&mut self, store: &S) {
+                let wanted = |i: u32| self.1.is_none_or(|r| r[i as usize]);
                 for (k, &p) in store.pairs().iter().enumerate() {
-                    if !store.is_broken(k) {
-                        self.1.push((p, store.stiffness(k, self.0)));
+                    if (wanted(p[0]) || wanted(p[1])) && !store.is_broken(k) {
+                        self.2.push((p, store.stiffness(k, self.0)));
                     }
                 }
             }
         }
-        let mut springs = Springs(&self.spheres, Vec::new());
-        self.visit_stores(&mut springs);
+        let mut bonds = Bonds(&self.spheres, rows, Vec::new());
+        self.visit_stores(&mut bonds);
+        let (pairs, wall_pairs) = self.contacts.candidate_lists();
+        let springs = critical::Springs {
+            pairs,
+            free: &|k| !self.contacts.is_held(k),
+            wall_pairs,
+            walls: &self.walls,
+            bonds: &bonds.2,
+        };
         critical::critical_dt(
             &self.spheres,
             self.scene_blocked.as_deref(),
-            self.counted.as_deref(),
+            rows,
             &self.floors,
             &self.materials,
-            self.contacts.candidates(),
-            &springs.1,
+            &springs,
         )
+    }
+
+    /// The critical time step of the counted DEs that gained a contact at this step's
+    /// evaluation of the contacts, with all their springs as they stand (None: no such DE)
+    /// [s]: what a contact formed between two stability checks did to dt_crit (a DE's row
+    /// sums hold its own springs only, so the others' did not change), the tripwire of
+    /// [`crate::model::Model::tripwire`]. The same bits as [`DeSystem::dt_crit`] with only
+    /// those DEs counted, at the cost of their springs alone (after the step's gather).
+    pub fn formed_dt_crit(&mut self) -> Option<f64> {
+        let mut des = std::mem::take(&mut self.formed);
+        des.clear();
+        let counted = self.counted.as_deref();
+        self.contacts.formed(|i| {
+            if counted.is_none_or(|c| c[i as usize]) {
+                des.push(i);
+            }
+        });
+        des.sort_unstable();
+        des.dedup();
+        let dt = (!des.is_empty()).then(|| {
+            let (s, c) = (&self.spheres, &self.contacts);
+            critical::critical_dt_of(
+                s,
+                self.scene_blocked.as_deref(),
+                &self.floors,
+                &self.materials,
+                &self.walls,
+                &des,
+                |i, f| {
+                    c.partners(i as usize, f);
+                    self.visit_stores(&mut BondsOf { s, i, f });
+                },
+            )
+        });
+        self.formed = des;
+        dt
     }
 
     /// Longest intact bond of any store (centre distance) [m].
@@ -618,6 +691,10 @@ impl Subsystem for DeSystem {
         DeSystem::dt_crit(self)
     }
 
+    fn formed_dt_crit(&mut self) -> Option<f64> {
+        DeSystem::formed_dt_crit(self)
+    }
+
     fn health(&mut self) -> Health {
         self.refresh_neighbours();
         let counted = self.counted.as_deref();
@@ -789,5 +866,91 @@ impl Subsystem for DeSystem {
             }],
         };
         vec![des, contacts]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::concrete::ConcreteMat;
+    use crate::laws::contact::FrictMat;
+    use crate::scene::Scene;
+
+    #[test]
+    fn the_tripwire_figure_is_the_full_estimate_on_the_des_that_gained_a_contact() {
+        // a bonded concrete cluster, loose grains and a floor, all overlapping at random
+        let mut sc = Scene::default();
+        let concrete = sc.add_material(ConcreteMat {
+            name: "concrete".into(),
+            young: 30e9,
+            poisson: 0.2,
+            density: 2400.0,
+            alpha: 3.0,
+            beta: 1.0,
+            gamma: 1.0,
+            tensile_strength: 3e6,
+            cohesion: 10e6,
+            friction_angle: 0.5,
+            softening: 1.0,
+            residual_friction_angle: 0.5,
+            interaction_range: 1.3,
+        });
+        let grain = sc.add_material(FrictMat {
+            name: "grain".into(),
+            young: 1e8,
+            poisson: 0.3,
+            friction_angle: 0.5,
+            density: 2600.0,
+        });
+        let mut seed = 3u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..120u64 {
+            let p = [0.04 * rnd(), 0.04 * rnd(), 0.004 + 0.03 * rnd()];
+            let m = if k % 3 == 0 { grain } else { concrete };
+            sc.add_sphere(k, p, 0.004 + 0.002 * rnd(), m);
+        }
+        sc.walls.push(Wall {
+            id: 200,
+            axis: 2,
+            sense: 1,
+            position: 0.0,
+            velocity: 0.0,
+            material: grain,
+        });
+        let Scene {
+            materials,
+            spheres,
+            walls,
+            settings,
+            ..
+        } = sc;
+        let mut de = DeSystem::new(materials, spheres, walls, &settings, &[], vec![], true);
+        assert!(de.links.intact() > 20, "bonds: {}", de.links.intact());
+        let ctx = StepCtx {
+            step: 0,
+            time: 0.0,
+            dt: 1e-7,
+            dt_prev: 1e-7,
+            track_energy: false,
+        };
+        let mut e = Energy::default();
+        use DeStage::*;
+        for st in [NeighbourSearch, SphereContacts, WallContacts, CohesiveLinks, Gather] {
+            de.run(st, &ctx, &mut e).unwrap();
+        }
+        let got = de.formed_dt_crit().expect("contacts formed");
+        let mut rows = vec![false; de.spheres.len()];
+        de.contacts.formed(|i| rows[i as usize] = true);
+        let (formed, walls) = (rows.iter().filter(|&&x| x).count(), de.contacts.count().1);
+        assert!(formed > 10 && walls > 0, "{formed} DEs, {walls} wall contacts");
+        assert_eq!(got.to_bits(), de.dt_crit_of(Some(&rows)).to_bits());
+        // the full figure is the smallest over the rows (every DE touches something here or
+        // has only its floor)
+        assert!(de.dt_crit() <= got);
     }
 }

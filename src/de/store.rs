@@ -139,6 +139,9 @@ pub trait PairStore: Bonded + ForceSource + Sized {
     /// The stiffness of intact pair `k` in the current configuration, for the critical time
     /// step.
     fn stiffness(&self, k: usize, s: &Spheres) -> BondStiffness;
+    /// Calls `f(k)` for every pair k (intact or broken) of DE row `i`: as body 1, then as
+    /// body 2, each in pair order.
+    fn pairs_of(&self, i: usize, f: &mut dyn FnMut(usize));
     /// Centre distance of the longest intact pair [m] (the reach a distributed run's halo
     /// must cover).
     fn longest(&self, s: &Spheres) -> f64 {

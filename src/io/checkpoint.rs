@@ -32,6 +32,9 @@ struct RunMeta {
     layout: u32,
     /// The stability checks' schedule (layout 3 on).
     checks: Option<CheckSchedule>,
+    /// The largest dt/dt_crit of the run's steps so far (absent: 0, an earlier fracas).
+    #[serde(default)]
+    worst_ratio: f64,
 }
 
 fn first_layout() -> u32 {
@@ -60,6 +63,7 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
         track_energy: run.track_energy,
         layout: LAYOUT,
         checks: Some(run.checks),
+        worst_ratio: run.worst_ratio,
     };
     let mut header = scene_meta(&scene);
     header["run"] = serde_json::to_value(&meta).expect("run metadata serialises");
@@ -105,6 +109,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
         checks: run
             .checks
             .ok_or_else(|| r.error("the run's check schedule is missing".to_string()))?,
+        worst_ratio: run.worst_ratio,
     };
     let mut sim = Simulation::resume(scene, &counts, records, state, threads, true)?;
     sim.estimate_dt_crit();

@@ -39,8 +39,9 @@ pub struct Clock {
     pub policy: DtPolicy,
     /// The fraction of dt_crit the user gave (None: 0.5, see [`Clock::safety`]).
     pub safety: Option<f64>,
-    /// The largest dt/dt_crit met at a stability check since the model was built, dt the one
-    /// used up to the check (before the policy changes it) [-].
+    /// The largest dt/dt_crit of the run's steps: at the start, at every stability check (the
+    /// dt of the coming step, and the dt in use up to a scheduled check) and at every tripwire
+    /// that did not call one ([`Model::tripwire`]) [-].
     pub worst_ratio: f64,
     /// When the next stability check comes ([`CheckSchedule`]).
     pub checks: CheckSchedule,
@@ -109,6 +110,15 @@ impl Model {
             .iter()
             .map(|s| s.dt_crit())
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The smallest of the subsystems' [`Subsystem::formed_dt_crit`] (None: no stiffness
+    /// rose at this step's force stages) [s].
+    pub fn formed_dt_crit(&mut self) -> Option<f64> {
+        self.subsystems_mut()
+            .into_iter()
+            .filter_map(|s| s.formed_dt_crit())
+            .reduce(f64::min)
     }
 
     /// The worst of the subsystems' health reports.

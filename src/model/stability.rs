@@ -1,19 +1,21 @@
-//! The stability check every [`crate::scene::Settings::check_interval`] steps: the guards
-//! against blow-ups that stay finite ([`crate::scene::Guards`]: energy created, speed,
-//! overlap), then the time-step policy on the new estimate of dt_crit
-//! ([`crate::scene::DtPolicy`]). A serial run checks its own health; a distributed run
-//! combines the ranks' reports ([`Health::worse`]) and sums their energies first, so that
-//! every rank takes the same decision.
+//! The stability check between a step's forces and its advance: the guards against blow-ups
+//! that stay finite ([`crate::scene::Guards`]: energy created, speed, overlap), then the
+//! time-step policy on the new estimate of dt_crit ([`crate::scene::DtPolicy`]). A serial run
+//! checks its own health; a distributed run combines the ranks' reports ([`Health::worse`])
+//! and sums their energies first, so that every rank takes the same decision.
 //!
-//! The checks follow a schedule ([`CheckSchedule`]): every `check_interval` steps while the
-//! stiffness is steady; when dt_crit fell far enough between two checks that the dt in use
-//! passed the policy's limit (safety·dt_crit when adapting, dt_crit when stopping), the
-//! interval halves (down to 1) so that a forming heap is followed closely; it doubles back
-//! (up to `check_interval`) once dt_crit moves by less than 5 % between checks. A contact
-//! that forms between two checks can stiffen a DE's rows at once (one contact more on a DE
-//! with one lowers its dt_crit by 1 − 1/√2 = 29 %): the dt in use then exceeds its limit until
-//! the next check, which the largest ratio met at the checks shows
-//! ([`super::Clock::worst_ratio`]). The schedule depends on the run's dt_crit only, so it is
+//! A check comes on a schedule ([`CheckSchedule`]: every `check_interval` steps while the
+//! stiffness is steady), or at once from the tripwire ([`Model::tripwire`]): at every step
+//! where a contact formed, the critical time step of the points that gained one
+//! ([`Model::formed_dt_crit`], from their own springs) is compared with the dt in use, and a dt
+//! past the policy's limit (safety·dt_crit when adapting, dt_crit when stopping) calls the
+//! check before the step is integrated. A contact that forms can stiffen a DE's rows at once
+//! (one contact more on a DE with one lowers its dt_crit by 1 − 1/√2 = 29 %); the other rows
+//! change only as the springs' directions and lever arms drift, which the scheduled checks
+//! follow: their interval halves (down to 1) when one finds dt past its limit without a
+//! contact having formed, and doubles back (up to `check_interval`) once dt_crit moves by less
+//! than 5 % between checks. [`super::Clock::worst_ratio`] keeps the largest dt/dt_crit of the
+//! steps (at each check and each tripwire). All of it depends on the run's state only, so it is
 //! the same at any rank count, and it travels with checkpoints and decompositions.
 
 use super::Model;
@@ -61,10 +63,18 @@ impl Model {
         self.clock.step > 0 && self.clock.step >= self.clock.checks.next
     }
 
-    /// The guards, then the time-step policy, on `h` (the run's health) and `energy` (the
-    /// run's accounts); `allow_unstable` lifts the time-step limit of [`DtPolicy::Stop`], not
-    /// the guards. An error names the guard, the step, the time and the ids.
-    pub fn check(&mut self, h: &Health, energy: &Energy, allow_unstable: bool) -> Result<()> {
+    /// The guards, then the time-step policy, on `h` (the run's health after the step's force
+    /// stages) and `energy` (the run's accounts); `allow_unstable` lifts the time-step limit
+    /// of [`DtPolicy::Stop`], not the guards; `tripped`: the check comes from
+    /// [`Model::tripwire`] (the schedule stays, and the next scheduled check still comes). An
+    /// error names the guard, the step, the time and the ids.
+    pub fn check(
+        &mut self,
+        h: &Health,
+        energy: &Energy,
+        allow_unstable: bool,
+        tripped: bool,
+    ) -> Result<()> {
         let g = self.settings.guards;
         let (step, time) = (self.clock.step, self.clock.time);
         let trip = |guard: &str, tolerance: f64, detail: String| FracasError::Guard {
@@ -114,15 +124,12 @@ impl Model {
                 ),
             ));
         }
+        let limit = self.dt_limit();
+        let due = self.check_due();
         let c = &mut self.clock;
         let safety = c.safety();
-        let limit = match c.policy {
-            DtPolicy::Adapt => safety,
-            DtPolicy::Stop => 1.0,
-        };
         let (dt_used, crit_before) = (c.dt, c.dt_crit);
         c.dt_crit = h.dt_crit;
-        c.worst_ratio = c.worst_ratio.max(dt_used / h.dt_crit);
         match c.policy {
             DtPolicy::Adapt if h.dt_crit.is_finite() => {
                 let target = safety * h.dt_crit;
@@ -150,18 +157,53 @@ impl Model {
             }
             _ => {}
         }
-        // the schedule: sooner when dt passed its limit, later when dt_crit is steady
-        let fall = 1.0 - h.dt_crit / crit_before;
-        let max = self.settings.check_interval.max(1);
-        let s = &mut c.checks;
-        s.every = if dt_used > limit * h.dt_crit {
-            (s.every / 2).max(1)
-        } else if fall.abs() < STEADY {
-            (2 * s.every).min(max)
-        } else {
-            s.every.min(max)
-        };
-        s.next = step + s.every;
+        // the ratio of the step about to be made; unless a contact formed at this step tripped
+        // the check, the dt in use up to here met about the same stiffness (one step's drift
+        // of the springs' directions apart)
+        let met = if tripped { c.dt } else { dt_used.max(c.dt) };
+        c.worst_ratio = c.worst_ratio.max(met / h.dt_crit);
+        if due {
+            // the schedule: sooner when dt passed its limit without a contact forming, later
+            // when dt_crit is steady
+            let fall = 1.0 - h.dt_crit / crit_before;
+            let max = self.settings.check_interval.max(1);
+            let s = &mut c.checks;
+            s.every = if !tripped && dt_used > limit * h.dt_crit {
+                (s.every / 2).max(1)
+            } else if fall.abs() < STEADY {
+                (2 * s.every).min(max)
+            } else {
+                s.every.min(max)
+            };
+            s.next = step + s.every;
+        }
         Ok(())
+    }
+
+    /// The policy's limit on dt/dt_crit: dt_safety when adapting, 1 when stopping [-].
+    pub fn dt_limit(&self) -> f64 {
+        match self.clock.policy {
+            DtPolicy::Adapt => self.clock.safety(),
+            DtPolicy::Stop => 1.0,
+        }
+    }
+
+    /// The tripwire between two checks, after the step's force stages: whether the dt in use
+    /// exceeds the policy's limit on `formed` ([`Model::formed_dt_crit`], the critical time
+    /// step of the points whose stiffness rose at this step; None: none did), so that a
+    /// stability check must come before the step is integrated. Else the ratio is the largest
+    /// of the step's, recorded ([`super::Clock::worst_ratio`]). `allow_unstable` under
+    /// [`DtPolicy::Stop`] leaves no limit to keep (the ratio is still recorded).
+    pub fn tripwire(&mut self, formed: Option<f64>, allow_unstable: bool) -> bool {
+        let Some(bound) = formed else {
+            return false;
+        };
+        let ratio = self.clock.dt / bound;
+        let free = allow_unstable && self.clock.policy == DtPolicy::Stop;
+        if ratio > self.dt_limit() && !free {
+            return true;
+        }
+        self.clock.worst_ratio = self.clock.worst_ratio.max(ratio);
+        false
     }
 }

@@ -169,7 +169,8 @@ pub struct Distributed<C: Comm> {
     opts: SimOptions,
     dt: f64,
     dt_crit: f64,
-    /// The largest dt/dt_crit at the checks of the whole run [-].
+    /// The largest dt/dt_crit of the run's steps so far ([`crate::model::Clock::worst_ratio`],
+    /// carried into each new local simulation) [-].
     worst_ratio: f64,
     /// The run's check schedule (carried into each new local simulation).
     checks: CheckSchedule,
@@ -240,7 +241,7 @@ impl<C: Comm> Distributed<C> {
             opts,
             dt: global.dt(),
             dt_crit: global.dt_crit(),
-            worst_ratio: 0.0,
+            worst_ratio: global.run_state().worst_ratio,
             checks: global.run_state().checks,
             skin: de.verlet_skin(),
             r_max: s.radius.iter().copied().fold(0.0, f64::max),
@@ -429,6 +430,7 @@ impl<C: Comm> Distributed<C> {
             energy,
             track_energy: self.opts.track_energy,
             checks: self.checks,
+            worst_ratio: self.worst_ratio,
         };
         let mut sim = Simulation::resume(scene, &counts, pairs, run, self.opts.threads, strict)?;
         sim.set_checks_by_caller();
@@ -437,8 +439,8 @@ impl<C: Comm> Distributed<C> {
         Ok(sim)
     }
 
-    /// The largest dt/dt_crit of the run: at the stability checks (dt the one used up to the
-    /// check) and now; the same on every rank [-].
+    /// The largest dt/dt_crit of the run's steps ([`Simulation::worst_dt_ratio`]); the same on
+    /// every rank [-].
     pub fn worst_dt_ratio(&self) -> f64 {
         self.worst_ratio.max(self.dt / self.dt_crit)
     }
@@ -455,17 +457,33 @@ impl<C: Comm> Distributed<C> {
 
     /// One step on every rank; a failure on any rank fails every rank with the same error.
     pub fn step(&mut self) -> Result<()> {
-        if self.sim.check_due() {
-            // the stability check on the whole run: every rank takes the same decision
-            let (h, e) = (self.health(), self.energy());
-            self.worst_ratio = self.worst_ratio.max(self.dt / h.dt_crit);
-            let r = self.sim.check(&h, &e);
-            self.agree(r)?;
-            (self.dt, self.dt_crit) = (self.sim.dt(), self.sim.dt_crit());
-            self.checks = self.sim.run_state().checks;
-        }
         let t0 = std::time::Instant::now();
-        let stepped = self.sim.run(1);
+        let r = self.sim.forces();
+        self.stats.compute_seconds += t0.elapsed().as_secs_f64();
+        let t0 = std::time::Instant::now();
+        let formed = if r.is_ok() {
+            self.sim.formed_dt_crit()
+        } else {
+            None
+        };
+        // one collective for the errors and the tripwire's figure of the whole run (the
+        // smallest of the ranks': each holds its own DEs' rows), then the stability check on
+        // the whole run: every rank takes the same decision
+        let (r, formed) = self.agree_min(r, formed);
+        r?;
+        let tripped = self.sim.tripwire(formed);
+        let checked = tripped || self.sim.check_due();
+        if checked {
+            let (h, e) = (self.health(), self.energy());
+            let r = self.sim.check(&h, &e, tripped);
+            self.agree(r)?;
+        }
+        self.sim.count_check(checked, t0.elapsed().as_secs_f64());
+        let run = self.sim.run_state();
+        (self.dt, self.dt_crit, self.checks, self.worst_ratio) =
+            (run.dt, run.dt_crit, run.checks, run.worst_ratio);
+        let t0 = std::time::Instant::now();
+        let stepped = self.sim.advance();
         self.stats.compute_seconds += t0.elapsed().as_secs_f64();
         // the ghost exchange is collective: every rank makes it, even after a failed step
         let r = stepped.and(self.update_ghosts());
@@ -505,20 +523,40 @@ impl<C: Comm> Distributed<C> {
 
     /// [`Distributed::agree`], and whether some rank votes `vote` (one collective).
     fn agree_vote<T>(&self, r: Result<T>, vote: bool) -> (Result<T>, bool) {
+        let (r, any, _) = self.agree_with(r, vote, f64::INFINITY);
+        (r, any)
+    }
+
+    /// [`Distributed::agree`], and the smallest of the ranks' `x` (one collective).
+    fn agree_min<T>(&self, r: Result<T>, x: Option<f64>) -> (Result<T>, Option<f64>) {
+        let (r, _, min) = self.agree_with(r, false, x.unwrap_or(f64::INFINITY));
+        (r, (min < f64::INFINITY).then_some(min))
+    }
+
+    /// [`Distributed::agree`], whether some rank votes `vote`, and the smallest of the ranks'
+    /// `x` (one collective).
+    fn agree_with<T>(&self, r: Result<T>, vote: bool, x: f64) -> (Result<T>, bool, f64) {
+        const HEAD: usize = 9;
         let mut msg = vec![vote as u8];
+        msg.extend_from_slice(&x.to_le_bytes());
         if let Err(e) = &r {
             msg.extend_from_slice(format!("rank {}: {e}", self.comm.rank()).as_bytes());
         }
         let all = self.comm.all_gather(msg);
         let any = all.iter().any(|m| m[0] != 0);
-        match all.iter().find(|m| m.len() > 1) {
+        let min = all
+            .iter()
+            .map(|m| f64::from_le_bytes(m[1..HEAD].try_into().expect("8 bytes")))
+            .fold(f64::INFINITY, f64::min);
+        match all.iter().find(|m| m.len() > HEAD) {
             Some(first) => (
                 Err(FracasError::Rank {
-                    message: String::from_utf8_lossy(&first[1..]).into_owned(),
+                    message: String::from_utf8_lossy(&first[HEAD..]).into_owned(),
                 }),
                 any,
+                min,
             ),
-            None => (r, any),
+            None => (r, any, min),
         }
     }
 

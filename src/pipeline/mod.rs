@@ -5,8 +5,11 @@
 //! [`Pipeline::explain`] prints the table with the verdict of every rule (`fracas check`).
 //!
 //! The order of a step: reset and neighbour search, the force stages of each subsystem, the
-//! gather, integration (one sweep, or predict → velocity corrections → finish when a bridging
-//! zone corrects velocities in between), then the end-of-step stages (moving walls).
+//! gather ([`Pipeline::forces`]); the stability check, made by the caller, which knows then the
+//! stiffness the step meets ([`crate::model::Model::tripwire`], [`crate::model::Model::check`];
+//! a distributed run makes it over its ranks); integration (one sweep, or predict → velocity
+//! corrections → finish when a bridging zone corrects velocities in between), then the
+//! end-of-step stages (moving walls) ([`Pipeline::advance`]).
 
 use crate::core::error::Result;
 use crate::de::DeStage;
@@ -21,6 +24,9 @@ use std::time::Instant;
 pub enum Stage {
     /// A force (or end-of-step) stage of the DE subsystem.
     De(DeStage),
+    /// The tripwire, and the stability check when one is due or tripped (items: checks
+    /// made), made by the caller between [`Pipeline::forces`] and [`Pipeline::advance`].
+    Check,
     /// Central difference of every subsystem's points in one sweep (items: points).
     Integrate,
     /// Velocities v_{n+½} of every subsystem (items: points).
@@ -34,6 +40,7 @@ impl Stage {
     pub fn name(self) -> &'static str {
         match self {
             Stage::De(s) => s.name(),
+            Stage::Check => "stability check",
             Stage::Integrate => "integrate",
             Stage::Predict => "predict velocities",
             Stage::Finish => "finish positions",
@@ -103,6 +110,11 @@ pub const RULES: &[Rule] = &[
         admits: de_forces,
     },
     Rule {
+        stage: Stage::Check,
+        when: "points to move (the check every check_interval steps or on a contact formed)",
+        admits: |f| f.de.spheres >= 1,
+    },
+    Rule {
         stage: Stage::Integrate,
         when: "points to move and no velocity correction between predict and finish",
         admits: |f| f.de.spheres >= 1 && f.velocity_corrections == 0,
@@ -142,22 +154,34 @@ pub struct StageCounter {
 pub struct Pipeline {
     /// Stages in execution order.
     pub stages: Vec<StageCounter>,
+    /// Where the forces end: the place of [`Stage::Check`] (the stages after it are the
+    /// step's advance).
+    split: usize,
+    /// The step whose forces are made and whose advance is to come, with its energy terms.
+    pending: Option<(StepCtx, Energy)>,
 }
 
 impl Pipeline {
     /// The stages whose rule admits the scene, in the table's order.
     pub fn build(f: &ModelFacts) -> Pipeline {
+        let stages: Vec<StageCounter> = RULES
+            .iter()
+            .filter(|r| (r.admits)(f))
+            .map(|r| StageCounter {
+                stage: r.stage,
+                calls: 0,
+                items: 0,
+                seconds: 0.0,
+            })
+            .collect();
+        let split = stages
+            .iter()
+            .position(|c| c.stage == Stage::Check)
+            .unwrap_or(stages.len());
         Pipeline {
-            stages: RULES
-                .iter()
-                .filter(|r| (r.admits)(f))
-                .map(|r| StageCounter {
-                    stage: r.stage,
-                    calls: 0,
-                    items: 0,
-                    seconds: 0.0,
-                })
-                .collect(),
+            stages,
+            split,
+            pending: None,
         }
     }
 
@@ -176,11 +200,68 @@ impl Pipeline {
         self.stages.iter().any(|c| c.stage == stage)
     }
 
-    /// One step of `m`: every stage in order, then the step's energy terms booked and the clock
-    /// advanced. A failing stage stops the step with its error (the clock stays at the step).
+    /// One step of `m`: [`Pipeline::forces`], then [`Pipeline::advance`].
     pub fn step(&mut self, m: &mut Model) -> Result<()> {
+        self.forces(m)?;
+        self.advance(m)
+    }
+
+    /// The forces of the coming step t_n → t_{n+1}: the stages before the integration
+    /// (neighbour search, force stages, gather) on the state at t_n, with the clock's dt as the
+    /// last step's (the laws' increments span t_{n−1} → t_n). Between this and
+    /// [`Pipeline::advance`] the stiffness the step meets is known: a stability check there may
+    /// change the step's dt ([`crate::model`]). A failing stage stops with its error.
+    pub fn forces(&mut self, m: &mut Model) -> Result<()> {
         let ctx = m.ctx();
         let mut e = Energy::default();
+        self.pending = None;
+        self.run(0..self.split, m, &ctx, &mut e)?;
+        self.pending = Some((ctx, e));
+        Ok(())
+    }
+
+    /// The rest of the step whose forces [`Pipeline::forces`] made: integration and the
+    /// end-of-step stages with the clock's dt now, then the step's energy terms booked and the
+    /// clock advanced. A failing stage stops the step with its error (the clock stays at the
+    /// step).
+    ///
+    /// # Panics
+    /// If no step's forces are pending (a caller's bug, not an input's).
+    pub fn advance(&mut self, m: &mut Model) -> Result<()> {
+        let (mut ctx, mut e) = self
+            .pending
+            .take()
+            .expect("Pipeline::advance follows Pipeline::forces");
+        ctx.dt = m.clock.dt;
+        let after = (self.split + 1).min(self.stages.len());
+        self.run(after..self.stages.len(), m, &ctx, &mut e)?;
+        if ctx.track_energy {
+            m.account(&ctx, &e);
+        }
+        m.clock.step += 1;
+        m.clock.time += ctx.dt;
+        m.clock.dt_prev = ctx.dt;
+        Ok(())
+    }
+
+    /// Counts one step's [`Stage::Check`]: `checked` whether a stability check was made,
+    /// `seconds` the time of the tripwire and the check.
+    pub fn count_check(&mut self, checked: bool, seconds: f64) {
+        if let Some(c) = self.stages.get_mut(self.split) {
+            c.calls += 1;
+            c.items += checked as u64;
+            c.seconds += seconds;
+        }
+    }
+
+    /// Runs the stages `range` in order on `m`, adding their energy terms to `e`.
+    fn run(
+        &mut self,
+        range: std::ops::Range<usize>,
+        m: &mut Model,
+        ctx: &StepCtx,
+        e: &mut Energy,
+    ) -> Result<()> {
         fn integrate(m: &mut Model, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
             let mut items = 0;
             for s in m.subsystems_mut() {
@@ -188,24 +269,19 @@ impl Pipeline {
             }
             Ok(items)
         }
-        for c in &mut self.stages {
+        for c in &mut self.stages[range] {
             let t0 = Instant::now();
             let items = match c.stage {
-                Stage::De(s) => m.de.run(s, &ctx, &mut e)?,
-                Stage::Integrate => integrate(m, Phase::Whole, &ctx, &mut e)?,
-                Stage::Predict => integrate(m, Phase::Predict, &ctx, &mut e)?,
-                Stage::Finish => integrate(m, Phase::Finish, &ctx, &mut e)?,
+                Stage::De(s) => m.de.run(s, ctx, e)?,
+                Stage::Check => 0, // (the caller's, between the two halves)
+                Stage::Integrate => integrate(m, Phase::Whole, ctx, e)?,
+                Stage::Predict => integrate(m, Phase::Predict, ctx, e)?,
+                Stage::Finish => integrate(m, Phase::Finish, ctx, e)?,
             };
             c.calls += 1;
             c.items += items;
             c.seconds += t0.elapsed().as_secs_f64();
         }
-        if ctx.track_energy {
-            m.account(&ctx, &e);
-        }
-        m.clock.step += 1;
-        m.clock.time += ctx.dt;
-        m.clock.dt_prev = ctx.dt;
         Ok(())
     }
 
@@ -280,7 +356,7 @@ mod tests {
     #[test]
     fn a_scene_without_possible_contacts_has_no_contact_stage() {
         let one = DeFacts { spheres: 1, ..DE };
-        assert_eq!(stages(one, 0), vec![Stage::Integrate]);
+        assert_eq!(stages(one, 0), vec![Stage::Check, Stage::Integrate]);
         let walls = DeFacts {
             walls: 1,
             moving_walls: true,
@@ -315,6 +391,7 @@ mod tests {
             vec![
                 Stage::De(DeStage::CohesiveLinks),
                 Stage::De(DeStage::Gather),
+                Stage::Check,
                 Stage::Integrate
             ]
         );
@@ -347,6 +424,7 @@ mod tests {
                 Stage::De(SteelBeams),
                 Stage::De(SteelConcrete),
                 Stage::De(Gather),
+                Stage::Check,
                 Stage::Integrate
             ]
         );

@@ -93,6 +93,12 @@ impl Simulation {
     fn dt_crit(&self) -> f64 {
         self.inner.dt_crit()
     }
+    /// The largest dt/dt_crit of the run's steps so far: at the stability checks and at
+    /// every step where a contact formed (the tripwire) [-].
+    #[getter]
+    fn worst_dt_ratio(&self) -> f64 {
+        self.inner.worst_dt_ratio()
+    }
     /// Simulated time [s].
     #[getter]
     fn time(&self) -> f64 {

@@ -57,12 +57,9 @@ pub struct Outcome {
     pub steps: u64,
     /// The error that stopped the run (NaN, guard, time step), if any.
     pub error: Option<String>,
-    /// Largest dt/dt_crit right after the checks, over the policy's limit (dt_safety when
-    /// adapting, 1 when stopping; 1: the policy kept dt at its limit) [-].
+    /// Largest dt/dt_crit of the run's steps ([`Simulation::worst_dt_ratio`]) over the
+    /// policy's limit (dt_safety when adapting, 1 when stopping; 1: dt sat at its limit) [-].
     pub dt_ratio: f64,
-    /// Largest dt/dt_crit met at the checks, dt the one used up to the check (a contact formed
-    /// since the last check can lower dt_crit at once) [-].
-    pub dt_met: f64,
     /// Largest |P − P₀|/|P₀| (systems without walls, gravity or supports) [-].
     pub momentum: Option<f64>,
     /// Largest balance error with the switching booked, relative [-].
@@ -92,7 +89,7 @@ impl Outcome {
         // (1e-12: the rounding of dt/dt_crit/safety where dt sits at its limit)
         if !(self.dt_ratio <= 1.0 + 1e-12) {
             out.push(format!(
-                "dt after a check at {:.3} of its limit",
+                "dt at {:.3} of its limit at a step",
                 self.dt_ratio
             ));
         }
@@ -224,7 +221,6 @@ struct Track {
     /// The policy's limit on dt/dt_crit (dt_safety when adapting, 1 when stopping).
     limit: f64,
     dt_ratio: f64,
-    dt_met: f64,
     momentum: f64,
     balance: f64,
     speed: f64,
@@ -232,8 +228,7 @@ struct Track {
 
 impl Track {
     fn sample(&mut self, sim: &Simulation) {
-        self.dt_ratio = self.dt_ratio.max(sim.dt() / sim.dt_crit() / self.limit);
-        self.dt_met = self.dt_met.max(sim.worst_dt_ratio());
+        self.dt_ratio = self.dt_ratio.max(sim.worst_dt_ratio() / self.limit);
         let dp = momentum(sim);
         let err = norm([0, 1, 2].map(|k| dp[k] - self.p0[k])) / norm(self.p0);
         self.momentum = self.momentum.max(err);
@@ -264,7 +259,6 @@ pub fn run(case: &Case) -> Outcome {
         steps: 0,
         error: None,
         dt_ratio: 0.0,
-        dt_met: 0.0,
         momentum: None,
         balance: 0.0,
         switching: 0.0,
@@ -284,16 +278,11 @@ pub fn run(case: &Case) -> Outcome {
             return out;
         }
     };
-    let c = &serial.model().clock;
-    let limit = match c.policy {
-        crate::scene::DtPolicy::Adapt => c.safety(),
-        crate::scene::DtPolicy::Stop => 1.0,
-    };
+    let limit = serial.model().dt_limit();
     let mut track = Track {
         p0: momentum(&serial),
         limit,
         dt_ratio: 0.0,
-        dt_met: 0.0,
         momentum: 0.0,
         balance: 0.0,
         speed: 0.0,
@@ -335,7 +324,6 @@ pub fn run(case: &Case) -> Outcome {
     let e = last.energy();
     out.switching = e.switching().abs() / e.scale();
     out.dt_ratio = track.dt_ratio;
-    out.dt_met = track.dt_met;
     out.momentum = free(&case.scene).then_some(track.momentum);
     out.balance = track.balance;
     out.speed = track.speed;
@@ -381,20 +369,19 @@ fn distributed(case: &Case, opts: &SimOptions) -> Result<Option<Simulation>, Fra
 /// The outcomes as a Markdown table (one row per case), with a verdict column.
 pub fn table(outcomes: &[Outcome]) -> String {
     let mut t = String::from(
-        "| case | DEs | steps | stopped by | dt after checks / limit | dt/dt_crit met | momentum error | balance error | switching | max speed / bound | links broken | np 2 = np 1 | verdict | s |\n\
-         |---|--:|--:|---|--:|--:|--:|--:|--:|--:|--:|---|---|--:|\n",
+        "| case | DEs | steps | stopped by | dt/dt_crit / limit | momentum error | balance error | switching | max speed / bound | links broken | np 2 = np 1 | verdict | s |\n\
+         |---|--:|--:|---|--:|--:|--:|--:|--:|--:|---|---|--:|\n",
     );
     let opt = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("—".to_string(), f);
     for o in outcomes {
         let fails = o.failures();
         t += &format!(
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {} | {:.1e} | {:.2e} | {:.3} | {} | {} | {} | {:.1} |\n",
+            "| {} | {} | {} | {} | {:.3} | {} | {:.1e} | {:.2e} | {:.3} | {} | {} | {} | {:.1} |\n",
             o.name,
             o.des,
             o.steps,
             o.error.as_deref().unwrap_or("—"),
             o.dt_ratio,
-            o.dt_met,
             opt(o.momentum, &|p| format!("{p:.1e}")),
             o.balance,
             o.switching,
@@ -424,7 +411,6 @@ mod tests {
             steps: 1,
             error: None,
             dt_ratio: 1.0,
-            dt_met: 1.2,
             momentum: Some(1e-15),
             balance: 1e-14,
             switching: 0.1,
@@ -436,7 +422,7 @@ mod tests {
         assert!(ok.failures().is_empty());
         let bad: [(&str, fn(&mut Outcome)); 7] = [
             ("stopped", |o| o.error = Some("guard".into())),
-            ("after a check", |o| o.dt_ratio = 1.01),
+            ("of its limit", |o| o.dt_ratio = 1.01),
             ("momentum", |o| o.momentum = Some(2e-12)),
             ("momentum", |o| o.momentum = Some(f64::NAN)),
             ("balance", |o| o.balance = 6e-3),

@@ -18,6 +18,8 @@ def test_run_returns_float64_state_in_scene_order(scene):
     # dt follows dt_crit as contacts form (dt_policy "adapt"), within [0.8, 1]·0.5·dt_crit
     assert sim.step == 200 and sim.time > 0
     assert 0.4 * sim.dt_crit <= sim.dt <= 0.5 * sim.dt_crit
+    # and no step ran above 0.5·dt_crit (the checks, and the tripwire at every contact formed)
+    assert 0.4 < sim.worst_dt_ratio <= 0.5
     assert np.all(sim.positions[:, 2] < scene.positions[:, 2] + 0.01)  # falls
 
 
