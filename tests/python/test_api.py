@@ -37,15 +37,17 @@ def test_free_fall_is_exact_leapfrog():
     assert sim.positions[0, 2] == pytest.approx(1.0 - 9.81 * dt * dt * n * (n + 1) / 2, rel=1e-12)
     assert sim.positions[0, 0] == pytest.approx(n * dt, rel=1e-12)
     stages = [s["stage"] for s in sim.pipeline()]
-    assert stages == ["integrate"], "a single sphere can touch nothing: no contact stage"
+    assert stages == ["stability check", "integrate"], "a single sphere can touch nothing: no contact stage"
 
 
 def test_pipeline_has_contact_stages_and_counters(scene):
     sim = fracas.Simulation(scene)
     sim.run(100)
     p = {s["stage"]: s for s in sim.pipeline()}
-    assert list(p) == ["neighbour search", "sphere contacts", "wall contacts", "gather forces", "integrate"]
+    assert list(p) == ["neighbour search", "sphere contacts", "wall contacts", "gather forces", "stability check", "integrate"]
     assert p["integrate"]["calls"] == 100 and p["integrate"]["items"] == 100 * scene.num_spheres
+    # the check stage runs every step; its items are the full checks (one scheduled at step 50)
+    assert p["stability check"]["calls"] == 100 and p["stability check"]["items"] >= 1
     assert all(s["seconds"] >= 0 for s in p.values())
     assert "total" in sim.pipeline_report()
 

@@ -12,7 +12,7 @@ def test_check_prints_pipeline_and_dt_ratio(tmp_path):
     r = run_cli("check", p)
     assert r.returncode == 0, r.stderr
     assert "dt/dt_crit = 0.5000" in r.stdout
-    assert "pipeline: neighbour search -> sphere contacts -> wall contacts -> gather forces -> integrate" in r.stdout
+    assert "pipeline: neighbour search -> sphere contacts -> wall contacts -> gather forces -> stability check -> integrate" in r.stdout
 
 
 def test_check_of_contactless_scene_has_no_contact_stage(tmp_path):
@@ -24,7 +24,7 @@ def test_check_of_contactless_scene_has_no_contact_stage(tmp_path):
     sc.save(str(p))
     r = run_cli("check", p)
     assert r.returncode == 0, r.stderr
-    assert "pipeline: integrate" in r.stdout and "contacts" not in r.stdout.split("pipeline:")[1]
+    assert "pipeline: stability check -> integrate" in r.stdout and "contacts" not in r.stdout.split("pipeline:")[1]
 
 
 def test_run_writes_vtk_energy_and_checkpoint_and_matches_python(tmp_path):
