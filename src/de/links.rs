@@ -938,18 +938,8 @@ mod tests {
         let mut sc = Scene::default();
         let mat = |zeta: f64| ConcreteMat {
             name: format!("c{zeta}"),
-            young: 30e9,
-            poisson: 0.2,
-            density: 2400.0,
-            alpha: 3.0,
-            beta: 1.0,
-            gamma: 1.0,
-            tensile_strength: 3e6,
-            cohesion: 10e6,
-            friction_angle: 0.5,
             softening: zeta,
-            residual_friction_angle: 0.5,
-            interaction_range: 1.5,
+            ..ConcreteMat::ordinary(1.5)
         };
         let ms = [sc.add_material(mat(1.0)), sc.add_material(mat(0.0))];
         let side = 0.02 * (n as f64 / 300.0).cbrt();

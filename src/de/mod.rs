@@ -880,21 +880,7 @@ mod tests {
     fn the_tripwire_figure_is_the_full_estimate_on_the_des_that_gained_a_contact() {
         // a bonded concrete cluster, loose grains and a floor, all overlapping at random
         let mut sc = Scene::default();
-        let concrete = sc.add_material(ConcreteMat {
-            name: "concrete".into(),
-            young: 30e9,
-            poisson: 0.2,
-            density: 2400.0,
-            alpha: 3.0,
-            beta: 1.0,
-            gamma: 1.0,
-            tensile_strength: 3e6,
-            cohesion: 10e6,
-            friction_angle: 0.5,
-            softening: 1.0,
-            residual_friction_angle: 0.5,
-            interaction_range: 1.3,
-        });
+        let concrete = sc.add_material(ConcreteMat::ordinary(1.3));
         let grain = sc.add_material(FrictMat {
             name: "grain".into(),
             young: 1e8,

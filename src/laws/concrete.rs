@@ -68,6 +68,27 @@ pub struct ConcreteMat {
 }
 
 impl ConcreteMat {
+    /// An ordinary concrete of the tests and check scenes, named "concrete": E 30 GPa, ν 0.2,
+    /// ρ 2 400 kg/m³, α 3, β = γ = 1, T 3 MPa, C0 10 MPa, Φi = Φc = 0.5 rad, ζ 1, with the
+    /// interaction range `interaction_range`.
+    pub fn ordinary(interaction_range: f64) -> ConcreteMat {
+        ConcreteMat {
+            name: "concrete".into(),
+            young: 30e9,
+            poisson: 0.2,
+            density: 2400.0,
+            alpha: 3.0,
+            beta: 1.0,
+            gamma: 1.0,
+            tensile_strength: 3e6,
+            cohesion: 10e6,
+            friction_angle: 0.5,
+            softening: 1.0,
+            residual_friction_angle: 0.5,
+            interaction_range,
+        }
+    }
+
     /// Micro–macro stiffnesses (Kn, Ks) [N/m] of a link of section `s_int` [m²] and length
     /// `d_init` [m]: Kn = E·S/D·(1 + α)/(β(1 + ν) + γ(1 − αν)), Ks = Kn·(1 − αν)/(1 + ν).
     pub fn stiffness(&self, s_int: f64, d_init: f64) -> (f64, f64) {

@@ -13,21 +13,7 @@ pub const R0: f64 = 0.005;
 /// An ordinary concrete (E 30 GPa, ft 3 MPa, c 10 MPa) with interaction range
 /// `interaction_range`.
 pub fn concrete(interaction_range: f64) -> ConcreteMat {
-    ConcreteMat {
-        name: "concrete".into(),
-        young: 30e9,
-        poisson: 0.2,
-        density: 2400.0,
-        alpha: 3.0,
-        beta: 1.0,
-        gamma: 1.0,
-        tensile_strength: 3e6,
-        cohesion: 10e6,
-        friction_angle: 0.5,
-        softening: 1.0,
-        residual_friction_angle: 0.5,
-        interaction_range,
-    }
+    ConcreteMat::ordinary(interaction_range)
 }
 
 /// A steel projectile material (frictional contact only), E 200 GPa.
