@@ -889,12 +889,7 @@ mod tests {
             density: 2600.0,
         });
         let mut seed = 3u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = || crate::neighbour::tests::lcg(&mut seed);
         for k in 0..120u64 {
             let p = [0.04 * rnd(), 0.04 * rnd(), 0.004 + 0.03 * rnd()];
             let m = if k % 3 == 0 { grain } else { concrete };
