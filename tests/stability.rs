@@ -177,7 +177,7 @@ fn the_stability_suite_passes_its_thresholds() {
         assert!(o.failures().is_empty(), "{}: {:?}", o.name, o.failures());
     }
     // the cases are what they say: the impacts break the blocks, free systems report their
-    // momentum, the 0.9 case runs near its limit, the 2-rank run is compared
+    // momentum, the 0.9 case runs at its limit, the 2-rank run is compared
     let by = |k: usize| &out[k];
     for k in [0, 1, 2, 3, 7] {
         assert!(
@@ -186,7 +186,11 @@ fn the_stability_suite_passes_its_thresholds() {
             by(k).name
         );
     }
-    assert!(by(5).dt_met > 0.85, "dt/dt_crit {}", by(5).dt_met);
+    assert!(
+        (by(5).dt_ratio - 1.0).abs() < 1e-9,
+        "the 0.9 case runs at its limit, never above: {}",
+        by(5).dt_ratio
+    );
     assert_eq!(by(7).identical, Some(true));
     assert!(out.iter().all(|o| o.steps > 1000 && o.error.is_none()));
 }
