@@ -4,6 +4,7 @@
 pub mod concrete;
 pub mod contact;
 pub mod interface;
+pub mod solid;
 pub mod steel;
 
 use concrete::ConcreteMat;

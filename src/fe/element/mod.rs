@@ -1,0 +1,245 @@
+//! Element kernels: one element's lumped masses, critical time step and internal forces, pure
+//! functions of its nodes' state, unit-tested on single elements (patch tests, rigid motions,
+//! analytic stiffness). The element groups of [`crate::fe`] call them element by element and
+//! keep every element's nodal forces in its own slots, summed per node in a fixed order.
+//!
+//! **Kinematics** (updated Lagrangian, as explicit codes do: OpenRadioss `s4forc3.F`, LS-DYNA).
+//! At the force stage of step n the nodes are at x_n and moved by Δu = v_{n−½}·dt over the last
+//! step (dt = t_n − t_{n−1}). The strain increment is Δε = sym(Σ_I Δu_I ⊗ ∇N_I) and the spin
+//! ΔW = skw(Σ_I Δu_I ⊗ ∇N_I), with the gradients ∇N taken in the mid-step configuration
+//! x_{n−½} = x_n − ½·Δu: for a rigid rotation x_n = R·x_{n−1} this gives Δε = 0 exactly (the
+//! Cayley transform (R − I)(R + I)⁻¹ is skew). The stress is rotated by the Hughes–Winget
+//! rotation Q = (I − ½ΔW)⁻¹(I + ½ΔW) (orthogonal: objective to round-off, Hughes & Winget,
+//! IJNME 15:1862, 1980) before the material update, and the nodal forces are
+//! f_I = −∫ σ·∇N_I dV in the configuration x_n.
+
+pub mod shell;
+pub mod tet10;
+pub mod tet4;
+
+use crate::core::vec3::V3;
+use crate::laws::solid::{PointState, Prepared, Voigt};
+
+/// What one element's force evaluation adds to the energy accounts [J].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Work {
+    /// Elastic energy stored in the element at t_n, ∫ ½·σ:C⁻¹:σ dV (computed only when asked).
+    pub elastic: f64,
+    /// Plastic work of the step, ∫ σ:Δε_p dV.
+    pub plastic: f64,
+    /// Hourglass energy: stored in the hourglass springs at t_n plus what the viscous
+    /// hourglass forces dissipated over the step (shells).
+    pub hourglass: f64,
+}
+
+impl Work {
+    /// Adds `o`.
+    #[inline(always)]
+    pub fn add(&mut self, o: Work) {
+        self.elastic += o.elastic;
+        self.plastic += o.plastic;
+        self.hourglass += o.hourglass;
+    }
+}
+
+/// A solid element type (T4, T10): translational nodes, integration points in the volume.
+pub trait Solid {
+    /// Name in reports and errors ("tet4", "tet10").
+    const NAME: &'static str;
+    /// Nodes per element.
+    const NODES: usize;
+    /// Integration points per element.
+    const POINTS: usize;
+    /// VTK cell type (10 tetra, 24 quadratic tetra; nodes in VTK order).
+    const VTK_CELL: u8;
+    /// Volume of the element with nodes at `x` (NODES entries) [m³]; an inverted or
+    /// degenerate element (a Jacobian ≤ 0 at a node or integration point) is an error saying why.
+    fn volume(x: &[V3]) -> Result<f64, &'static str>;
+    /// Lumped masses of the nodes for density `rho` [kg/m³] into `m` (NODES entries, each > 0,
+    /// summing to ρ·V) [kg].
+    fn lumped_masses(x: &[V3], rho: f64, m: &mut [f64]);
+    /// The element's critical time step in the configuration `x` with material `mat`: a lower
+    /// bound on 2/ω_max of the element with its lumped masses (the assembled mesh's ω_max is at
+    /// most the largest element's), tight within a few per cent on a regular element; the
+    /// safety factor is the run's [s].
+    fn critical_dt(x: &[V3], mat: &Prepared) -> f64;
+    /// Internal nodal forces at t_n into `f` (NODES entries) [N], from the positions `x` at
+    /// t_n and the velocities `v` = v_{n−½} over the last step `dt` [s] (module doc), updating
+    /// the POINTS states `pts` with the material `mat`; the elastic energy is computed when
+    /// `energy`. An element inverted at t_n is an error saying why.
+    #[allow(clippy::too_many_arguments)]
+    fn forces(
+        x: &[V3],
+        v: &[V3],
+        dt: f64,
+        mat: &Prepared,
+        pts: &mut [PointState],
+        energy: bool,
+        f: &mut [V3],
+    ) -> Result<Work, &'static str>;
+}
+
+/// How hourglass modes of a one-point shell are resisted (Belytschko–Tsay, IJNME 19:405, 1983;
+/// OpenRadioss `chvis3.F`, `chsti3.F`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum HourglassForm {
+    /// Viscous: generalised forces ∝ the hourglass rates (dissipative).
+    Viscous,
+    /// Stiffness: generalised forces accumulated from the hourglass rates (elastic, stored).
+    Stiffness,
+}
+
+/// Properties of a shell part.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ShellProps {
+    /// Thickness t > 0 [m].
+    pub thickness: f64,
+    /// Integration points through the thickness (Gauss–Lobatto for ≥ 3), ≥ 1; default 5.
+    pub points: usize,
+    /// Hourglass form (quads).
+    pub hourglass: HourglassForm,
+    /// Hourglass coefficient, in [0, 0.05] as OpenRadioss' hm = hf = hr; default 0.01 [-].
+    pub hourglass_coefficient: f64,
+}
+
+impl Default for ShellProps {
+    fn default() -> Self {
+        ShellProps {
+            thickness: 0.0,
+            points: 5,
+            hourglass: HourglassForm::Stiffness,
+            hourglass_coefficient: 0.01,
+        }
+    }
+}
+
+/// History of one shell element besides its integration points: the hourglass generalised
+/// forces (stiffness form) and the element's current thickness.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ShellState {
+    /// Hourglass generalised forces of the five modes (membrane x, y, out-of-plane w,
+    /// rotations x, y), stiffness form [N, N, N, N·m, N·m].
+    pub hourglass: [f64; 5],
+}
+
+/// A shell element type (Belytschko–Lin–Tsay quad, C0 triangle): nodes with rotations, one
+/// in-plane point, `ShellProps::points` points through the thickness; integration point k of
+/// the element has state `pts[k]` in the element's corotational frame (plane stress:
+/// xx, yy, xy and the transverse shears yz, xz; zz = 0).
+pub trait Shell {
+    /// Name in reports and errors ("shell4", "shell3").
+    const NAME: &'static str;
+    /// Nodes per element.
+    const NODES: usize;
+    /// VTK cell type (9 quad, 5 triangle).
+    const VTK_CELL: u8;
+    /// Mid-surface area of the element with nodes at `x` [m²]; a degenerate element (zero
+    /// area, a repeated node, a quad folded over its diagonal) is an error saying why.
+    fn area(x: &[V3]) -> Result<f64, &'static str>;
+    /// Lumped masses `m` [kg] and rotary inertias `inertia` [kg·m²] of the nodes (NODES
+    /// entries each, all > 0; masses summing to ρ·t·A).
+    fn lumped_masses(x: &[V3], rho: f64, props: &ShellProps, m: &mut [f64], inertia: &mut [f64]);
+    /// The element's critical time step in the configuration `x` with material `mat` (the
+    /// membrane, bending and transverse-shear modes with the lumped masses and inertias; the
+    /// safety factor is the run's) [s].
+    fn critical_dt(x: &[V3], mat: &Prepared, props: &ShellProps) -> f64;
+    /// Internal nodal forces `f` [N] and moments `m` [N·m] at t_n (NODES entries each, global
+    /// axes) from the positions `x` at t_n, velocities `v` and angular velocities `w`
+    /// (v_{n−½}, ω_{n−½}) over the last step `dt` [s], updating the integration points `pts`
+    /// (`props.points` entries) and `state`. An element folded or degenerate at t_n is an
+    /// error saying why.
+    #[allow(clippy::too_many_arguments)]
+    fn forces(
+        x: &[V3],
+        v: &[V3],
+        w: &[V3],
+        dt: f64,
+        mat: &Prepared,
+        props: &ShellProps,
+        pts: &mut [PointState],
+        state: &mut ShellState,
+        energy: bool,
+        f: &mut [V3],
+        m: &mut [V3],
+    ) -> Result<Work, &'static str>;
+}
+
+/// σ ← Q·σ·Qᵀ with the Hughes–Winget rotation Q = (I − ½ΔW)⁻¹(I + ½ΔW) of the spin increment
+/// ΔW = skw(∇Δu), given by its axial vector w = (ΔW₃₂, ΔW₁₃, ΔW₂₁) [rad].
+#[inline(always)]
+pub fn rotate_stress(s: &mut Voigt, w: V3) {
+    if w == [0.0; 3] {
+        return;
+    }
+    // Q = I + (2/(1 + |w/2|²))·(A + A²) with A = ½ΔW (closed form of the Cayley transform)
+    let a = [0.5 * w[0], 0.5 * w[1], 0.5 * w[2]];
+    let k = 2.0 / (1.0 + a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    // A·x = a × x
+    let am = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
+    let mut q = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let a2: f64 = (0..3).map(|m| am[i][m] * am[m][j]).sum();
+            q[i][j] = (i == j) as u8 as f64 + k * (am[i][j] + a2);
+        }
+    }
+    let t = [[s[0], s[5], s[4]], [s[5], s[1], s[3]], [s[4], s[3], s[2]]];
+    let mut qt = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            qt[i][j] = (0..3).map(|m| q[i][m] * t[m][j]).sum();
+        }
+    }
+    let r = |i: usize, j: usize| -> f64 { (0..3).map(|m| qt[i][m] * q[j][m]).sum() };
+    *s = [r(0, 0), r(1, 1), r(2, 2), r(1, 2), r(0, 2), r(0, 1)];
+}
+
+/// The strain increment (Voigt, engineering shears) and the spin's axial vector of the
+/// displacement gradient G = Σ_I Δu_I ⊗ ∇N_I (G[i][j] = ∂Δu_i/∂x_j).
+#[inline(always)]
+pub fn strain_and_spin(g: &[[f64; 3]; 3]) -> (Voigt, V3) {
+    (
+        [
+            g[0][0],
+            g[1][1],
+            g[2][2],
+            g[1][2] + g[2][1],
+            g[0][2] + g[2][0],
+            g[0][1] + g[1][0],
+        ],
+        [
+            0.5 * (g[2][1] - g[1][2]),
+            0.5 * (g[0][2] - g[2][0]),
+            0.5 * (g[1][0] - g[0][1]),
+        ],
+    )
+}
+
+/// −σ·∇N: the internal force on a node with shape-function gradient `dn`, per unit volume.
+#[inline(always)]
+pub fn stress_times(s: &Voigt, dn: V3) -> V3 {
+    [
+        -(s[0] * dn[0] + s[5] * dn[1] + s[4] * dn[2]),
+        -(s[5] * dn[0] + s[1] * dn[1] + s[3] * dn[2]),
+        -(s[4] * dn[0] + s[3] * dn[1] + s[2] * dn[2]),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hughes_winget_rotation_keeps_the_invariants_and_turns_by_the_spin() {
+        // uniaxial σ_xx rotated about z by the increment whose Cayley angle is 2·atan(w/2)
+        let mut s = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let w: f64 = 0.3;
+        rotate_stress(&mut s, [0.0, 0.0, w]);
+        let th = 2.0 * (0.5 * w).atan();
+        let (c, sn) = (th.cos(), th.sin());
+        let want = [c * c, sn * sn, 0.0, 0.0, 0.0, c * sn];
+        for k in 0..6 {
+            assert!((s[k] - want[k]).abs() < 1e-15, "{k}: {} vs {}", s[k], want[k]);
+        }
+    }
+}
