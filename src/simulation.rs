@@ -6,6 +6,7 @@
 use crate::core::error::{FracasError, Result};
 use crate::de::records::PairRecords;
 use crate::de::DeSystem;
+use crate::fe::FeSystem;
 use crate::model::{CheckSchedule, Clock, Model};
 use crate::pipeline::Pipeline;
 use crate::scene::{DtPolicy, Scene, Settings};
@@ -125,7 +126,9 @@ impl Simulation {
             settings,
             beams,
             interfaces,
+            fe,
         } = scene;
+        let fe = FeSystem::new(&fe, settings.gravity)?;
         let build = || {
             DeSystem::new(
                 materials,
@@ -154,6 +157,7 @@ impl Simulation {
         };
         let mut model = Model {
             de,
+            fe,
             settings,
             clock,
             energy: Energy::default(),
@@ -228,6 +232,7 @@ impl Simulation {
             settings,
             beams: _,
             interfaces,
+            fe,
         } = scene;
         let scene = Scene {
             materials,
@@ -236,6 +241,7 @@ impl Simulation {
             settings,
             beams: vec![],
             interfaces,
+            fe,
         };
         // the values only: the DEs are where the run has pressed them, not a set-up
         scene.validate_values()?;
@@ -249,8 +255,10 @@ impl Simulation {
             walls,
             mut settings,
             interfaces,
+            fe,
             ..
         } = scene;
+        let fe = FeSystem::new(&fe, settings.gravity)?;
         let build = || {
             DeSystem::from_records(
                 materials,
@@ -281,6 +289,7 @@ impl Simulation {
         };
         let mut model = Model {
             de,
+            fe,
             settings,
             clock,
             energy: run.energy,
@@ -443,6 +452,16 @@ impl Simulation {
     /// The scales of the speed and energy guards [m/s], [J].
     pub fn guard_scales(&self) -> (f64, f64) {
         (self.model.speed_scale, self.model.energy_floor)
+    }
+
+    /// The FE subsystem (nodes, element groups, conditions; empty in a DE-only scene).
+    pub fn fe(&self) -> &FeSystem {
+        &self.model.fe
+    }
+
+    /// The FE subsystem, to change its state (a restored checkpoint, imposed motion).
+    pub fn fe_mut(&mut self) -> &mut FeSystem {
+        &mut self.model.fe
     }
 
     /// The DE subsystem (spheres, walls, forces, contacts, bond stores).
@@ -624,6 +643,7 @@ impl Simulation {
             settings,
             beams: de.beams().pairs.clone(),
             interfaces: de.interface_specs().to_vec(),
+            fe: self.model.fe.desc.clone(),
         }
     }
 }

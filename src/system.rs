@@ -83,8 +83,22 @@ pub struct Piece {
 pub struct Fastest {
     /// Speed [m/s].
     pub speed: f64,
-    /// Id of the point (DE id).
+    /// Id of the point (DE id, or FE node id when `fe`).
     pub id: u64,
+    /// Whether the point is an FE node.
+    #[serde(default)]
+    pub fe: bool,
+}
+
+impl Fastest {
+    /// What the point is ("DE", "FE node").
+    pub fn body(&self) -> &'static str {
+        if self.fe {
+            "FE node"
+        } else {
+            "DE"
+        }
+    }
 }
 
 /// The deepest contact of a subsystem: overlap as a fraction of the smaller radius [-] and

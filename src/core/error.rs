@@ -45,14 +45,27 @@ pub enum FracasError {
     /// Another rank failed (distributed runs: every rank reports the first failure).
     #[error("{message}")]
     Rank { message: String },
-    /// A non-finite value appeared during a run.
-    #[error("numerical blow-up at step {step} (t = {time:e} s): {field} of DE id {id} is {value}")]
+    /// A non-finite value appeared during a run (`body`: "DE", "FE node").
+    #[error("numerical blow-up at step {step} (t = {time:e} s): {field} of {body} id {id} is {value}")]
     Numeric {
         step: u64,
         time: f64,
         field: String,
+        body: String,
         id: u64,
         value: f64,
+    },
+    /// A finite element failed during a run (inverted, degenerate).
+    #[error(
+        "element failure at step {step} (t = {time:e} s): {kind} element id {element} of part \"{part}\" {reason}"
+    )]
+    Element {
+        step: u64,
+        time: f64,
+        part: String,
+        kind: String,
+        element: u64,
+        reason: String,
     },
 }
 

@@ -19,6 +19,7 @@ pub fn fastest(s: &Spheres, counted: Option<&[bool]>) -> Fastest {
         let f = Fastest {
             speed: speed(s, i),
             id: s.id[i],
+            fe: false,
         };
         best = best.worse(Health {
             fastest: f,

@@ -731,6 +731,7 @@ impl Subsystem for DeSystem {
                     step: ctx.step,
                     time: ctx.time,
                     field: field.to_string(),
+                    body: "DE".to_string(),
                     id: self.spheres.id[i],
                     value,
                 });

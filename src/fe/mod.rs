@@ -1,16 +1,849 @@
 //! The finite-element subsystem: explicit elements where the structure stays elastic or deforms
 //! without fragmenting (tetrahedra T4 and T10, Belytschko–Lin–Tsay and C0-triangle shells,
-//! elastic and J2 materials, rigid parts), with the DEs' time loop, energy balance, files and
-//! determinism.
+//! elastic and J2 materials), with the DEs' time loop, energy balance, files and determinism.
 //!
 //! - an element type implements [`element::Solid`] or [`element::Shell`] (`fe/element/`);
 //! - a material is a [`crate::laws::solid::SolidMat`] (stress update at one integration point);
-//! - elements are stored in groups of one (element type, material, properties), the kernel
-//!   chosen once per group (OpenRadioss' element groups); every element writes its nodal
-//!   forces to its own slots, summed per node in element order by the fixed-order gather
-//!   ([`crate::core::incidence`]), so the FE forces inherit the bit-for-bit thread and rank
-//!   invariance of the DE ones;
-//! - the nodes are points for the integrator ([`crate::state::kinematics::Points`]; shell
-//!   nodes with rotations), the meshes come from gmsh files.
+//! - elements are stored in groups of one part (element type, material, properties), the
+//!   kernel chosen once per group (OpenRadioss' element groups, [`group`]); every element
+//!   writes its nodal forces to its own slots, summed per node in element order by the
+//!   fixed-order gather ([`crate::core::incidence`]) after the applied loads of the node; so
+//!   the FE forces have the same bits whatever the thread count;
+//! - the nodes are points for the shared integrator ([`crate::integrate`]), with rotations when
+//!   the scene has shells (the rotations of solid-only nodes are blocked);
+//! - conditions on node sets: fixed DOFs, imposed velocities v(t) (set at t_n + ½dt on blocked
+//!   DOFs; the kinetic energy they give the nodes is imposed work), initial velocities, nodal
+//!   loads and pressure on shells (applied loads: their work is taken from the pair work, in
+//!   the integrator's quadrature, and booked as external work with the supports').
+//!
+//! **Energy.** Kinetic energy and the works of gravity and of the supports come from the
+//! integrator as for the DEs; the elements give the elastic energy ∫½σ:C⁻¹:σ dV at t_n, the
+//! plastic work and the shells' hourglass energy; the work of the internal forces on the nodes
+//! is pair work, so that the switching term measures the time discretisation of the elements
+//! as it does for the pairs ([`crate::state::energy::Energy`]).
 
 pub mod element;
+pub mod group;
+
+use crate::core::error::{FracasError, Result};
+use crate::core::incidence::{gather, ForceSource, Incidence};
+use crate::core::lanes::Lanes;
+use crate::core::vec3::{cross, norm2, scale, sub, V3};
+use crate::integrate::{ChunkReport, Leapfrog};
+use crate::scene::fe::{ElementKind, FeCondition, FeScene, History};
+use crate::state::energy::Energy;
+use crate::state::kinematics::{Points, Rotations, DOF_X};
+use crate::system::{Fastest, Field, Health, Phase, Piece, StepCtx, Subsystem, Values};
+use element::Work;
+use group::{Group, MAX_NODES};
+
+/// Rotational DOFs rx, ry, rz.
+const DOF_ROT: u8 = 0b11_1000;
+
+/// The FE subsystem's force stages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FeStage {
+    /// Internal forces of every element group, and the applied loads of the step.
+    Elements,
+    /// Sums every node's loads and element slots in a fixed order.
+    Gather,
+}
+
+impl FeStage {
+    /// Name in reports and in Python.
+    pub fn name(self) -> &'static str {
+        match self {
+            FeStage::Elements => "finite elements",
+            FeStage::Gather => "fe gather",
+        }
+    }
+}
+
+/// What the pipeline's rules read of the FE subsystem.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FeFacts {
+    /// Elements.
+    pub elements: usize,
+    /// Nodes.
+    pub nodes: usize,
+}
+
+/// An imposed velocity on DOFs of a node.
+#[derive(Debug, Clone, PartialEq)]
+struct Imposed {
+    node: u32,
+    dofs: u8,
+    velocity: V3,
+    history: usize,
+}
+
+/// A nodal load.
+#[derive(Debug, Clone, PartialEq)]
+struct Load {
+    node: u32,
+    force: V3,
+    history: usize,
+}
+
+/// A pressure on a shell group.
+#[derive(Debug, Clone, PartialEq)]
+struct Pressure {
+    group: usize,
+    pressure: f64,
+    history: usize,
+}
+
+/// Element slots and the per-node loads, as a force source of the gather.
+#[derive(Debug, Clone, Default)]
+struct Slots {
+    /// Node → force slots (global slot index), in group then element order.
+    inc: Incidence,
+    /// Forces, one per element node [N].
+    forces: Vec<V3>,
+    /// Moments, one per element node (shells; zero elsewhere) [N·m].
+    moments: Vec<V3>,
+    /// Applied loads per node at this step (empty when none) [N].
+    loads: Vec<V3>,
+    /// Whether the scene has shells (moments to sum).
+    shells: bool,
+}
+
+impl ForceSource for Slots {
+    fn active(&self) -> bool {
+        !self.forces.is_empty() || !self.loads.is_empty()
+    }
+
+    #[inline(always)]
+    fn add_forces<T: Lanes>(&self, i: usize, f: &mut V3, t: &mut V3) {
+        if let Some(l) = self.loads.get(i) {
+            for c in 0..3 {
+                f[c] += l[c];
+            }
+        }
+        for &s in self.inc.row(i) {
+            let s = s as usize;
+            let g = self.forces[s];
+            for c in 0..3 {
+                f[c] += g[c];
+            }
+            if self.shells {
+                let m = self.moments[s];
+                for c in 0..3 {
+                    t[c] += m[c];
+                }
+            }
+        }
+    }
+}
+
+/// The finite elements of a run: nodes, element groups, conditions.
+#[derive(Debug, Clone, Default)]
+pub struct FeSystem {
+    /// Node positions [m].
+    pub pos: Vec<V3>,
+    /// Node positions at t = 0 [m].
+    pub pos0: Vec<V3>,
+    /// Node velocities (half a step back) [m/s].
+    pub vel: Vec<V3>,
+    /// Node angular velocities (shell nodes) [rad/s].
+    pub ang_vel: Vec<V3>,
+    /// Lumped masses [kg].
+    pub mass: Vec<f64>,
+    /// Lumped rotary inertias (isotropic; 1 where rotations are blocked) [kg·m²].
+    pub inertia: Vec<V3>,
+    /// Blocked DOFs, bits x, y, z, rx, ry, rz.
+    pub blocked: Vec<u8>,
+    /// Forces of the last gather [N].
+    pub force: Vec<V3>,
+    /// Torques of the last gather [N·m].
+    pub torque: Vec<V3>,
+    /// Node ids.
+    pub node_ids: Vec<u64>,
+    /// Element groups, one per part.
+    pub groups: Vec<Group>,
+    slots: Slots,
+    histories: Vec<History>,
+    imposed: Vec<Imposed>,
+    loads: Vec<Load>,
+    pressures: Vec<Pressure>,
+    /// Nodes that carry loads, increasing.
+    loaded: Vec<u32>,
+    gravity: V3,
+    rotations: bool,
+    reports: Vec<ChunkReport>,
+    /// The step's element terms (of the last force stage).
+    work: Work,
+    /// Hourglass energy dissipated by the viscous form so far [J].
+    pub hourglass_dissipated: f64,
+    /// Elements eroded so far.
+    pub eroded: u64,
+    /// The fastest speed a condition imposes [m/s].
+    imposed_speed: f64,
+    /// The description the subsystem was built from (nodes at t = 0).
+    pub desc: FeScene,
+}
+
+/// The state of the FE subsystem that a checkpoint or a migration carries (the rest follows
+/// from the description).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FeState {
+    /// Node positions [m].
+    pub pos: Vec<V3>,
+    /// Node velocities [m/s].
+    pub vel: Vec<V3>,
+    /// Node angular velocities [rad/s].
+    pub ang_vel: Vec<V3>,
+    /// Per group: the integration points' states.
+    pub points: Vec<Vec<crate::laws::solid::PointState>>,
+    /// Per group: the shell states.
+    pub shells: Vec<Vec<element::ShellState>>,
+    /// Per group: the eroded flags.
+    pub eroded: Vec<Vec<bool>>,
+    /// Hourglass energy dissipated so far [J].
+    pub hourglass_dissipated: f64,
+    /// Elements eroded so far.
+    pub eroded_count: u64,
+}
+
+impl FeSystem {
+    /// The subsystem of `fe` (validated values) with gravity `gravity`; each element's
+    /// geometry is checked here (an inverted or degenerate element is an error naming its
+    /// part and id), the lumped masses assembled and the conditions applied.
+    pub fn new(fe: &FeScene, gravity: V3) -> Result<FeSystem> {
+        let n = fe.nodes.len();
+        let mut s = FeSystem {
+            pos: fe.nodes.clone(),
+            pos0: fe.nodes.clone(),
+            vel: vec![[0.0; 3]; n],
+            ang_vel: vec![[0.0; 3]; n],
+            mass: vec![0.0; n],
+            inertia: vec![[1.0; 3]; n],
+            blocked: vec![DOF_ROT; n],
+            force: vec![[0.0; 3]; n],
+            torque: vec![[0.0; 3]; n],
+            node_ids: (0..n).map(|i| fe.node_id(i)).collect(),
+            gravity,
+            desc: fe.clone(),
+            ..FeSystem::default()
+        };
+        if fe.is_empty() {
+            return Ok(FeSystem {
+                desc: fe.clone(),
+                ..FeSystem::default()
+            });
+        }
+        let mut slot0 = 0;
+        for (k, p) in fe.parts.iter().enumerate() {
+            let g = Group::new(p, k, slot0);
+            for e in 0..g.len() {
+                g.check(e, &s.pos).map_err(|why| {
+                    FracasError::scene(
+                        format!("part {:?}.element", p.name),
+                        Some(g.ids[e]),
+                        format!("a {} element", p.kind.name()),
+                        format!("a valid element, not one {why}"),
+                    )
+                })?;
+            }
+            slot0 += g.slots();
+            s.groups.push(g);
+        }
+        let mut mass = vec![0.0; n];
+        let mut inertia = vec![0.0; n];
+        for g in &s.groups {
+            g.add_masses(&s.pos, &mut mass, &mut inertia);
+            if g.kind.is_shell() {
+                s.rotations = true;
+                for &i in &g.conn {
+                    s.blocked[i as usize] &= !DOF_ROT;
+                }
+            }
+        }
+        for i in 0..n {
+            if mass[i] > 0.0 {
+                s.mass[i] = mass[i];
+            } else {
+                // a node of no element: held, with a unit mass so that nothing divides by 0
+                s.mass[i] = 1.0;
+                s.blocked[i] = crate::state::kinematics::DOF_ALL;
+            }
+            if inertia[i] > 0.0 {
+                s.inertia[i] = [inertia[i]; 3];
+            }
+        }
+        s.slots = Slots {
+            forces: vec![[0.0; 3]; slot0],
+            moments: if s.rotations {
+                vec![[0.0; 3]; slot0]
+            } else {
+                vec![]
+            },
+            shells: s.rotations,
+            ..Slots::default()
+        };
+        let groups = &s.groups;
+        s.slots.inc.build(n, |f| {
+            for g in groups {
+                for (a, &i) in g.conn.iter().enumerate() {
+                    f(i, (g.slot0 + a) as u32);
+                }
+            }
+        });
+        s.apply_conditions(fe)?;
+        Ok(s)
+    }
+
+    fn apply_conditions(&mut self, fe: &FeScene) -> Result<()> {
+        let history = |h: &History, hs: &mut Vec<History>| {
+            hs.push(h.clone());
+            hs.len() - 1
+        };
+        let mut hs = vec![];
+        for c in &fe.conditions {
+            match c {
+                FeCondition::Fix { set, dofs } => {
+                    for &i in &fe.set(set, "fix.set")?.nodes {
+                        self.blocked[i as usize] |= dofs;
+                        for k in 0..3 {
+                            if dofs & (DOF_X << k) != 0 {
+                                self.vel[i as usize][k] = 0.0;
+                            }
+                            if dofs & (DOF_X << (k + 3)) != 0 {
+                                self.ang_vel[i as usize][k] = 0.0;
+                            }
+                        }
+                    }
+                }
+                FeCondition::Velocity {
+                    set,
+                    dofs,
+                    velocity,
+                    history: h,
+                } => {
+                    let k = history(h, &mut hs);
+                    let top = h.factor.iter().fold(1.0f64, |a, f| a.max(f.abs()));
+                    self.imposed_speed = self.imposed_speed.max(norm2(*velocity).sqrt() * top);
+                    for &i in &fe.set(set, "velocity.set")?.nodes {
+                        self.blocked[i as usize] |= dofs;
+                        self.imposed.push(Imposed {
+                            node: i,
+                            dofs: *dofs,
+                            velocity: *velocity,
+                            history: k,
+                        });
+                    }
+                }
+                FeCondition::Initial { set, velocity } => {
+                    self.imposed_speed = self.imposed_speed.max(norm2(*velocity).sqrt());
+                    for &i in &fe.set(set, "initial.set")?.nodes {
+                        self.vel[i as usize] = *velocity;
+                    }
+                }
+                FeCondition::Load {
+                    set,
+                    force,
+                    history: h,
+                } => {
+                    let k = history(h, &mut hs);
+                    for &i in &fe.set(set, "load.set")?.nodes {
+                        self.loads.push(Load {
+                            node: i,
+                            force: *force,
+                            history: k,
+                        });
+                    }
+                }
+                FeCondition::Pressure {
+                    part,
+                    pressure,
+                    history: h,
+                } => {
+                    let k = history(h, &mut hs);
+                    let group = self.groups.iter().position(|g| &g.name == part).ok_or_else(
+                        || FracasError::scene("pressure.part", None, part, "a shell part"),
+                    )?;
+                    self.pressures.push(Pressure {
+                        group,
+                        pressure: *pressure,
+                        history: k,
+                    });
+                }
+            }
+        }
+        self.histories = hs;
+        let mut loaded: Vec<u32> = self.loads.iter().map(|l| l.node).collect();
+        for p in &self.pressures {
+            loaded.extend_from_slice(&self.groups[p.group].conn);
+        }
+        loaded.sort_unstable();
+        loaded.dedup();
+        self.loaded = loaded;
+        Ok(())
+    }
+
+    /// The state to save ([`FeSystem::restore`] sets it back).
+    pub fn state(&self) -> FeState {
+        FeState {
+            pos: self.pos.clone(),
+            vel: self.vel.clone(),
+            ang_vel: self.ang_vel.clone(),
+            points: self.groups.iter().map(|g| g.pts.clone()).collect(),
+            shells: self.groups.iter().map(|g| g.shell.clone()).collect(),
+            eroded: self.groups.iter().map(|g| g.eroded.clone()).collect(),
+            hourglass_dissipated: self.hourglass_dissipated,
+            eroded_count: self.eroded,
+        }
+    }
+
+    /// Sets a saved state back (the subsystem built from the same description); a state of
+    /// another description is an error.
+    pub fn restore(&mut self, st: FeState) -> Result<()> {
+        let n = self.pos.len();
+        let fits = st.pos.len() == n
+            && st.vel.len() == n
+            && st.ang_vel.len() == n
+            && st.points.len() == self.groups.len()
+            && st.shells.len() == self.groups.len()
+            && st.eroded.len() == self.groups.len()
+            && self.groups.iter().enumerate().all(|(k, g)| {
+                st.points[k].len() == g.pts.len()
+                    && st.shells[k].len() == g.shell.len()
+                    && st.eroded[k].len() == g.eroded.len()
+            });
+        if !fits {
+            return Err(FracasError::format(
+                "fe_state",
+                "the saved FE state does not match the scene's finite elements",
+            ));
+        }
+        self.pos = st.pos;
+        self.vel = st.vel;
+        self.ang_vel = st.ang_vel;
+        for (k, g) in self.groups.iter_mut().enumerate() {
+            g.pts = std::mem::take(&mut st.points[k].clone());
+            g.shell = st.shells[k].clone();
+            g.eroded = st.eroded[k].clone();
+        }
+        self.hourglass_dissipated = st.hourglass_dissipated;
+        self.eroded = st.eroded_count;
+        Ok(())
+    }
+
+    /// What the pipeline's rules read.
+    pub fn facts(&self) -> FeFacts {
+        FeFacts {
+            elements: self.groups.iter().map(|g| g.len()).sum(),
+            nodes: self.pos.len(),
+        }
+    }
+
+    /// Runs one force stage.
+    pub fn run(&mut self, stage: FeStage, ctx: &StepCtx) -> Result<u64> {
+        match stage {
+            FeStage::Elements => self.element_forces(ctx),
+            FeStage::Gather => Ok(gather(&(&self.slots,), &mut self.force, &mut self.torque)),
+        }
+    }
+
+    fn element_forces(&mut self, ctx: &StepCtx) -> Result<u64> {
+        // the increments span the last step (t_{n−1} → t_n); none before the first
+        let dt = if ctx.step == 0 { 0.0 } else { ctx.dt_prev };
+        let mut work = Work::default();
+        let mut items = 0;
+        let Slots {
+            forces, moments, ..
+        } = &mut self.slots;
+        for g in &mut self.groups {
+            let range = g.slot0..g.slot0 + g.slots();
+            let ms = if moments.is_empty() {
+                &mut [][..]
+            } else {
+                &mut moments[range.clone()]
+            };
+            let r = g.forces(
+                &self.pos,
+                &self.vel,
+                &self.ang_vel,
+                dt,
+                ctx.track_energy,
+                &mut forces[range],
+                ms,
+            );
+            if let Some((e, why)) = r.failed {
+                return Err(FracasError::Element {
+                    step: ctx.step,
+                    time: ctx.time,
+                    part: g.name.clone(),
+                    kind: g.kind.name().to_string(),
+                    element: g.ids[e],
+                    reason: why.to_string(),
+                });
+            }
+            // the viscous form's hourglass term is the step's dissipation, the stiffness
+            // form's what its springs store at t_n
+            let mut w = r.work;
+            if g.props.hourglass == crate::scene::fe::HourglassForm::Viscous {
+                self.hourglass_dissipated += w.hourglass;
+                w.hourglass = 0.0;
+            }
+            work.add(w);
+            self.eroded += r.eroded;
+            items += g.len() as u64;
+        }
+        work.hourglass += self.hourglass_dissipated;
+        self.work = work;
+        self.apply_loads(ctx.time);
+        Ok(items)
+    }
+
+    /// The applied loads at time `t`: nodal loads in condition order, then the pressures, in
+    /// element order.
+    fn apply_loads(&mut self, t: f64) {
+        if self.loaded.is_empty() {
+            return;
+        }
+        let loads = &mut self.slots.loads;
+        loads.clear();
+        loads.resize(self.pos.len(), [0.0; 3]);
+        for l in &self.loads {
+            let f = scale(l.force, self.histories[l.history].at(t));
+            let li = &mut loads[l.node as usize];
+            for c in 0..3 {
+                li[c] += f[c];
+            }
+        }
+        for p in &self.pressures {
+            let g = &self.groups[p.group];
+            let (k, pr) = (g.kind.nodes(), p.pressure * self.histories[p.history].at(t));
+            for (e, nodes) in g.conn.chunks_exact(k).enumerate() {
+                if g.eroded[e] {
+                    continue;
+                }
+                let x = |a: usize| self.pos[nodes[a] as usize];
+                // area vector ½ d₁ × d₂ (quad diagonals) or ½ (x₂ − x₁) × (x₃ − x₁)
+                let av = if k == 4 {
+                    scale(cross(sub(x(2), x(0)), sub(x(3), x(1))), 0.5)
+                } else {
+                    scale(cross(sub(x(1), x(0)), sub(x(2), x(0))), 0.5)
+                };
+                let f = scale(av, -pr / k as f64);
+                for &i in nodes {
+                    let li = &mut loads[i as usize];
+                    for c in 0..3 {
+                        li[c] += f[c];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The critical time step of the elements as they stand and the (part, element id) that
+    /// has it [s].
+    pub fn critical(&self) -> (f64, Option<(String, u64)>) {
+        let mut best = (f64::INFINITY, None);
+        for g in &self.groups {
+            let (dt, e) = g.critical_dt(&self.pos);
+            if dt < best.0 {
+                best = (dt, Some((g.name.clone(), g.ids[e])));
+            }
+        }
+        best
+    }
+
+    /// The element terms of the last force stage [J]: elastic energy at t_n, the step's plastic
+    /// work, the hourglass energy (stored and dissipated so far).
+    pub fn work(&self) -> Work {
+        self.work
+    }
+
+    /// The stress of every integration point of group `g` [Pa].
+    pub fn point_states(&self, g: usize) -> &[crate::laws::solid::PointState] {
+        &self.groups[g].pts
+    }
+
+    /// Sets the imposed velocities of the step t → t + dt (at t + ½dt) and returns the
+    /// kinetic energy they gave the nodes (imposed work) [J].
+    fn impose(&mut self, t: f64, dt: f64) -> f64 {
+        let mut gained = 0.0;
+        for im in &self.imposed {
+            let f = self.histories[im.history].at(t + 0.5 * dt);
+            let (i, m) = (im.node as usize, self.mass[im.node as usize]);
+            for k in 0..3 {
+                if im.dofs & (DOF_X << k) != 0 {
+                    let (old, new) = (self.vel[i][k], im.velocity[k] * f);
+                    gained += 0.5 * m * (new * new - old * old);
+                    self.vel[i][k] = new;
+                }
+            }
+        }
+        gained
+    }
+
+    /// The work of the applied loads F_n in the integrator's quadrature, back and forward
+    /// halves ½·F·v_{n∓½}·h [J], from the velocities before (`old`, of the loaded nodes) and
+    /// after the predict phase.
+    fn load_work(&self, old: &[V3], h: f64) -> (f64, f64) {
+        let (mut back, mut fwd) = (0.0, 0.0);
+        for (k, &i) in self.loaded.iter().enumerate() {
+            let (l, v) = (self.slots.loads[i as usize], self.vel[i as usize]);
+            for c in 0..3 {
+                back += l[c] * 0.5 * old[k][c] * h;
+                fwd += l[c] * 0.5 * v[c] * h;
+            }
+        }
+        (back, fwd)
+    }
+
+    /// One output piece per element type (`fe_tet4`, `fe_tet10`, `fe_shell4`, `fe_shell3`):
+    /// the nodes of its elements with `displacement` [m], `velocity` [m/s] and `id`; cells with
+    /// `stress` (the mean over the element's points, xx yy zz yz xz xy; shells: in the
+    /// element's frame) [Pa], `plastic_strain` (the largest of the points) [-], `eroded` (0/1),
+    /// `part` (index) and `id`.
+    fn pieces(&self) -> Vec<Piece> {
+        let mut out = vec![];
+        for kind in [
+            ElementKind::Tet4,
+            ElementKind::Tet10,
+            ElementKind::Shell4,
+            ElementKind::Shell3,
+        ] {
+            let groups: Vec<&Group> = self.groups.iter().filter(|g| g.kind == kind).collect();
+            if groups.is_empty() {
+                continue;
+            }
+            let series = match kind {
+                ElementKind::Tet4 => "fe_tet4",
+                ElementKind::Tet10 => "fe_tet10",
+                ElementKind::Shell4 => "fe_shell4",
+                ElementKind::Shell3 => "fe_shell3",
+            };
+            // the nodes used by these elements, in node order
+            let mut local = vec![u32::MAX; self.pos.len()];
+            for g in &groups {
+                for &i in &g.conn {
+                    local[i as usize] = 0;
+                }
+            }
+            let mut nodes = vec![];
+            for (i, l) in local.iter_mut().enumerate() {
+                if *l == 0 {
+                    *l = nodes.len() as u32;
+                    nodes.push(i);
+                }
+            }
+            let mut cells = vec![];
+            let (mut stress, mut eps, mut gone, mut part, mut ids) =
+                (vec![], vec![], vec![], vec![], vec![]);
+            let comp: [Vec<f64>; 6] = Default::default();
+            let mut comp = comp;
+            for g in &groups {
+                for e in 0..g.len() {
+                    let k = kind.nodes();
+                    cells.extend(g.conn[e * k..(e + 1) * k].iter().map(|&i| local[i as usize] as i64));
+                    let pts = &g.pts[e * g.points..(e + 1) * g.points];
+                    let mut mean = [0.0; 6];
+                    for p in pts {
+                        for c in 0..6 {
+                            mean[c] += p.stress[c] / pts.len() as f64;
+                        }
+                    }
+                    for c in 0..6 {
+                        comp[c].push(mean[c]);
+                    }
+                    stress.push(mean);
+                    eps.push(pts.iter().map(|p| p.plastic_strain).fold(0.0, f64::max));
+                    gone.push(g.eroded[e] as u8 as f64);
+                    part.push(g.part as u64);
+                    ids.push(g.ids[e]);
+                }
+            }
+            let names = ["stress_xx", "stress_yy", "stress_zz", "stress_yz", "stress_xz", "stress_xy"];
+            let mut cell_fields: Vec<Field> = names
+                .iter()
+                .zip(comp)
+                .map(|(n, v)| Field {
+                    name: n,
+                    values: Values::Scalar(v),
+                })
+                .collect();
+            cell_fields.extend([
+                Field {
+                    name: "plastic_strain",
+                    values: Values::Scalar(eps),
+                },
+                Field {
+                    name: "eroded",
+                    values: Values::Scalar(gone),
+                },
+                Field {
+                    name: "part",
+                    values: Values::Id(part),
+                },
+                Field {
+                    name: "id",
+                    values: Values::Id(ids),
+                },
+            ]);
+            let _ = stress;
+            out.push(Piece {
+                series,
+                points: nodes.iter().map(|&i| self.pos[i]).collect(),
+                cells,
+                per_cell: kind.nodes(),
+                cell_type: match kind {
+                    ElementKind::Tet4 => 10,
+                    ElementKind::Tet10 => 24,
+                    ElementKind::Shell4 => 9,
+                    ElementKind::Shell3 => 5,
+                },
+                point_fields: vec![
+                    Field {
+                        name: "displacement",
+                        values: Values::Vector(
+                            nodes.iter().map(|&i| sub(self.pos[i], self.pos0[i])).collect(),
+                        ),
+                    },
+                    Field {
+                        name: "velocity",
+                        values: Values::Vector(nodes.iter().map(|&i| self.vel[i]).collect()),
+                    },
+                    Field {
+                        name: "id",
+                        values: Values::Id(nodes.iter().map(|&i| self.node_ids[i]).collect()),
+                    },
+                ],
+                cell_fields,
+            });
+        }
+        out
+    }
+}
+
+/// The largest number of nodes of an element (T10), for callers sizing buffers.
+pub const MAX_ELEMENT_NODES: usize = MAX_NODES;
+
+impl Subsystem for FeSystem {
+    fn name(&self) -> &'static str {
+        "finite elements"
+    }
+
+    fn points(&self) -> usize {
+        self.pos.len()
+    }
+
+    fn mass(&self) -> f64 {
+        (0..self.pos.len())
+            .filter(|&i| self.blocked[i] & 7 != 7)
+            .map(|i| self.mass[i])
+            .sum()
+    }
+
+    fn dt_crit(&self) -> f64 {
+        self.critical().0
+    }
+
+    fn formed_dt_crit(&mut self) -> Option<f64> {
+        None
+    }
+
+    fn health(&mut self) -> Health {
+        let mut fastest = Fastest::default();
+        for (i, v) in self.vel.iter().enumerate() {
+            let s = norm2(*v).sqrt();
+            if s > fastest.speed || s.is_nan() {
+                fastest = Fastest {
+                    speed: s,
+                    id: self.node_ids[i],
+                    fe: true,
+                };
+            }
+        }
+        Health {
+            dt_crit: self.dt_crit(),
+            fastest,
+            ..Health::default()
+        }
+    }
+
+    fn speed_scale(&self) -> f64 {
+        let wave = self
+            .groups
+            .iter()
+            .map(|g| ((g.mat.lambda + 2.0 * g.mat.mu) / g.mat.density).sqrt())
+            .fold(0.0, f64::max);
+        let now = self.vel.iter().map(|v| norm2(*v).sqrt()).fold(0.0, f64::max);
+        wave + now.max(self.imposed_speed)
+    }
+
+    fn integrate(&mut self, phase: Phase, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
+        if self.pos.is_empty() {
+            return Ok(0);
+        }
+        let lf = Leapfrog {
+            dt: ctx.dt,
+            dt_prev: ctx.dt_prev,
+            gravity: self.gravity,
+            damping: 0.0,
+            track_energy: ctx.track_energy,
+        };
+        let mut old = vec![];
+        if phase != Phase::Finish {
+            e.imposed_work += self.impose(ctx.time, ctx.dt);
+            old = self.loaded.iter().map(|&i| self.vel[i as usize]).collect();
+        }
+        let points = Points {
+            pos: &mut self.pos,
+            vel: &mut self.vel,
+            mass: &self.mass,
+            blocked: &self.blocked,
+            force: &self.force,
+            rot: self.rotations.then_some(Rotations {
+                ang_vel: &mut self.ang_vel,
+                inertia: &self.inertia,
+                torque: &self.torque,
+            }),
+        };
+        lf.step(phase, points, &[], None, &mut self.reports);
+        if phase != Phase::Predict {
+            if let Some((i, field, value)) = self.reports.iter().find_map(|r| r.bad) {
+                return Err(FracasError::Numeric {
+                    step: ctx.step,
+                    time: ctx.time,
+                    field: field.to_string(),
+                    body: "FE node".to_string(),
+                    id: self.node_ids[i],
+                    value,
+                });
+            }
+        }
+        if phase != Phase::Finish {
+            for r in &self.reports {
+                e.kinetic_trans += r.kinetic_trans;
+                e.kinetic_rot += r.kinetic_rot;
+                e.gravity_work += r.gravity_work;
+                e.damping += r.damping;
+                e.imposed_work += r.imposed_work;
+                e.pair_work += r.pair_work;
+                e.carried[0] += r.gravity_fwd;
+                e.carried[1] += r.damping_fwd;
+                e.carried[2] += r.imposed_fwd;
+                e.carried[3] += r.pair_fwd;
+            }
+            let (back, fwd) = self.load_work(&old, 0.5 * (ctx.dt_prev + ctx.dt));
+            e.pair_work -= back;
+            e.imposed_work += back;
+            e.carried[3] -= fwd;
+            e.carried[2] += fwd;
+            e.elastic += self.work.elastic;
+            e.plastic += self.work.plastic;
+            e.hourglass += self.work.hourglass;
+        }
+        Ok(self.pos.len() as u64)
+    }
+
+    fn end_step(&mut self, _ctx: &StepCtx, _e: &mut Energy, _fwd: &mut [f64; 4]) {}
+
+    fn output(&self, _rows: Option<&[usize]>) -> Vec<Piece> {
+        self.pieces()
+    }
+}

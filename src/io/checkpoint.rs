@@ -3,13 +3,13 @@
 //! `beam_pairs` the bars' rows), `link_counts` (u32 n×2: each DE's cohesive links at t = 0 and
 //! broken), `pair_records` (u8: the DE subsystem's [`PairRecords`] — contacts in force, every
 //! store's pairs with constants and history, the rupture logs — postcard-encoded, every float
-//! bit for bit), `energy` (f64 1×17, [`Energy::to_row`]) and, in the header, the run counters
+//! bit for bit), `energy` (f64 1×18, [`Energy::to_row`]) and, in the header, the run counters
 //! (`run`: step, time, dt, dt_crit, energy tracking, `layout`). Restarting rebuilds the
 //! neighbour lists, re-attaches the history and continues bit-identically (see
 //! [`Simulation::resume`]).
 
 use super::container::{Kind, Reader, Writer};
-use super::scene_file::{read_scene_parts, scene_meta, write_spheres};
+use super::scene_file::{read_scene_parts, scene_meta, write_fe, write_spheres};
 use crate::core::error::Result;
 use crate::de::records::PairRecords;
 use crate::model::CheckSchedule;
@@ -19,7 +19,7 @@ use std::path::Path;
 
 /// Layout of the checkpoint arrays this version writes (1: the per-store arrays of fracas
 /// before the pair records).
-const LAYOUT: u32 = 3;
+const LAYOUT: u32 = 4;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 struct RunMeta {
@@ -47,6 +47,11 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
     let de = sim.de();
     let mut w = Writer::default();
     write_spheres(&mut w, &scene.spheres, Some(&scene.beams));
+    write_fe(&mut w, &scene.fe);
+    if !scene.fe.is_empty() {
+        let st = postcard::to_allocvec(&sim.fe().state()).expect("the FE state serialises");
+        w.u8s("fe_state", &st);
+    }
     let counts: Vec<[u32; 2]> = (0..scene.spheres.len())
         .map(|k| de.row(k).link_counts)
         .collect();
@@ -96,7 +101,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
     let bytes = r.u8s("pair_records", None)?;
     let records: PairRecords = postcard::from_bytes(&bytes)
         .map_err(|e| r.error(format!("pair_records cannot be decoded: {e}")))?;
-    let [e] = r.f64_rows::<17>("energy", Some(1))?[..] else {
+    let [e] = r.f64_rows::<18>("energy", Some(1))?[..] else {
         unreachable!("one row checked")
     };
     let state = RunState {
@@ -111,7 +116,18 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
             .ok_or_else(|| r.error("the run's check schedule is missing".to_string()))?,
         worst_ratio: run.worst_ratio,
     };
+    let fe_state = if r.has("fe_state") {
+        Some(
+            postcard::from_bytes::<crate::fe::FeState>(&r.u8s("fe_state", None)?)
+                .map_err(|e| r.error(format!("fe_state cannot be decoded: {e}")))?,
+        )
+    } else {
+        None
+    };
     let mut sim = Simulation::resume(scene, &counts, records, state, threads, true)?;
+    if let Some(st) = fe_state {
+        sim.fe_mut().restore(st)?;
+    }
     sim.estimate_dt_crit();
     Ok(sim)
 }

@@ -297,6 +297,11 @@ impl Reader {
         FracasError::format(self.path.clone(), why)
     }
 
+    /// Whether the file holds array `name`.
+    pub fn has(&self, name: &str) -> bool {
+        self.arrays.iter().any(|a| a.name == name)
+    }
+
     /// Deserialises header field `key`.
     pub fn field<T: serde::de::DeserializeOwned>(&self, key: &str) -> Result<T> {
         let v = self

@@ -150,6 +150,124 @@ pub fn parse_msh(bytes: &[u8], name: &str) -> Result<Mesh> {
     Ok(mesh)
 }
 
+/// What a gmsh physical group becomes in a scene: a part of its elements with a material (and
+/// shell properties for surfaces).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartSpec {
+    /// Name of the physical group.
+    pub physical: String,
+    /// Material of its elements.
+    pub material: crate::laws::solid::SolidMat,
+    /// Shell properties (a group of triangles or quadrangles).
+    pub shell: Option<crate::scene::fe::ShellProps>,
+}
+
+/// gmsh element type → (kind, our node order as gmsh indices): 4 tet, 11 10-node tet (gmsh's
+/// nodes 8 and 9 are the edges 2–3 and 1–3, VTK's 9 and 8), 3 quadrangle, 2 triangle.
+fn kind_of(gmsh_type: u8) -> Option<(crate::scene::fe::ElementKind, &'static [usize])> {
+    use crate::scene::fe::ElementKind::*;
+    match gmsh_type {
+        4 => Some((Tet4, &[0, 1, 2, 3])),
+        11 => Some((Tet10, &[0, 1, 2, 3, 4, 5, 6, 7, 9, 8])),
+        3 => Some((Shell4, &[0, 1, 2, 3])),
+        2 => Some((Shell3, &[0, 1, 2])),
+        _ => None,
+    }
+}
+
+impl Mesh {
+    /// The finite elements of the mesh: one part per spec (the elements of its physical group,
+    /// one element type per group), every physical group's nodes as a node set of its name;
+    /// node ids and element ids are gmsh's tags. A group that does not exist, that mixes
+    /// element types, or holds a type fracas has no element for, is an error naming it.
+    pub fn fe_scene(&self, parts: &[PartSpec]) -> Result<crate::scene::fe::FeScene> {
+        use crate::scene::fe::{FePart, FeScene, NodeSet};
+        let group = |name: &str| {
+            self.physical_names
+                .iter()
+                .find(|p| p.name == name)
+                .ok_or_else(|| {
+                    let all: Vec<&str> =
+                        self.physical_names.iter().map(|p| p.name.as_str()).collect();
+                    FracasError::scene(
+                        "part.physical",
+                        None,
+                        format!("{name:?}"),
+                        format!("the name of a physical group of the mesh ({all:?})"),
+                    )
+                })
+        };
+        let mut out = FeScene {
+            nodes: self.nodes.clone(),
+            node_ids: self.node_tags.clone(),
+            ..FeScene::default()
+        };
+        for spec in parts {
+            let g = group(&spec.physical)?;
+            let mut kind = None;
+            let (mut conn, mut ids) = (vec![], vec![]);
+            for b in self
+                .blocks
+                .iter()
+                .filter(|b| b.dim == g.dim && b.physical.contains(&g.tag))
+            {
+                let Some((k, order)) = kind_of(b.gmsh_type) else {
+                    return Err(FracasError::scene(
+                        format!("part {:?}", spec.physical),
+                        Some(b.tags.first().copied().unwrap_or(0)),
+                        format!("gmsh element type {}", b.gmsh_type),
+                        "4-node (4) or 10-node (11) tetrahedra, quadrangles (3) or triangles (2)",
+                    ));
+                };
+                if kind.is_some_and(|x| x != k) {
+                    return Err(FracasError::scene(
+                        format!("part {:?}", spec.physical),
+                        None,
+                        "elements of two types",
+                        "one element type per physical group (one part each)",
+                    ));
+                }
+                kind = Some(k);
+                for (e, c) in b.connectivity.chunks_exact(b.nodes_per_element).enumerate() {
+                    conn.extend(order.iter().map(|&a| c[a]));
+                    ids.push(b.tags[e]);
+                }
+            }
+            let Some(kind) = kind else {
+                return Err(FracasError::scene(
+                    format!("part {:?}", spec.physical),
+                    None,
+                    "no element",
+                    "a physical group with elements",
+                ));
+            };
+            out.parts.push(FePart {
+                name: spec.physical.clone(),
+                kind,
+                material: spec.material.clone(),
+                connectivity: conn,
+                ids,
+                shell: spec.shell,
+            });
+        }
+        for g in &self.physical_names {
+            let mut nodes: Vec<u32> = self
+                .blocks
+                .iter()
+                .filter(|b| b.dim == g.dim && b.physical.contains(&g.tag))
+                .flat_map(|b| b.connectivity.iter().copied())
+                .collect();
+            nodes.sort_unstable();
+            nodes.dedup();
+            out.node_sets.push(NodeSet {
+                name: g.name.clone(),
+                nodes,
+            });
+        }
+        Ok(out)
+    }
+}
+
 /// The `$PhysicalNames` section (`n`, then `dim tag "name"` per line), empty if absent.
 fn physical_names(bytes: &[u8]) -> std::result::Result<Vec<PhysicalName>, String> {
     let find = |what: &[u8]| bytes.windows(what.len()).position(|w| w == what);
@@ -258,6 +376,30 @@ $EndElements
             .map(|p| (p.dim, p.tag, p.name.as_str()))
             .collect();
         assert_eq!(names, vec![(2, 10, "base"), (3, 20, "block")]);
+    }
+
+    #[test]
+    fn physical_groups_become_parts_and_node_sets() {
+        let m = parse_msh(TWO_TETS.as_bytes(), "two_tets.msh").unwrap();
+        let steel = crate::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3);
+        let spec = |name: &str| PartSpec {
+            physical: name.into(),
+            material: steel.clone(),
+            shell: None,
+        };
+        let fe = m.fe_scene(&[spec("block")]).unwrap();
+        assert_eq!(fe.parts[0].kind, crate::scene::fe::ElementKind::Tet4);
+        assert_eq!(fe.parts[0].connectivity, vec![0, 1, 2, 3, 0, 2, 1, 4]);
+        assert_eq!(fe.parts[0].ids, vec![10, 11]);
+        assert_eq!(fe.node_ids, vec![1, 2, 3, 4, 50]);
+        let base = fe.node_sets.iter().find(|s| s.name == "base").unwrap();
+        assert_eq!(base.nodes, vec![0, 1, 2]);
+        let e = m.fe_scene(&[spec("nothing")]).unwrap_err().to_string();
+        assert!(e.contains("part.physical") && e.contains("\"block\""), "{e}");
+        let lines = TWO_TETS.replace("2 1 2 1\n7 1 2 3", "2 1 1 1\n7 1 2");
+        let m = parse_msh(lines.as_bytes(), "l.msh").unwrap();
+        let e = m.fe_scene(&[spec("base")]).unwrap_err().to_string();
+        assert!(e.contains("gmsh element type 1"), "{e}");
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! `materials`, `walls`, `settings` and `interfaces` (fields as in [`crate::scene`], SI units) and whose
 //! arrays are the sphere fields `id` (u64), `pos`, `vel`, `ang_vel`, `inertia` (f64, n×3),
 //! `radius`, `mass` (f64), `material` (u32), `blocked` (u8), and the bars' beam links
-//! `beam_pairs` (u32 n×2, sphere rows).
+//! `beam_pairs` (u32 n×2, sphere rows); with finite elements, `fe_scene` (u8: the
+//! [`crate::scene::fe::FeScene`] in postcard).
 
 use super::container::{Kind, Reader, Writer};
 use crate::core::error::Result;
@@ -39,6 +40,13 @@ pub(crate) fn write_spheres(w: &mut Writer, s: &Spheres, beams: Option<&[[u32; 2
     w.u8s("blocked", &s.blocked);
 }
 
+/// The finite elements of a scene (nodes at t = 0, parts, sets, conditions), when it has any.
+pub(crate) fn write_fe(w: &mut Writer, fe: &crate::scene::fe::FeScene) {
+    if !fe.is_empty() {
+        w.u8s("fe_scene", &postcard::to_allocvec(fe).expect("the FE scene serialises"));
+    }
+}
+
 pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
     let materials: Vec<Material> = r.field("materials")?;
     let walls: Vec<Wall> = r.field("walls")?;
@@ -60,6 +68,12 @@ pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
         blocked: r.u8s("blocked", n)?,
         id,
     };
+    let fe = if r.has("fe_scene") {
+        postcard::from_bytes(&r.u8s("fe_scene", None)?)
+            .map_err(|e| r.error(format!("fe_scene cannot be decoded: {e}")))?
+    } else {
+        Default::default()
+    };
     Ok(Scene {
         materials,
         spheres,
@@ -67,6 +81,7 @@ pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
         settings,
         beams: r.u32s::<2>("beam_pairs", None)?,
         interfaces: r.field("interfaces")?,
+        fe,
     })
 }
 
@@ -76,6 +91,7 @@ pub fn save_scene(scene: &Scene, path: &Path) -> Result<()> {
     scene.validate_values()?;
     let mut w = Writer::default();
     write_spheres(&mut w, &scene.spheres, Some(&scene.beams));
+    write_fe(&mut w, &scene.fe);
     w.write(path, Kind::Scene, scene_meta(scene))
 }
 

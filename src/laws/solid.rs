@@ -107,6 +107,23 @@ pub struct Prepared {
 }
 
 impl SolidMat {
+    /// Checks the constants; errors name `field` (with `id`).
+    pub fn validate(&self, field: &str, id: Option<u64>) -> crate::core::error::Result<()> {
+        let bad = |f: &str, v: f64, want: &str| {
+            Err(crate::core::error::FracasError::scene(format!("{field}.{f}"), id, v, want))
+        };
+        if !(self.density.is_finite() && self.density > 0.0) {
+            return bad("density", self.density, "a finite value > 0");
+        }
+        if !(self.young.is_finite() && self.young > 0.0) {
+            return bad("young", self.young, "a finite value > 0");
+        }
+        if !(self.poisson > -1.0 && self.poisson < 0.5) {
+            return bad("poisson", self.poisson, "a value in (-1, 0.5)");
+        }
+        Ok(())
+    }
+
     /// A linear elastic material.
     pub fn elastic(density: f64, young: f64, poisson: f64) -> SolidMat {
         SolidMat {
@@ -158,6 +175,14 @@ impl Prepared {
         st[4] += m * de[4];
         st[5] += m * de[5];
         0.0
+    }
+
+    /// Whether the point has failed (plastic strain at the erosion strain).
+    pub fn eroded(&self, s: &PointState) -> bool {
+        self.j2
+            .as_ref()
+            .and_then(|j| j.erosion_strain)
+            .is_some_and(|l| s.plastic_strain >= l)
     }
 
     /// Elastic energy density ½·σ:C⁻¹:σ of the stress `s` [J/m³].

@@ -11,13 +11,14 @@
 //! step's forces and the forward half of the last step's (carried); this step's forward half
 //! waits for the next balance. The kinetic energy changes by exactly these works. The back
 //! halves of the first step (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
-//! friction + fracture + plastic + damping − gravity work − imposed work − switching =
+//! friction + fracture + plastic + hourglass + damping − gravity work − imposed work − switching =
 //! constant, to round-off ([`crate::state::energy::Energy`]).
 
 mod stability;
 pub use stability::CheckSchedule;
 
 use crate::de::{DeFacts, DeSystem};
+use crate::fe::{FeFacts, FeSystem};
 use crate::scene::{DtPolicy, Settings};
 use crate::state::energy::Energy;
 use crate::system::{Health, Piece, StepCtx, Subsystem};
@@ -60,6 +61,8 @@ impl Clock {
 pub struct ModelFacts {
     /// The DE subsystem's facts.
     pub de: DeFacts,
+    /// The FE subsystem's facts.
+    pub fe: FeFacts,
     /// Velocity corrections declared between predict and finish (bridging zones); none yet.
     pub velocity_corrections: usize,
 }
@@ -69,6 +72,8 @@ pub struct ModelFacts {
 pub struct Model {
     /// The discrete elements.
     pub de: DeSystem,
+    /// The finite elements (empty in a DE-only scene).
+    pub fe: FeSystem,
     /// Scene-wide settings (dt filled in).
     pub settings: Settings,
     /// Step, time, dt.
@@ -90,18 +95,19 @@ impl Model {
     pub fn facts(&self) -> ModelFacts {
         ModelFacts {
             de: self.de.facts(),
+            fe: self.fe.facts(),
             velocity_corrections: 0,
         }
     }
 
     /// Every subsystem, through the shared contract (the one list of them).
-    pub fn subsystems(&self) -> [&dyn Subsystem; 1] {
-        [&self.de]
+    pub fn subsystems(&self) -> [&dyn Subsystem; 2] {
+        [&self.de, &self.fe]
     }
 
     /// See [`Model::subsystems`].
-    pub fn subsystems_mut(&mut self) -> [&mut dyn Subsystem; 1] {
-        [&mut self.de]
+    pub fn subsystems_mut(&mut self) -> [&mut dyn Subsystem; 2] {
+        [&mut self.de, &mut self.fe]
     }
 
     /// The smallest critical time step of the subsystems [s].
@@ -170,6 +176,7 @@ impl Model {
         en.friction += e.friction;
         en.fracture += e.fracture;
         en.plastic += e.plastic;
+        en.hourglass = e.hourglass;
         en.gravity_work += e.gravity_work + en.carried[0];
         en.damping += e.damping + en.carried[1];
         en.imposed_work += e.imposed_work + en.carried[2];

@@ -94,8 +94,8 @@ impl Model {
                     "energy",
                     g.energy,
                     format!(
-                        "{created:.6e} J created since the start ({:.3e} of the largest energy term, {scale:.6e} J); the fastest DE: id {} at {:.6e} m/s",
-                        created / scale, h.fastest.id, h.fastest.speed
+                        "{created:.6e} J created since the start ({:.3e} of the largest energy term, {scale:.6e} J); the fastest point: {} id {} at {:.6e} m/s",
+                        created / scale, h.fastest.body(), h.fastest.id, h.fastest.speed
                     ),
                 ));
             }
@@ -107,8 +107,8 @@ impl Model {
                 "speed",
                 g.speed,
                 format!(
-                    "DE id {} moves at {:.6e} m/s, beyond the scene's bound {bound:.6e} m/s (wave, initial and imposed speeds {:.6e} m/s + |g|·t)",
-                    f.id, f.speed, self.speed_scale
+                    "{} id {} moves at {:.6e} m/s, beyond the scene's bound {bound:.6e} m/s (wave, initial and imposed speeds {:.6e} m/s + |g|·t)",
+                    f.body(), f.id, f.speed, self.speed_scale
                 ),
             ));
         }

@@ -210,6 +210,14 @@ impl<C: Comm> Distributed<C> {
     /// [`crate::de::DeSystem::loads`]), then each rank keeps its DEs and ghosts.
     /// `opts.threads` is the thread count within a rank.
     pub fn new(global: &Simulation, comm: C, opts: SimOptions) -> Result<Self> {
+        if !global.fe().desc.is_empty() {
+            return Err(crate::core::error::FracasError::scene(
+                "fe",
+                None,
+                format!("{} finite elements", global.fe().facts().elements),
+                "a DE-only scene for a distributed run (finite elements under MPI come with the FE decomposition; run them with one rank)",
+            ));
+        }
         let de = global.de();
         let s = &de.spheres;
         let n = s.len();
@@ -421,6 +429,7 @@ impl<C: Comm> Distributed<C> {
             settings,
             beams: vec![],
             interfaces: self.interfaces.clone(),
+            fe: Default::default(),
         };
         let run = RunState {
             step,
@@ -783,7 +792,7 @@ impl<C: Comm> Distributed<C> {
             [local.kinetic_trans, local.kinetic_rot, local.elastic] = self.last_state_energy;
         }
         let e = add_energy(&self.energy_before, &local);
-        let v: [f64; 17] = self
+        let v: [f64; 18] = self
             .sum_over_ranks(&e.to_row())
             .try_into()
             .expect("17 terms");

@@ -13,6 +13,7 @@
 
 use crate::core::error::Result;
 use crate::de::DeStage;
+use crate::fe::FeStage;
 use crate::model::{Model, ModelFacts};
 use crate::state::energy::Energy;
 use crate::system::{Phase, StepCtx};
@@ -24,6 +25,8 @@ use std::time::Instant;
 pub enum Stage {
     /// A force (or end-of-step) stage of the DE subsystem.
     De(DeStage),
+    /// A force stage of the FE subsystem.
+    Fe(FeStage),
     /// The tripwire, and the stability check when one is due or tripped (items: checks
     /// made), made by the caller between [`Pipeline::forces`] and [`Pipeline::advance`].
     Check,
@@ -40,6 +43,7 @@ impl Stage {
     pub fn name(self) -> &'static str {
         match self {
             Stage::De(s) => s.name(),
+            Stage::Fe(s) => s.name(),
             Stage::Check => "stability check",
             Stage::Integrate => "integrate",
             Stage::Predict => "predict velocities",
@@ -64,6 +68,10 @@ fn sphere_contacts(f: &ModelFacts) -> bool {
 
 fn wall_contacts(f: &ModelFacts) -> bool {
     f.de.contacts && f.de.spheres >= 1 && f.de.walls >= 1
+}
+
+fn points(f: &ModelFacts) -> bool {
+    f.de.spheres >= 1 || f.fe.nodes >= 1
 }
 
 fn de_forces(f: &ModelFacts) -> bool {
@@ -110,24 +118,34 @@ pub const RULES: &[Rule] = &[
         admits: de_forces,
     },
     Rule {
+        stage: Stage::Fe(FeStage::Elements),
+        when: "finite elements",
+        admits: |f| f.fe.elements > 0,
+    },
+    Rule {
+        stage: Stage::Fe(FeStage::Gather),
+        when: "finite elements",
+        admits: |f| f.fe.elements > 0,
+    },
+    Rule {
         stage: Stage::Check,
         when: "points to move (the check every check_interval steps or on a contact formed)",
-        admits: |f| f.de.spheres >= 1,
+        admits: points,
     },
     Rule {
         stage: Stage::Integrate,
         when: "points to move and no velocity correction between predict and finish",
-        admits: |f| f.de.spheres >= 1 && f.velocity_corrections == 0,
+        admits: |f| points(f) && f.velocity_corrections == 0,
     },
     Rule {
         stage: Stage::Predict,
         when: "points to move and a velocity correction (bridging zone)",
-        admits: |f| f.de.spheres >= 1 && f.velocity_corrections > 0,
+        admits: |f| points(f) && f.velocity_corrections > 0,
     },
     Rule {
         stage: Stage::Finish,
         when: "points to move and a velocity correction (bridging zone)",
-        admits: |f| f.de.spheres >= 1 && f.velocity_corrections > 0,
+        admits: |f| points(f) && f.velocity_corrections > 0,
     },
     Rule {
         stage: Stage::De(DeStage::MoveWalls),
@@ -273,6 +291,7 @@ impl Pipeline {
             let t0 = Instant::now();
             let items = match c.stage {
                 Stage::De(s) => m.de.run(s, ctx, e)?,
+                Stage::Fe(s) => m.fe.run(s, ctx)?,
                 Stage::Check => 0, // (the caller's, between the two halves)
                 Stage::Integrate => integrate(m, Phase::Whole, ctx, e)?,
                 Stage::Predict => integrate(m, Phase::Predict, ctx, e)?,
@@ -338,6 +357,7 @@ mod tests {
     fn stages(de: DeFacts, corrections: usize) -> Vec<Stage> {
         let f = ModelFacts {
             de,
+            fe: Default::default(),
             velocity_corrections: corrections,
         };
         Pipeline::build(&f).stages.iter().map(|c| c.stage).collect()
@@ -445,6 +465,7 @@ mod tests {
     fn the_explanation_lists_every_rule_with_its_verdict() {
         let f = ModelFacts {
             de: DE,
+            fe: Default::default(),
             velocity_corrections: 0,
         };
         let text = Pipeline::explain(&f);

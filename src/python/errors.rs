@@ -95,7 +95,7 @@ pub(super) fn to_py(e: RErr) -> PyErr {
             RErr::TimeStep { .. } => 2,
             RErr::Format { .. } => 3,
             RErr::Io { .. } => 4,
-            RErr::Numeric { .. } => 5,
+            RErr::Numeric { .. } | RErr::Element { .. } => 5,
             RErr::Guard { .. } => 6,
             RErr::Rank { .. } => 0,
         };

@@ -12,6 +12,7 @@ use crate::core::vec3::V3;
 use crate::laws::Material;
 use crate::state::spheres::{Spheres, Wall};
 
+pub mod fe;
 mod geometry;
 mod validate;
 pub(crate) use validate::{finite3, positive};
@@ -178,6 +179,8 @@ pub struct Scene {
     /// Steel–concrete interface laws, per pair of materials (a bar DE and a concrete DE with
     /// no law here only touch by contact).
     pub interfaces: Vec<InterfaceSpec>,
+    /// The finite elements (none: a DE-only scene).
+    pub fe: fe::FeScene,
 }
 
 /// The interface law between the DEs of a steel material and those of a concrete material

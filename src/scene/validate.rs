@@ -21,6 +21,7 @@ impl Scene {
     /// among each other: for a scene being built up piece by piece, and for a run resumed from
     /// a checkpoint, whose DEs are where the run has pressed them.
     pub(crate) fn validate_values(&self) -> Result<()> {
+        self.fe.validate()?;
         let nmat = self.materials.len();
         let angle = "an angle in [0, pi/2) rad";
         let right = std::f64::consts::FRAC_PI_2 - 1e-12;

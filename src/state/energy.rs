@@ -3,7 +3,7 @@
 /// Energy bookkeeping [J]. Kinetic and elastic energies are those at the time of the last force
 /// evaluation t_n (the kinetic energy in the leapfrog's conserved form ½·m·v_{n−½}·v_{n+½});
 /// the others are accumulated from the start. The balance reads
-/// kinetic + elastic + friction + fracture + plastic + damping − gravity_work − imposed_work −
+/// kinetic + elastic + friction + fracture + plastic + hourglass + damping − gravity_work − imposed_work −
 /// switching = constant, to round-off.
 ///
 /// **Switching.** The leapfrog's kinetic energy changes by exactly the work of the forces in
@@ -34,6 +34,9 @@ pub struct Energy {
     pub plastic: f64,
     /// Dissipated by non-viscous damping.
     pub damping: f64,
+    /// Hourglass energy of the shells: stored in the stiffness form's springs at t_n, plus
+    /// what the viscous form dissipated since the start.
+    pub hourglass: f64,
     /// Work done by gravity.
     pub gravity_work: f64,
     /// Work done by supports imposing velocities (blocked DOFs, moving walls).
@@ -55,8 +58,8 @@ pub struct Energy {
 impl Energy {
     /// Every field as one row (checkpoints, sums over ranks): kinetic trans, rot, elastic,
     /// friction, fracture, damping, gravity work, imposed work, initial, started (0/1),
-    /// carried ×3, plastic, pair work, pair initial, carried pair.
-    pub fn to_row(&self) -> [f64; 17] {
+    /// carried ×3, plastic, pair work, pair initial, carried pair, hourglass.
+    pub fn to_row(&self) -> [f64; 18] {
         let c = self.carried;
         [
             self.kinetic_trans,
@@ -76,11 +79,12 @@ impl Energy {
             self.pair_work,
             self.pair_initial,
             c[3],
+            self.hourglass,
         ]
     }
 
     /// The inverse of [`Energy::to_row`].
-    pub fn from_row(e: &[f64; 17]) -> Energy {
+    pub fn from_row(e: &[f64; 18]) -> Energy {
         Energy {
             kinetic_trans: e[0],
             kinetic_rot: e[1],
@@ -96,6 +100,7 @@ impl Energy {
             plastic: e[13],
             pair_work: e[14],
             pair_initial: e[15],
+            hourglass: e[17],
         }
     }
 
@@ -115,6 +120,7 @@ impl Energy {
             + self.friction
             + self.fracture
             + self.plastic
+            + self.hourglass
             + self.damping
             - self.gravity_work
             - self.imposed_work
@@ -128,6 +134,7 @@ impl Energy {
             self.friction,
             self.fracture,
             self.plastic,
+            self.hourglass,
             self.damping,
             self.gravity_work.abs(),
             self.imposed_work.abs(),
@@ -137,9 +144,9 @@ impl Energy {
         .fold(f64::MIN_POSITIVE, f64::max)
     }
 
-    /// pair_work + elastic + friction + fracture + plastic: what `switching` is the change of.
+    /// pair_work + elastic + friction + fracture + plastic + hourglass: what `switching` is the change of.
     pub fn pair_account(&self) -> f64 {
-        self.pair_work + self.elastic + self.friction + self.fracture + self.plastic
+        self.pair_work + self.elastic + self.friction + self.fracture + self.plastic + self.hourglass
     }
 
     /// Energy created (> 0) or taken (< 0) by the time discretisation of the pair forces since

@@ -19,6 +19,7 @@ pub mod tet4;
 
 use crate::core::vec3::V3;
 use crate::laws::solid::{PointState, Prepared, Voigt};
+pub use crate::scene::fe::{HourglassForm, ShellProps};
 
 /// What one element's force evaluation adds to the energy accounts [J].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -77,40 +78,6 @@ pub trait Solid {
         energy: bool,
         f: &mut [V3],
     ) -> Result<Work, &'static str>;
-}
-
-/// How hourglass modes of a one-point shell are resisted (Belytschko–Tsay, IJNME 19:405, 1983;
-/// OpenRadioss `chvis3.F`, `chsti3.F`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub enum HourglassForm {
-    /// Viscous: generalised forces ∝ the hourglass rates (dissipative).
-    Viscous,
-    /// Stiffness: generalised forces accumulated from the hourglass rates (elastic, stored).
-    Stiffness,
-}
-
-/// Properties of a shell part.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ShellProps {
-    /// Thickness t > 0 [m].
-    pub thickness: f64,
-    /// Integration points through the thickness (Gauss–Lobatto for ≥ 3), ≥ 1; default 5.
-    pub points: usize,
-    /// Hourglass form (quads).
-    pub hourglass: HourglassForm,
-    /// Hourglass coefficient, in [0, 0.05] as OpenRadioss' hm = hf = hr; default 0.01 [-].
-    pub hourglass_coefficient: f64,
-}
-
-impl Default for ShellProps {
-    fn default() -> Self {
-        ShellProps {
-            thickness: 0.0,
-            points: 5,
-            hourglass: HourglassForm::Stiffness,
-            hourglass_coefficient: 0.01,
-        }
-    }
 }
 
 /// History of one shell element besides its integration points: the hourglass generalised
