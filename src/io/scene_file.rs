@@ -3,7 +3,7 @@
 //! arrays are the sphere fields `id` (u64), `pos`, `vel`, `ang_vel`, `inertia` (f64, n×3),
 //! `radius`, `mass` (f64), `material` (u32), `blocked` (u8), and the bars' beam links
 //! `beam_pairs` (u32 n×2, sphere rows); with finite elements, `fe_scene` (u8: the
-//! [`crate::scene::fe::FeScene`] in postcard).
+//! [`crate::scene::fe::FeScene`] as JSON: its conditions are tagged enums).
 
 use super::container::{Kind, Reader, Writer};
 use crate::core::error::Result;
@@ -43,7 +43,7 @@ pub(crate) fn write_spheres(w: &mut Writer, s: &Spheres, beams: Option<&[[u32; 2
 /// The finite elements of a scene (nodes at t = 0, parts, sets, conditions), when it has any.
 pub(crate) fn write_fe(w: &mut Writer, fe: &crate::scene::fe::FeScene) {
     if !fe.is_empty() {
-        w.u8s("fe_scene", &postcard::to_allocvec(fe).expect("the FE scene serialises"));
+        w.u8s("fe_scene", &serde_json::to_vec(fe).expect("the FE scene serialises"));
     }
 }
 
@@ -69,7 +69,7 @@ pub(crate) fn read_scene_parts(r: &Reader) -> Result<Scene> {
         id,
     };
     let fe = if r.has("fe_scene") {
-        postcard::from_bytes(&r.u8s("fe_scene", None)?)
+        serde_json::from_slice(&r.u8s("fe_scene", None)?)
             .map_err(|e| r.error(format!("fe_scene cannot be decoded: {e}")))?
     } else {
         Default::default()

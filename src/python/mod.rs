@@ -11,6 +11,7 @@
 
 mod arrays;
 mod errors;
+mod fe;
 mod materials;
 mod scene;
 mod sim;

@@ -399,6 +399,146 @@ impl Scene {
         Ok(id)
     }
 
+    /// Adds a finite-element part with its own nodes: `kind` "tet4", "tet10" (nodes in VTK
+    /// order), "shell4" or "shell3"; `nodes` (n, 3) [m]; `elements` (m, k) indices into
+    /// `nodes`; `material` a dict (density, young, poisson [SI]; for J2 steel yield_stress and
+    /// hardening_modulus H or hardening rows (plastic strain, stress), optional
+    /// cowper_symonds (D, q) and erosion_strain); shells: thickness [m], points through the
+    /// thickness (default 5), hourglass "stiffness" or "viscous" with its coefficient. The
+    /// part's nodes form a node set of its name. Returns the index of its first node among
+    /// the scene's FE nodes.
+    #[pyo3(signature = (name, kind, nodes, elements, material, thickness = None, points = 5, hourglass = "stiffness", hourglass_coefficient = 0.01))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_fe_part(
+        &mut self,
+        name: &str,
+        kind: &str,
+        nodes: &Bound<'_, PyAny>,
+        elements: &Bound<'_, PyAny>,
+        material: &Bound<'_, PyDict>,
+        thickness: Option<f64>,
+        points: usize,
+        hourglass: &str,
+        hourglass_coefficient: f64,
+    ) -> PyResult<usize> {
+        let mat = super::fe::material(material)?;
+        let shell = if kind.starts_with("shell") {
+            Some(super::fe::shell_props(thickness, points, hourglass, hourglass_coefficient)?)
+        } else {
+            None
+        };
+        let mut fe = self.inner.fe.clone();
+        let first = super::fe::add_part(&mut fe, name, kind, nodes, elements, mat, shell)?;
+        fe.validate().map_err(to_py)?;
+        self.inner.fe = fe;
+        Ok(first)
+    }
+
+    /// Adds the finite elements of a gmsh mesh (MSH 4.1, ASCII or binary): `parts` maps the
+    /// names of physical groups to dicts with `material` (as in `add_fe_part`) and, for
+    /// shells, thickness, points, hourglass, hourglass_coefficient. Every physical group
+    /// becomes a node set of its name. The mesh must be the scene's only FE nodes (a scene
+    /// holds one mesh).
+    fn add_fe_mesh(&mut self, py: Python<'_>, path: PathBuf, parts: &Bound<'_, PyDict>) -> PyResult<()> {
+        if !self.inner.fe.nodes.is_empty() {
+            return Err(scene_err("fe", "nodes already", "a scene without FE nodes (one mesh per scene)"));
+        }
+        let mut specs = vec![];
+        for (k, v) in parts.iter() {
+            let name: String = k.extract()?;
+            let d = v.cast::<PyDict>().map_err(|_| scene_err(&format!("parts[{name:?}]"), "not a dict", "dict(material=..., ...)"))?;
+            let mat = d
+                .get_item("material")?
+                .ok_or_else(|| scene_err(&format!("parts[{name:?}].material"), "missing", "a material dict"))?;
+            let mat = super::fe::material(mat.cast::<PyDict>().map_err(|_| scene_err("material", "not a dict", "a dict"))?)?;
+            let thickness: Option<f64> = d.get_item("thickness")?.map(|t| t.extract()).transpose()?;
+            let shell = match thickness {
+                Some(_) => Some(super::fe::shell_props(
+                    thickness,
+                    d.get_item("points")?.map(|t| t.extract()).transpose()?.unwrap_or(5),
+                    &d.get_item("hourglass")?.map(|t| t.extract::<String>()).transpose()?.unwrap_or("stiffness".into()),
+                    d.get_item("hourglass_coefficient")?.map(|t| t.extract()).transpose()?.unwrap_or(0.01),
+                )?),
+                None => None,
+            };
+            specs.push(crate::io::msh::PartSpec { physical: name, material: mat, shell });
+        }
+        let fe = py.detach(|| -> crate::core::error::Result<_> {
+            let mesh = crate::io::msh::read_msh(&path)?;
+            let fe = mesh.fe_scene(&specs)?;
+            fe.validate()?;
+            Ok(fe)
+        });
+        self.inner.fe = fe.map_err(to_py)?;
+        Ok(())
+    }
+
+    /// Adds a named set of FE nodes (indices among the scene's FE nodes).
+    fn add_node_set(&mut self, name: &str, nodes: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n = self.inner.fe.nodes.len();
+        let np = nodes.py().import("numpy")?;
+        let list: Vec<i64> = np.call_method1("asarray", (nodes,))?.call_method1("reshape", (-1,))?.call_method0("tolist")?.extract()?;
+        let idx = list
+            .into_iter()
+            .map(|i| if i >= 0 && (i as usize) < n { Ok(i as u32) } else { Err(scene_err("nodes", i, &format!("an index below the FE node count {n}"))) })
+            .collect::<PyResult<Vec<u32>>>()?;
+        self.inner.fe.node_sets.push(crate::scene::fe::NodeSet { name: name.to_string(), nodes: idx });
+        Ok(())
+    }
+
+    /// Names of the FE node sets.
+    #[getter]
+    fn node_sets(&self) -> Vec<String> {
+        self.inner.fe.node_sets.iter().map(|s| s.name.clone()).collect()
+    }
+
+    /// Holds the DOFs `dofs` ("xyz" translations, "XYZ" rotations of shell nodes) of node set
+    /// `set` at zero velocity.
+    #[pyo3(signature = (set, dofs = "xyzXYZ"))]
+    fn fix(&mut self, set: &str, dofs: &str) -> PyResult<()> {
+        let dofs = super::fe::dofs(dofs, true)?;
+        super::fe::add_condition(&mut self.inner.fe, crate::scene::fe::FeCondition::Fix { set: set.into(), dofs })
+    }
+
+    /// Imposes `velocity` × history(t) [m/s] on the DOFs `dofs` (letters of "xyz") of node set
+    /// `set`; `history` (times, factors), piecewise linear (None: 1).
+    #[pyo3(signature = (set, velocity, dofs = "xyz", history = None))]
+    fn impose_velocity(&mut self, set: &str, velocity: (f64, f64, f64), dofs: &str, history: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let c = crate::scene::fe::FeCondition::Velocity {
+            set: set.into(),
+            dofs: super::fe::dofs(dofs, false)?,
+            velocity: [velocity.0, velocity.1, velocity.2],
+            history: super::fe::history(history)?,
+        };
+        super::fe::add_condition(&mut self.inner.fe, c)
+    }
+
+    /// Gives the nodes of `set` the initial velocity `velocity` [m/s].
+    fn set_initial_velocity(&mut self, set: &str, velocity: (f64, f64, f64)) -> PyResult<()> {
+        let c = crate::scene::fe::FeCondition::Initial { set: set.into(), velocity: [velocity.0, velocity.1, velocity.2] };
+        super::fe::add_condition(&mut self.inner.fe, c)
+    }
+
+    /// Applies `force` × history(t) [N] to every node of `set`.
+    #[pyo3(signature = (set, force, history = None))]
+    fn add_load(&mut self, set: &str, force: (f64, f64, f64), history: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let c = crate::scene::fe::FeCondition::Load { set: set.into(), force: [force.0, force.1, force.2], history: super::fe::history(history)? };
+        super::fe::add_condition(&mut self.inner.fe, c)
+    }
+
+    /// Applies `pressure` × history(t) [Pa] on the elements of shell part `part` (along −n̂).
+    #[pyo3(signature = (part, pressure, history = None))]
+    fn add_pressure(&mut self, part: &str, pressure: f64, history: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let c = crate::scene::fe::FeCondition::Pressure { part: part.into(), pressure, history: super::fe::history(history)? };
+        super::fe::add_condition(&mut self.inner.fe, c)
+    }
+
+    /// Number of FE nodes and elements.
+    #[getter]
+    fn num_fe(&self) -> (usize, usize) {
+        (self.inner.fe.nodes.len(), self.inner.fe.parts.iter().map(|p| p.elements()).sum())
+    }
+
     /// Gravity [m/s²].
     #[getter]
     fn gravity(&self) -> (f64, f64, f64) {

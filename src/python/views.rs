@@ -1,10 +1,10 @@
 //! Namespaced views of a simulation's subsystems: `sim.de` (the DEs: state, walls, contacts,
-//! links, bars, interfaces) and `sim.fe` (the finite elements, empty until the FE subsystem
-//! comes). A view holds the Python `Simulation` object, so it stays valid as long as it is
+//! links, bars, interfaces) and `sim.fe` (the finite elements: nodes, parts, stresses). A view holds the Python `Simulation` object, so it stays valid as long as it is
 //! kept, and reads the simulation's current state each time (after `sim.run()`, the new
 //! one). The flat names of `Simulation` (`sim.positions`, `sim.links()`, …) are aliases of
 //! `sim.de`'s; both call the functions of [`de_ops`].
 
+use super::fe::view as fe_view;
 use super::sim::Simulation;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -453,7 +453,6 @@ impl DeView {
 /// `sim.de`, it holds the simulation.
 #[pyclass(name = "FeView", module = "fracas._core", frozen)]
 pub struct FeView {
-    #[allow(dead_code)] // read once the FE subsystem is in the model
     sim: Py<Simulation>,
 }
 
@@ -466,17 +465,83 @@ impl FeView {
 
 #[pymethods]
 impl FeView {
-    /// Number of FE nodes (0: no FE subsystem yet).
+    /// Number of FE nodes.
     #[getter]
-    fn num_nodes(&self) -> usize {
-        0
+    fn num_nodes(&self, py: Python<'_>) -> usize {
+        fe_view::num_nodes(&self.sim.borrow(py).inner)
     }
-    /// Number of finite elements (0: no FE subsystem yet).
+    /// Number of finite elements.
     #[getter]
-    fn num_elements(&self) -> usize {
-        0
+    fn num_elements(&self, py: Python<'_>) -> usize {
+        fe_view::num_elements(&self.sim.borrow(py).inner)
     }
-    fn __repr__(&self) -> String {
-        "<fracas FE subsystem: 0 nodes, 0 elements (the FE half comes next)>".to_string()
+    /// Node positions (n, 3) [m].
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        fe_view::positions(py, &self.sim.borrow(py).inner)
+    }
+    /// Node displacements from t = 0 (n, 3) [m].
+    #[getter]
+    fn displacements<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        fe_view::displacements(py, &self.sim.borrow(py).inner)
+    }
+    /// Node velocities (n, 3), half a step back [m/s].
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        fe_view::velocities(py, &self.sim.borrow(py).inner)
+    }
+    /// Node angular velocities (n, 3) (shell nodes) [rad/s].
+    #[getter]
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        fe_view::angular_velocities(py, &self.sim.borrow(py).inner)
+    }
+    /// Node forces of the last gather (n, 3) [N].
+    #[getter]
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        fe_view::forces(py, &self.sim.borrow(py).inner)
+    }
+    /// Lumped node masses (n,) [kg].
+    #[getter]
+    fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        fe_view::masses(py, &self.sim.borrow(py).inner)
+    }
+    /// Node ids (n,).
+    #[getter]
+    fn node_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        fe_view::node_ids(py, &self.sim.borrow(py).inner)
+    }
+    /// The parts: dicts of name, kind, elements (m, k), ids (m,), points per element.
+    fn parts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        fe_view::parts(py, &self.sim.borrow(py).inner)
+    }
+    /// Stresses of the integration points of part `part` (m, points, 6): xx yy zz yz xz xy
+    /// [Pa] (shells: in the element's frame).
+    fn stresses<'py>(&self, py: Python<'py>, part: &str) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+        fe_view::stresses(py, &self.sim.borrow(py).inner, part)
+    }
+    /// Equivalent plastic strains of part `part` (m, points) [-].
+    fn plastic_strains<'py>(&self, py: Python<'py>, part: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        fe_view::plastic_strains(py, &self.sim.borrow(py).inner, part)
+    }
+    /// Eroded flags of part `part` (m,).
+    fn eroded<'py>(&self, py: Python<'py>, part: &str) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        fe_view::eroded(py, &self.sim.borrow(py).inner, part)
+    }
+    /// The FE terms of the last step: elastic [J], plastic_step [J], hourglass [J].
+    fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        fe_view::energy(py, &self.sim.borrow(py).inner)
+    }
+    /// The smallest critical time step of the elements as they stand [s].
+    #[getter]
+    fn critical_dt(&self, py: Python<'_>) -> f64 {
+        fe_view::critical_dt(&self.sim.borrow(py).inner)
+    }
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let s = &self.sim.borrow(py).inner;
+        format!(
+            "<fracas FE subsystem: {} nodes, {} elements>",
+            fe_view::num_nodes(s),
+            fe_view::num_elements(s)
+        )
     }
 }

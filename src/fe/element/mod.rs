@@ -81,11 +81,12 @@ pub trait Solid {
 }
 
 /// History of one shell element besides its integration points: the hourglass generalised
-/// forces (stiffness form) and the element's current thickness.
+/// forces of the last step (the stiffness form accumulates them; the viscous form keeps them
+/// for the trapezoidal work ½·(Q_{n−1} + Q_n)·q̇·dt).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShellState {
     /// Hourglass generalised forces of the five modes (membrane x, y, out-of-plane w,
-    /// rotations x, y), stiffness form [N, N, N, N·m, N·m].
+    /// rotations x, y) [N, N, N, N·m, N·m].
     pub hourglass: [f64; 5],
 }
 

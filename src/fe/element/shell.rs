@@ -321,26 +321,10 @@ fn compute_rule(n: usize) -> (Vec<f64>, Vec<f64>) {
     }
 }
 
-// switch to Prepared::update_plane_stress once it lands
+/// The plane-stress update of one through-thickness point (elastic or J2, [`Prepared`]).
 #[inline(always)]
-fn point_update(mat: &Prepared, s: &mut PointState, de: &Voigt, _dt: f64) -> f64 {
-    plane_stress_elastic(mat, s, de)
-}
-
-/// Elastic plane-stress update: xx, yy, xy from de[0], de[1], de[5] (engineering γxy) with
-/// σ₃₃ = 0, the transverse shears with μ·γ; returns the plastic work density (0).
-#[inline(always)]
-fn plane_stress_elastic(mat: &Prepared, s: &mut PointState, de: &Voigt) -> f64 {
-    let (e, nu, mu) = (mat.young, mat.poisson, mat.mu);
-    let c = e / (1.0 - nu * nu);
-    let st = &mut s.stress;
-    st[0] += c * (de[0] + nu * de[1]);
-    st[1] += c * (de[1] + nu * de[0]);
-    st[2] = 0.0;
-    st[3] += mu * de[3];
-    st[4] += mu * de[4];
-    st[5] += mu * de[5];
-    0.0
+fn point_update(mat: &Prepared, s: &mut PointState, de: &Voigt, dt: f64) -> f64 {
+    mat.update_plane_stress(s, de, dt)
 }
 
 /// Resultants per unit length of the points `pts` with thickness `t`: n (xx, yy, xy),
