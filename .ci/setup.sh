@@ -12,7 +12,8 @@ cd "$root"
 
 need_apt=()
 # MPI (Open MPI) and libclang (for rsmpi's bindgen) build the `mpirun`-able binary
-for p in yade python3-venv python3-pip python3-matplotlib openmpi-bin libopenmpi-dev libclang1-14 libclang-common-14-dev pkg-config; do
+# gmsh (meshes, and its Python API for the mesh helpers) and CalculiX (FE cross-checks)
+for p in yade python3-venv python3-pip python3-matplotlib gmsh python3-gmsh calculix-ccx openmpi-bin libopenmpi-dev libclang1-14 libclang-common-14-dev pkg-config; do
   dpkg -s "$p" >/dev/null 2>&1 || need_apt+=("$p")
 done
 if ((${#need_apt[@]})); then

@@ -451,6 +451,8 @@ impl DeView {
 /// The FE subsystem of a Simulation (`sim.fe`): empty for now, the FE half (tetrahedra,
 /// shells, their materials, gmsh meshes) comes next; num_nodes and num_elements are 0. Like
 /// `sim.de`, it holds the simulation.
+/// `sim.fe`: the finite elements of a simulation (nodes, parts, stresses, energies), read
+/// from its current state.
 #[pyclass(name = "FeView", module = "fracas._core", frozen)]
 pub struct FeView {
     sim: Py<Simulation>,

@@ -107,10 +107,10 @@ def test_de_view_changes_the_simulation():
         sim.de.set_link_constants(kn=np.ones(3))
 
 
-def test_fe_view_is_empty_until_the_fe_half():
+def test_fe_view_is_empty_in_a_de_only_scene():
     sim = fracas.Simulation(small_scene())
     assert sim.fe.num_nodes == 0 and sim.fe.num_elements == 0
-    assert "comes next" in fracas.FeView.__doc__
+    assert "0 nodes, 0 elements" in repr(sim.fe)
     assert isinstance(sim.de, fracas.DeView) and isinstance(sim.fe, fracas.FeView)
 
 

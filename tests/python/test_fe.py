@@ -1,0 +1,95 @@
+"""The finite elements from Python: parts from numpy arrays and gmsh meshes, conditions, the
+`sim.fe` arrays, VTK output and named errors."""
+import numpy as np
+import pytest
+
+import fracas
+
+STEEL = dict(density=7850.0, young=210e9, poisson=0.3)
+
+
+def cube_tets():
+    """A unit cube split into 6 tetrahedra around its diagonal (nodes: the 8 corners)."""
+    corners = np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], float)
+    tets = np.array([[0, 1, 3, 7], [0, 3, 2, 7], [0, 2, 6, 7], [0, 6, 4, 7], [0, 4, 5, 7], [0, 5, 1, 7]])
+    return corners, tets
+
+
+def test_a_tet_part_from_arrays_runs_and_reports_its_arrays(tmp_path):
+    scene = fracas.Scene()
+    nodes, tets = cube_tets()
+    first = scene.add_fe_part("cube", "tet4", 0.1 * nodes, tets, STEEL)
+    assert first == 0 and scene.num_fe == (8, 6)
+    scene.add_node_set("bottom", np.flatnonzero(nodes[:, 2] == 0))
+    scene.add_node_set("top", np.flatnonzero(nodes[:, 2] == 1))
+    scene.fix("bottom", "xyz")
+    scene.add_load("top", (0.0, 0.0, -1e4), history=([0.0, 1e-5], [0.0, 1.0]))
+    sim = fracas.Simulation(scene, track_energy=True)
+    sim.run(200)
+    fe = sim.fe
+    assert (fe.num_nodes, fe.num_elements) == (8, 6)
+    assert fe.positions.shape == (8, 3) and fe.velocities.shape == (8, 3)
+    assert abs(fe.masses.sum() - 7850.0 * 1e-3) < 1e-9
+    top = nodes[:, 2] == 1
+    assert (fe.displacements[top, 2] < 0).all(), "the load pushes the top down"
+    assert np.all(fe.displacements[~top] == 0)
+    s = fe.stresses("cube")
+    assert s.shape == (6, 1, 6) and s[:, 0, 2].mean() < 0, "compression along z"
+    parts = fe.parts()
+    assert parts[0]["kind"] == "tet4" and parts[0]["elements"].shape == (6, 4)
+    assert fe.energy()["elastic"] > 0 and fe.critical_dt > sim.dt
+    e = sim.energy()
+    assert abs(e["balance_error"]) < 1e-6, e
+    sim.write_vtk(tmp_path)
+    assert (tmp_path / "fe_tet4.pvd").exists()
+
+
+def test_bad_fe_input_names_the_field():
+    scene = fracas.Scene()
+    nodes, tets = cube_tets()
+    with pytest.raises(fracas.SceneError, match="elements"):
+        scene.add_fe_part("cube", "tet4", nodes, tets + 5, STEEL)
+    with pytest.raises(fracas.SceneError, match="part.kind"):
+        scene.add_fe_part("cube", "hex8", nodes, tets, STEEL)
+    with pytest.raises(fracas.SceneError, match="material.poisson"):
+        scene.add_fe_part("cube", "tet4", nodes, tets, dict(STEEL, poisson=0.6))
+    with pytest.raises(fracas.SceneError, match="thickness"):
+        scene.add_fe_part("plate", "shell4", nodes[:4], [[0, 1, 3, 2]], STEEL, thickness=-1.0)
+    scene.add_fe_part("cube", "tet4", nodes, tets, STEEL)
+    with pytest.raises(fracas.SceneError, match="fix.set"):
+        scene.fix("nowhere")
+    inverted = tets.copy()
+    inverted[:, [0, 1]] = inverted[:, [1, 0]]
+    bad = fracas.Scene()
+    bad.add_fe_part("cube", "tet4", nodes, inverted, STEEL)
+    with pytest.raises(fracas.SceneError, match="inverted"):
+        fracas.Simulation(bad)
+
+
+def test_a_gmsh_mesh_becomes_parts_and_node_sets(tmp_path):
+    gmsh = pytest.importorskip("gmsh")
+    path = tmp_path / "block.msh"
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        box = gmsh.model.occ.addBox(0, 0, 0, 0.2, 0.05, 0.05)
+        gmsh.model.occ.synchronize()
+        gmsh.model.setPhysicalName(3, gmsh.model.addPhysicalGroup(3, [box]), "block")
+        faces = gmsh.model.getBoundary([(3, box)], oriented=False)
+        xmin = [t for d, t in faces if abs(gmsh.model.occ.getCenterOfMass(d, t)[0]) < 1e-9]
+        gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, xmin), "clamp")
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.025)
+        gmsh.model.mesh.generate(3)
+        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+    scene = fracas.Scene()
+    scene.add_fe_mesh(path, {"block": dict(material=STEEL)})
+    assert set(scene.node_sets) >= {"block", "clamp"}
+    scene.fix("clamp", "xyz")
+    scene.set_gravity((0, 0, -9.81))
+    sim = fracas.Simulation(scene)
+    sim.run(100)
+    assert sim.fe.num_elements > 50
+    assert sim.fe.displacements[:, 2].min() < 0
