@@ -225,6 +225,7 @@ fn mixed_scene() -> Scene {
     fe.conditions.push(FeCondition::Load {
         set: "zmax".into(),
         force: [1e3, 0.0, -2e3],
+        moment: [0.0; 3],
         history: History {
             time: vec![0.0, 1e-5],
             factor: vec![0.0, 1.0],

@@ -121,6 +121,7 @@ class Scene:
     def add_load(
         self, set: str, force: tuple[float, float, float],
         history: Optional[tuple[Sequence[float], Sequence[float]]] = None,
+        moment: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None: ...
     def add_pressure(
         self, part: str, pressure: float,

@@ -55,6 +55,8 @@ pub struct GroupReport {
     pub work: Work,
     /// Elements eroded at this step.
     pub eroded: u64,
+    /// The elastic energy the eroded elements held, removed with them [J].
+    pub removed: f64,
     /// The first failing element (index in the group) and why.
     pub failed: Option<(usize, &'static str)>,
 }
@@ -234,17 +236,21 @@ impl Group {
                         x[a] = pos[i as usize];
                         v[a] = vel[i as usize];
                     }
-                    match E::forces(&x[..k], &v[..k], dt, mat, pts, energy, f) {
-                        Ok(w) => r.work.add(w),
+                    let mut w = match E::forces(&x[..k], &v[..k], dt, mat, pts, energy, f) {
+                        Ok(w) => w,
                         Err(why) => {
                             r.failed.get_or_insert((c * ELEMENT_CHUNK + e, why));
+                            Work::default()
                         }
-                    }
+                    };
                     if mat.j2.is_some() && pts.iter().all(|s| mat.eroded(s)) {
                         *gone = true;
                         f.fill([0.0; 3]);
                         r.eroded += 1;
+                        r.removed += w.elastic;
+                        w.elastic = 0.0;
                     }
+                    r.work.add(w);
                 }
                 r
             })
@@ -308,18 +314,22 @@ impl Group {
                         f,
                         m,
                     );
-                    match res {
-                        Ok(wk) => r.work.add(wk),
+                    let mut wk = match res {
+                        Ok(wk) => wk,
                         Err(why) => {
                             r.failed.get_or_insert((c * ELEMENT_CHUNK + e, why));
+                            Work::default()
                         }
-                    }
+                    };
                     if mat.j2.is_some() && pts.iter().all(|s| mat.eroded(s)) {
                         *gone = true;
                         f.fill([0.0; 3]);
                         m.fill([0.0; 3]);
                         r.eroded += 1;
+                        r.removed += wk.elastic;
+                        wk.elastic = 0.0;
                     }
+                    r.work.add(wk);
                 }
                 r
             })
@@ -334,6 +344,7 @@ fn merge(reports: Vec<GroupReport>) -> GroupReport {
     for r in reports {
         out.work.add(r.work);
         out.eroded += r.eroded;
+        out.removed += r.removed;
         if out.failed.is_none() {
             out.failed = r.failed;
         }

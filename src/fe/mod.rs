@@ -18,7 +18,9 @@
 //!
 //! **Energy.** Kinetic energy and the works of gravity and of the supports come from the
 //! integrator as for the DEs; the elements give the elastic energy ∫½σ:C⁻¹:σ dV at t_n, the
-//! plastic work and the shells' hourglass energy; the work of the internal forces on the nodes
+//! plastic work and the shells' hourglass energy (an element that erodes — all its points past
+//! the erosion strain — keeps its mass on the nodes, and the elastic energy it held is booked
+//! as fracture); the work of the internal forces on the nodes
 //! is pair work, so that the switching term measures the time discretisation of the elements
 //! as it does for the pairs ([`crate::state::energy::Energy`]).
 
@@ -82,6 +84,7 @@ struct Imposed {
 struct Load {
     node: u32,
     force: V3,
+    moment: V3,
     history: usize,
 }
 
@@ -104,6 +107,8 @@ struct Slots {
     moments: Vec<V3>,
     /// Applied loads per node at this step (empty when none) [N].
     loads: Vec<V3>,
+    /// Applied moments per node at this step (empty when none) [N·m].
+    load_moments: Vec<V3>,
     /// Whether the scene has shells (moments to sum).
     shells: bool,
 }
@@ -118,6 +123,11 @@ impl ForceSource for Slots {
         if let Some(l) = self.loads.get(i) {
             for c in 0..3 {
                 f[c] += l[c];
+            }
+        }
+        if let Some(m) = self.load_moments.get(i) {
+            for c in 0..3 {
+                t[c] += m[c];
             }
         }
         for &s in self.inc.row(i) {
@@ -168,6 +178,8 @@ pub struct FeSystem {
     pressures: Vec<Pressure>,
     /// Nodes that carry loads, increasing.
     loaded: Vec<u32>,
+    /// Whether a load has a moment.
+    moments: bool,
     gravity: V3,
     rotations: bool,
     reports: Vec<ChunkReport>,
@@ -177,6 +189,9 @@ pub struct FeSystem {
     pub hourglass_dissipated: f64,
     /// Elements eroded so far.
     pub eroded: u64,
+    /// The elastic energy of the elements eroded at the last force stage (booked as
+    /// fracture: the energy erosion takes out of the balance) [J].
+    removed: f64,
     /// The fastest speed a condition imposes [m/s].
     imposed_speed: f64,
     /// The description the subsystem was built from (nodes at t = 0).
@@ -342,6 +357,7 @@ impl FeSystem {
                 FeCondition::Load {
                     set,
                     force,
+                    moment,
                     history: h,
                 } => {
                     let k = history(h, &mut hs);
@@ -349,9 +365,11 @@ impl FeSystem {
                         self.loads.push(Load {
                             node: i,
                             force: *force,
+                            moment: *moment,
                             history: k,
                         });
                     }
+                    self.moments |= *moment != [0.0; 3];
                 }
                 FeCondition::Pressure {
                     part,
@@ -449,7 +467,7 @@ impl FeSystem {
         // the increments span the last step (t_{n−1} → t_n); none before the first
         let dt = if ctx.step == 0 { 0.0 } else { ctx.dt_prev };
         let mut work = Work::default();
-        let mut items = 0;
+        let (mut items, mut removed) = (0, 0.0);
         let Slots {
             forces, moments, ..
         } = &mut self.slots;
@@ -488,10 +506,12 @@ impl FeSystem {
             }
             work.add(w);
             self.eroded += r.eroded;
+            removed += r.removed;
             items += g.len() as u64;
         }
         work.hourglass += self.hourglass_dissipated;
         self.work = work;
+        self.removed = removed;
         self.apply_loads(ctx.time);
         Ok(items)
     }
@@ -505,11 +525,23 @@ impl FeSystem {
         let loads = &mut self.slots.loads;
         loads.clear();
         loads.resize(self.pos.len(), [0.0; 3]);
+        if self.moments {
+            self.slots.load_moments.clear();
+            self.slots.load_moments.resize(self.pos.len(), [0.0; 3]);
+        }
         for l in &self.loads {
-            let f = scale(l.force, self.histories[l.history].at(t));
+            let h = self.histories[l.history].at(t);
+            let f = scale(l.force, h);
             let li = &mut loads[l.node as usize];
             for c in 0..3 {
                 li[c] += f[c];
+            }
+            if self.moments {
+                let m = scale(l.moment, h);
+                let mi = &mut self.slots.load_moments[l.node as usize];
+                for c in 0..3 {
+                    mi[c] += m[c];
+                }
             }
         }
         for p in &self.pressures {
@@ -579,16 +611,25 @@ impl FeSystem {
         gained
     }
 
-    /// The work of the applied loads F_n in the integrator's quadrature, back and forward
-    /// halves ½·F·v_{n∓½}·h [J], from the velocities before (`old`, of the loaded nodes) and
-    /// after the predict phase.
+    /// The work of the applied loads F_n (and moments M_n) in the integrator's quadrature,
+    /// back and forward halves ½·F·v_{n∓½}·h [J], from the velocities before (`old`: of the
+    /// loaded nodes, then their angular velocities when loads have moments) and after the
+    /// predict phase.
     fn load_work(&self, old: &[V3], h: f64) -> (f64, f64) {
         let (mut back, mut fwd) = (0.0, 0.0);
+        let n = self.loaded.len();
         for (k, &i) in self.loaded.iter().enumerate() {
             let (l, v) = (self.slots.loads[i as usize], self.vel[i as usize]);
             for c in 0..3 {
                 back += l[c] * 0.5 * old[k][c] * h;
                 fwd += l[c] * 0.5 * v[c] * h;
+            }
+            if self.moments {
+                let (m, w) = (self.slots.load_moments[i as usize], self.ang_vel[i as usize]);
+                for c in 0..3 {
+                    back += m[c] * 0.5 * old[n + k][c] * h;
+                    fwd += m[c] * 0.5 * w[c] * h;
+                }
             }
         }
         (back, fwd)
@@ -790,6 +831,9 @@ impl Subsystem for FeSystem {
         if phase != Phase::Finish {
             e.imposed_work += self.impose(ctx.time, ctx.dt);
             old = self.loaded.iter().map(|&i| self.vel[i as usize]).collect();
+            if self.moments {
+                old.extend(self.loaded.iter().map(|&i| self.ang_vel[i as usize]));
+            }
         }
         let points = Points {
             pos: &mut self.pos,
@@ -836,6 +880,7 @@ impl Subsystem for FeSystem {
             e.carried[2] += fwd;
             e.elastic += self.work.elastic;
             e.plastic += self.work.plastic;
+            e.fracture += self.removed;
             e.hourglass += self.work.hourglass;
         }
         Ok(self.pos.len() as u64)

@@ -519,10 +519,11 @@ impl Scene {
         super::fe::add_condition(&mut self.inner.fe, c)
     }
 
-    /// Applies `force` × history(t) [N] to every node of `set`.
-    #[pyo3(signature = (set, force, history = None))]
-    fn add_load(&mut self, set: &str, force: (f64, f64, f64), history: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let c = crate::scene::fe::FeCondition::Load { set: set.into(), force: [force.0, force.1, force.2], history: super::fe::history(history)? };
+    /// Applies `force` × history(t) [N] (and `moment` × history(t) [N·m], shell nodes) to
+    /// every node of `set`.
+    #[pyo3(signature = (set, force, history = None, moment = (0.0, 0.0, 0.0)))]
+    fn add_load(&mut self, set: &str, force: (f64, f64, f64), history: Option<&Bound<'_, PyAny>>, moment: (f64, f64, f64)) -> PyResult<()> {
+        let c = crate::scene::fe::FeCondition::Load { set: set.into(), force: [force.0, force.1, force.2], moment: [moment.0, moment.1, moment.2], history: super::fe::history(history)? };
         super::fe::add_condition(&mut self.inner.fe, c)
     }
 

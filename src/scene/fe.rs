@@ -227,12 +227,16 @@ pub enum FeCondition {
         /// Velocity [m/s].
         velocity: V3,
     },
-    /// A force on every node of the set: `force`·history(t) [N].
+    /// A force (and a moment, on shell nodes) on every node of the set: `force`·history(t)
+    /// [N], `moment`·history(t) [N·m].
     Load {
         /// Node set.
         set: String,
         /// Force per node at factor 1 [N].
         force: V3,
+        /// Moment per node at factor 1 (shell nodes; solid nodes have no rotations) [N·m].
+        #[serde(default)]
+        moment: V3,
         /// Factor over time.
         #[serde(default)]
         history: History,
@@ -429,10 +433,12 @@ impl FeScene {
                 FeCondition::Load {
                     set,
                     force,
+                    moment,
                     history,
                 } => {
                     self.set(set, "load.set")?;
                     super::finite3("load.force", None, *force)?;
+                    super::finite3("load.moment", None, *moment)?;
                     history.validate("load")?;
                 }
                 FeCondition::Pressure {
