@@ -331,3 +331,115 @@ fn an_element_inverted_during_the_run_stops_it_with_its_id_and_time() {
     assert!(e.contains("element failure") && e.contains("part \"b\"") && e.contains("inverted"), "{e}");
     assert!(s.time() > 0.0);
 }
+
+#[test]
+fn a_wave_crosses_a_t10_bar_at_the_dilatational_speed() {
+    let (t, cd) = arrival_times(ElementKind::Tet10, 100);
+    let c = 0.4 / (t[2] - t[0]);
+    eprintln!("T10: c = {c:.2} m/s, c_d = {cd:.2}, ratio {:.5}", c / cd);
+    assert!((c / cd - 1.0).abs() < 0.01, "{c} vs {cd}");
+}
+
+fn rigid_block(motion: fracas::scene::fe::RigidMotion) -> FeScene {
+    let mut fe = tet_block(
+        "body",
+        [0.0; 3],
+        [0.1, 0.05, 0.02],
+        [2, 2, 1],
+        ElementKind::Tet4,
+        steel(),
+    )
+    .unwrap();
+    fe.parts[0].rigid = Some(fracas::scene::fe::RigidSpec {
+        motion,
+        mass: None,
+        centre: None,
+        inertia: None,
+    });
+    fe
+}
+
+#[test]
+fn a_free_rigid_part_flies_and_spins_as_one_body() {
+    use fracas::scene::fe::RigidMotion;
+    let w = [3.0, -2.0, 40.0];
+    let fe = rigid_block(RigidMotion::Free {
+        velocity: [1.0, 0.0, 5.0],
+        angular_velocity: w,
+    });
+    let mut scene = scene_of(fe);
+    scene.settings.gravity = [0.0, 0.0, -9.81];
+    let mut s = Simulation::new(
+        scene,
+        SimOptions {
+            dt: Some(1e-5),
+            track_energy: true,
+            threads: Some(1),
+            ..SimOptions::default()
+        },
+    )
+    .unwrap();
+    let b0 = s.fe().bodies[0].clone();
+    let p0 = s.fe().pos.clone();
+    let pairs: Vec<(usize, usize)> = (0..p0.len()).flat_map(|i| (0..i).map(move |j| (i, j))).collect();
+    let l0 = b0.momentum;
+    s.run(20_000).unwrap();
+    let b = &s.fe().bodies[0];
+    // the centre follows the parabola of its initial velocity (leapfrog: exact for constant g)
+    let t = s.time();
+    let want = [b0.centre[0] + 1.0 * t, b0.centre[1], b0.centre[2] + 5.0 * t - 0.5 * 9.81 * t * (t + 1e-5)];
+    for c in 0..3 {
+        assert!((b.centre[c] - want[c]).abs() < 1e-9, "{c}: {:?} vs {want:?}", b.centre);
+    }
+    // the angular momentum stays, the nodes keep their distances
+    for c in 0..3 {
+        assert!((b.momentum[c] - l0[c]).abs() <= 1e-12 * l0[2].abs(), "{:?} vs {l0:?}", b.momentum);
+    }
+    let d = |p: &[[f64; 3]], i: usize, j: usize| {
+        (0..3).map(|c| (p[i][c] - p[j][c]).powi(2)).sum::<f64>().sqrt()
+    };
+    for &(i, j) in &pairs {
+        assert!((d(&s.fe().pos, i, j) - d(&p0, i, j)).abs() < 1e-12, "nodes {i} {j}");
+    }
+    assert_eq!(s.fe().point_states(0)[0].stress, [0.0; 6], "a rigid part has no stress");
+    // the energy: gravity and translation exact, the rotation of a body spinning off its
+    // principal axes in the explicit update R ← exp(ω·dt)·R: an error of second order in dt
+    let error = |dt: f64| {
+        let mut scene = scene_of(rigid_block(RigidMotion::Free {
+            velocity: [1.0, 0.0, 5.0],
+            angular_velocity: w,
+        }));
+        scene.settings.gravity = [0.0, 0.0, -9.81];
+        let mut s = Simulation::new(
+            scene,
+            SimOptions {
+                dt: Some(dt),
+                track_energy: true,
+                threads: Some(1),
+                ..SimOptions::default()
+            },
+        )
+        .unwrap();
+        s.run((0.1 / dt).round() as u64).unwrap();
+        let e = s.energy();
+        e.balance_absolute().abs() / (e.kinetic_trans + e.kinetic_rot)
+    };
+    let (coarse, fine) = (error(2e-5), error(1e-5));
+    eprintln!("rigid: balance error {coarse:.3e} at dt = 2e-5 s, {fine:.3e} at 1e-5 s");
+    assert!(fine < 1e-5 && coarse / fine > 3.5, "{coarse:e} → {fine:e}: second order");
+}
+
+#[test]
+fn an_imposed_rigid_motion_is_followed_exactly() {
+    use fracas::scene::fe::RigidMotion;
+    let fe = rigid_block(RigidMotion::Imposed {
+        velocity: [0.0, 0.0, -8.29],
+        angular_velocity: [0.0; 3],
+        history: History::default(),
+    });
+    let mut s = Simulation::new(scene_of(fe), SimOptions { dt: Some(1e-6), ..SimOptions::default() }).unwrap();
+    let z0 = s.fe().bodies[0].centre[2];
+    s.run(1000).unwrap();
+    let dz = s.fe().bodies[0].centre[2] - z0;
+    assert!((dz + 8.29e-3).abs() < 1e-15, "{dz}");
+}

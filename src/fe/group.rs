@@ -46,6 +46,8 @@ pub struct Group {
     pub eroded: Vec<bool>,
     /// First force slot of the group in the subsystem's slot array.
     pub slot0: usize,
+    /// Whether the part is rigid (no internal forces, no time-step bound).
+    pub rigid: bool,
 }
 
 /// What a group's force stage reports.
@@ -89,6 +91,7 @@ impl Group {
             },
             eroded: vec![false; n],
             slot0,
+            rigid: p.rigid.is_some(),
         }
     }
 
@@ -155,6 +158,9 @@ impl Group {
     /// The smallest critical time step of the group's elements at `pos` (eroded ones left
     /// out) and the element (index) that has it [s].
     pub fn critical_dt(&self, pos: &[V3]) -> (f64, usize) {
+        if self.rigid {
+            return (f64::INFINITY, usize::MAX);
+        }
         (0..self.len())
             .into_par_iter()
             .with_min_len(ELEMENT_CHUNK)
@@ -190,6 +196,9 @@ impl Group {
         slots: &mut [V3],
         mslots: &mut [V3],
     ) -> GroupReport {
+        if self.rigid {
+            return GroupReport::default();
+        }
         match self.kind {
             ElementKind::Tet4 => self.solid::<Tet4>(pos, vel, dt, energy, slots),
             ElementKind::Tet10 => self.solid::<Tet10>(pos, vel, dt, energy, slots),

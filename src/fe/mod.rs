@@ -26,11 +26,12 @@
 
 pub mod element;
 pub mod group;
+pub mod rigid;
 
 use crate::core::error::{FracasError, Result};
 use crate::core::incidence::{gather, ForceSource, Incidence};
 use crate::core::lanes::Lanes;
-use crate::core::vec3::{cross, norm2, scale, sub, V3};
+use crate::core::vec3::{add, cross, norm2, scale, sub, V3};
 use crate::integrate::{ChunkReport, Leapfrog};
 use crate::scene::fe::{ElementKind, FeCondition, FeScene, History};
 use crate::state::energy::Energy;
@@ -38,6 +39,7 @@ use crate::state::kinematics::{Points, Rotations, DOF_X};
 use crate::system::{Fastest, Field, Health, Phase, Piece, StepCtx, Subsystem, Values};
 use element::Work;
 use group::{Group, MAX_NODES};
+use rigid::{RigidBody, RigidState};
 
 /// Rotational DOFs rx, ry, rz.
 const DOF_ROT: u8 = 0b11_1000;
@@ -196,6 +198,8 @@ pub struct FeSystem {
     imposed_speed: f64,
     /// The description the subsystem was built from (nodes at t = 0).
     pub desc: FeScene,
+    /// Rigid parts.
+    pub bodies: Vec<RigidBody>,
 }
 
 /// The state of the FE subsystem that a checkpoint or a migration carries (the rest follows
@@ -218,6 +222,9 @@ pub struct FeState {
     pub hourglass_dissipated: f64,
     /// Elements eroded so far.
     pub eroded_count: u64,
+    /// The rigid bodies.
+    #[serde(default)]
+    pub rigid: Vec<RigidState>,
 }
 
 impl FeSystem {
@@ -286,6 +293,7 @@ impl FeSystem {
                 s.inertia[i] = [inertia[i]; 3];
             }
         }
+        s.make_bodies(fe)?;
         s.slots = Slots {
             forces: vec![[0.0; 3]; slot0],
             moments: if s.rotations {
@@ -306,6 +314,51 @@ impl FeSystem {
         });
         s.apply_conditions(fe)?;
         Ok(s)
+    }
+
+    /// The rigid bodies of the rigid parts; their nodes' masses go to the bodies, their DOFs
+    /// are blocked (the bodies set their velocities). A node of a rigid part may belong to no
+    /// other part.
+    fn make_bodies(&mut self, fe: &FeScene) -> Result<()> {
+        let mut owner = vec![usize::MAX; self.pos.len()];
+        for (k, p) in fe.parts.iter().enumerate() {
+            for &i in &p.connectivity {
+                let o = &mut owner[i as usize];
+                let rigid = |j: usize| fe.parts[j].rigid.is_some();
+                if *o != usize::MAX && *o != k && (rigid(*o) || rigid(k)) {
+                    return Err(FracasError::scene(
+                        format!("part {:?}.connectivity", p.name),
+                        Some(self.node_ids[i as usize]),
+                        format!("a node of part {:?} too", fe.parts[*o].name),
+                        "rigid parts sharing no node with other parts",
+                    ));
+                }
+                *o = k;
+            }
+        }
+        for p in &fe.parts {
+            let Some(spec) = &p.rigid else { continue };
+            let mut nodes = p.connectivity.clone();
+            nodes.sort_unstable();
+            nodes.dedup();
+            let b = RigidBody::new(&p.name, nodes, &self.pos, &self.mass, spec).ok_or_else(|| {
+                FracasError::scene(
+                    format!("part {:?}.rigid", p.name),
+                    None,
+                    "a body without positive mass or positive-definite inertia",
+                    "given mass and inertia > 0, or elements that give them",
+                )
+            })?;
+            for &i in &b.nodes {
+                let i = i as usize;
+                self.mass[i] = 0.0;
+                self.blocked[i] = crate::state::kinematics::DOF_ALL;
+                self.vel[i] = add(b.velocity, cross(b.angular_velocity, sub(self.pos[i], b.centre)));
+            }
+            self.imposed_speed = self.imposed_speed.max(norm2(b.velocity).sqrt());
+            self.bodies.push(b);
+        }
+        Ok(())
     }
 
     fn apply_conditions(&mut self, fe: &FeScene) -> Result<()> {
@@ -410,6 +463,7 @@ impl FeSystem {
             eroded: self.groups.iter().map(|g| g.eroded.clone()).collect(),
             hourglass_dissipated: self.hourglass_dissipated,
             eroded_count: self.eroded,
+            rigid: self.bodies.iter().map(|b| b.state()).collect(),
         }
     }
 
@@ -423,6 +477,7 @@ impl FeSystem {
             && st.points.len() == self.groups.len()
             && st.shells.len() == self.groups.len()
             && st.eroded.len() == self.groups.len()
+            && st.rigid.len() == self.bodies.len()
             && self.groups.iter().enumerate().all(|(k, g)| {
                 st.points[k].len() == g.pts.len()
                     && st.shells[k].len() == g.shell.len()
@@ -438,12 +493,15 @@ impl FeSystem {
         self.vel = st.vel;
         self.ang_vel = st.ang_vel;
         for (k, g) in self.groups.iter_mut().enumerate() {
-            g.pts = std::mem::take(&mut st.points[k].clone());
+            g.pts = st.points[k].clone();
             g.shell = st.shells[k].clone();
             g.eroded = st.eroded[k].clone();
         }
         self.hourglass_dissipated = st.hourglass_dissipated;
         self.eroded = st.eroded_count;
+        for (b, r) in self.bodies.iter_mut().zip(&st.rigid) {
+            b.restore(r);
+        }
         Ok(())
     }
 
@@ -591,6 +649,45 @@ impl FeSystem {
     /// The stress of every integration point of group `g` [Pa].
     pub fn point_states(&self, g: usize) -> &[crate::laws::solid::PointState] {
         &self.groups[g].pts
+    }
+
+    /// The rigid bodies' velocities of the step from the forces on their nodes (or their
+    /// imposed motion), their nodes' velocities set; books their kinetic energy, gravity work
+    /// and imposed work. The integrator books the work of the node forces of blocked moving
+    /// DOFs as imposed work (a support's); on a free body that work is the body's, pair work
+    /// only: it is given back here, in the same quadrature.
+    fn kick_bodies(&mut self, ctx: &StepCtx, h: f64, e: &mut Energy) {
+        for b in &mut self.bodies {
+            let free = b.imposed.is_none();
+            let old: Vec<V3> = b.nodes.iter().map(|&i| self.vel[i as usize]).collect();
+            let k = b.kick(
+                &self.pos,
+                &self.force,
+                &self.torque,
+                &mut self.vel,
+                self.gravity,
+                ctx.time,
+                ctx.dt,
+                h,
+            );
+            // the integrator's booking, DOF by DOF where the new velocity is not zero
+            let (mut back, mut fwd) = (0.0, 0.0);
+            if free {
+                for (&i, vo) in b.nodes.iter().zip(&old) {
+                    let (f, v) = (self.force[i as usize], self.vel[i as usize]);
+                    for c in (0..3).filter(|&c| v[c] != 0.0) {
+                        back += f[c] * 0.5 * vo[c] * h;
+                        fwd += f[c] * 0.5 * v[c] * h;
+                    }
+                }
+            }
+            e.imposed_work += back + k.imposed;
+            e.carried[2] += fwd;
+            e.kinetic_trans += k.kinetic.0;
+            e.kinetic_rot += k.kinetic.1;
+            e.gravity_work += k.gravity.0;
+            e.carried[0] += k.gravity.1;
+        }
     }
 
     /// Sets the imposed velocities of the step t → t + dt (at t + ½dt) and returns the
@@ -773,10 +870,11 @@ impl Subsystem for FeSystem {
     }
 
     fn mass(&self) -> f64 {
-        (0..self.pos.len())
+        let nodes: f64 = (0..self.pos.len())
             .filter(|&i| self.blocked[i] & 7 != 7)
             .map(|i| self.mass[i])
-            .sum()
+            .sum();
+        nodes + self.bodies.iter().map(|b| b.mass).sum::<f64>()
     }
 
     fn dt_crit(&self) -> f64 {
@@ -828,8 +926,10 @@ impl Subsystem for FeSystem {
             track_energy: ctx.track_energy,
         };
         let mut old = vec![];
+        let h = 0.5 * (ctx.dt_prev + ctx.dt);
         if phase != Phase::Finish {
             e.imposed_work += self.impose(ctx.time, ctx.dt);
+            self.kick_bodies(ctx, h, e);
             old = self.loaded.iter().map(|&i| self.vel[i as usize]).collect();
             if self.moments {
                 old.extend(self.loaded.iter().map(|&i| self.ang_vel[i as usize]));
@@ -848,6 +948,11 @@ impl Subsystem for FeSystem {
             }),
         };
         lf.step(phase, points, &[], None, &mut self.reports);
+        if phase != Phase::Predict {
+            for b in &mut self.bodies {
+                b.advance(&mut self.pos, ctx.dt);
+            }
+        }
         if phase != Phase::Predict {
             if let Some((i, field, value)) = self.reports.iter().find_map(|r| r.bad) {
                 return Err(FracasError::Numeric {
@@ -873,7 +978,7 @@ impl Subsystem for FeSystem {
                 e.carried[2] += r.imposed_fwd;
                 e.carried[3] += r.pair_fwd;
             }
-            let (back, fwd) = self.load_work(&old, 0.5 * (ctx.dt_prev + ctx.dt));
+            let (back, fwd) = self.load_work(&old, h);
             e.pair_work -= back;
             e.imposed_work += back;
             e.carried[3] -= fwd;

@@ -248,6 +248,7 @@ impl Mesh {
                 connectivity: conn,
                 ids,
                 shell: spec.shell,
+                rigid: None,
             });
         }
         for g in &self.physical_names {

@@ -91,6 +91,43 @@ pub(super) fn material(d: &Bound<'_, PyDict>) -> PyResult<SolidMat> {
     })
 }
 
+/// A rigid body's description from a dict (see `Scene.add_fe_part`).
+pub(super) fn rigid_spec(d: &Bound<'_, PyDict>) -> PyResult<crate::scene::fe::RigidSpec> {
+    use crate::scene::fe::{RigidMotion, RigidSpec};
+    let v3 = |k: &str| -> PyResult<[f64; 3]> {
+        Ok(match d.get_item(k)? {
+            Some(v) => {
+                let (a, b, c): (f64, f64, f64) = v.extract()?;
+                [a, b, c]
+            }
+            None => [0.0; 3],
+        })
+    };
+    let (velocity, angular_velocity) = (v3("velocity")?, v3("angular_velocity")?);
+    let imposed: bool = d.get_item("imposed")?.map(|v| v.extract()).transpose()?.unwrap_or(false);
+    let motion = if imposed {
+        RigidMotion::Imposed {
+            velocity,
+            angular_velocity,
+            history: history(d.get_item("history")?.as_ref())?,
+        }
+    } else {
+        RigidMotion::Free {
+            velocity,
+            angular_velocity,
+        }
+    };
+    Ok(RigidSpec {
+        motion,
+        mass: d.get_item("mass")?.map(|v| v.extract()).transpose()?,
+        centre: d
+            .get_item("centre")?
+            .map(|v| v.extract::<(f64, f64, f64)>().map(|c| [c.0, c.1, c.2]))
+            .transpose()?,
+        inertia: d.get_item("inertia")?.map(|v| v.extract()).transpose()?,
+    })
+}
+
 /// Shell properties from the keywords of a shell part.
 pub(super) fn shell_props(
     thickness: Option<f64>,
@@ -175,6 +212,7 @@ pub(super) fn add_part(
         connectivity: conn,
         ids: vec![],
         shell,
+        rigid: None,
     });
     Ok(first)
 }

@@ -405,9 +405,11 @@ impl Scene {
     /// hardening_modulus H or hardening rows (plastic strain, stress), optional
     /// cowper_symonds (D, q) and erosion_strain); shells: thickness [m], points through the
     /// thickness (default 5), hourglass "stiffness" or "viscous" with its coefficient. The
-    /// part's nodes form a node set of its name. Returns the index of its first node among
-    /// the scene's FE nodes.
-    #[pyo3(signature = (name, kind, nodes, elements, material, thickness = None, points = 5, hourglass = "stiffness", hourglass_coefficient = 0.01))]
+    /// part's nodes form a node set of its name. `rigid` makes the part one rigid body: a dict
+    /// with velocity, angular_velocity (initial, or imposed when imposed=True, times history
+    /// (times, factors)), and optional mass, centre, inertia (xx yy zz yz xz xy; default: from
+    /// the elements). Returns the index of its first node among the scene's FE nodes.
+    #[pyo3(signature = (name, kind, nodes, elements, material, thickness = None, points = 5, hourglass = "stiffness", hourglass_coefficient = 0.01, rigid = None))]
     #[allow(clippy::too_many_arguments)]
     fn add_fe_part(
         &mut self,
@@ -420,8 +422,10 @@ impl Scene {
         points: usize,
         hourglass: &str,
         hourglass_coefficient: f64,
+        rigid: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<usize> {
         let mat = super::fe::material(material)?;
+        let rigid = rigid.map(super::fe::rigid_spec).transpose()?;
         let shell = if kind.starts_with("shell") {
             Some(super::fe::shell_props(thickness, points, hourglass, hourglass_coefficient)?)
         } else {
@@ -429,6 +433,9 @@ impl Scene {
         };
         let mut fe = self.inner.fe.clone();
         let first = super::fe::add_part(&mut fe, name, kind, nodes, elements, mat, shell)?;
+        if let Some(p) = fe.parts.last_mut() {
+            p.rigid = rigid;
+        }
         fe.validate().map_err(to_py)?;
         self.inner.fe = fe;
         Ok(first)

@@ -107,6 +107,48 @@ impl Default for ShellProps {
     }
 }
 
+/// How a rigid part moves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum RigidMotion {
+    /// Free flight from these velocities (half a step before t = 0) under the forces on its
+    /// nodes and gravity.
+    Free {
+        /// Velocity of the centre [m/s].
+        velocity: V3,
+        /// Angular velocity [rad/s].
+        #[serde(default)]
+        angular_velocity: V3,
+    },
+    /// Velocity and angular velocity imposed: `velocity`·history(t), `angular_velocity`·history(t).
+    Imposed {
+        /// Velocity of the centre at factor 1 [m/s].
+        velocity: V3,
+        /// Angular velocity at factor 1 [rad/s].
+        #[serde(default)]
+        angular_velocity: V3,
+        /// Factor over time.
+        #[serde(default)]
+        history: History,
+    },
+}
+
+/// A part whose elements move as one rigid body ([`crate::fe::rigid`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RigidSpec {
+    /// Motion.
+    pub motion: RigidMotion,
+    /// Mass (None: from the elements' lumped masses) [kg].
+    #[serde(default)]
+    pub mass: Option<f64>,
+    /// Centre of mass (None: the lumped masses') [m].
+    #[serde(default)]
+    pub centre: Option<V3>,
+    /// Inertia tensor about the centre, xx yy zz yz xz xy (None: the lumped masses') [kg·m²].
+    #[serde(default)]
+    pub inertia: Option<[f64; 6]>,
+}
+
 /// A part: elements of one type and one material.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FePart {
@@ -124,6 +166,9 @@ pub struct FePart {
     /// Shell properties (shell parts).
     #[serde(default)]
     pub shell: Option<ShellProps>,
+    /// The part moves as one rigid body (its elements carry mass, no stress).
+    #[serde(default)]
+    pub rigid: Option<RigidSpec>,
 }
 
 impl FePart {
@@ -353,6 +398,30 @@ impl FeScene {
                     }
                 }
             }
+            if let Some(r) = &p.rigid {
+                if let Some(m) = r.mass {
+                    super::positive(&field("rigid.mass"), None, m)?;
+                }
+                if let Some(c) = r.centre {
+                    super::finite3(&field("rigid.centre"), None, c)?;
+                }
+                let (v, w, h) = match &r.motion {
+                    RigidMotion::Free {
+                        velocity,
+                        angular_velocity,
+                    } => (velocity, angular_velocity, None),
+                    RigidMotion::Imposed {
+                        velocity,
+                        angular_velocity,
+                        history,
+                    } => (velocity, angular_velocity, Some(history)),
+                };
+                super::finite3(&field("rigid.velocity"), None, *v)?;
+                super::finite3(&field("rigid.angular_velocity"), None, *w)?;
+                if let Some(h) = h {
+                    h.validate(&field("rigid"))?;
+                }
+            }
             match (p.kind.is_shell(), &p.shell) {
                 (true, None) => {
                     return Err(FracasError::scene(
@@ -565,6 +634,7 @@ pub fn tet_block(
             connectivity: conn,
             ids: vec![],
             shell: None,
+            rigid: None,
         }],
         nodes,
         node_ids: vec![],
