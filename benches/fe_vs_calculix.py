@@ -6,7 +6,7 @@ tet4) or second-order (C3D10 / tet10) tetrahedra, gets a suddenly applied (step)
 4.1) and to ccx (an .inp deck: *DYNAMIC, EXPLICIT, DIRECT with fracas' fixed dt), and the
 x-displacement of a gauge node at the free end (the node nearest the face's centre) is
 recorded by both over a little more than two periods of the first longitudinal mode. The figures: the first period of each code (from the
-two first maxima), max |u_fracas − u_ccx| / max |u_ccx| over two periods, the wall times and
+half-level crossings), max |u_fracas − u_ccx| / max |u_ccx| over two periods, the wall times and
 ns per element-step.
 
 Mass lumping: C3D4 — both codes ¼ρV per node. C3D10 — fracas gives the corners 1/32 and the
