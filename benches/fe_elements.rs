@@ -63,6 +63,7 @@ fn sheet(m: usize, mat: SolidMat) -> FeScene {
                 points: 5,
                 ..ShellProps::default()
             }),
+            rigid: None,
         }],
         ..FeScene::default()
     }

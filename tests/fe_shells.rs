@@ -66,6 +66,7 @@ fn plate(lx: f64, ly: f64, nx: usize, ny: usize, t: f64, nu: f64) -> FeScene {
                 hourglass: HourglassForm::Stiffness,
                 hourglass_coefficient: 0.01,
             }),
+            rigid: None,
         }],
         node_sets,
         conditions: vec![],

@@ -25,6 +25,10 @@ def test_tet4_matches_calculix_c3d4_within_one_percent(tmp_path):
     assert abs(r["period_diff"]) < 0.001, r  # measured +0.002 %
 
 
+@pytest.mark.skipif(
+    not __import__("os").environ.get("FRACAS_SLOW"),
+    reason="ccx's C3D10 run takes about 4 min here (set FRACAS_SLOW=1)",
+)
 def test_tet10_against_calculix_c3d10(tmp_path):
     r = bench.compare(2, 0.05, tmp_path, verbose=True)
     assert r["elements"] > 50
