@@ -225,3 +225,108 @@ pub fn rattling_box() -> Scene {
     sc.settings.check_interval = 50;
     sc
 }
+
+/// A free elastic steel bar of `kind` tetrahedra (0.5 × 0.05 × 0.05 m, 20 × 2 × 2 cells) whose
+/// nodes start with its first axial mode's velocity field (1 m/s at the ends), for the FE
+/// cases of the stability suite.
+pub fn fe_bar(kind: crate::scene::fe::ElementKind) -> Scene {
+    let steel = crate::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3);
+    let mut fe =
+        crate::scene::fe::tet_block("bar", [0.0; 3], [0.5, 0.05, 0.05], [20, 2, 2], kind, steel)
+            .expect("a valid block");
+    mode_velocities(&mut fe);
+    Scene {
+        fe,
+        ..Scene::default()
+    }
+}
+
+/// Gives every node of `fe` the first axial mode's velocity cos(πx/L) (node sets of one node
+/// each, as a scene file would hold them).
+fn mode_velocities(fe: &mut crate::scene::fe::FeScene) {
+    let lx = fe.nodes.iter().map(|x| x[0]).fold(0.0, f64::max);
+    for i in 0..fe.nodes.len() {
+        let name = format!("n{i}");
+        let v = (std::f64::consts::PI * fe.nodes[i][0] / lx).cos();
+        fe.node_sets.push(crate::scene::fe::NodeSet {
+            name: name.clone(),
+            nodes: vec![i as u32],
+        });
+        fe.conditions.push(crate::scene::fe::FeCondition::Initial {
+            set: name,
+            velocity: [v, 0.0, 0.1 * v],
+        });
+    }
+}
+
+/// The bar of [`fe_bar`] (T4) made of two parts, the half x > L/2 a hundred times stiffer
+/// (E 21 TPa): a stiffness ratio of 100 across a material interface.
+pub fn fe_bimaterial_bar() -> Scene {
+    let mut sc = fe_bar(crate::scene::fe::ElementKind::Tet4);
+    let fe = &mut sc.fe;
+    let soft = fe.parts.remove(0);
+    let (mut a, mut b) = (soft.clone(), soft.clone());
+    a.connectivity.clear();
+    b.connectivity.clear();
+    b.name = "stiff".into();
+    b.material.young *= 100.0;
+    for t in soft.connectivity.chunks_exact(4) {
+        let cx: f64 = t.iter().map(|&i| fe.nodes[i as usize][0]).sum::<f64>() / 4.0;
+        if cx < 0.25 { &mut a } else { &mut b }.connectivity.extend_from_slice(t);
+    }
+    fe.parts = vec![a, b];
+    sc
+}
+
+/// A free square steel plate of shell4 elements (0.5 m, 10 mm, 10 × 10), its nodes given a
+/// transverse velocity field sin(πx/a)·sin(πy/a) (1 m/s) and a small in-plane one.
+pub fn fe_plate() -> Scene {
+    let (m, a) = (10usize, 0.5);
+    let mut nodes = vec![];
+    for j in 0..=m {
+        for i in 0..=m {
+            nodes.push([a * i as f64 / m as f64, a * j as f64 / m as f64, 0.0]);
+        }
+    }
+    let idx = |i: usize, j: usize| (i + (m + 1) * j) as u32;
+    let mut conn = vec![];
+    for j in 0..m {
+        for i in 0..m {
+            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
+        }
+    }
+    let mut fe = crate::scene::fe::FeScene {
+        nodes,
+        parts: vec![crate::scene::fe::FePart {
+            name: "plate".into(),
+            kind: crate::scene::fe::ElementKind::Shell4,
+            material: crate::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3),
+            connectivity: conn,
+            ids: vec![],
+            shell: Some(crate::scene::fe::ShellProps {
+                thickness: 0.01,
+                ..Default::default()
+            }),
+            rigid: None,
+        }],
+        ..Default::default()
+    };
+    let pi = std::f64::consts::PI;
+    for i in 0..fe.nodes.len() {
+        let x = fe.nodes[i];
+        let w = (pi * x[0] / a).sin() * (pi * x[1] / a).sin();
+        let name = format!("n{i}");
+        fe.node_sets.push(crate::scene::fe::NodeSet {
+            name: name.clone(),
+            nodes: vec![i as u32],
+        });
+        fe.conditions.push(crate::scene::fe::FeCondition::Initial {
+            set: name,
+            velocity: [0.05 * (pi * x[1] / a).cos(), 0.0, w],
+        });
+    }
+    Scene {
+        fe,
+        ..Scene::default()
+    }
+}

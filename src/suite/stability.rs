@@ -7,9 +7,13 @@
 //! for the distributed case whether 2 ranks give the serial run's bits. `fracas stability`
 //! prints the table (docs/stability.md holds one, with the command); tests/stability.rs runs
 //! the small versions against [`Outcome::failures`]' thresholds. The FE, bridging and contact
-//! issues add their hard cases here.
+//! issues add their hard cases here; the finite elements' are free bars and plates at 0.9 of
+//! their critical time step and a stiffness ratio of 100 across a material interface.
 
-use super::scenes::{big_on_small, drop_into_box, rattling_box, Impact};
+use super::scenes::{
+    big_on_small, drop_into_box, fe_bar, fe_bimaterial_bar, fe_plate, rattling_box, Impact,
+};
+use crate::scene::fe::ElementKind;
 use crate::core::error::FracasError;
 use crate::parallel::distributed::Distributed;
 use crate::parallel::ThreadComm;
@@ -129,6 +133,13 @@ pub fn cases(size: Size) -> Vec<Case> {
         ranks,
     };
     let blocks = pick(2000, 4000);
+    // the finite elements' cases: dt = 0.9·dt_crit at the start, kept (the stop policy: a
+    // dt_crit that falls below it as the elements deform stops the run)
+    let at_limit = SimOptions {
+        dt_safety: Some(0.9),
+        dt_policy: Some(crate::scene::DtPolicy::Stop),
+        ..SimOptions::default()
+    };
     vec![
         case(
             "steel sphere (3·R0) into a free concrete block at 50 m/s".into(),
@@ -183,6 +194,34 @@ pub fn cases(size: Size) -> Vec<Case> {
             1,
         ),
         case(
+            "T4 bar at 0.9·dt_crit (stop policy), free vibration".into(),
+            fe_bar(ElementKind::Tet4),
+            pick(5000, 100_000),
+            at_limit.clone(),
+            1,
+        ),
+        case(
+            "T10 bar at 0.9·dt_crit (stop policy), free vibration".into(),
+            fe_bar(ElementKind::Tet10),
+            pick(5000, 100_000),
+            at_limit.clone(),
+            1,
+        ),
+        case(
+            "shell4 plate at 0.9·dt_crit (stop policy), free vibration".into(),
+            fe_plate(),
+            pick(5000, 100_000),
+            at_limit.clone(),
+            1,
+        ),
+        case(
+            "T4 bar, stiffness ratio 100 across a material interface, 0.9·dt_crit".into(),
+            fe_bimaterial_bar(),
+            pick(5000, 100_000),
+            at_limit,
+            1,
+        ),
+        case(
             "the 200 m/s impact on 2 ranks".into(),
             impact(200.0, 200e9, 3.0).scene().0,
             blocks,
@@ -192,13 +231,19 @@ pub fn cases(size: Size) -> Vec<Case> {
     ]
 }
 
-/// Σ m·v over the DEs [kg·m/s].
+/// Σ m·v over the DEs, the FE nodes and the rigid parts [kg·m/s].
 fn momentum(sim: &Simulation) -> [f64; 3] {
-    let s = &sim.de().spheres;
+    let (s, fe) = (&sim.de().spheres, sim.fe());
     let mut p = [0.0; 3];
-    for (m, v) in s.mass.iter().zip(&s.vel) {
+    let points = s.mass.iter().zip(&s.vel).chain(fe.mass.iter().zip(&fe.vel));
+    for (m, v) in points {
         for k in 0..3 {
             p[k] += m * v[k];
+        }
+    }
+    for b in &fe.bodies {
+        for k in 0..3 {
+            p[k] += b.mass * b.velocity[k];
         }
     }
     p
@@ -208,11 +253,18 @@ fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
-/// Whether the scene conserves momentum: no walls, no gravity, no blocked DOF.
+/// Whether the scene conserves momentum: no walls, no gravity, no blocked DOF, no FE
+/// condition but initial velocities.
 fn free(sc: &Scene) -> bool {
+    use crate::scene::fe::FeCondition;
     sc.walls.is_empty()
         && sc.settings.gravity == [0.0; 3]
         && sc.spheres.blocked.iter().all(|&b| b == 0)
+        && sc
+            .fe
+            .conditions
+            .iter()
+            .all(|c| matches!(c, FeCondition::Initial { .. }))
 }
 
 /// What the samples of a run tracked.
