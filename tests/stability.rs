@@ -179,7 +179,8 @@ fn the_stability_suite_passes_its_thresholds() {
     // the cases are what they say: the impacts break the blocks, free systems report their
     // momentum, the 0.9 case runs at its limit, the 2-rank run is compared
     let by = |k: usize| &out[k];
-    for k in [0, 1, 2, 3, 7] {
+    let ranks = out.iter().position(|o| o.name.contains("on 2 ranks")).unwrap();
+    for k in [0, 1, 2, 3, ranks] {
         assert!(
             by(k).broken.unwrap() > 0.1 && by(k).momentum.is_some(),
             "{}",
@@ -191,7 +192,15 @@ fn the_stability_suite_passes_its_thresholds() {
         "the 0.9 case runs at its limit, never above: {}",
         by(5).dt_ratio
     );
-    assert_eq!(by(7).identical, Some(true));
+    assert_eq!(by(ranks).identical, Some(true));
+    // the finite elements' cases: free, at 0.9 of dt_crit at the start and at least that
+    // after (dt_crit follows the elements as they deform), below 1
+    let fe: Vec<&_> = out.iter().filter(|o| o.name.contains("0.9·dt_crit (stop")).collect();
+    assert_eq!(fe.len(), 3);
+    for o in fe {
+        let r = o.dt_ratio;
+        assert!(o.momentum.is_some() && r >= 0.9 - 1e-12 && r < 1.0, "{}: {r}", o.name);
+    }
     assert!(out.iter().all(|o| o.steps > 1000 && o.error.is_none()));
 }
 

@@ -227,7 +227,7 @@ pub fn rattling_box() -> Scene {
 }
 
 /// A free elastic steel bar of `kind` tetrahedra (0.5 × 0.05 × 0.05 m, 20 × 2 × 2 cells) whose
-/// nodes start with its first axial mode's velocity field (1 m/s at the ends), for the FE
+/// nodes start with its first axial mode's velocity field (1 m/s at the ends) on a drift, for the FE
 /// cases of the stability suite.
 pub fn fe_bar(kind: crate::scene::fe::ElementKind) -> Scene {
     let steel = crate::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3);
@@ -241,8 +241,9 @@ pub fn fe_bar(kind: crate::scene::fe::ElementKind) -> Scene {
     }
 }
 
-/// Gives every node of `fe` the first axial mode's velocity cos(πx/L) (node sets of one node
-/// each, as a scene file would hold them).
+/// Gives every node of `fe` the first axial mode's velocity cos(πx/L) and a drift (0.5, 0.2,
+/// 0) m/s, so that the momentum is not zero (node sets of one node each, as a scene file
+/// would hold them).
 fn mode_velocities(fe: &mut crate::scene::fe::FeScene) {
     let lx = fe.nodes.iter().map(|x| x[0]).fold(0.0, f64::max);
     for i in 0..fe.nodes.len() {
@@ -254,7 +255,7 @@ fn mode_velocities(fe: &mut crate::scene::fe::FeScene) {
         });
         fe.conditions.push(crate::scene::fe::FeCondition::Initial {
             set: name,
-            velocity: [v, 0.0, 0.1 * v],
+            velocity: [v + 0.5, 0.2, 0.1 * v],
         });
     }
 }
