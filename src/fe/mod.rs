@@ -38,7 +38,7 @@ use crate::state::energy::Energy;
 use crate::state::kinematics::{Points, Rotations, DOF_X};
 use crate::system::{Fastest, Field, Health, Phase, Piece, StepCtx, Subsystem, Values};
 use element::Work;
-use group::{Group, MAX_NODES};
+use group::Group;
 use rigid::{RigidBody, RigidState};
 
 /// Rotational DOFs rx, ry, rz.
@@ -770,10 +770,8 @@ impl FeSystem {
                 }
             }
             let mut cells = vec![];
-            let (mut stress, mut eps, mut gone, mut part, mut ids) =
-                (vec![], vec![], vec![], vec![], vec![]);
-            let comp: [Vec<f64>; 6] = Default::default();
-            let mut comp = comp;
+            let (mut eps, mut gone, mut part, mut ids) = (vec![], vec![], vec![], vec![]);
+            let mut comp: [Vec<f64>; 6] = Default::default();
             for g in &groups {
                 for e in 0..g.len() {
                     let k = kind.nodes();
@@ -788,7 +786,6 @@ impl FeSystem {
                     for c in 0..6 {
                         comp[c].push(mean[c]);
                     }
-                    stress.push(mean);
                     eps.push(pts.iter().map(|p| p.plastic_strain).fold(0.0, f64::max));
                     gone.push(g.eroded[e] as u8 as f64);
                     part.push(g.part as u64);
@@ -822,7 +819,6 @@ impl FeSystem {
                     values: Values::Id(ids),
                 },
             ]);
-            let _ = stress;
             out.push(Piece {
                 series,
                 points: nodes.iter().map(|&i| self.pos[i]).collect(),
@@ -856,9 +852,6 @@ impl FeSystem {
         out
     }
 }
-
-/// The largest number of nodes of an element (T10), for callers sizing buffers.
-pub const MAX_ELEMENT_NODES: usize = MAX_NODES;
 
 impl Subsystem for FeSystem {
     fn name(&self) -> &'static str {

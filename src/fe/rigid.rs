@@ -229,7 +229,6 @@ impl RigidBody {
                 // the inertia in the mid-step frame R_{n+½} ≈ exp(ω_{n−½}·dt/2)·R_n
                 let r = matmul(&rotation(scale(w_old, 0.5 * dt)), &self.rotation);
                 self.angular_velocity = mul(&r, mul(&self.inv_inertia, mul_t(&r, self.momentum)));
-                let _ = l_old;
                 k.gravity = (
                     self.mass * dot(g, scale(v_old, 0.5 * h)),
                     self.mass * dot(g, scale(self.velocity, 0.5 * h)),
