@@ -740,16 +740,7 @@ impl Subsystem for DeSystem {
         }
         if phase != Phase::Finish {
             for r in &self.reports {
-                e.kinetic_trans += r.kinetic_trans;
-                e.kinetic_rot += r.kinetic_rot;
-                e.gravity_work += r.gravity_work;
-                e.damping += r.damping;
-                e.imposed_work += r.imposed_work;
-                e.pair_work += r.pair_work;
-                e.carried[0] += r.gravity_fwd;
-                e.carried[1] += r.damping_fwd;
-                e.carried[2] += r.imposed_fwd;
-                e.carried[3] += r.pair_fwd;
+                r.book(e);
             }
         }
         Ok(self.spheres.len() as u64)

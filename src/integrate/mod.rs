@@ -54,6 +54,23 @@ pub struct ChunkReport {
     pub bad: Option<(usize, &'static str, f64)>,
 }
 
+impl ChunkReport {
+    /// Adds the report's energy terms to `e` (the forward halves to `e.carried`: gravity,
+    /// damping, imposed, pair).
+    pub fn book(&self, e: &mut crate::state::energy::Energy) {
+        e.kinetic_trans += self.kinetic_trans;
+        e.kinetic_rot += self.kinetic_rot;
+        e.gravity_work += self.gravity_work;
+        e.damping += self.damping;
+        e.imposed_work += self.imposed_work;
+        e.pair_work += self.pair_work;
+        e.carried[0] += self.gravity_fwd;
+        e.carried[1] += self.damping_fwd;
+        e.carried[2] += self.imposed_fwd;
+        e.carried[3] += self.pair_fwd;
+    }
+}
+
 /// Integration parameters.
 #[derive(Debug, Clone, Copy)]
 pub struct Leapfrog {
