@@ -88,7 +88,7 @@ def test_a_gmsh_mesh_becomes_parts_and_node_sets(tmp_path):
     scene.add_fe_mesh(path, {"block": dict(material=STEEL)})
     assert set(scene.node_sets) >= {"block", "clamp"}
     scene.fix("clamp", "xyz")
-    scene.set_gravity((0, 0, -9.81))
+    scene.gravity = (0.0, 0.0, -9.81)
     sim = fracas.Simulation(scene)
     sim.run(100)
     assert sim.fe.num_elements > 50
