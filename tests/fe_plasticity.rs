@@ -216,7 +216,7 @@ fn a_t10_cube_in_uniaxial_tension_follows_the_bilinear_curve_and_unloads_elastic
 
 const L0: f64 = 32.4e-3;
 const R0: f64 = 3.2e-3;
-/// Final length of the code comparisons quoted in ../shared/reference/fe-anchors.md §5
+/// Final length of the code comparisons quoted in docs/fe.md §3
 /// (21.42–21.47 mm; Wilkins & Guinan 1973 for the experiments).
 const LF_REF: f64 = 21.45e-3;
 

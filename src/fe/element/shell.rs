@@ -1,7 +1,7 @@
 //! One-point corotational shells: the Belytschko–Lin–Tsay 4-node quadrilateral ([`Blt4`],
 //! Belytschko, Lin & Tsay, CMAME 42:225, 1984; hourglass control after Belytschko & Tsay,
 //! IJNME 19:405, 1983) and the 3-node C0 triangle ([`C0Tri`], Belytschko, Stolarski &
-//! Carpenter, IJNME 20:787, 1984), sharing one kernel (../shared/reference/fe-anchors.md §1.3,
+//! Carpenter, IJNME 20:787, 1984), sharing one kernel (docs/fe.md §1,
 //! §1.5, §1.6; OpenRadioss `cforc3.F`, `chvis3.F`, `c3forc3.F`).
 //!
 //! **Frame.** Each evaluation builds a corotational frame (ê₁, ê₂, ê₃) at the element centre:
@@ -23,7 +23,7 @@
 //! * membrane d̂ₓₓ = B₁·v̂ₓ, d̂ᵧᵧ = B₂·v̂ᵧ, 2d̂ₓᵧ = B₂·v̂ₓ + B₁·v̂ᵧ;
 //! * curvature κ̂ₓₓ = B₁·ω̂ᵧ, κ̂ᵧᵧ = −B₂·ω̂ₓ, 2κ̂ₓᵧ = B₂·ω̂ᵧ − B₁·ω̂ₓ;
 //! * transverse shear 2d̂ₓ𝓏 = B₁·v̂𝓏 + N̄Σω̂ᵧ, 2d̂ᵧ𝓏 = B₂·v̂𝓏 − N̄Σω̂ₓ (these signs follow from
-//!   the right-hand ω; the anchors' table writes θ = −ω in the shear row), shear factor
+//!   the right-hand ω; the usual BLT tables write θ = −ω in the shear row), shear factor
 //!   κ = 5/6 on the resultant.
 //!
 //! The angular velocities enter as the Cayley generator of the nodal rotation increment,
@@ -54,13 +54,13 @@
 //! **Hourglass (quad).** h = (1, −1, 1, −1), Belytschko–Bindeman γᵢ = hᵢ − (h·x̂)B₁ᵢ − (h·ŷ)B₂ᵢ
 //! (orthogonal to every linear field, so rigid, constant-strain and constant-curvature modes
 //! excite nothing). Five rates q̇ = (γ·v̂ₓ, γ·v̂ᵧ, γ·v̂𝓏, γ·ω̂ₓ, γ·ω̂ᵧ): γ is used for the two
-//! rotation modes too (the anchors' table uses h, which equals γ on parallelograms but would
+//! rotation modes too (the usual BLT tables use h, which equals γ on parallelograms but would
 //! load a constant curvature on a distorted quad). Generalised forces Q, nodal forces
 //! f̂ᵢ −= γᵢ(Q₁, Q₂, Q₃), moments m̂ᵢ −= γᵢ(Q₄, Q₅). With the coefficient h_c
 //! (`hourglass_coefficient`, hm = hf = hr of OpenRadioss):
 //! * `Stiffness`: Q += K·q̇·dt, K_m = ¼h_c·E·t (OpenRadioss `chvis3.F` HH1), K_w =
 //!   h_c·κG·t³/(6A²Σ(B₁ᵢ² + B₂ᵢ²)) (HH2 = ¼E·hf·κ/(3(1+ν))·t³/ΣPX², PX = A·B), K_θ =
-//!   h_c·E·t³·A·Σ(B₁ᵢ² + B₂ᵢ²)/192 (LS-DYNA Q_B; the anchors give no Radioss rotation
+//!   h_c·E·t³·A·Σ(B₁ᵢ² + B₂ᵢ²)/192 (LS-DYNA Q_B; OpenRadioss' rotation coefficients were not at hand
 //!   stiffness). Stored in `ShellState::hourglass` (the membrane and rotation pairs turned with
 //!   the stress's drill), energy ΣQ²/2K reported in `Work::hourglass`.
 //! * `Viscous`: Q = C·q̇ with the linear terms of `chvis3.F`, C_m = h_c·¼ρc·t√A, C_w =
@@ -73,7 +73,7 @@
 //! **Bending accuracy** (test `a_cantilever_strip_bends_as_a_beam`, 1 m × 0.1 m × 0.01 m strip,
 //! tip load, one element across): δ/δ_Euler–Bernoulli = 0.984, 0.995, 0.998 with 4, 8, 16 quads;
 //! the triangles (each quad split in two) 0.22, 0.57, 0.82: the C0 triangle locks in bending
-//! on coarse meshes (fe-anchors §1.5: use it to close meshes).
+//! on coarse meshes (docs/fe.md §1: use it to close meshes).
 //!
 //! **Masses.** ρtA/NODES per node; rotary inertia ρtA/NODES·(t²/12 + A/9), OpenRadioss'
 //! STIR = STI·(t²/12 + A/9) (`chvis3.F`): augmented beyond the physical t²/12 so the rotations
@@ -1429,7 +1429,7 @@ mod tests {
             println!("cantilever strip, {ne} along: shell4 δ/δ_EB {r4:.4}, shell3 {r3:.4}");
             if ne == 16 {
                 assert!((r4 - 1.0).abs() < 0.005, "{r4}");
-                // the C0 triangle is stiff in bending (fe-anchors §1.5), but converges
+                // the C0 triangle is stiff in bending (docs/fe.md §1), but converges
                 assert!(r3 > 0.8 && r3 < 1.0, "{r3}");
             }
         }

@@ -28,7 +28,7 @@
 //! AM = M·FAC/(4FAC + 6), BM = M/(4FAC + 6) with FAC = 3/14): ρV/32 at each corner, 7ρV/48 at
 //! each mid-edge node (4/32 + 6·7/48 = 1), V the integrated (possibly curved) volume. The
 //! row sum of the consistent mass matrix would give −ρV/20 at the corners (unusable); HRZ gives
-//! 1/36, 4/27 and the same regular-element time step (shared/reference/fe-anchors.md §1.2).
+//! 1/36, 4/27 and the same regular-element time step (docs/fe.md §2).
 //!
 //! **Critical time step** (a rigorous lower bound on 2/ω_max of the element with its lumped
 //! masses m_I; ω²_max = λ_max(A), A = M^{−½}KM^{−½}). With ỹ_I = √m_I·u_I (|ỹ|² = uᵀMu) and
@@ -50,7 +50,7 @@
 //!    then three power iterates of B (towards its Perron vector), the smallest ratio kept.
 //!
 //! Measured (tests, 30×30 SymmetricEigen of the lumped system, ν = 0.25): the exact regular
-//! element gives 2/ω_max = 0.3267·h_alt/c_d (fe-anchors §1.2: 0.327); the bound is 0.768 of
+//! element gives 2/ω_max = 0.3267·h_alt/c_d (docs/fe.md §2: 0.327); the bound is 0.768 of
 //! the exact on the regular element, 0.831 on a distorted one, 0.848 with curved edges (ν =
 //! 0.3: 0.782, 0.836, 0.852; ν = 0.45: 0.806, 0.837, 0.843); bound (1) alone gives 0.601 and
 //! 0.646 on the first two. Cost: ~5·10³ flop per call (55 node pairs × 4 points). An element
@@ -732,7 +732,7 @@ mod tests {
                 if mi == 0 {
                     assert!((ratio - want).abs() < 1e-4, "{name}: ratio {ratio}");
                     if *name == "regular" {
-                        // fe-anchors §1.2: 0.327·h_alt/c_d
+                        // docs/fe.md §2: 0.327·h_alt/c_d
                         assert!((exact * cd / h - 0.3267).abs() < 1e-4, "{}", exact * cd / h);
                     }
                 }

@@ -9,7 +9,7 @@
 //! uᵀKu = V·(λ·(tr Γ)² + 2μ·|sym Γ|²) ≤ V·|u|²·(λ·|N|²_F + 2μ·λ_max(NᵀN)) (Cauchy–Schwarz),
 //! so with the lumped masses ρV/4, ω²_max ≤ 4·(λ·Σ|∇N_I|² + 2μ·λ_max(Σ ∇N_I ⊗ ∇N_I))/ρ and
 //! Δt_e = 2/ω_max. On a regular tetrahedron this is the exact element value 0.671·h/c_d
-//! (h the altitude; ../shared measurements: 0.671 from the 12×12 eigenproblem).
+//! (h the altitude; 0.671 from the 12×12 eigenproblem, docs/fe.md §2).
 
 use super::{rotate_stress, strain_and_spin, stress_times, Solid, Work};
 use crate::core::vec3::{cross, dot, norm2, scale, sub, V3};
@@ -242,7 +242,7 @@ mod tests {
         let h = (2.0f64 / 3.0).sqrt() * a;
         let cd = ((mat.lambda + 2.0 * mat.mu) / mat.density).sqrt();
         let ratio = Tet4::critical_dt(&x, &mat) * cd / h;
-        // the 12×12 element eigenvalue gives 0.671 (fe measurements); exactly √(9/20)
+        // the 12×12 element eigenvalue gives 0.671 (docs/fe.md §2); exactly √(9/20)
         assert!((ratio - 0.45f64.sqrt()).abs() < 1e-12, "{ratio}");
         let mut m = [0.0; 4];
         Tet4::lumped_masses(&x, 2500.0, &mut m);
