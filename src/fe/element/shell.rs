@@ -60,7 +60,7 @@
 //! (`hourglass_coefficient`, hm = hf = hr of OpenRadioss):
 //! * `Stiffness`: Q += K·q̇·dt, K_m = ¼h_c·E·t (OpenRadioss `chvis3.F` HH1), K_w =
 //!   h_c·κG·t³/(6A²Σ(B₁ᵢ² + B₂ᵢ²)) (HH2 = ¼E·hf·κ/(3(1+ν))·t³/ΣPX², PX = A·B), K_θ =
-//!   h_c·E·t³·A·Σ(B₁ᵢ² + B₂ᵢ²)/192 (LS-DYNA Q_B; OpenRadioss' rotation coefficients were not at hand
+//!   h_c·E·t³·A·Σ(B₁ᵢ² + B₂ᵢ²)/192 (LS-DYNA Q_B, in the absence of an OpenRadioss rotation
 //!   stiffness). Stored in `ShellState::hourglass` (the membrane and rotation pairs turned with
 //!   the stress's drill), energy ΣQ²/2K reported in `Work::hourglass`.
 //! * `Viscous`: Q = C·q̇ with the linear terms of `chvis3.F`, C_m = h_c·¼ρc·t√A, C_w =
