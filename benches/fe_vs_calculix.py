@@ -3,7 +3,7 @@
 A steel block 0.2 × 0.05 × 0.05 m, clamped at x = 0, meshed by gmsh with first-order (C3D4 /
 tet4) or second-order (C3D10 / tet10) tetrahedra, gets a suddenly applied (step) load in −x
 (along the block, the same force on every node of its free end x = L). The same nodes and elements go to fracas (the .msh, MSH
-4.1) and to ccx (an .inp deck: *DYNAMIC, EXPLICIT, DIRECT with fracas' fixed dt), and the
+4.1) and to ccx (an .inp deck: *DYNAMIC, EXPLICIT, DIRECT at the dt both use), and the
 x-displacement of a gauge node at the free end (the node nearest the face's centre) is
 recorded by both over a little more than two periods of the first longitudinal mode. The figures: the first period of each code (from the
 half-level crossings), max |u_fracas − u_ccx| / max |u_ccx| over two periods, the wall times and
@@ -13,9 +13,14 @@ Mass lumping: C3D4 — both codes ¼ρV per node. C3D10 — fracas gives the cor
 mid-edge nodes 7/48 of ρV (OpenRadioss), ccx 2.20 (e_c3d.f, explicit: iexpl > 1) scales the
 diagonal of the consistent mass matrix so that the corners get α/(1+α) and the mid-edge nodes
 1/(1+α) of ρV in all, α = 0.1203: 0.02685 ρV per corner, 0.14877 ρV per mid-edge node.
+`--match-lumping` gives ccx fracas' masses (a lower density and corner point masses).
 
-    python benches/fe_vs_calculix.py --order 1 --size 0.008 --threads 1 2
-    python benches/fe_vs_calculix.py --order 2 --size 0.008 --threads 1 2 --png docs/validation/fe_vs_calculix_c3d10.png
+    python benches/fe_vs_calculix.py --order 1 --cells 24 6 6 --threads 1 2 --png docs/validation/fe_vs_calculix_c3d4.png
+    python benches/fe_vs_calculix.py --order 2 --cells 12 3 3 --threads 1 2 --png docs/validation/fe_vs_calculix_c3d10.png
+    python benches/fe_vs_calculix.py --order 2 --cells 12 3 3 --match-lumping --threads 1 2
+
+Times: wall and CPU (user + system) of each code; `--ccx-only` then `--reuse-ccx` runs ccx
+first and fracas later on the same deck (the same workdir).
 
 Importable: `compare(order, size, workdir, ...)` returns a dict of the figures (the test
 `tests/python/test_calculix.py` runs it on a coarser mesh).
@@ -63,6 +68,10 @@ def build_mesh(path, order, size):
     smallest side a (Delaunay: ~0.25 size, which sets ccx's increment: `ccx_stable_dt`)."""
     import gmsh
 
+    if np.ndim(size) == 0 and not size > 0:
+        raise ValueError(f"mesh size {size!r}: a positive length [m]")
+    if np.ndim(size) != 0 and (np.shape(size) != (3,) or min(size) < 1):
+        raise ValueError(f"cells {size!r}: three counts (nx, ny, nz) ≥ 1")
     gmsh.initialize()
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -401,7 +410,7 @@ def compare(order, size, workdir, threads=(1,), ccx_threads=1, dt_factor=0.5, fo
         fracas={th: dict(wall=w, ns=w / (ne * nsteps) * 1e9, cpu=c, cpu_ns=c / (ne * nsteps) * 1e9)
                 for th, (_, _, w, c) in runs.items()},
         periods=periods,
-        lumping="fracas' in both" if match_lumping or order == 1 else "each code its own",
+        lumping="ρV/4 per node in both" if order == 1 else ("fracas' in both" if match_lumping else "each code its own"),
     )
     if verbose:
         print_table(res)
@@ -447,7 +456,7 @@ def plot(png, t, uc, uf, r):
     ax.axvline(1e3 * r["periods"] * r["period_ccx"], color="0.6", lw=0.8)
     ax.set_xlabel("t [ms]")
     ax.set_ylabel("gauge $u_x$ [µm]")
-    lump = ", fracas' lumping in ccx" if r["lumping"] == "fracas' in both" and "10" in r["element"] else ""
+    lump = ", fracas' lumping in ccx" if r["lumping"] == "fracas' in both" else ""
     ax.set_title(f"{r['element']}, {r['elements']} elements{lump}: max|Δu|/max|u| = {100 * r['max_rel_diff']:.2f} %, "
                  f"ΔT/T = {100 * r['period_diff']:+.2f} %", fontsize=9)
     ax.legend(fontsize=8)
