@@ -19,7 +19,7 @@ bench = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bench)
 
 slow = pytest.mark.skipif(not os.environ.get("FRACAS_SLOW"),
-                          reason="ccx's C3D10 runs take minutes here (set FRACAS_SLOW=1)")
+                          reason="ccx's C3D10 runs take 12 min here (set FRACAS_SLOW=1)")
 
 
 def test_tet4_matches_calculix_c3d4_within_one_percent(tmp_path):
@@ -47,5 +47,7 @@ def test_tet10_lumping_difference_fades_with_the_mesh(tmp_path):
     coarse = bench.compare(2, 0.05, tmp_path / "coarse", verbose=True)
     fine = bench.compare(2, 0.025, tmp_path / "fine", verbose=True)
     assert fine["elements"] > 2 * coarse["elements"]
-    # at least first order in h (size halved); measured 1.70 % against 5.35 % (218, 84 tets)
+    # at least first order in h (size halved); measured 1.70 % against 5.35 % (218, 84 tets;
+    # the gauge, the loaded node, is a corner in the coarse mesh and a mid-edge node in the
+    # fine one: the structured corner-gauge series halves, docs/validation/calculix.md)
     assert fine["max_rel_diff"] < 0.5 * coarse["max_rel_diff"], (coarse, fine)
