@@ -13,6 +13,9 @@ use fracas::scene::{DtPolicy, Scene};
 use fracas::simulation::{SimOptions, Simulation};
 use std::f64::consts::PI;
 
+mod common;
+use common::{accuracy_cost_row, process_cpu_s, write_accuracy_cost, Cost};
+
 const E: f64 = 210e9;
 const RHO: f64 = 7850.0;
 
@@ -157,18 +160,23 @@ impl Watch {
     }
 }
 
-#[test]
-fn a_cantilever_plate_under_a_slow_tip_load_deflects_as_a_beam() {
-    // 1 m × 0.1 m × 0.01 m, 20 × 2 quads, ν = 0 (no plate effect: the strip is a beam of E)
+/// A cantilever plate (1 m × 0.1 m × 0.01 m, `nx` × `ny` quads, `points` through the
+/// thickness, ν = 0: no plate effect, the strip is a beam of E) under a tip load P = 1 N
+/// ramped smoothly over 6 bending periods and held 4: the mean tip deflection over the hold
+/// against PL³/3EI. Returns the cost, the tip deflection, the reference [m] and the energy
+/// watch.
+fn cantilever_plate(nx: usize, ny: usize, points: usize) -> (Cost, f64, f64, Watch) {
     let (l, b, t) = (1.0, 0.1, 0.01);
-    let mut fe = plate(l, b, 20, 2, t, 0.0);
+    let mut fe = plate(l, b, nx, ny, t, 0.0);
+    fe.parts[0].shell.as_mut().unwrap().points = points;
     let p = 1.0; // total tip load [N], along −z, consistent on the edge: ¼, ½, ¼
     let ei = E * b * t.powi(3) / 12.0;
     // first bending period of the cantilever: ω₁ = 1.8751²√(EI/(ρbtL⁴))
     let t1 = 2.0 * PI / (1.8751f64.powi(2) * (ei / (RHO * b * t * l.powi(4))).sqrt());
     let tr = 6.0 * t1;
     fe.conditions.push(fix("xmin", ALL));
-    for (set, share) in [("xmax_inner", 0.5), ("xmax_corners", 0.25)] {
+    let (inner, corner) = (1.0 / ny as f64, 0.5 / ny as f64);
+    for (set, share) in [("xmax_inner", inner), ("xmax_corners", corner)] {
         fe.conditions.push(FeCondition::Load {
             set: set.into(),
             force: [0.0, 0.0, -share * p],
@@ -183,7 +191,7 @@ fn a_cantilever_plate_under_a_slow_tip_load_deflects_as_a_beam() {
     let hold = 4.0 * t1;
     let (mut sum, mut n) = (0.0, 0usize);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let clock = std::time::Instant::now();
+    let (clock, cpu0) = (std::time::Instant::now(), process_cpu_s());
     while s.time() < tr + hold {
         s.step().unwrap();
         w.see(&s);
@@ -195,19 +203,50 @@ fn a_cantilever_plate_under_a_slow_tip_load_deflects_as_a_beam() {
             hi = hi.max(z);
         }
     }
+    let (wall, cpu) = (clock.elapsed().as_secs_f64(), process_cpu_s() - cpu0);
     let delta = -sum / n as f64;
     let reference = p * l.powi(3) / (3.0 * ei);
     eprintln!(
-        "cantilever 20×2, ν = 0: {} steps of {dt:.3e} s ({:.1} s), ramp {tr:.3} s ({:.1} periods), hold {hold:.3} s; mean tip deflection {delta:.5e} m, PL³/3EI {reference:.5e} m, ratio {:.5}; oscillation ±{:.2e} of it",
+        "cantilever {nx}×{ny}, {points} points, ν = 0: {} steps of {dt:.3e} s ({wall:.2} s, {cpu:.2} s CPU), ramp {tr:.3} s ({:.1} periods), hold {hold:.3} s; mean tip deflection {delta:.5e} m, PL³/3EI {reference:.5e} m, ratio {:.5}; oscillation ±{:.2e} of it",
         s.step_count(),
-        clock.elapsed().as_secs_f64(),
         tr / t1,
         delta / reference,
         0.5 * (hi - lo) / delta,
     );
     w.report("cantilever");
+    ((nx * ny, s.step_count(), wall, cpu), delta, reference, w)
+}
+
+#[test]
+fn a_cantilever_plate_under_a_slow_tip_load_deflects_as_a_beam() {
+    let (_, delta, reference, w) = cantilever_plate(20, 2, 5);
     assert!((delta / reference - 1.0).abs() < 0.02, "{delta} vs {reference}");
     assert!(w.hourglass < 0.01 * w.elastic, "{w:?}");
+}
+
+/// What accuracy costs in time for the shell (issue 16): the cantilever plate at three meshes
+/// and 3 or 5 Gauss–Lobatto points, written to docs/validation/fe_accuracy_cost_shell.csv (the
+/// columns of tests/fe_plasticity.rs) for `benches/fe_accuracy_cost.py`. The bending stress is
+/// linear through the thickness, its moment quadratic: Simpson's rule (3 Lobatto points) is
+/// already exact, so the two counts must give the same deflection to round-off and differ only
+/// in time; each mesh within 2 % of beam theory, the hourglass energy below 1 %.
+#[test]
+#[ignore = "slow: six runs (about a minute)"]
+fn shell_cantilevers_at_three_meshes_and_3_or_5_points() {
+    let mut rows = vec![];
+    for (nx, ny) in [(10, 1), (20, 2), (30, 3)] {
+        let mut by_points = vec![];
+        for points in [3, 5] {
+            let (cost, delta, reference, w) = cantilever_plate(nx, ny, points);
+            let (element, mesh) = (format!("shell4 {points} points"), format!("{nx}x{ny}"));
+            rows.push(accuracy_cost_row("cantilever_shell", &element, &mesh, cost, delta, reference));
+            assert!((delta / reference - 1.0).abs() < 0.02, "{nx}×{ny}, {points}: {delta}");
+            assert!(w.hourglass < 0.01 * w.elastic, "{w:?}");
+            by_points.push(delta);
+        }
+        assert!((by_points[0] / by_points[1] - 1.0).abs() < 1e-9, "{by_points:?}");
+    }
+    write_accuracy_cost("shell", &rows);
 }
 
 #[test]

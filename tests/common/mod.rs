@@ -82,3 +82,61 @@ pub fn reinforced_impact_scene(v_impact: f64) -> (Scene, Vec<Vec<usize>>) {
     });
     (sc, bars)
 }
+
+/// CPU time of this process, user + system [s] (Linux: /proc/self/stat fields 14 and 15, in
+/// USER_HZ = 100 ticks per second; 0 elsewhere). On a shared machine the wall time of a
+/// 1-thread run counts the other jobs' time too, the CPU time does not; run such tests with
+/// `--test-threads=1` (the process's other threads count).
+pub fn process_cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // after the command name "(…)", fields 3, 4, …: utime and stime are the 12th and 13th
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => 0.0,
+    }
+}
+
+/// Writes `text` to docs/validation/`file` (the data of the validation plots).
+pub fn write_validation(file: &str, text: &str) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/validation");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(file), text).unwrap();
+}
+
+/// What a run cost: elements, steps, wall and CPU time of the stepping [s].
+pub type Cost = (usize, u64, f64, f64);
+
+/// A row of docs/validation/fe_accuracy_cost_*.csv: case, element, mesh, the cost, the error
+/// in %, the measured value and its reference [m] (written in mm).
+pub fn accuracy_cost_row(
+    case: &str,
+    element: &str,
+    mesh: &str,
+    (elements, steps, wall, cpu): Cost,
+    value: f64,
+    reference: f64,
+) -> String {
+    format!(
+        "{case},{element},{mesh},{elements},{steps},{wall:.3},{cpu:.2},{:.3},{:.5},{:.5}",
+        100.0 * (value / reference - 1.0),
+        value * 1e3,
+        reference * 1e3
+    )
+}
+
+/// Writes docs/validation/fe_accuracy_cost_`name`.csv (`benches/fe_accuracy_cost.py`).
+pub fn write_accuracy_cost(name: &str, rows: &[String]) {
+    let mut out = String::from(
+        "case,element,mesh,elements,steps,wall_s,cpu_s,error_pct,value_mm,reference_mm\n",
+    );
+    for r in rows {
+        out.push_str(r);
+        out.push('\n');
+    }
+    write_validation(&format!("fe_accuracy_cost_{name}.csv"), &out);
+}
