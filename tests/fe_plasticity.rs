@@ -543,13 +543,13 @@ fn taylor_meshes(kind: ElementKind, meshes: &[(usize, usize)]) {
 }
 
 #[test]
-#[ignore = "slow: three meshes (about a minute)"]
+#[ignore = "slow: three meshes, 41 s of CPU"]
 fn t4_taylor_bars_at_three_meshes_against_the_reference_length() {
     taylor_meshes(ElementKind::Tet4, &[(3, 15), (5, 25), (8, 40)]);
 }
 
 #[test]
-#[ignore = "slow: three meshes (a few minutes)"]
+#[ignore = "slow: three meshes, about 5 min of CPU"]
 fn t10_taylor_bars_at_three_meshes_against_the_reference_length() {
     taylor_meshes(ElementKind::Tet10, &[(2, 12), (3, 18), (4, 24)]);
 }
@@ -687,13 +687,15 @@ fn cantilever_meshes(kind: ElementKind, meshes: &[usize], finest: f64) {
 }
 
 #[test]
-#[ignore = "slow: three meshes"]
+#[ignore = "slow: three meshes, 66 s of CPU"]
 fn t4_cantilevers_at_three_meshes() {
-    cantilever_meshes(ElementKind::Tet4, &[1, 2, 4], 0.5);
+    // constant-strain tets lock in bending: with 4 cells across the depth the tip is still
+    // about a fifth short (−78, −49, −21 % measured on 1, 2, 4 cells)
+    cantilever_meshes(ElementKind::Tet4, &[1, 2, 4], 0.3);
 }
 
 #[test]
-#[ignore = "slow: three meshes"]
+#[ignore = "slow: three meshes, about 7 min of CPU"]
 fn t10_cantilevers_at_three_meshes() {
     cantilever_meshes(ElementKind::Tet10, &[1, 2, 3], 0.02);
 }

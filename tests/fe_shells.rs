@@ -231,7 +231,7 @@ fn a_cantilever_plate_under_a_slow_tip_load_deflects_as_a_beam() {
 /// already exact, so the two counts must give the same deflection to round-off and differ only
 /// in time; each mesh within 2 % of beam theory, the hourglass energy below 1 %.
 #[test]
-#[ignore = "slow: six runs (about a minute)"]
+#[ignore = "slow: six runs, about 2 min of CPU"]
 fn shell_cantilevers_at_three_meshes_and_3_or_5_points() {
     let mut rows = vec![];
     for (nx, ny) in [(10, 1), (20, 2), (30, 3)] {
