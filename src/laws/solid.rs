@@ -776,6 +776,81 @@ mod tests {
         }
     }
 
+    /// Uniaxial stress, the one-element test's state (tests/fe_plasticity.rs) at one point:
+    /// the strain increments of the exact bilinear path (ε_xx; ε_yy = ε_zz = −νσ/E − ½ε̄_p,
+    /// ε̄_p = (σ − σ_y0)/H) keep the trial deviator uniaxial, σ_tr,eq = σ_{n+1} + 3μΔε̄_p, so the
+    /// radial return lands on σ = σ_y0 + E_t(ε − σ_y0/E), E_t = EH/(E + H), exactly, the
+    /// increment across the yield kink included; σ_yy = σ_zz = 0, and the dissipation is the
+    /// trapezoid Σ½(σ_n + σ_{n+1})Δε̄_p of the exact path (σ_y0ε̄_p + ½Hε̄_p² but for the
+    /// increment that crosses the kink, which starts below σ_y0), all to round-off. Then the
+    /// unloading: slope E, not one ulp of plastic flow.
+    #[test]
+    fn uniaxial_stress_follows_the_bilinear_curve_and_unloads_elastically() {
+        let m = linear();
+        let et = E * H / (E + H);
+        let bilinear = |eps: f64| {
+            if eps <= SY / E {
+                E * eps
+            } else {
+                SY + et * (eps - SY / E)
+            }
+        };
+        // the exact strain state of the axial strain ε on the loading branch
+        let state = |eps: f64| {
+            let sig = bilinear(eps);
+            let ep = ((sig - SY) / H).max(0.0);
+            let lat = -NU * sig / E - 0.5 * ep;
+            [eps, lat, lat]
+        };
+        let mut p = PointState::default();
+        let (n, eps_max) = (501, 0.01);
+        let mut last = [0.0; 3];
+        let (mut diss, mut trapezoid, mut sig_ep) = (0.0, 0.0, (0.0, 0.0));
+        for k in 1..=n {
+            let eps = eps_max * k as f64 / n as f64;
+            let now = state(eps);
+            let de = [
+                now[0] - last[0],
+                now[1] - last[1],
+                now[2] - last[2],
+                0.0,
+                0.0,
+                0.0,
+            ];
+            last = now;
+            diss += m.update(&mut p, &de, 0.0);
+            let sig = bilinear(eps);
+            let ep_exact = ((sig - SY) / H).max(0.0);
+            trapezoid += 0.5 * (sig_ep.0 + sig) * (ep_exact - sig_ep.1);
+            sig_ep = (sig, ep_exact);
+            assert!(
+                rel(p.stress[0], sig) < 1e-12,
+                "ε {eps}: {} vs {sig}",
+                p.stress[0]
+            );
+            assert!(
+                p.stress[1].abs().max(p.stress[2].abs()) < 1e-12 * SY,
+                "{:?}",
+                p.stress
+            );
+            assert!(rel_ep(p.plastic_strain, ep_exact) < 1e-12);
+        }
+        // ε̄_p = (σ(1 %) − σ_y0)/H = 8.27e-3
+        let ep = p.plastic_strain;
+        assert!(rel(ep, (bilinear(eps_max) - SY) / H) < 1e-12, "{ep}");
+        assert!(rel(diss, trapezoid) < 1e-12, "{diss} vs {trapezoid}");
+        // the crossing increment's share: ½(σ_y0 − σ_n)Δε̄_p < 1e-3 of the whole
+        assert!(rel(diss, SY * ep + 0.5 * H * ep * ep) < 1e-3);
+        let top = p.stress[0];
+        let de = [-1e-5, NU * 1e-5, NU * 1e-5, 0.0, 0.0, 0.0];
+        for i in 1..=100 {
+            assert_eq!(m.update(&mut p, &de, 0.0), 0.0);
+            assert_eq!(p.plastic_strain, ep);
+            assert!(rel(p.stress[0], top - E * 1e-5 * i as f64) < 1e-12);
+            assert!(p.stress[1].abs().max(p.stress[2].abs()) < 1e-12 * SY);
+        }
+    }
+
     #[test]
     fn table_equal_to_linear_law() {
         let e = [0.0, 0.01, 0.05];
