@@ -14,6 +14,12 @@ use std::time::Instant;
 mod common;
 use common::{accuracy_cost_row, process_cpu_s, write_accuracy_cost, write_validation, Cost};
 
+/// The nodes of the set `name` of `fe`, as indices.
+fn set_nodes(fe: &FeScene, name: &str) -> Vec<usize> {
+    let set = fe.set(name, "").unwrap();
+    set.nodes.iter().map(|&i| i as usize).collect()
+}
+
 fn scene_of(fe: FeScene) -> Scene {
     Scene {
         fe,
@@ -170,15 +176,7 @@ fn uniaxial(kind: ElementKind, t_load: f64, slow: f64) -> Uniaxial {
         velocity: [v, 0.0, 0.0],
         history: hist,
     });
-    let xmax: Vec<usize> = fe
-        .node_sets
-        .iter()
-        .find(|s| s.name == "xmax")
-        .unwrap()
-        .nodes
-        .iter()
-        .map(|&i| i as usize)
-        .collect();
+    let xmax = set_nodes(&fe, "xmax");
     let mut s = Simulation::new(
         scene_of(fe),
         SimOptions {
@@ -427,15 +425,7 @@ fn taylor(kind: ElementKind, n: usize, nz: usize, threads: usize) -> Taylor {
     let axis = (0..fe.nodes.len())
         .find(|&i| fe.nodes[i] == [0.0, 0.0, L0])
         .expect("a node on the axis at the free end");
-    let foot: Vec<usize> = fe
-        .node_sets
-        .iter()
-        .find(|s| s.name == "zmin")
-        .unwrap()
-        .nodes
-        .iter()
-        .map(|&i| i as usize)
-        .collect();
+    let foot = set_nodes(&fe, "zmin");
     let mut s = Simulation::new(
         scene_of(fe),
         SimOptions {
@@ -575,15 +565,7 @@ fn cantilever(kind: ElementKind, n: usize) -> (Cost, f64, f64) {
     )
     .unwrap();
     let elements = fe.parts[0].elements();
-    let tip: Vec<usize> = fe
-        .node_sets
-        .iter()
-        .find(|s| s.name == "xmax")
-        .unwrap()
-        .nodes
-        .iter()
-        .map(|&i| i as usize)
-        .collect();
+    let tip = set_nodes(&fe, "xmax");
     let i_area = b.powi(4) / 12.0;
     let w1 = 1.8751f64.powi(2) * (e * i_area / (rho * b * b * l.powi(4))).sqrt();
     let t1 = 2.0 * std::f64::consts::PI / w1;
