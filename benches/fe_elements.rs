@@ -1,7 +1,7 @@
 //! ns per element-step of the FE kernels: T4 elastic and J2, T10 elastic and J2, the
 //! Belytschko–Lin–Tsay shell (shell4) with 5 J2 points through the thickness.
 //!
-//!     cargo bench --bench fe_elements -- [STEPS] [REPEATS] [--threads=1,2] [--scale=1]
+//!     cargo bench --bench fe_elements -- [STEPS] [REPEATS] [--threads=1,2] [--scale=1] [--case=T4]
 //!
 //! Each case is a block (T4: 6·26³ = 105 456 elements, T10: 6·18³ = 34 992, shell4: 300² =
 //! 90 000) of steel (E 210 GPa, σ_y 250 MPa, E_t 2.1 GPa for J2) stretched along x at a
@@ -151,6 +151,8 @@ fn main() {
     let threads: Vec<usize> = flag("--threads=")
         .map_or(vec![1, 2], |t| t.split(',').map(|x| x.parse().expect("--threads=1,2")).collect());
     let scale: f64 = flag("--scale=").map_or(1.0, |x| x.parse().expect("--scale=S"));
+    // --case=TEXT: only the cases whose name contains TEXT
+    let only = flag("--case=").unwrap_or_default();
     let cases = [
         ("T4 elastic", ElementKind::Tet4, false, 60.0),
         ("T4 J2", ElementKind::Tet4, true, f64::NAN),
@@ -159,7 +161,7 @@ fn main() {
         ("shell4 J2 5 pts", ElementKind::Shell4, true, 250.0),
     ];
     let mut rows = vec![];
-    for (name, kind, j2, target) in cases {
+    for (name, kind, j2, target) in cases.into_iter().filter(|c| c.0.contains(only.as_str())) {
         for &t in &threads {
             let r = time_case(kind, j2, t, steps, repeats, scale);
             eprintln!("{name}, {t} thread(s):\n{}", r.table);
