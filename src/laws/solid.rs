@@ -19,10 +19,17 @@
 //! the in-plane trial with the plane-stress matrix E/(1 − ν²)·[1 ν 0; ν 1 0; 0 0 (1 − ν)/2],
 //! then the exact return of Simo & Taylor (1986) (Simo & Hughes §3.4): in the eigenbasis of
 //! P, σ11 + σ22 scales by 1/(1 + EΔγ/(3(1 − ν))), σ22 − σ11 and σ12 by 1/(1 + 2μΔγ); Δγ
-//! solves f(Δγ) = ½ξ(Δγ) − ⅓R²σ_y²(ε̄_p,n + √(2ξ/3)·Δγ) = 0 with
-//! ξ = (σ11+σ22)²_tr/(6(1 + EΔγ/(3(1−ν)))²) + (½(σ22−σ11)²_tr + 2σ12²_tr)/(1 + 2μΔγ)², f
-//! decreasing in Δγ: a Newton iteration kept inside the bracket [0, (√(3ξ_tr/2)/(Rσ_y,n) − 1)
-//! ·3(1−ν)/E] (bisection when a step leaves it), to 1e-15 relative, at most 200 iterations.
+//! solves ½ξ(Δγ) = ⅓R²σ_y²(ε̄_p,n + √(2ξ/3)·Δγ) with
+//! ξ = (σ11+σ22)²_tr/(6(1 + EΔγ/(3(1−ν)))²) + (½(σ22−σ11)²_tr + 2σ12²_tr)/(1 + 2μΔγ)²,
+//! written φ(Δγ) = √ξ − √(2/3)·R·σ_y = 0 (the same root; φ decreasing, and convex for linear
+//! hardening, nearer linear than Simo–Taylor's ½ξ − ⅓R²σ_y²): a Newton iteration kept inside
+//! the bracket [0, (√(3ξ_tr/2)/(Rσ_y,n) − 1)·3(1−ν)/E] (bisection when a step leaves it), at
+//! most 200 iterations, started from the root of the radial approximation
+//! √ξ ≈ √ξ_tr/(1 + k̄Δγ), k̄ = (E/(3(1−ν))·ξ_a + 2μ·ξ_b)/ξ_tr (ξ_a, ξ_b the two terms of ξ_tr)
+//! with σ_y linear from ε̄_p,n (exact when ξ_a or ξ_b is 0 with linear hardening; within 1 %
+//! otherwise for increments up to several yield strains, so 2–3 steps); it stops on a step of
+//! 1e-8 relative with linear hardening (quadratic convergence: the error left is ~1e-16),
+//! 1e-15 with a table (whose kinks break the quadratic rate).
 //! The transverse shears σ_yz, σ_xz are elastic (μ·γ) and outside the yield function (the
 //! usual shell simplification: they are small where the membrane and bending yield).
 //!
@@ -490,7 +497,7 @@ impl Prepared {
         let (a, b, c) = (s.stress[0], s.stress[1], s.stress[5]);
         let seq2 = a * a - a * b + b * b + 3.0 * c * c;
         let ep = s.plastic_strain;
-        let (sy, _) = j.hardening.at(j.yield_stress, ep);
+        let (sy, h0) = j.hardening.at(j.yield_stress, ep);
         if !(seq2 > sy * sy) {
             return 0.0;
         }
@@ -512,33 +519,52 @@ impl Prepared {
         let ca = (a + b) * (a + b) / 6.0;
         let cb = 0.5 * (b - a) * (b - a) + 2.0 * c * c;
         let s23 = (2.0f64 / 3.0).sqrt();
-        // f(Δγ) = ½ξ − ⅓r²σ_y²(α), α = ε̄_p,n + √(2/3)·√ξ·Δγ; decreasing in Δγ
-        let f = |x: f64| -> (f64, f64, f64) {
+        // 1/(1 + k1Δγ), 1/(1 + k2Δγ) with one division
+        let inverses = |x: f64| -> (f64, f64) {
             let (u, v) = (1.0 + k1 * x, 1.0 + k2 * x);
-            let xi = ca / (u * u) + cb / (v * v);
-            let dxi = -2.0 * ca * k1 / (u * u * u) - 2.0 * cb * k2 / (v * v * v);
-            let rx = xi.sqrt();
-            let alpha = ep + s23 * rx * x;
-            let dalpha = s23 * (rx + 0.5 * x * dxi / rx);
-            let (y, h) = j.hardening.at(j.yield_stress, alpha);
-            (
-                0.5 * xi - r2 * y * y / 3.0,
-                0.5 * dxi - 2.0 / 3.0 * r2 * y * h * dalpha,
-                alpha,
-            )
+            let iuv = 1.0 / (u * v);
+            (v * iuv, u * iuv)
+        };
+        // φ(Δγ) = √ξ − √(2/3)·r·σ_y(α), α = ε̄_p,n + √(2/3)·√ξ·Δγ (decreasing in Δγ), and the
+        // Newton step φ/φ' = √ξ·φ/(−S − ⅔r·h·(ca/u³ + cb/v³)): with u = 1 + k1Δγ,
+        // v = 1 + k2Δγ, S = k1·ca/u³ + k2·cb/v³, d√ξ/dΔγ = −S/√ξ and
+        // dα/dΔγ = √(2/3)·(√ξ − Δγ·S/√ξ) = √(2/3)·(ca/u³ + cb/v³)/√ξ
+        let phi = |x: f64| -> (f64, f64) {
+            let (iu, iv) = inverses(x);
+            let (au, bv) = (ca * iu * iu, cb * iv * iv);
+            let rx = (au + bv).sqrt();
+            let (pu, pv) = (au * iu, bv * iv);
+            let (y, h) = j.hardening.at(j.yield_stress, ep + s23 * rx * x);
+            let fx = rx - s23 * r * y;
+            let den = -(k1 * pu + k2 * pv) - 2.0 / 3.0 * r * h * (pu + pv);
+            (fx, rx * fx / den)
         };
         // bracket: σ_y ≥ σ_y(ε̄_p,n) and ξ ≤ ξ_tr/(1 + k1Δγ)² (k1 < k2 for ν < ½)
         let xi0 = ca + cb;
+        let r0 = xi0.sqrt();
         let (mut lo, mut hi) = (0.0, ((1.5 * xi0).sqrt() / (r * sy) - 1.0) / k1.min(k2));
         if !(hi > 0.0) {
             // f(0) > 0 by rounding alone: the trial state is on the surface
             return 0.0;
         }
-        let mut x = 0.0;
-        let mut alpha = ep;
+        // start: the root for √ξ ≈ √ξ_tr/(1 + k̄Δγ), k̄ = (k1·ca + k2·cb)/ξ_tr, and σ_y linear
+        // from ε̄_p,n (exact for a radial return, ca = 0 or cb = 0, with linear hardening):
+        // y = Δγ/(1 + k̄Δγ) = (√ξ_tr − √(2/3)·r·σ_y,n)/(√ξ_tr·(k̄ + ⅔r·h_n))
+        let kb = (k1 * ca + k2 * cb) / xi0;
+        let y0 = (r0 - s23 * r * sy) / (r0 * (kb + 2.0 / 3.0 * r * h0));
+        let mut x = y0 / (1.0 - kb * y0);
+        if !(x > lo && x < hi) {
+            x = 0.0;
+        }
+        // φ is smooth and convex with linear hardening: Newton converges quadratically (error
+        // ≈ step²), so a step of 1e-8 leaves an error of order 1e-16; a table's kinks need the
+        // step itself at 1e-15
+        let newton_tol = match j.hardening {
+            Hardening::Linear { .. } => 1e-8,
+            Hardening::Table { .. } => 1e-15,
+        };
         for _ in 0..200 {
-            let (fx, dfx, al) = f(x);
-            alpha = al;
+            let (fx, newton_step) = phi(x);
             if fx == 0.0 {
                 break;
             }
@@ -547,19 +573,22 @@ impl Prepared {
             } else {
                 hi = x;
             }
-            let mut xn = x - fx / dfx;
-            if !(xn > lo && xn < hi) {
-                xn = 0.5 * (lo + hi);
-            }
-            let done = (xn - x).abs() <= 1e-15 * xn.abs() || hi - lo <= 1e-15 * hi;
-            x = xn;
+            let xn = x - newton_step;
+            let done = if xn > lo && xn < hi {
+                let step = (xn - x).abs();
+                x = xn;
+                step <= newton_tol * x
+            } else {
+                x = 0.5 * (lo + hi);
+                false
+            } || hi - lo <= 1e-15 * hi;
             if done {
-                alpha = f(x).2;
                 break;
             }
         }
-        let (u, v) = (1.0 + k1 * x, 1.0 + k2 * x);
-        let (ps, qs, t) = ((a + b) / u, (b - a) / v, c / v);
+        let (iu, iv) = inverses(x);
+        let alpha = ep + s23 * (ca * iu * iu + cb * iv * iv).sqrt() * x;
+        let (ps, qs, t) = ((a + b) * iu, (b - a) * iv, c * iv);
         let st = &mut s.stress;
         st[0] = 0.5 * (ps - qs);
         st[1] = 0.5 * (ps + qs);
