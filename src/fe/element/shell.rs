@@ -101,7 +101,7 @@
 //! governs the quads (Δt = 0.874·√A/c_p on the square); the bending-block bound alone is
 //! 0.70–1.0 of its exact value (loosest at t = L).
 
-use super::{rotate_stress, HourglassForm, Shell, ShellProps, ShellState, Work};
+use super::{HourglassForm, Shell, ShellProps, ShellState, Work};
 use crate::core::vec3::{cross, dot, norm2, scale, sub, V3};
 use crate::laws::solid::{PointState, Prepared, Voigt};
 
@@ -345,36 +345,80 @@ fn resultants(pts: &[PointState], t: f64, n_points: usize) -> ([f64; 3], [f64; 3
     (n, m, q)
 }
 
-/// Hourglass stiffnesses (K_m, K_w, K_θ) and viscosities (C_m, C_w, C_θ) (module doc).
+/// The hourglass coefficients of `props.hourglass`'s form (module doc): the stiffnesses
+/// (K_m, K_w, K_θ) or the viscosities (C_m, C_w, C_θ).
 fn hourglass_coefficients<const N: usize>(
     g: &Geo<N>,
     mat: &Prepared,
     props: &ShellProps,
-) -> ([f64; 3], [f64; 3]) {
+) -> [f64; 3] {
     let (h, t, a) = (props.hourglass_coefficient, props.thickness, g.area);
-    let bb = g.bb();
-    let k = [
-        0.25 * h * mat.young * t,
-        h * SHEAR_FACTOR * mat.mu * t.powi(3) / (6.0 * a * a * bb),
-        h * mat.young * t.powi(3) * a * bb / 192.0,
-    ];
-    let rc = 0.25 * mat.density * plate_speed(mat);
-    let c = [h * rc * t * a.sqrt(), h * rc * t * t, h * rc * t * t * a];
-    (k, c)
+    match props.hourglass {
+        HourglassForm::Stiffness => {
+            let bb = g.bb();
+            [
+                0.25 * h * mat.young * t,
+                h * SHEAR_FACTOR * mat.mu * t.powi(3) / (6.0 * a * a * bb),
+                h * mat.young * t.powi(3) * a * bb / 192.0,
+            ]
+        }
+        HourglassForm::Viscous => {
+            let rc = 0.25 * mat.density * plate_speed(mat);
+            [h * rc * t * a.sqrt(), h * rc * t * t, h * rc * t * t * a]
+        }
+    }
 }
 
 fn plate_speed(mat: &Prepared) -> f64 {
     (mat.young / (mat.density * (1.0 - mat.poisson * mat.poisson))).sqrt()
 }
 
-/// Turns the 2-vector (h[i], h[j]) by the angle whose Cayley parameter is `w` (as
-/// [`rotate_stress`]).
-fn turn(h: &mut [f64; 5], i: usize, j: usize, w: f64) {
+/// (cos θ, sin θ) of the rotation whose Cayley parameter is `w` (as [`super::rotate_stress`]
+/// about one axis): cos θ = (1 − w²/4)/(1 + w²/4), sin θ = w/(1 + w²/4).
+fn cayley(w: f64) -> (f64, f64) {
     let k = 1.0 / (1.0 + 0.25 * w * w);
-    let (c, s) = ((1.0 - 0.25 * w * w) * k, w * k);
+    ((1.0 - 0.25 * w * w) * k, w * k)
+}
+
+/// Turns the 2-vector (h[i], h[j]) by the rotation (c, s) = (cos θ, sin θ).
+fn turn(h: &mut [f64], i: usize, j: usize, (c, s): (f64, f64)) {
     let (x, y) = (h[i], h[j]);
     h[i] = c * x - s * y;
     h[j] = s * x + c * y;
+}
+
+/// [`super::rotate_stress`] about ê₃ alone, σ ← Q·σ·Qᵀ with Q the in-plane rotation (c, s): the
+/// in-plane components σ'ₓₓ = c²σₓₓ − 2csσₓᵧ + s²σᵧᵧ, σ'ᵧᵧ = s²σₓₓ + 2csσₓᵧ + c²σᵧᵧ,
+/// σ'ₓᵧ = cs(σₓₓ − σᵧᵧ) + (c² − s²)σₓᵧ; the transverse shears turn as the vector (σₓ𝓏, σᵧ𝓏);
+/// σ𝓏𝓏 unchanged.
+fn rotate_stress_in_plane(st: &mut Voigt, (c, s): (f64, f64)) {
+    let (xx, yy, xy) = (st[0], st[1], st[5]);
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    st[0] = cc * xx - 2.0 * cs * xy + ss * yy;
+    st[1] = ss * xx + 2.0 * cs * xy + cc * yy;
+    st[5] = cs * (xx - yy) + (cc - ss) * xy;
+    turn(st, 4, 3, (c, s));
+}
+
+/// tan(φ/2)/(φ/2) of φ² = (|ω|dt)², the scaling of ω to the Cayley generator (module doc):
+/// for φ < 0.1 its Taylor series in φ², 1 + φ²/12 + φ⁴/120 + 17φ⁶/20160 + 31φ⁸/362880 +
+/// 691φ¹⁰/79833600 (the next term, 5461φ¹²/6227020800, is below 1e-18), no tan or square
+/// root.
+#[inline(always)]
+fn cayley_scale(phi2: f64) -> f64 {
+    if phi2 < 1e-2 {
+        let c = [
+            1.0 / 12.0,
+            1.0 / 120.0,
+            17.0 / 20160.0,
+            31.0 / 362880.0,
+            691.0 / 79833600.0,
+        ];
+        1.0 + phi2 * (c[0] + phi2 * (c[1] + phi2 * (c[2] + phi2 * (c[3] + phi2 * c[4]))))
+    } else {
+        let h = 0.5 * phi2.sqrt();
+        h.tan() / h
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -399,15 +443,8 @@ fn shell_forces<const N: usize>(
     let g = geometry::<N>(x).map_err(|_| "folded or degenerate during the run")?;
     // local velocities and Cayley-scaled angular velocities in the mid-step frame
     let vl: [V3; N] = std::array::from_fn(|i| gm.local(v[i]));
-    let wl: [V3; N] = std::array::from_fn(|i| {
-        let phi = norm2(w[i]).sqrt() * dt;
-        let k = if phi < 1e-4 {
-            1.0 + phi * phi / 12.0
-        } else {
-            (0.5 * phi).tan() / (0.5 * phi)
-        };
-        gm.local(scale(w[i], k))
-    });
+    let wl: [V3; N] =
+        std::array::from_fn(|i| gm.local(scale(w[i], cayley_scale(norm2(w[i]) * dt * dt))));
     let (b1, b2) = (&gm.b[0], &gm.b[1]);
     let s = |b: &[f64; N], c: &[V3; N], k: usize| -> f64 { (0..N).map(|i| b[i] * c[i][k]).sum() };
     let sum = |c: &[V3; N], k: usize| -> f64 { (0..N).map(|i| c[i][k]).sum() };
@@ -419,12 +456,13 @@ fn shell_forces<const N: usize>(
     let spin = 0.5 * (s(b1, &vl, 1) - s(b2, &vl, 0));
     let drill = (vl[1][1] - vl[0][1]) / (gm.xl[1][0] - gm.xl[0][0]);
     let rot = (spin - drill) * dt;
+    let turn_by = cayley(rot);
     let (zeta, wt) = thickness_rule(props.points);
     let (mut plastic, mut elastic) = (0.0, 0.0);
     let area = g.area;
     for ((p, z), wk) in pts.iter_mut().zip(zeta).zip(wt) {
         let zz = 0.5 * t * z;
-        rotate_stress(&mut p.stress, [0.0, 0.0, rot]);
+        rotate_stress_in_plane(&mut p.stress, turn_by);
         let de = [
             (d[0] + zz * kap[0]) * dt,
             (d[1] + zz * kap[1]) * dt,
@@ -468,14 +506,14 @@ fn shell_forces<const N: usize>(
             s(&gam_m, &wl, 0),
             s(&gam_m, &wl, 1),
         ];
-        let (kk, cc) = hourglass_coefficients(&g, mat, props);
-        let kj = [kk[0], kk[0], kk[1], kk[2], kk[2]];
-        let cj = [cc[0], cc[0], cc[1], cc[2], cc[2]];
+        let kc = hourglass_coefficients(&g, mat, props);
+        // K (stiffness form) or C (viscous) of the five modes
+        let kj = [kc[0], kc[0], kc[1], kc[2], kc[2]];
         let qg = match props.hourglass {
             HourglassForm::Stiffness => {
                 let h = &mut state.hourglass;
-                turn(h, 0, 1, rot);
-                turn(h, 3, 4, rot);
+                turn(h, 0, 1, turn_by);
+                turn(h, 3, 4, turn_by);
                 for j in 0..5 {
                     h[j] += kj[j] * qd[j] * dt;
                     if kj[j] > 0.0 {
@@ -488,9 +526,9 @@ fn shell_forces<const N: usize>(
                 // the trapezoidal work ½(Q_{n−1} + Q_n)·q̇·dt over the step (what the central
                 // difference's energy balance removes); Q_{n−1} kept in the state
                 let h = &mut state.hourglass;
-                turn(h, 0, 1, rot);
-                turn(h, 3, 4, rot);
-                let qv: [f64; 5] = std::array::from_fn(|j| cj[j] * qd[j]);
+                turn(h, 0, 1, turn_by);
+                turn(h, 3, 4, turn_by);
+                let qv: [f64; 5] = std::array::from_fn(|j| kj[j] * qd[j]);
                 hourglass = (0..5).map(|j| 0.5 * (h[j] + qv[j]) * qd[j] * dt).sum();
                 *h = qv;
                 qv
@@ -558,16 +596,14 @@ fn block_dts<const N: usize>(x: &[V3], mat: &Prepared, props: &ShellProps) -> (f
     if N == 4 {
         let gam = g.gamma();
         let g2: f64 = gam.iter().map(|x| x * x).sum();
-        let (k, c) = hourglass_coefficients(&g, mat, props);
+        let kc = hourglass_coefficients(&g, mat, props);
+        let (membrane_hg, bending_hg) = (kc[0] * g2 / mi, kc[1] * g2 / mi + kc[2] * g2 / ii);
         match props.hourglass {
             HourglassForm::Stiffness => {
-                membrane += k[0] * g2 / mi;
-                bending += k[1] * g2 / mi + k[2] * g2 / ii;
+                membrane += membrane_hg;
+                bending += bending_hg;
             }
-            HourglassForm::Viscous => {
-                damp_m = c[0] * g2 / mi;
-                damp_b = c[1] * g2 / mi + c[2] * g2 / ii;
-            }
+            HourglassForm::Viscous => (damp_m, damp_b) = (membrane_hg, bending_hg),
         }
     }
     // with damping (the viscous hourglass), the central-difference limit
