@@ -403,3 +403,65 @@ fn a_shell_plate_at_0_9_critical_dt_stays_bounded_for_100000_steps() {
     assert!(most < 1.01 * input && end > 0.99 * input, "{most} {end} vs {input}");
     assert!(drift < 0.01 * input, "{drift} vs {input}");
 }
+
+/// A J2 sheet (40 × 40 quads, 5 points, steel σ_y 250 MPa) stretched in its plane and bent by
+/// a transverse velocity bump, 40 steps on one and on two threads: the same bits (nodes,
+/// rotations, every point's stress and plastic strain), most points yielding.
+#[test]
+fn a_yielding_j2_shell_sheet_has_the_same_bits_on_one_and_two_threads() {
+    use fracas::laws::solid::{Hardening, J2};
+    let run = |threads: usize| {
+        let mut fe = plate(1.0, 1.0, 40, 40, 5e-3, 0.3);
+        fe.parts[0].material.plasticity = Some(J2 {
+            yield_stress: 250e6,
+            hardening: Hardening::Linear { modulus: 2.12e9 },
+            rate: None,
+            erosion_strain: None,
+        });
+        let mut s = Simulation::new(
+            scene_of(fe),
+            SimOptions {
+                dt_safety: Some(0.5),
+                threads: Some(threads),
+                ..SimOptions::default()
+            },
+        )
+        .unwrap();
+        let rate = 2e-4 / s.dt();
+        for i in 0..s.fe().pos.len() {
+            let x = s.fe().pos[i];
+            let bump = (PI * x[0]).sin() * (PI * x[1]).sin();
+            s.fe_mut().vel[i] = [rate * (x[0] - 0.5), -0.3 * rate * (x[1] - 0.5), 2.0 * bump];
+        }
+        s.run(40).unwrap();
+        let fe = s.fe();
+        let yielding = fe
+            .point_states(0)
+            .iter()
+            .filter(|p| p.plastic_strain > 0.0)
+            .count();
+        (
+            fe.pos.clone(),
+            fe.ang_vel.clone(),
+            fe.point_states(0).to_vec(),
+            yielding,
+        )
+    };
+    let (one, two) = (run(1), run(2));
+    eprintln!("J2 sheet: {} of {} points yielding", one.3, one.2.len());
+    assert!(
+        one.3 > one.2.len() / 2,
+        "{} of {} points yield",
+        one.3,
+        one.2.len()
+    );
+    let bits = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&one.0), bits(&two.0), "positions");
+    assert_eq!(bits(&one.1), bits(&two.1), "angular velocities");
+    let point_bits = |p: &[fracas::laws::solid::PointState]| -> Vec<u64> {
+        p.iter()
+            .flat_map(|q| q.stress.iter().chain([&q.plastic_strain]).map(|x| x.to_bits()))
+            .collect()
+    };
+    assert_eq!(point_bits(&one.2), point_bits(&two.2), "point states");
+}
