@@ -26,8 +26,9 @@
 //! the bracket [0, (√(3ξ_tr/2)/(Rσ_y,n) − 1)·3(1−ν)/E] (bisection when a step leaves it), at
 //! most 200 iterations, started from the root of the radial approximation
 //! √ξ ≈ √ξ_tr/(1 + k̄Δγ), k̄ = (E/(3(1−ν))·ξ_a + 2μ·ξ_b)/ξ_tr (ξ_a, ξ_b the two terms of ξ_tr)
-//! with σ_y linear from ε̄_p,n (exact when ξ_a or ξ_b is 0 with linear hardening; within 1 %
-//! otherwise for increments up to several yield strains, so 2–3 steps); it stops on a step of
+//! with σ_y linear from ε̄_p,n (exact when ξ_a or ξ_b is 0 with linear hardening; otherwise
+//! 0.01–1 % off for increments of 0.1–0.2 yield strain, 1–5 % for 2–20 yield strains, so 3–5
+//! evaluations against 6–9 from Δγ = 0, in a Python transcription); it stops on a step of
 //! 1e-8 relative with linear hardening (quadratic convergence: the error left is ~1e-16),
 //! 1e-15 with a table (whose kinks break the quadratic rate).
 //! The transverse shears σ_yz, σ_xz are elastic (μ·γ) and outside the yield function (the
