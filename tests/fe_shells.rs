@@ -213,8 +213,14 @@ fn a_cantilever_plate_under_a_slow_tip_load_deflects_as_a_beam() {
 #[test]
 fn a_strip_under_an_end_moment_of_2_pi_ei_over_l_rolls_into_a_circle() {
     // 1 m × 0.1 m × 0.01 m, ν = 0 (no anticlastic coupling: EI with E), one element across
+    let knob = |name: &str, default: f64| -> f64 {
+        std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    };
     let (l, b, t, ne) = (1.0, 0.1, 0.01, 20);
     let mut fe = plate(l, b, ne, 1, t, 0.0);
+    if let Some(sh) = fe.parts[0].shell.as_mut() {
+        sh.hourglass_coefficient = knob("ROLLUP_HC", 0.01);
+    }
     let ei = E * b * t.powi(3) / 12.0;
     let m = 2.0 * PI * ei / l;
     let t1 = 2.0 * PI / (1.8751f64.powi(2) * (ei / (RHO * b * t * l.powi(4))).sqrt());
@@ -222,10 +228,16 @@ fn a_strip_under_an_end_moment_of_2_pi_ei_over_l_rolls_into_a_circle() {
     fe.conditions.push(fix("xmin", ALL));
     if std::env::var("ROLLUP_FREE").is_err() {
         // the motion is planar (x–z, rotations about y): the global rotations about x and z
-        // held on every node. Without it the run breaks down (element folded at load factor
-        // ≈ 0.2, ωx and ωz growing ~40× per 15 ms from t ≈ 0.3 s): the nodes' drilling
-        // rotations have no stiffness and, once the elements along the strip have different
-        // normals, feed each other's bending (see the report of this test's commit)
+        // held on every node. Free (ROLLUP_FREE=1; ROLLUP_TRACE=N prints the tip every N
+        // steps; ROLLUP_HC sets the hourglass coefficient) the tip twists off and folds, with
+        // no energy created (a model instability fed by the end moment's work): at load
+        // factor 0.195 without a drilling stiffness (the moment's part along the twisted tip
+        // element's normal met none, shell.rs module doc); with the drilling penalty at about
+        // 0.7 whatever its α (0.001, 0.01, 0.1, 1: 0.682, 0.688, 0.704, 0.722), later with a
+        // stiffer membrane hourglass (h_c 0, 0.01, 0.05: 0.656, 0.688, 0.781). One across, the
+        // in-plane bending is a membrane hourglass mode: ¼h_c·E·t gives it about 1.5·EI_y
+        // instead of E·tb³/12 = 100·EI_y; the trend with h_c points there (not settled: the
+        // scene caps h_c at 0.05, and a physical K_m = E·t·A·Σ(B₁ᵢ² + B₂ᵢ²)/24 is untried)
         fe.conditions.push(fix("all", 0b10_1000));
     }
     // about −y: the free end turns from +x towards +z, the strip curls up over the clamp
@@ -246,11 +258,36 @@ fn a_strip_under_an_end_moment_of_2_pi_ei_over_l_rolls_into_a_circle() {
     };
     let (mut sum, mut n, mut worst) = ([0.0; 3], 0usize, 0.0f64);
     let clock = std::time::Instant::now();
+    let trace = std::env::var("ROLLUP_TRACE").is_ok();
+    let trace_every: u64 = std::env::var("ROLLUP_TRACE").ok().and_then(|v| v.parse().ok()).unwrap_or(4000);
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    // the tip element's frame (nodes ne−1, ne, 2ne+1, 2ne, counter-clockwise): ê₁ along the
+    // side ne−1 → ne, ê₃ the normal of the diagonals
+    let tip_frame = |fe: &fracas::fe::FeSystem| -> ([f64; 3], [f64; 3]) {
+        let x = |i: usize| fe.pos[i];
+        let d = |a: [f64; 3], b: [f64; 3]| -> [f64; 3] { std::array::from_fn(|c| a[c] - b[c]) };
+        let unit = |a: [f64; 3]| a.map(|c| c / dot(a, a).sqrt());
+        let (d1, d2) = (d(x(2 * ne + 1), x(ne - 1)), d(x(2 * ne), x(ne)));
+        let n3 = [d1[1] * d2[2] - d1[2] * d2[1], d1[2] * d2[0] - d1[0] * d2[2], d1[0] * d2[1] - d1[1] * d2[0]];
+        (unit(d(x(ne), x(ne - 1))), unit(n3))
+    };
     while s.time() < tr + hold {
         if let Err(e) = s.step() {
             panic!("roll-up stopped at t = {:.4} s (load factor {:.4}): {e}", s.time(), 0.5 * (1.0 - (PI * s.time() / tr).cos()));
         }
         w.see(&s);
+        if trace && s.step_count() % trace_every == 0 {
+            let fe = s.fe();
+            let off = (0..fe.pos.len()).map(|i| (fe.pos[i][1] - fe.pos0[i][1]).abs()).fold(0.0, f64::max);
+            let wt: Vec<String> = tip.iter().map(|&i| format!("{:.2e},{:.2e},{:.2e}", fe.ang_vel[i][0], fe.ang_vel[i][1], fe.ang_vel[i][2])).collect();
+            let pt: Vec<String> = tip.iter().map(|&i| format!("{:.4},{:.4},{:.4}", fe.pos[i][0], fe.pos[i][1], fe.pos[i][2])).collect();
+            let wx = fe.ang_vel.iter().map(|p| p[0].abs().max(p[2].abs())).fold(0.0, f64::max);
+            eprintln!("t {:.4} lf {:.3} max|Δy| {off:.2e} max|wx,wz| {wx:.2e} tip w {wt:?} tip x {pt:?}", s.time(), 0.5 * (1.0 - (PI * s.time() / tr).cos()));
+            let (e1, e3) = tip_frame(fe);
+            let comp: Vec<String> = tip.iter().map(|&i| format!("tors {:.2e} drill {:.2e}", dot(fe.ang_vel[i], e1), dot(fe.ang_vel[i], e3))).collect();
+            let e = s.energy();
+            eprintln!("    tip {comp:?}; K_rot {:.3e} J, K {:.3e} J, elastic {:.3e} J, hourglass {:.3e} J, created {:.3e} J", e.kinetic_rot, e.kinetic_trans, e.elastic, e.hourglass, e.created());
+        }
         if s.time() > tr {
             let (a, r) = (mean(&s, &tip), mean(&s, &root));
             let d: [f64; 3] = std::array::from_fn(|c| a[c] - r[c]);
@@ -276,6 +313,13 @@ fn a_strip_under_an_end_moment_of_2_pi_ei_over_l_rolls_into_a_circle() {
         e.elastic,
         m * m * l / (2.0 * ei),
     );
+    // out of the x–z plane at the end (the exact motion is planar)
+    let off = (0..s.fe().pos.len()).map(|i| (s.fe().pos[i][1] - s.fe().pos0[i][1]).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "roll-up: largest |Δy| at the end {off:.3e} m; plastic work (elastic material: 0) {:.3e} J = {:.3e} of the elastic",
+        e.plastic,
+        e.plastic / e.elastic
+    );
     w.report("roll-up");
     assert!(gap_norm < 0.02 * l, "{gap:?}");
     assert!(w.hourglass < 0.01 * w.elastic, "{w:?}");
@@ -286,12 +330,11 @@ fn a_simply_supported_square_plate_vibrates_at_the_kirchhoff_frequency() {
     let (a, t, nu, ne) = (1.0, 0.01, 0.3, 20);
     let mut fe = plate(a, a, ne, ne, t, nu);
     // hard simple support: w = 0 and the rotation about the edge's normal (the tangential
-    // slope) held; in-plane displacements held on the edges; drilling rotations held
+    // slope) held; in-plane displacements held on the edges (the drilling rotations free)
     fe.conditions.push(fix("xmin", 0b00_1111));
     fe.conditions.push(fix("xmax", 0b00_1111));
     fe.conditions.push(fix("ymin", 0b01_0111));
     fe.conditions.push(fix("ymax", 0b01_0111));
-    fe.conditions.push(fix("all", 0b10_0000));
     let centre = ne / 2 + (ne + 1) * (ne / 2);
     let mut s = sim_at(fe, 0.9);
     let dt = s.dt();

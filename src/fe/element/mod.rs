@@ -88,6 +88,10 @@ pub struct ShellState {
     /// Hourglass generalised forces of the five modes (membrane x, y, out-of-plane w,
     /// rotations x, y) [N, N, N, N·m, N·m].
     pub hourglass: [f64; 5],
+    /// Drilling angles of the nodes relative to the element's in-plane material rotation,
+    /// θᵢ = ∫(ω̂𝓏ᵢ − Ω̂)dt (module doc of `shell`) [rad].
+    #[serde(default)]
+    pub drill: [f64; 4],
 }
 
 /// A shell element type (Belytschko–Lin–Tsay quad, C0 triangle): nodes with rotations, one

@@ -15,7 +15,8 @@
 //! **Kinematics** (updated Lagrangian, as the solids, module doc of [`super`]). The rates are
 //! taken in the mid-step configuration x_{n−½} = x_n − ½·v·dt (frame and gradients), the
 //! forces in x_n. With ω the nodal angular velocities (right-hand rule; rotations about ê₁,
-//! ê₂; no drilling stiffness), the Mindlin velocity through the thickness is
+//! ê₂; the drilling ω̂𝓏 only in the drilling penalty below), the Mindlin velocity through the
+//! thickness is
 //! v(ẑ) = vᵐ + ω × ẑê₃, i.e. v̂ₓ = v̂ₓᵐ + ẑω̂ᵧ, v̂ᵧ = v̂ᵧᵐ − ẑω̂ₓ. With B₁ᵢ = ∂Nᵢ/∂x̂,
 //! B₂ᵢ = ∂Nᵢ/∂ŷ at the centre (quad: B₁ = [ŷ₂₄, ŷ₃₁, ŷ₄₂, ŷ₁₃]/2A, B₂ = [x̂₄₂, x̂₁₃, x̂₂₄, x̂₃₁]/2A;
 //! triangle: the linear gradients) and N̄ = 1/NODES:
@@ -46,10 +47,22 @@
 //! n = (t/2)Σ w_k σ_k, m = (t²/4)Σ w_k ζ_k σ_k, q = κ(t/2)Σ w_k τ_k, and the nodal forces and
 //! moments are the virtual-power conjugates (local, then rotated to global):
 //! f̂ₓᵢ = −A(B₁ᵢnₓₓ + B₂ᵢnₓᵧ), f̂ᵧᵢ = −A(B₂ᵢnᵧᵧ + B₁ᵢnₓᵧ), f̂𝓏ᵢ = −A(B₁ᵢqₓ + B₂ᵢqᵧ),
-//! m̂ₓᵢ = A(B₂ᵢmᵧᵧ + B₁ᵢmₓᵧ + N̄qᵧ), m̂ᵧᵢ = −A(B₁ᵢmₓₓ + B₂ᵢmₓᵧ + N̄qₓ), m̂𝓏ᵢ = 0.
+//! m̂ₓᵢ = A(B₂ᵢmᵧᵧ + B₁ᵢmₓᵧ + N̄qᵧ), m̂ᵧᵢ = −A(B₁ᵢmₓₓ + B₂ᵢmₓᵧ + N̄qₓ), m̂𝓏ᵢ from the drill.
 //! The thickness is constant (no thickness update). `Work::elastic` is
 //! Σ_k A(t/2)w_k·½σ:C⁻¹:σ with the transverse shears weighted by κ (the energy of q), the
 //! plastic work Σ_k A(t/2)w_k times the points' plastic work densities.
+//!
+//! **Drilling penalty.** A Mindlin plate has no stiffness about its normal, so a nodal moment
+//! along ê₃ meets none: it spins the node's ω̂𝓏 freely, and once the frames turn (a curved
+//! mesh, a rolling element) that spin becomes bending and twist rates. In the roll-up test
+//! (tests/fe_shells.rs) a round-off twist φ of the tip turns ê₂ off the fixed end moment M,
+//! whose part M·sin φ along ê₃ is carried by in-plane bending in the continuum but was carried
+//! by nothing here: the tip folded at load factor 0.195. Each node's rotation about ê₃ is tied
+//! to the element's in-plane material rotation (Kanok-Nukulchai, IJNME 14:179, 1979; Hughes &
+//! Brezzi, CMAME 72:105, 1989): θᵢ += (ω̂𝓏ᵢ − Ω̂)·dt, Ω̂ = ½Σⱼ(B₁ⱼv̂ᵧⱼ − B₂ⱼv̂ₓⱼ) (both
+//! Cayley-scaled mid-step rates, equal in a rigid motion), stored in `ShellState::drill`;
+//! m̂𝓏ᵢ = −k_dθᵢ and the in-plane conjugates of −Ω̂, f̂ₓⱼ −= ½B₂ⱼk_dΣθ, f̂ᵧⱼ += ½B₁ⱼk_dΣθ;
+//! k_d = α·G·t·A with α = 0.01 (`DRILL_RATIO`), energy ½k_dΣθᵢ² in `Work::elastic`.
 //!
 //! **Hourglass (quad).** h = (1, −1, 1, −1), Belytschko–Bindeman γᵢ = hᵢ − (h·x̂)B₁ᵢ − (h·ŷ)B₂ᵢ
 //! (orthogonal to every linear field, so rigid, constant-strain and constant-curvature modes
@@ -79,14 +92,15 @@
 //! STIR = STI·(t²/12 + A/9) (`chvis3.F`): augmented beyond the physical t²/12 so the rotations
 //! do not govern the time step.
 //!
-//! **Critical time step.** The local stiffness splits into the membrane block (v̂ₓ, v̂ᵧ) and the
+//! **Critical time step.** The local stiffness splits into the membrane block (v̂ₓ, v̂ᵧ, ω̂𝓏) and the
 //! bending block (v̂𝓏, ω̂ₓ, ω̂ᵧ); the frame is the same for all nodes and the nodal masses are
 //! isotropic, so ω²_max is the larger block's. Each block's ω² is bounded by the sum of the λ_max
 //! of its parts in mass-scaled coordinates (all parts positive semi-definite): with
 //! F = Σ(B₁ᵢ² + B₂ᵢ²), Λ = λ_max(Σ BᵢBᵢᵀ), λ* = Eν/(1 − ν²), m the node mass, I its inertia:
 //! membrane At(λ*F + 2μΛ)/m (Cauchy–Schwarz, as [`super::tet4`]); bending (At³/12)(λ*F + 2μΛ)/I;
 //! transverse shear AκGt·λ_max of the 2×2 Gram matrix of a₁ = (B₁/√m, N̄/√I),
-//! a₂ = (B₂/√m, −N̄/√I); hourglass K_m|γ|²/m, K_w|γ|²/m + K_θ|γ|²/I (stiffness form only).
+//! a₂ = (B₂/√m, −N̄/√I); drilling k_d(1/I + N·F/(4m)) (the Gram matrix of its N rows);
+//! hourglass K_m|γ|²/m, K_w|γ|²/m + K_θ|γ|²/I (stiffness form only).
 //! With the viscous hourglass, each block's limit is the damped central-difference one,
 //! (2/ω)(√(1 + ξ²) − ξ) with ξ = c/(2ω), c the block's largest damping rate (M⁻¹C) (Belytschko,
 //! Liu & Moran, *Nonlinear Finite Elements*, §6.2). No calibrated length (OpenRadioss
@@ -363,6 +377,14 @@ fn hourglass_coefficients<const N: usize>(
     (k, c)
 }
 
+/// α of the drilling stiffness (module doc).
+const DRILL_RATIO: f64 = 0.01;
+
+/// The drilling stiffness k_d = α·G·t·A of each node [N·m/rad] (module doc).
+fn drill_stiffness(mat: &Prepared, props: &ShellProps, area: f64) -> f64 {
+    DRILL_RATIO * mat.mu * props.thickness * area
+}
+
 fn plate_speed(mat: &Prepared) -> f64 {
     (mat.young / (mat.density * (1.0 - mat.poisson * mat.poisson))).sqrt()
 }
@@ -419,6 +441,12 @@ fn shell_forces<const N: usize>(
     let spin = 0.5 * (s(b1, &vl, 1) - s(b2, &vl, 0));
     let drill = (vl[1][1] - vl[0][1]) / (gm.xl[1][0] - gm.xl[0][0]);
     let rot = (spin - drill) * dt;
+    // drilling penalty: θᵢ += (ω̂𝓏ᵢ − Ω̂)·dt, m̂𝓏ᵢ = −k_d·θᵢ, in-plane conjugates of −Ω̂
+    let kd = drill_stiffness(mat, props, g.area);
+    for i in 0..N {
+        state.drill[i] += (wl[i][2] - spin) * dt;
+    }
+    let drill_sum: f64 = kd * state.drill[..N].iter().sum::<f64>();
     let (zeta, wt) = thickness_rule(props.points);
     let (mut plastic, mut elastic) = (0.0, 0.0);
     let area = g.area;
@@ -455,9 +483,16 @@ fn shell_forces<const N: usize>(
         [
             area * (b2[i] * mr[1] + b1[i] * mr[2] + nbar * q[1]),
             -area * (b1[i] * mr[0] + b2[i] * mr[2] + nbar * q[0]),
-            0.0,
+            -kd * state.drill[i],
         ]
     });
+    for i in 0..N {
+        fl[i][0] -= 0.5 * drill_sum * b2[i];
+        fl[i][1] += 0.5 * drill_sum * b1[i];
+    }
+    if energy {
+        elastic += 0.5 * kd * state.drill[..N].iter().map(|a| a * a).sum::<f64>();
+    }
     let mut hourglass = 0.0;
     if N == 4 {
         let gam_m = gm.gamma();
@@ -546,7 +581,10 @@ fn block_dts<const N: usize>(x: &[V3], mat: &Prepared, props: &ShellProps) -> (f
     let (nu, mu) = (mat.poisson, mat.mu);
     let lam = mat.young * nu / (1.0 - nu * nu);
     let c = lam * (s11 + s22) + 2.0 * mu * lmax2(s11, s12, s22);
-    let mut membrane = a * t * c / mi;
+    // the drilling penalty ½k_dΣ(ω̂𝓏ᵢ − Ω̂)²: k_d·λ_max of the Gram matrix of its N rows in
+    // mass-scaled coordinates, k_d(1/I + N·F/(4m))
+    let kd = drill_stiffness(mat, props, a);
+    let mut membrane = a * t * c / mi + kd * (1.0 / ii + N as f64 * (s11 + s22) / (4.0 * mi));
     let mut bending = a * t.powi(3) / 12.0 * c / ii;
     let nb = 1.0 / N as f64;
     let (p, r) = (
