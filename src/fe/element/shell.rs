@@ -109,10 +109,11 @@
 //! Measured (test `the_critical_time_step_is_below_the_element_eigenvalue`, steel, 5 points,
 //! h_c = 0.01): against the exact 2/ω_max of the element's numerical 24×24 / 18×18 stiffness
 //! (central differences of [`Shell::forces`]) with the lumped masses and inertias, the ratio is
-//! 0.9965 (square, any t from L/100 to L), 0.966 (distorted quad), 0.993 (4:1 rectangle),
-//! 0.997–0.9999 (equilateral triangle, t ≤ L/10), 0.935 (triangle, t = L), 0.971 (distorted
-//! triangle), viscous form 0.96–0.99 of the undamped value; never above 1. The membrane block
-//! governs the quads (Δt = 0.874·√A/c_p on the square); the bending-block bound alone is
+//! 0.982–0.987 (square, any t from L/100 to L), 0.955 (distorted quad), 0.987 (4:1 rectangle),
+//! 0.985 (equilateral triangle, t ≤ L/10), 0.935 (triangle, t = L), 0.958 (distorted
+//! triangle), viscous form 0.95–0.98; never above 1 (with the drilling penalty; without it
+//! 0.9965 on the square). The membrane block governs the quads (Δt = 0.862·√A/c_p on the
+//! square, 0.874 without the drilling penalty); the bending-block bound alone is
 //! 0.70–1.0 of its exact value (loosest at t = L).
 
 use super::{rotate_stress, HourglassForm, Shell, ShellProps, ShellState, Work};
