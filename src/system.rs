@@ -174,8 +174,9 @@ pub trait Subsystem: Send {
     /// [s]; infinity if nothing bounds it.
     fn dt_crit(&self) -> f64;
     /// The critical time step of its counted points whose stiffness rose at this step's force
-    /// stages (contacts formed; later, pinball contacts), None if none did [s]: the tripwire
-    /// that runs between the stability checks, at the cost of the springs of those points.
+    /// stages (DEs: contacts formed; finite elements: a lower bound from their deformation
+    /// since the last estimate, `crate::fe::tripwire`), None if none did [s]: the tripwire
+    /// that runs between the stability checks, at the cost of those points.
     fn formed_dt_crit(&mut self) -> Option<f64>;
     /// Its critical time step, fastest point and deepest contact, over the points it counts
     /// (a rank's own, in a distributed run), its neighbour lists brought up to date first.

@@ -327,8 +327,20 @@ fn an_element_inverted_during_the_run_stops_it_with_its_id_and_time() {
         history: History::default(),
     });
     let mut s = Simulation::new(scene_of(fe), SimOptions::default()).unwrap();
-    let e = s.run(100_000).unwrap_err().to_string();
-    assert!(e.contains("element failure") && e.contains("part \"b\"") && e.contains("inverted"), "{e}");
+    let e = match s.run(100_000) {
+        Ok(()) => panic!(
+            "ran {} steps to t = {:e} s, dt {:e} s, dt_crit {:e} s, top at z = {:?}",
+            s.step_count(),
+            s.time(),
+            s.dt(),
+            s.dt_crit(),
+            s.fe().pos.iter().map(|x| x[2]).collect::<Vec<_>>()
+        ),
+        Err(e) => e.to_string(),
+    };
+    // the guard stops it before the volume reaches zero (its time step collapsing) or when
+    // the element inverts within a step
+    assert!(e.contains("element failure") && e.contains("part \"b\"") && e.contains("element id") && e.contains("invert"), "{e}");
     assert!(s.time() > 0.0);
 }
 

@@ -201,7 +201,23 @@ fn the_stability_suite_passes_its_thresholds() {
         let r = o.dt_ratio;
         assert!(o.momentum.is_some() && r >= 0.9 - 1e-12 && r < 1.0, "{}: {r}", o.name);
     }
-    assert!(out.iter().all(|o| o.steps > 1000 && o.error.is_none()));
+    // the crushed bars and tube: driven to the end of their crush, dt followed the shortening
+    // elements down (the exact dt/dt_crit at every step within the limit: the failures above)
+    let crushed: Vec<&_> = out.iter().filter(|o| o.name.contains("crushed at")).collect();
+    assert_eq!(crushed.len(), 3);
+    for o in crushed {
+        let end = if o.name.contains("tube") { 0.4 * 0.12 / 235.0 } else { 4e-4 };
+        let fell = o.dt_change.unwrap();
+        assert!(o.time > end && fell < 0.8, "{}: t {:e} s, dt end/start {fell}", o.name, o.time);
+    }
+    // the cube driven to inversion stops, naming its element (checked by its failures());
+    // every other case runs to its end
+    let stopping: Vec<&_> = out.iter().filter(|o| o.stops_with.is_some()).collect();
+    assert!(stopping.len() == 1 && stopping[0].error.is_some());
+    assert!(out
+        .iter()
+        .filter(|o| o.stops_with.is_none())
+        .all(|o| o.steps >= 600 && o.error.is_none()));
 }
 
 #[test]

@@ -12,8 +12,11 @@ The engine is Rust (``fracas._core``); this package re-exports it::
 
 Materials are objects as in YADE (:class:`FrictMat`, :class:`ConcreteMat`, :class:`SteelMat`),
 or the keywords of ``Scene.add_material``, ``add_concrete_material``, ``add_steel_material``.
-``sim.de`` (:class:`DeView`) and ``sim.fe`` (:class:`FeView`, empty until the FE half comes)
-are the subsystems; ``sim.positions`` and the other flat DE names are aliases of ``sim.de``'s.
+``sim.de`` (:class:`DeView`) and ``sim.fe`` (:class:`FeView`: nodes, elements, stresses) are
+the subsystems; ``sim.positions`` and the other flat DE names are aliases of ``sim.de``'s.
+Finite-element parts come from numpy arrays (``Scene.add_fe_part``) or gmsh files
+(``Scene.add_fe_mesh``); :mod:`fracas.mesh` meshes the common shapes (box, cylinder, plate,
+tube) with gmsh.
 
 Errors derive from :class:`FracasError`; a bad scene raises :class:`SceneError`, also a
 ``ValueError``, whose message names the field, the id and the value.

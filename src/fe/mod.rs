@@ -27,6 +27,7 @@
 pub mod element;
 pub mod group;
 pub mod rigid;
+pub mod tripwire;
 
 use crate::core::error::{FracasError, Result};
 use crate::core::incidence::{gather, ForceSource, Incidence};
@@ -200,7 +201,17 @@ pub struct FeSystem {
     pub desc: FeScene,
     /// Rigid parts.
     pub bodies: Vec<RigidBody>,
+    /// The configuration of the last critical-time-step estimate ([`tripwire`]).
+    anchor: Option<tripwire::Anchor>,
+    /// The elements' critical time step at t = 0 (the reference of [`COLLAPSE`]) [s].
+    pub dt_crit0: f64,
 }
+
+/// An element whose critical time step falls below this fraction of the elements' at t = 0
+/// is collapsing (flattened towards inversion: its time step, with the adapting policy's,
+/// would shrink geometrically and the run never end): the check stops the run naming it,
+/// as explicit codes' minimum time step does (LS-DYNA's TSMIN, OpenRadioss' /DT … /STOP).
+pub const COLLAPSE: f64 = 1e-3;
 
 /// The state of the FE subsystem that a checkpoint or a migration carries (the rest follows
 /// from the description).
@@ -225,6 +236,8 @@ pub struct FeState {
     /// The rigid bodies.
     #[serde(default)]
     pub rigid: Vec<RigidState>,
+    /// The time-step tripwire's anchor ([`tripwire`]).
+    pub anchor: Option<tripwire::Anchor>,
 }
 
 impl FeSystem {
@@ -313,6 +326,7 @@ impl FeSystem {
             }
         });
         s.apply_conditions(fe)?;
+        s.dt_crit0 = s.critical().0;
         Ok(s)
     }
 
@@ -464,6 +478,7 @@ impl FeSystem {
             hourglass_dissipated: self.hourglass_dissipated,
             eroded_count: self.eroded,
             rigid: self.bodies.iter().map(|b| b.state()).collect(),
+            anchor: self.anchor.clone(),
         }
     }
 
@@ -478,6 +493,7 @@ impl FeSystem {
             && st.shells.len() == self.groups.len()
             && st.eroded.len() == self.groups.len()
             && st.rigid.len() == self.bodies.len()
+            && st.anchor.as_ref().is_none_or(|a| a.pos.len() == n)
             && self.groups.iter().enumerate().all(|(k, g)| {
                 st.points[k].len() == g.pts.len()
                     && st.shells[k].len() == g.shell.len()
@@ -502,6 +518,7 @@ impl FeSystem {
         for (b, r) in self.bodies.iter_mut().zip(&st.rigid) {
             b.restore(r);
         }
+        self.anchor = st.anchor;
         Ok(())
     }
 
@@ -511,6 +528,30 @@ impl FeSystem {
             elements: self.groups.iter().map(|g| g.len()).sum(),
             nodes: self.pos.len(),
         }
+    }
+
+    /// The error of an element collapsing ([`COLLAPSE`]) at step `step`, time `time`, when
+    /// the run's critical time step `dt_crit` is below the fraction (None: none is).
+    pub fn collapsing(&self, dt_crit: f64, step: u64, time: f64) -> Option<FracasError> {
+        let limit = COLLAPSE * self.dt_crit0;
+        if !(dt_crit < limit) {
+            return None;
+        }
+        let (dt, Some((part, element))) = self.critical() else {
+            return None;
+        };
+        let g = self.groups.iter().find(|g| g.name == part)?;
+        (dt < limit).then(|| FracasError::Element {
+            step,
+            time,
+            part,
+            kind: g.kind.name().to_string(),
+            element,
+            reason: format!(
+                "collapsing, about to invert: its critical time step {dt:e} s is below {COLLAPSE:e} of the elements' at t = 0 ({:e} s)",
+                self.dt_crit0
+            ),
+        })
     }
 
     /// Runs one force stage.
@@ -874,8 +915,27 @@ impl Subsystem for FeSystem {
         self.critical().0
     }
 
+    /// The [`tripwire`]'s bound from the elements' relative motion since the last estimate
+    /// (None: no deformable element, or no motion); the first call anchors it.
     fn formed_dt_crit(&mut self) -> Option<f64> {
-        None
+        let wave = self
+            .groups
+            .iter()
+            .filter(|g| !g.rigid && !g.is_empty())
+            .map(|g| ((g.mat.lambda + 2.0 * g.mat.mu) / g.mat.density).sqrt())
+            .fold(0.0, f64::max);
+        if wave == 0.0 {
+            return None;
+        }
+        if self.anchor.is_none() {
+            self.anchor = Some(tripwire::Anchor {
+                dt_crit: self.critical().0,
+                pos: self.pos.clone(),
+            });
+        }
+        let anchor = self.anchor.as_ref().expect("anchored");
+        let motion = tripwire::largest_relative_motion(&self.groups, &self.pos, &anchor.pos);
+        (motion != 0.0).then(|| tripwire::bound(anchor, motion, wave))
     }
 
     fn health(&mut self) -> Health {
@@ -890,8 +950,22 @@ impl Subsystem for FeSystem {
                 };
             }
         }
+        let dt_crit = self.dt_crit();
+        // the tripwire's new anchor
+        match &mut self.anchor {
+            Some(a) => {
+                a.dt_crit = dt_crit;
+                a.pos.clone_from(&self.pos);
+            }
+            None => {
+                self.anchor = Some(tripwire::Anchor {
+                    dt_crit,
+                    pos: self.pos.clone(),
+                })
+            }
+        }
         Health {
-            dt_crit: self.dt_crit(),
+            dt_crit,
             fastest,
             ..Health::default()
         }

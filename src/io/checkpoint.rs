@@ -18,8 +18,8 @@ use crate::state::energy::Energy;
 use std::path::Path;
 
 /// Layout of the checkpoint arrays this version writes (1: the per-store arrays of fracas
-/// before the pair records).
-const LAYOUT: u32 = 4;
+/// before the pair records; 5: the FE state with its time-step tripwire's anchor).
+const LAYOUT: u32 = 5;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 struct RunMeta {

@@ -63,8 +63,9 @@ impl Model {
         self.clock.step > 0 && self.clock.step >= self.clock.checks.next
     }
 
-    /// The guards, then the time-step policy, on `h` (the run's health after the step's force
-    /// stages) and `energy` (the run's accounts); `allow_unstable` lifts the time-step limit
+    /// The guards (energy, speed, overlap, a collapsing finite element), then the time-step
+    /// policy, on `h` (the run's health after the step's force stages) and `energy` (the run's
+    /// accounts); `allow_unstable` lifts the time-step limit
     /// of [`DtPolicy::Stop`], not the guards; `tripped`: the check comes from
     /// [`Model::tripwire`] (the schedule stays, and the next scheduled check still comes). An
     /// error names the guard, the step, the time and the ids.
@@ -123,6 +124,9 @@ impl Model {
                     d.id, d.partner, d.fraction
                 ),
             ));
+        }
+        if let Some(e) = self.fe.collapsing(h.dt_crit, step, time) {
+            return Err(e);
         }
         let limit = self.dt_limit();
         let due = self.check_due();

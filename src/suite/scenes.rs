@@ -331,3 +331,137 @@ pub fn fe_plate() -> Scene {
         ..Scene::default()
     }
 }
+
+/// A mild steel of E 210 GPa, σ_y 250 MPa, linear hardening to the tangent modulus 2.1 GPa.
+fn j2_steel() -> crate::laws::solid::SolidMat {
+    use crate::laws::solid::{Hardening, SolidMat, J2};
+    let (young, tangent) = (210e9, 2.1e9);
+    let mut m = SolidMat::elastic(7850.0, young, 0.3);
+    m.plasticity = Some(J2 {
+        yield_stress: 250e6,
+        hardening: Hardening::Linear {
+            modulus: young * tangent / (young - tangent),
+        },
+        rate: None,
+        erosion_strain: None,
+    });
+    m
+}
+
+/// `set` of `fe` held on `dofs` (bits x, y, z, rx, ry, rz).
+fn fix(fe: &mut crate::scene::fe::FeScene, set: &str, dofs: u8) {
+    fe.conditions.push(crate::scene::fe::FeCondition::Fix {
+        set: set.into(),
+        dofs,
+    });
+}
+
+/// `set` of `fe` driven on its x, y, z at `velocity` from t = 0 to `duration`, then stopped
+/// over 1 % of it and held.
+fn drive(fe: &mut crate::scene::fe::FeScene, set: &str, velocity: [f64; 3], duration: f64) {
+    fe.conditions.push(crate::scene::fe::FeCondition::Velocity {
+        set: set.into(),
+        dofs: 0b111,
+        velocity,
+        history: crate::scene::fe::History {
+            time: vec![0.0, duration, 1.01 * duration],
+            factor: vec![1.0, 1.0, 0.0],
+        },
+    });
+}
+
+/// A J2 steel bar of `kind` (0.1 × 0.02 × 0.02 m, `cells` × (cells/5)² hexahedra of 6
+/// tets), held at x = 0 and its end x = 0.1 m driven into it at 100 m/s for 400 µs (to 60 %
+/// of its length) and then held: it flows plastically and its elements shorten, their
+/// critical time step with them.
+pub fn fe_crushed_bar(kind: crate::scene::fe::ElementKind, cells: usize) -> Scene {
+    let across = (cells / 5).max(1);
+    let mut fe = crate::scene::fe::tet_block(
+        "bar",
+        [0.0; 3],
+        [0.1, 0.02, 0.02],
+        [cells, across, across],
+        kind,
+        j2_steel(),
+    )
+    .expect("a valid block");
+    fix(&mut fe, "xmin", 0b111);
+    drive(&mut fe, "xmax", [-100.0, 0.0, 0.0], 4e-4);
+    Scene {
+        fe,
+        ..Scene::default()
+    }
+}
+
+/// One T4 cube (0.1 m, 6 tets) held at z = 0, its top driven through its bottom at 2 km/s:
+/// an element inverts; the run must stop, naming it.
+pub fn fe_inverted_cube() -> Scene {
+    use crate::scene::fe::ElementKind;
+    let mut fe =
+        crate::scene::fe::tet_block("cube", [0.0; 3], [0.1; 3], [1, 1, 1], ElementKind::Tet4, j2_steel())
+            .expect("a valid block");
+    fix(&mut fe, "zmin", 0b111);
+    drive(&mut fe, "zmax", [0.0, 0.0, -2000.0], 1.0);
+    Scene {
+        fe,
+        ..Scene::default()
+    }
+}
+
+/// A thin J2 steel tube of shell4 elements (radius 30 mm, length 120 mm, wall 1 mm;
+/// `around` × `along` quads), its bottom ring clamped and its top ring driven down at
+/// 235 m/s (the soft missile's speed) for 204 µs (to 60 % of its length) and then held: the
+/// wall buckles and folds plastically. No
+/// self-contact yet (it comes with the pinballs): the folds may pass through each other.
+pub fn fe_crushed_tube(around: usize, along: usize) -> Scene {
+    use crate::scene::fe::{ElementKind, FePart, FeScene, NodeSet, ShellProps};
+    let (r, l) = (0.03, 0.12);
+    let mut nodes = vec![];
+    for j in 0..=along {
+        for i in 0..around {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / around as f64;
+            nodes.push([r * a.cos(), r * a.sin(), l * j as f64 / along as f64]);
+        }
+    }
+    let idx = |i: usize, j: usize| ((i % around) + around * j) as u32;
+    let mut conn = vec![];
+    for j in 0..along {
+        for i in 0..around {
+            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
+        }
+    }
+    let ring = |j: usize| (0..around).map(|i| idx(i, j)).collect::<Vec<_>>();
+    let mut fe = FeScene {
+        nodes,
+        parts: vec![FePart {
+            name: "tube".into(),
+            kind: ElementKind::Shell4,
+            material: j2_steel(),
+            connectivity: conn,
+            ids: vec![],
+            shell: Some(ShellProps {
+                thickness: 1e-3,
+                ..Default::default()
+            }),
+            rigid: None,
+        }],
+        node_sets: vec![
+            NodeSet {
+                name: "bottom".into(),
+                nodes: ring(0),
+            },
+            NodeSet {
+                name: "top".into(),
+                nodes: ring(along),
+            },
+        ],
+        ..Default::default()
+    };
+    fix(&mut fe, "bottom", 0b111_111);
+    fix(&mut fe, "top", 0b111_000);
+    drive(&mut fe, "top", [0.0, 0.0, -235.0], 0.4 * l / 235.0);
+    Scene {
+        fe,
+        ..Scene::default()
+    }
+}

@@ -8,10 +8,14 @@
 //! prints the table (docs/stability.md holds one, with the command); tests/stability.rs runs
 //! the small versions against [`Outcome::failures`]' thresholds. The FE, bridging and contact
 //! issues add their hard cases here; the finite elements' are free bars and plates at 0.9 of
-//! their critical time step and a stiffness ratio of 100 across a material interface.
+//! their critical time step, a stiffness ratio of 100 across a material interface, a bar and a
+//! thin tube crushed plastically (the critical time step following the elements: dt/dt_crit is
+//! measured at every step of a scene with finite elements, against the current elements), and
+//! an element driven to inversion, whose run must stop naming it.
 
 use super::scenes::{
-    big_on_small, drop_into_box, fe_bar, fe_bimaterial_bar, fe_plate, rattling_box, Impact,
+    big_on_small, drop_into_box, fe_bar, fe_bimaterial_bar, fe_crushed_bar, fe_crushed_tube,
+    fe_inverted_cube, fe_plate, rattling_box, Impact,
 };
 use crate::scene::fe::ElementKind;
 use crate::core::error::FracasError;
@@ -48,6 +52,9 @@ pub struct Case {
     /// 1: serial; more: a distributed run on that many ranks (threads of this process),
     /// compared with the serial run bit for bit.
     pub ranks: usize,
+    /// Words the error that must stop the run names (a case driven to a failure); None: the
+    /// run must reach its end.
+    pub stops_with: Option<&'static [&'static str]>,
 }
 
 /// What one case gave.
@@ -57,10 +64,19 @@ pub struct Outcome {
     pub name: String,
     /// DEs of the scene.
     pub des: usize,
+    /// Finite-element nodes of the scene.
+    pub fe_nodes: usize,
     /// Steps run.
     pub steps: u64,
+    /// Simulated time at the end [s].
+    pub time: f64,
     /// The error that stopped the run (NaN, guard, time step), if any.
     pub error: Option<String>,
+    /// The words that error must name ([`Case::stops_with`]).
+    pub stops_with: Option<&'static [&'static str]>,
+    /// dt at the end over dt at the start (scenes with finite elements: how far dt followed
+    /// the deforming elements) [-].
+    pub dt_change: Option<f64>,
     /// Largest dt/dt_crit of the run's steps ([`Simulation::worst_dt_ratio`]) over the
     /// policy's limit (dt_safety when adapting, 1 when stopping; 1: dt sat at its limit) [-].
     pub dt_ratio: f64,
@@ -87,11 +103,17 @@ impl Outcome {
     /// bits on 2 ranks.
     pub fn failures(&self) -> Vec<String> {
         let mut out = vec![];
-        if let Some(e) = &self.error {
-            out.push(format!("stopped: {e}"));
+        match (&self.error, self.stops_with) {
+            (Some(e), None) => out.push(format!("stopped: {e}")),
+            (Some(e), Some(words)) if !words.iter().all(|w| e.contains(w)) => {
+                out.push(format!("stopped by \"{e}\", which does not name {words:?}"))
+            }
+            (None, Some(words)) => out.push(format!("ran to its end: no error naming {words:?}")),
+            _ => {}
         }
-        // (1e-12: the rounding of dt/dt_crit/safety where dt sits at its limit)
-        if !(self.dt_ratio <= 1.0 + 1e-12) {
+        // (1e-12: the rounding of dt/dt_crit/safety where dt sits at its limit; a case driven
+        // to a failure is judged by its error alone)
+        if !(self.dt_ratio <= 1.0 + 1e-12) && self.stops_with.is_none() {
             out.push(format!(
                 "dt at {:.3} of its limit at a step",
                 self.dt_ratio
@@ -131,6 +153,7 @@ pub fn cases(size: Size) -> Vec<Case> {
         steps,
         opts,
         ranks,
+        stops_with: None,
     };
     let blocks = pick(2000, 4000);
     // the finite elements' cases: dt = 0.9·dt_crit at the start, kept (the stop policy: a
@@ -138,6 +161,11 @@ pub fn cases(size: Size) -> Vec<Case> {
     let at_limit = SimOptions {
         dt_safety: Some(0.9),
         dt_policy: Some(crate::scene::DtPolicy::Stop),
+        ..SimOptions::default()
+    };
+    // the crushed bars and tube: dt follows dt_crit as the elements shorten
+    let crushing = SimOptions {
+        dt_safety: Some(0.9),
         ..SimOptions::default()
     };
     vec![
@@ -221,6 +249,37 @@ pub fn cases(size: Size) -> Vec<Case> {
             at_limit,
             1,
         ),
+        case(
+            "J2 T4 bar crushed at 100 m/s to 60 % of its length, then held (adapting, 0.9)".into(),
+            fe_crushed_bar(ElementKind::Tet4, pick(10, 20) as usize),
+            pick(2000, 4000),
+            crushing.clone(),
+            1,
+        ),
+        case(
+            "J2 T10 bar crushed at 100 m/s to 60 % of its length, then held (adapting, 0.9)".into(),
+            fe_crushed_bar(ElementKind::Tet10, pick(5, 10) as usize),
+            pick(4000, 8000),
+            crushing.clone(),
+            1,
+        ),
+        case(
+            "J2 shell4 tube (r 30 mm, wall 1 mm) crushed at 235 m/s to 60 %, then held (adapting, 0.9; no self-contact yet)".into(),
+            fe_crushed_tube(pick(24, 48) as usize, pick(16, 32) as usize),
+            pick(600, 1200),
+            crushing,
+            1,
+        ),
+        Case {
+            stops_with: Some(&["element failure", "element id", "part \"cube\"", "invert"]),
+            ..case(
+                "a T4 cube crushed through itself at 2 km/s: stops naming the inverted element".into(),
+                fe_inverted_cube(),
+                10_000,
+                SimOptions::default(),
+                1,
+            )
+        },
         case(
             "the 200 m/s impact on 2 ranks".into(),
             impact(200.0, 200e9, 3.0).scene().0,
@@ -308,8 +367,12 @@ pub fn run(case: &Case) -> Outcome {
     let mut out = Outcome {
         name: case.name.clone(),
         des: case.scene.spheres.len(),
+        fe_nodes: case.scene.fe.nodes.len(),
         steps: 0,
+        time: 0.0,
         error: None,
+        stops_with: case.stops_with,
+        dt_change: None,
         dt_ratio: 0.0,
         momentum: None,
         balance: 0.0,
@@ -340,7 +403,16 @@ pub fn run(case: &Case) -> Outcome {
         speed: 0.0,
     };
     let mut sim = serial;
-    let chunk = case.scene.settings.check_interval.max(1);
+    // with finite elements, at every step the dt of its advance over the elements' exact
+    // dt_crit where it starts (the engine estimates it at its checks and trips on the bound of
+    // fe::tripwire between them)
+    let with_fe = !case.scene.fe.is_empty();
+    let chunk = if with_fe {
+        1
+    } else {
+        case.scene.settings.check_interval.max(1)
+    };
+    let dt0 = sim.dt();
     let result = if case.ranks > 1 {
         distributed(case, &opts)
     } else {
@@ -349,12 +421,22 @@ pub fn run(case: &Case) -> Outcome {
     // the serial run (the reference of a distributed case)
     while out.steps < case.steps && out.error.is_none() {
         let k = chunk.min(case.steps - out.steps);
+        // the elements' exact dt_crit at the positions the step advances from
+        let crit = if with_fe { sim.model().dt_crit() } else { 0.0 };
         match sim.run(k) {
             Ok(()) => out.steps += k,
             Err(e) => out.error = Some(e.to_string()),
         }
         track.sample(&sim);
+        if with_fe && out.error.is_none() {
+            // the dt of that advance (the step's check may have changed it)
+            track.dt_ratio = track.dt_ratio.max(sim.dt() / crit / limit);
+        }
     }
+    if with_fe {
+        out.dt_change = Some(sim.dt() / dt0);
+    }
+    out.time = sim.time();
     let mut last = sim;
     match result {
         Ok(Some(d)) => {
@@ -421,19 +503,22 @@ fn distributed(case: &Case, opts: &SimOptions) -> Result<Option<Simulation>, Fra
 /// The outcomes as a Markdown table (one row per case), with a verdict column.
 pub fn table(outcomes: &[Outcome]) -> String {
     let mut t = String::from(
-        "| case | DEs | steps | stopped by | dt/dt_crit / limit | momentum error | balance error | switching | max speed / bound | links broken | np 2 = np 1 | verdict | s |\n\
-         |---|--:|--:|---|--:|--:|--:|--:|--:|--:|---|---|--:|\n",
+        "| case | DEs | FE nodes | steps | t [s] | stopped by | dt/dt_crit / limit | dt end / start | momentum error | balance error | switching | max speed / bound | links broken | np 2 = np 1 | verdict | s |\n\
+         |---|--:|--:|--:|--:|---|--:|--:|--:|--:|--:|--:|--:|---|---|--:|\n",
     );
     let opt = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or("—".to_string(), f);
     for o in outcomes {
         let fails = o.failures();
         t += &format!(
-            "| {} | {} | {} | {} | {:.3} | {} | {:.1e} | {:.2e} | {:.3} | {} | {} | {} | {:.1} |\n",
+            "| {} | {} | {} | {} | {:.3e} | {} | {:.3} | {} | {} | {:.1e} | {:.2e} | {:.3} | {} | {} | {} | {:.1} |\n",
             o.name,
             o.des,
+            o.fe_nodes,
             o.steps,
+            o.time,
             o.error.as_deref().unwrap_or("—"),
             o.dt_ratio,
+            opt(o.dt_change, &|r| format!("{r:.3}")),
             opt(o.momentum, &|p| format!("{p:.1e}")),
             o.balance,
             o.switching,
@@ -460,8 +545,12 @@ mod tests {
         let ok = Outcome {
             name: "x".into(),
             des: 1,
+            fe_nodes: 0,
             steps: 1,
+            time: 0.0,
             error: None,
+            stops_with: None,
+            dt_change: None,
             dt_ratio: 1.0,
             momentum: Some(1e-15),
             balance: 1e-14,
@@ -490,5 +579,33 @@ mod tests {
                 "{what}: {fails:?}"
             );
         }
+    }
+
+    #[test]
+    fn a_case_driven_to_a_failure_passes_only_when_its_error_names_it() {
+        let words: &'static [&'static str] = &["element id", "inverted"];
+        let o = |error: Option<&str>| Outcome {
+            name: "x".into(),
+            des: 0,
+            fe_nodes: 8,
+            steps: 1,
+            time: 0.0,
+            error: error.map(String::from),
+            stops_with: Some(words),
+            dt_change: Some(1.0),
+            dt_ratio: 1.0,
+            momentum: None,
+            balance: 0.0,
+            switching: 0.0,
+            speed: 0.0,
+            broken: None,
+            identical: None,
+            seconds: 0.0,
+        };
+        assert!(o(Some("element failure: tet4 element id 3 of part \"c\" inverted")).failures().is_empty());
+        let f = o(Some("NaN in the forces")).failures();
+        assert!(f.len() == 1 && f[0].contains("does not name"), "{f:?}");
+        let f = o(None).failures();
+        assert!(f.len() == 1 && f[0].contains("ran to its end"), "{f:?}");
     }
 }

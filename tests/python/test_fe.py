@@ -93,3 +93,62 @@ def test_a_gmsh_mesh_becomes_parts_and_node_sets(tmp_path):
     sim.run(100)
     assert sim.fe.num_elements > 50
     assert sim.fe.displacements[:, 2].min() < 0
+
+
+def test_the_mesh_helpers_make_parts_of_the_right_mass_and_named_sets(tmp_path):
+    pytest.importorskip("gmsh")
+    from fracas import mesh
+
+    rho, t = STEEL["density"], 2e-3
+    # a T10 box: the lumped masses sum to ρV exactly; the face sets lie on their faces
+    scene = fracas.Scene()
+    path = mesh.box(tmp_path / "box.msh", (0.2, 0.05, 0.04), h=0.02, order=2)
+    scene.add_fe_mesh(path, {"block": dict(material=STEEL)})
+    assert {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"} <= set(scene.node_sets)
+    sim = fracas.Simulation(scene)
+    assert sim.fe.parts()[0]["kind"] == "tet10"
+    assert abs(sim.fe.masses.sum() / (rho * 0.2 * 0.05 * 0.04) - 1) < 1e-12
+    # a T4 cylinder: the tets inscribe the circle, the volume of a polygon of n ≥ 15 sides
+    # (h = 0.02 on 2π·0.05) is 0.97–1 of πr²L
+    scene = fracas.Scene()
+    scene.add_fe_mesh(mesh.cylinder(tmp_path / "cyl.msh", 0.05, 0.2, h=0.02), {"cylinder": dict(material=STEEL)})
+    ratio = fracas.Simulation(scene).fe.masses.sum() / (rho * np.pi * 0.05**2 * 0.2)
+    assert 0.97 < ratio < 1.0, ratio
+    # a plate of 10 × 5 quads (or 100 triangles): ρ·t·A
+    for quads, kind, count in [(True, "shell4", 50), (False, "shell3", 100)]:
+        scene = fracas.Scene()
+        path = mesh.plate(tmp_path / f"plate{quads}.msh", (1.0, 0.5), h=0.1, quads=quads)
+        scene.add_fe_mesh(path, {"plate": dict(material=STEEL, thickness=t)})
+        assert {"xmin", "xmax", "ymin", "ymax"} <= set(scene.node_sets)
+        sim = fracas.Simulation(scene)
+        assert sim.fe.parts()[0]["kind"] == kind and sim.fe.num_elements == count
+        assert abs(sim.fe.masses.sum() / (rho * t * 0.5) - 1) < 1e-12
+    with pytest.raises(ValueError, match="h = -0.1"):
+        mesh.plate(tmp_path / "bad.msh", (1.0, 0.5), h=-0.1)
+    with pytest.raises(ValueError, match="order = 3"):
+        mesh.box(tmp_path / "bad.msh", (1.0, 1.0, 1.0), h=0.5, order=3)
+
+
+def test_a_mesh_helper_tube_crushed_at_its_top_yields_and_keeps_its_energy_balance(tmp_path):
+    pytest.importorskip("gmsh")
+    from fracas import mesh
+
+    r, length, t = 0.05, 0.2, 1.5e-3
+    path = mesh.tube(tmp_path / "tube.msh", r, length, h=0.01)
+    j2 = dict(STEEL, yield_stress=300e6, hardening_modulus=1e9)
+    scene = fracas.Scene()
+    scene.add_fe_mesh(path, {"tube": dict(material=j2, thickness=t)})
+    scene.fix("bottom")
+    scene.impose_velocity("top", (0.0, 0.0, -50.0))
+    sim = fracas.Simulation(scene, track_energy=True)
+    n_around = round(2 * np.pi * r / 0.01)
+    assert sim.fe.num_elements == n_around * round(length / 0.01)
+    # the polygon of the rings: perimeter 2n·r·sin(π/n)
+    perimeter = 2 * n_around * r * np.sin(np.pi / n_around)
+    assert abs(sim.fe.masses.sum() / (STEEL["density"] * t * perimeter * length) - 1) < 1e-12
+    steps = int(0.1 * length / 50.0 / sim.dt)  # 10 % shortening
+    sim.run(steps)
+    assert np.isfinite(sim.fe.positions).all()
+    assert sim.fe.plastic_strains("tube").max() > 1e-3
+    e = sim.energy()
+    assert e["plastic"] > 0 and abs(e["balance_error"]) < 5e-3, e
