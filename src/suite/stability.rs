@@ -97,6 +97,33 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// The outcome of a case before its first step: `des` DEs, `fe_nodes` FE nodes.
+    fn start(
+        name: String,
+        des: usize,
+        fe_nodes: usize,
+        stops_with: Option<&'static [&'static str]>,
+    ) -> Outcome {
+        Outcome {
+            name,
+            des,
+            fe_nodes,
+            steps: 0,
+            time: 0.0,
+            error: None,
+            stops_with,
+            dt_change: None,
+            dt_ratio: 0.0,
+            momentum: None,
+            balance: 0.0,
+            switching: 0.0,
+            speed: 0.0,
+            broken: None,
+            identical: None,
+            seconds: 0.0,
+        }
+    }
+
     /// The thresholds this outcome misses (empty: it passes): no error, dt within the policy's
     /// limit after every check, momentum
     /// within [`MOMENTUM`], balance within [`BALANCE`], speeds within their bound, the same
@@ -364,24 +391,12 @@ fn broken(sim: &Simulation) -> Option<f64> {
 /// serially, comparing the final states).
 pub fn run(case: &Case) -> Outcome {
     let start = Instant::now();
-    let mut out = Outcome {
-        name: case.name.clone(),
-        des: case.scene.spheres.len(),
-        fe_nodes: case.scene.fe.nodes.len(),
-        steps: 0,
-        time: 0.0,
-        error: None,
-        stops_with: case.stops_with,
-        dt_change: None,
-        dt_ratio: 0.0,
-        momentum: None,
-        balance: 0.0,
-        switching: 0.0,
-        speed: 0.0,
-        broken: None,
-        identical: None,
-        seconds: 0.0,
-    };
+    let mut out = Outcome::start(
+        case.name.clone(),
+        case.scene.spheres.len(),
+        case.scene.fe.nodes.len(),
+        case.stops_with,
+    );
     let opts = SimOptions {
         track_energy: true,
         ..case.opts.clone()
@@ -585,22 +600,10 @@ mod tests {
     fn a_case_driven_to_a_failure_passes_only_when_its_error_names_it() {
         let words: &'static [&'static str] = &["element id", "inverted"];
         let o = |error: Option<&str>| Outcome {
-            name: "x".into(),
-            des: 0,
-            fe_nodes: 8,
-            steps: 1,
-            time: 0.0,
             error: error.map(String::from),
-            stops_with: Some(words),
             dt_change: Some(1.0),
             dt_ratio: 1.0,
-            momentum: None,
-            balance: 0.0,
-            switching: 0.0,
-            speed: 0.0,
-            broken: None,
-            identical: None,
-            seconds: 0.0,
+            ..Outcome::start("x".into(), 0, 8, Some(words))
         };
         assert!(o(Some("element failure: tet4 element id 3 of part \"c\" inverted")).failures().is_empty());
         let f = o(Some("NaN in the forces")).failures();

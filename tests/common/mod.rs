@@ -101,8 +101,13 @@ pub fn process_cpu_s() -> f64 {
     }
 }
 
-/// Writes `text` to docs/validation/`file` (the data of the validation plots).
+/// Writes `text` to docs/validation/`file` (the data of the validation plots) when
+/// FRACAS_WRITE_VALIDATION is set (`benches/fe_accuracy_cost.py` says how), so that a plain test
+/// run leaves the tracked files as they are.
 pub fn write_validation(file: &str, text: &str) {
+    if std::env::var_os("FRACAS_WRITE_VALIDATION").is_none() {
+        return;
+    }
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/validation");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join(file), text).unwrap();

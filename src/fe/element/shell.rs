@@ -1474,7 +1474,7 @@ mod tests {
                 }
             }
         }
-        // clamped at x = 0; the drilling rotations (no stiffness) held everywhere
+        // clamped at x = 0; the drilling rotations (their penalty is no part of the beam) held everywhere
         let free: Vec<usize> = (0..dof).filter(|&j| j / 6 >= 2 && j % 6 != 5).collect();
         let kf = nalgebra::DMatrix::from_fn(free.len(), free.len(), |i, j| k[(free[i], free[j])]);
         let p = 100.0;
