@@ -137,8 +137,12 @@ impl Model {
         match c.policy {
             DtPolicy::Adapt if h.dt_crit.is_finite() => {
                 let target = safety * h.dt_crit;
-                if !(c.dt <= target && c.dt >= LOW * target) {
-                    let dt = if c.dt > target {
+                // a tripped check leaves dt at most SET·target: the finite elements' tripwire
+                // bounds dt_crit from below, so dt at its limit would trip it again at the
+                // next step of any deformation (the DEs' trips cut to SET·target anyway)
+                let headroom = tripped && c.dt > SET * target;
+                if headroom || !(c.dt <= target && c.dt >= LOW * target) {
+                    let dt = if c.dt > SET * target {
                         SET * target
                     } else {
                         (SET * target).min(RISE * c.dt)

@@ -77,7 +77,8 @@ fn fifty() -> u64 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DtPolicy {
     /// dt follows the estimate (YADE's GlobalStiffnessTimeStepper habit): it is kept within
-    /// [0.8, 1]·safety·dt_crit, cut to 0.9·safety·dt_crit when above, raised towards it by
+    /// [0.8, 1]·safety·dt_crit, cut to 0.9·safety·dt_crit when above (or above that at a
+    /// check a tripwire called: [`crate::fe::tripwire`]'s bound), raised towards it by
     /// at most 10 % per check when below (a scene whose stiffness does not change keeps its
     /// first dt, and its bits).
     Adapt,
