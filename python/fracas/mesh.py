@@ -230,7 +230,6 @@ def tube(
         gmsh.model.mesh.setTransfiniteCurve(ring, around + 1)
         top = [t for d, t in out if d == 1 and t != ring]
         surfaces = [t for d, t in out if d == 2]
-        gmsh.model.occ.synchronize()
         _name(gmsh, 2, surfaces, name)
         _name(gmsh, 1, [ring], "bottom")
         _name(gmsh, 1, top[:1], "top")

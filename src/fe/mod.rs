@@ -202,7 +202,7 @@ pub struct FeSystem {
     /// Rigid parts.
     pub bodies: Vec<RigidBody>,
     /// The configuration of the last critical-time-step estimate ([`tripwire`]).
-    anchor: Option<tripwire::Anchor>,
+    anchor: tripwire::Anchor,
     /// The elements' critical time step at t = 0 (the reference of [`COLLAPSE`]) [s].
     pub dt_crit0: f64,
 }
@@ -237,7 +237,7 @@ pub struct FeState {
     #[serde(default)]
     pub rigid: Vec<RigidState>,
     /// The time-step tripwire's anchor ([`tripwire`]).
-    pub anchor: Option<tripwire::Anchor>,
+    pub anchor: tripwire::Anchor,
 }
 
 impl FeSystem {
@@ -327,6 +327,10 @@ impl FeSystem {
         });
         s.apply_conditions(fe)?;
         s.dt_crit0 = s.critical().0;
+        s.anchor = tripwire::Anchor {
+            dt_crit: s.dt_crit0,
+            pos: s.pos.clone(),
+        };
         Ok(s)
     }
 
@@ -493,7 +497,7 @@ impl FeSystem {
             && st.shells.len() == self.groups.len()
             && st.eroded.len() == self.groups.len()
             && st.rigid.len() == self.bodies.len()
-            && st.anchor.as_ref().is_none_or(|a| a.pos.len() == n)
+            && st.anchor.pos.len() == n
             && self.groups.iter().enumerate().all(|(k, g)| {
                 st.points[k].len() == g.pts.len()
                     && st.shells[k].len() == g.shell.len()
@@ -916,26 +920,20 @@ impl Subsystem for FeSystem {
     }
 
     /// The [`tripwire`]'s bound from the elements' relative motion since the last estimate
-    /// (None: no deformable element, or no motion); the first call anchors it.
+    /// (None: no deformable element, or no motion).
     fn formed_dt_crit(&mut self) -> Option<f64> {
         let wave = self
             .groups
             .iter()
             .filter(|g| !g.rigid && !g.is_empty())
-            .map(|g| ((g.mat.lambda + 2.0 * g.mat.mu) / g.mat.density).sqrt())
+            .map(|g| g.mat.wave_speed())
             .fold(0.0, f64::max);
         if wave == 0.0 {
             return None;
         }
-        if self.anchor.is_none() {
-            self.anchor = Some(tripwire::Anchor {
-                dt_crit: self.critical().0,
-                pos: self.pos.clone(),
-            });
-        }
-        let anchor = self.anchor.as_ref().expect("anchored");
-        let motion = tripwire::largest_relative_motion(&self.groups, &self.pos, &anchor.pos);
-        (motion != 0.0).then(|| tripwire::bound(anchor, motion, wave))
+        let a = &self.anchor;
+        let motion = tripwire::largest_relative_motion(&self.groups, &self.pos, &a.pos);
+        (motion != 0.0).then(|| tripwire::bound(a, motion, wave))
     }
 
     fn health(&mut self) -> Health {
@@ -952,18 +950,8 @@ impl Subsystem for FeSystem {
         }
         let dt_crit = self.dt_crit();
         // the tripwire's new anchor
-        match &mut self.anchor {
-            Some(a) => {
-                a.dt_crit = dt_crit;
-                a.pos.clone_from(&self.pos);
-            }
-            None => {
-                self.anchor = Some(tripwire::Anchor {
-                    dt_crit,
-                    pos: self.pos.clone(),
-                })
-            }
-        }
+        self.anchor.dt_crit = dt_crit;
+        self.anchor.pos.clone_from(&self.pos);
         Health {
             dt_crit,
             fastest,
@@ -975,7 +963,7 @@ impl Subsystem for FeSystem {
         let wave = self
             .groups
             .iter()
-            .map(|g| ((g.mat.lambda + 2.0 * g.mat.mu) / g.mat.density).sqrt())
+            .map(|g| g.mat.wave_speed())
             .fold(0.0, f64::max);
         let now = self.vel.iter().map(|v| norm2(*v).sqrt()).fold(0.0, f64::max);
         wave + now.max(self.imposed_speed)

@@ -15,8 +15,9 @@
 //!
 //! The bound is conservative (a rigid rotation counts as relative motion); the stability
 //! suite measures the exact dt/dt_crit at every step of its crushing cases against it. The
-//! anchor (x̂, dt_crit(x̂)) is set at every estimate of the subsystem ([`Subsystem::health`]
-//! at the checks) and carried by checkpoints, so a restarted run trips at the same steps.
+//! anchor (x̂, dt_crit(x̂)) is the configuration at t = 0, then of every estimate of the
+//! subsystem ([`Subsystem::health`] at the checks), and is carried by checkpoints, so a
+//! restarted run trips at the same steps.
 //!
 //! [`Subsystem::health`]: crate::system::Subsystem::health
 
@@ -25,7 +26,7 @@ use crate::core::vec3::{norm2, sub, V3};
 use rayon::prelude::*;
 
 /// The configuration of the last estimate of the elements' critical time step.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Anchor {
     /// The elements' critical time step at `pos` [s].
     pub dt_crit: f64,
@@ -102,7 +103,7 @@ mod tests {
         for kind in [ElementKind::Tet4, ElementKind::Tet10] {
             let (g, x0) = group_and_nodes(kind);
             let (dt0, _) = g.critical_dt(&x0);
-            let wave = ((g.mat.lambda + 2.0 * g.mat.mu) / g.mat.density).sqrt();
+            let wave = g.mat.wave_speed();
             let anchor = Anchor { dt_crit: dt0, pos: x0.clone() };
             let moved: Vec<V3> = x0.iter().map(|p| [p[0] + 0.3, p[1] - 0.2, p[2]]).collect();
             // (to the round-off of the coordinates, 0.3 m + 0.1 m)

@@ -149,6 +149,13 @@ pub struct Prepared {
     pub plate_modulus: f64,
 }
 
+impl Prepared {
+    /// Dilatational wave speed c_d = √((λ + 2μ)/ρ) [m/s].
+    pub fn wave_speed(&self) -> f64 {
+        ((self.lambda + 2.0 * self.mu) / self.density).sqrt()
+    }
+}
+
 impl SolidMat {
     /// A linear elastic material.
     pub fn elastic(density: f64, young: f64, poisson: f64) -> SolidMat {
@@ -177,8 +184,7 @@ impl SolidMat {
 
     /// Dilatational wave speed c_d = √((λ + 2μ)/ρ) [m/s].
     pub fn wave_speed(&self) -> f64 {
-        let p = self.prepare();
-        ((p.lambda + 2.0 * p.mu) / p.density).sqrt()
+        self.prepare().wave_speed()
     }
 
     /// Plate wave speed c_p = √(E/(ρ·(1 − ν²))) (shells) [m/s].

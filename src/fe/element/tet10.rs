@@ -715,7 +715,7 @@ mod tests {
             ("curved", curved(), 0.8483),
         ];
         for (mi, mat) in mats.iter().enumerate() {
-            let cd = ((mat.lambda + 2.0 * mat.mu) / mat.density).sqrt();
+            let cd = mat.wave_speed();
             for (name, x, want) in &cases {
                 let bound = Tet10::critical_dt(x, mat);
                 let exact = 2.0 / exact_omega2(x, mat).sqrt();

@@ -240,7 +240,7 @@ mod tests {
         // ν = 0.25: λ = μ
         let mat = SolidMat::elastic(2500.0, 25e9, 0.25).prepare();
         let h = (2.0f64 / 3.0).sqrt() * a;
-        let cd = ((mat.lambda + 2.0 * mat.mu) / mat.density).sqrt();
+        let cd = mat.wave_speed();
         let ratio = Tet4::critical_dt(&x, &mat) * cd / h;
         // the 12×12 element eigenvalue gives 0.671 (docs/fe.md §2); exactly √(9/20)
         assert!((ratio - 0.45f64.sqrt()).abs() < 1e-12, "{ratio}");
