@@ -3,6 +3,7 @@
 //! are documented where they are made: [`crate::de`] (the fixed-order sums) and
 //! [`crate::model`] (the trapezoidal balance).
 
+use crate::contact::ContactSystem;
 use crate::core::error::{FracasError, Result};
 use crate::de::records::PairRecords;
 use crate::de::DeSystem;
@@ -128,7 +129,9 @@ impl Simulation {
             interfaces,
             fe,
         } = scene;
-        let fe = FeSystem::new(&fe, settings.gravity)?;
+        let fe_sys = FeSystem::new(&fe, settings.gravity)?;
+        let contact = ContactSystem::new(&fe, &fe_sys)?;
+        let fe = fe_sys;
         let build = || {
             DeSystem::new(
                 materials,
@@ -158,6 +161,7 @@ impl Simulation {
         let mut model = Model {
             de,
             fe,
+            contact,
             settings,
             clock,
             energy: Energy::default(),
@@ -258,7 +262,9 @@ impl Simulation {
             fe,
             ..
         } = scene;
-        let fe = FeSystem::new(&fe, settings.gravity)?;
+        let fe_sys = FeSystem::new(&fe, settings.gravity)?;
+        let contact = ContactSystem::new(&fe, &fe_sys)?;
+        let fe = fe_sys;
         let build = || {
             DeSystem::from_records(
                 materials,
@@ -290,6 +296,7 @@ impl Simulation {
         let mut model = Model {
             de,
             fe,
+            contact,
             settings,
             clock,
             energy: run.energy,
@@ -478,6 +485,11 @@ impl Simulation {
     /// The model (subsystems, clock, energy accounts).
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The model, to take up a checkpoint's state.
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
     }
 
     /// Breaks the links `indices` (see [`DeSystem::break_links`]).

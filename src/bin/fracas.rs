@@ -192,13 +192,13 @@ fn summary(sim: &Simulation) -> String {
 /// ([`fracas::Energy`]), the balance error absolute (invariant − initial − switching, J) and
 /// relative to the largest term.
 const ENERGY_HEADER: &str =
-    "step,time_s,dt_s,dt_crit_s,kinetic_trans_J,kinetic_rot_J,elastic_J,friction_J,fracture_J,plastic_J,damping_J,gravity_work_J,imposed_work_J,pair_work_J,switching_J,balance_error_J,balance_error_rel\n";
+    "step,time_s,dt_s,dt_crit_s,kinetic_trans_J,kinetic_rot_J,elastic_J,friction_J,fracture_J,plastic_J,hourglass_J,contact_J,damping_J,gravity_work_J,imposed_work_J,pair_work_J,switching_J,balance_error_J,balance_error_rel\n";
 
 /// One row of `energy.csv`: the state of `s` (a rank's local simulation has the run's clock)
 /// with the energy accounts `e` (the run's).
 fn energy_line(s: &Simulation, e: &fracas::Energy) -> String {
     format!(
-        "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+        "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
         s.step_count(),
         s.time(),
         s.dt(),
@@ -209,6 +209,8 @@ fn energy_line(s: &Simulation, e: &fracas::Energy) -> String {
         e.friction,
         e.fracture,
         e.plastic,
+        e.hourglass,
+        e.contact,
         e.damping,
         e.gravity_work,
         e.imposed_work,
@@ -300,8 +302,8 @@ fn run(a: &RunArgs) -> Result<(), FracasError> {
     );
     if sim.tracks_energy() {
         println!(
-            "energy [J]: kinetic {:.6e} + {:.6e} rot, elastic {:.6e}, friction {:.6e}, fracture {:.6e}, plastic {:.6e}, damping {:.6e}, gravity work {:.6e}, imposed work {:.6e}, contact switching {:.6e}; balance error {:.3e} J ({:.3e} of the largest term, {:.6e} J)",
-            e.kinetic_trans, e.kinetic_rot, e.elastic, e.friction, e.fracture, e.plastic, e.damping, e.gravity_work, e.imposed_work, e.switching(), e.balance_absolute(), e.balance_error(), e.scale()
+            "energy [J]: kinetic {:.6e} + {:.6e} rot, elastic {:.6e}, friction {:.6e}, fracture {:.6e}, plastic {:.6e}, hourglass {:.6e}, contact {:.6e}, damping {:.6e}, gravity work {:.6e}, imposed work {:.6e}, contact switching {:.6e}; balance error {:.3e} J ({:.3e} of the largest term, {:.6e} J)",
+            e.kinetic_trans, e.kinetic_rot, e.elastic, e.friction, e.fracture, e.plastic, e.hourglass, e.contact, e.damping, e.gravity_work, e.imposed_work, e.switching(), e.balance_absolute(), e.balance_error(), e.scale()
         );
     }
     println!(

@@ -17,9 +17,10 @@ use crate::core::vec3::{add, cross, dot, scale, sub, V3};
 use crate::scene::fe::{History, RigidMotion, RigidSpec};
 
 /// 3×3 matrix, rows.
-type M3 = [[f64; 3]; 3];
+pub type M3 = [[f64; 3]; 3];
 
-fn mul(a: &M3, v: V3) -> V3 {
+/// a·v.
+pub fn mul(a: &M3, v: V3) -> V3 {
     [dot(a[0], v), dot(a[1], v), dot(a[2], v)]
 }
 
@@ -29,6 +30,13 @@ fn mul_t(a: &M3, v: V3) -> V3 {
 
 fn matmul(a: &M3, b: &M3) -> M3 {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+/// r·a·rᵀ.
+fn conjugate(r: &M3, a: &M3) -> M3 {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| (0..3).map(|k| r[i][k] * (0..3).map(|l| a[k][l] * r[j][l]).sum::<f64>()).sum())
+    })
 }
 
 fn inverse(a: &M3) -> Option<M3> {
@@ -98,6 +106,19 @@ pub struct RigidState {
     pub momentum: V3,
     /// Rotation, rows.
     pub rotation: M3,
+}
+
+/// A free body's velocities after a kick ([`RigidBody::free_kick`]).
+#[derive(Debug, Clone, Copy)]
+pub struct FreeKick {
+    /// v_{n+½} [m/s].
+    pub velocity: V3,
+    /// L_{n+½} [kg·m²/s].
+    pub momentum: V3,
+    /// ω_{n+½} [rad/s].
+    pub angular_velocity: V3,
+    /// R·I⁻¹·Rᵀ in the mid-step frame [1/(kg·m²)].
+    pub inv_inertia: M3,
 }
 
 /// What one predict phase of the bodies gives the energy accounts [J].
@@ -217,18 +238,10 @@ impl RigidBody {
                     - ke(v_old, w_old, l_old);
             }
             None => {
-                let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
-                for &i in &self.nodes {
-                    let i = i as usize;
-                    f = add(f, force[i]);
-                    tq = add(tq, add(cross(sub(pos[i], self.centre), force[i]), torque[i]));
-                }
-                let l_old = self.momentum;
-                self.velocity = add(v_old, scale(add(scale(f, 1.0 / self.mass), g), h));
-                self.momentum = add(l_old, scale(tq, h));
-                // the inertia in the mid-step frame R_{n+½} ≈ exp(ω_{n−½}·dt/2)·R_n
-                let r = matmul(&rotation(scale(w_old, 0.5 * dt)), &self.rotation);
-                self.angular_velocity = mul(&r, mul(&self.inv_inertia, mul_t(&r, self.momentum)));
+                let free = self.free_kick(pos, force, torque, g, dt, h);
+                self.velocity = free.velocity;
+                self.momentum = free.momentum;
+                self.angular_velocity = free.angular_velocity;
                 k.gravity = (
                     self.mass * dot(g, scale(v_old, 0.5 * h)),
                     self.mass * dot(g, scale(self.velocity, 0.5 * h)),
@@ -244,6 +257,35 @@ impl RigidBody {
             vel[i] = add(self.velocity, cross(self.angular_velocity, sub(pos[i], self.centre)));
         }
         k
+    }
+
+    /// What [`RigidBody::kick`] gives a body in free flight from the node forces `force`,
+    /// torques `torque` at `pos`, without changing it (the contact's multipliers predict with
+    /// it): v_{n+½}, L_{n+½}, ω_{n+½} and the inverse inertia of the mid-step frame, through
+    /// which ω follows L linearly.
+    #[allow(clippy::too_many_arguments)]
+    pub fn free_kick(&self, pos: &[V3], force: &[V3], torque: &[V3], g: V3, dt: f64, h: f64) -> FreeKick {
+        let (mut f, mut tq) = ([0.0; 3], [0.0; 3]);
+        for &i in &self.nodes {
+            let i = i as usize;
+            f = add(f, force[i]);
+            tq = add(tq, add(cross(sub(pos[i], self.centre), force[i]), torque[i]));
+        }
+        let momentum = add(self.momentum, scale(tq, h));
+        // the inertia in the mid-step frame R_{n+½} ≈ exp(ω_{n−½}·dt/2)·R_n
+        let r = matmul(&rotation(scale(self.angular_velocity, 0.5 * dt)), &self.rotation);
+        let inv = conjugate(&r, &self.inv_inertia);
+        FreeKick {
+            velocity: add(self.velocity, scale(add(scale(f, 1.0 / self.mass), g), h)),
+            momentum,
+            angular_velocity: mul(&r, mul(&self.inv_inertia, mul_t(&r, momentum))),
+            inv_inertia: inv,
+        }
+    }
+
+    /// I⁻¹ in the current frame, R·I⁻¹·Rᵀ [1/(kg·m²)].
+    pub fn world_inverse_inertia(&self) -> M3 {
+        conjugate(&self.rotation, &self.inv_inertia)
     }
 
     /// I·ω with I in the current frame.

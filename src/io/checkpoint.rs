@@ -3,7 +3,7 @@
 //! `beam_pairs` the bars' rows), `link_counts` (u32 n×2: each DE's cohesive links at t = 0 and
 //! broken), `pair_records` (u8: the DE subsystem's [`PairRecords`] — contacts in force, every
 //! store's pairs with constants and history, the rupture logs — postcard-encoded, every float
-//! bit for bit), `energy` (f64 1×18, [`Energy::to_row`]) and, in the header, the run counters
+//! bit for bit), `energy` (f64 1×19, [`Energy::to_row`]) and, in the header, the run counters
 //! (`run`: step, time, dt, dt_crit, energy tracking, `layout`). Restarting rebuilds the
 //! neighbour lists, re-attaches the history and continues bit-identically (see
 //! [`Simulation::resume`]).
@@ -19,7 +19,7 @@ use std::path::Path;
 
 /// Layout of the checkpoint arrays this version writes (1: the per-store arrays of fracas
 /// before the pair records; 5: the FE state with its time-step tripwire's anchor).
-const LAYOUT: u32 = 5;
+const LAYOUT: u32 = 6;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 struct RunMeta {
@@ -51,6 +51,11 @@ pub fn write_checkpoint(sim: &Simulation, path: &Path) -> Result<()> {
     if !scene.fe.is_empty() {
         let st = postcard::to_allocvec(&sim.fe().state()).expect("the FE state serialises");
         w.u8s("fe_state", &st);
+    }
+    if sim.model().contact.spec.is_some() {
+        let st = postcard::to_allocvec(&sim.model().contact.state())
+            .expect("the contact state serialises");
+        w.u8s("contact_state", &st);
     }
     let counts: Vec<[u32; 2]> = (0..scene.spheres.len())
         .map(|k| de.row(k).link_counts)
@@ -101,7 +106,7 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
     let bytes = r.u8s("pair_records", None)?;
     let records: PairRecords = postcard::from_bytes(&bytes)
         .map_err(|e| r.error(format!("pair_records cannot be decoded: {e}")))?;
-    let [e] = r.f64_rows::<18>("energy", Some(1))?[..] else {
+    let [e] = r.f64_rows::<19>("energy", Some(1))?[..] else {
         unreachable!("one row checked")
     };
     let state = RunState {
@@ -127,6 +132,11 @@ pub fn read_checkpoint(path: &Path, threads: Option<usize>) -> Result<Simulation
     let mut sim = Simulation::resume(scene, &counts, records, state, threads, true)?;
     if let Some(st) = fe_state {
         sim.fe_mut().restore(st)?;
+    }
+    if r.has("contact_state") {
+        let st = postcard::from_bytes(&r.u8s("contact_state", None)?)
+            .map_err(|e| r.error(format!("contact_state cannot be decoded: {e}")))?;
+        sim.model_mut().contact.restore(st);
     }
     sim.estimate_dt_crit();
     Ok(sim)

@@ -11,12 +11,13 @@
 //! step's forces and the forward half of the last step's (carried); this step's forward half
 //! waits for the next balance. The kinetic energy changes by exactly these works. The back
 //! halves of the first step (x_{−1} → x_0) are part of the initial state. The balance then reads kinetic + elastic +
-//! friction + fracture + plastic + hourglass + damping − gravity work − imposed work − switching =
+//! friction + fracture + plastic + hourglass + contact + damping − gravity work − imposed work − switching =
 //! constant, to round-off ([`crate::state::energy::Energy`]).
 
 mod stability;
 pub use stability::CheckSchedule;
 
+use crate::contact::{ContactFacts, ContactSystem};
 use crate::de::{DeFacts, DeSystem};
 use crate::fe::{FeFacts, FeSystem};
 use crate::scene::{DtPolicy, Settings};
@@ -63,6 +64,8 @@ pub struct ModelFacts {
     pub de: DeFacts,
     /// The FE subsystem's facts.
     pub fe: FeFacts,
+    /// The contact's facts.
+    pub contact: ContactFacts,
     /// Velocity corrections declared between predict and finish (bridging zones); none yet.
     pub velocity_corrections: usize,
 }
@@ -74,6 +77,8 @@ pub struct Model {
     pub de: DeSystem,
     /// The finite elements (empty in a DE-only scene).
     pub fe: FeSystem,
+    /// Contact between the DEs and the FE surfaces (empty without).
+    pub contact: ContactSystem,
     /// Scene-wide settings (dt filled in).
     pub settings: Settings,
     /// Step, time, dt.
@@ -96,6 +101,7 @@ impl Model {
         ModelFacts {
             de: self.de.facts(),
             fe: self.fe.facts(),
+            contact: self.contact.facts(),
             velocity_corrections: 0,
         }
     }
@@ -110,29 +116,36 @@ impl Model {
         [&mut self.de, &mut self.fe]
     }
 
-    /// The smallest critical time step of the subsystems [s].
+    /// The smallest critical time step of the subsystems and of the contact's penalty springs [s].
     pub fn dt_crit(&self) -> f64 {
         self.subsystems()
             .iter()
             .map(|s| s.dt_crit())
-            .fold(f64::INFINITY, f64::min)
+            .fold(self.contact.dt_crit(&self.de.spheres, &self.fe), f64::min)
     }
 
-    /// The smallest of the subsystems' [`Subsystem::formed_dt_crit`] (None: no stiffness
-    /// rose at this step's force stages) [s].
+    /// The smallest of the subsystems' [`Subsystem::formed_dt_crit`] and the contact's springs
+    /// that formed (None: no stiffness rose at this step's force stages) [s].
     pub fn formed_dt_crit(&mut self) -> Option<f64> {
+        let contact = self.contact.formed_dt_crit(&self.de.spheres, &self.fe);
         self.subsystems_mut()
             .into_iter()
             .filter_map(|s| s.formed_dt_crit())
+            .chain(contact)
             .reduce(f64::min)
     }
 
-    /// The worst of the subsystems' health reports.
+    /// The worst of the subsystems' health reports (the contact's springs in dt_crit).
     pub fn health(&mut self) -> Health {
-        self.subsystems_mut()
+        let mut h = self
+            .subsystems_mut()
             .into_iter()
             .map(|s| s.health())
-            .fold(Health::default(), Health::worse)
+            .fold(Health::default(), Health::worse);
+        h.dt_crit = h
+            .dt_crit
+            .min(self.contact.dt_crit(&self.de.spheres, &self.fe));
+        h
     }
 
     /// The fastest wave, current and imposed speed of the subsystems [m/s].
@@ -176,6 +189,7 @@ impl Model {
         en.friction += e.friction;
         en.fracture += e.fracture;
         en.plastic += e.plastic;
+        en.contact += e.contact;
         en.hourglass = e.hourglass;
         en.gravity_work += e.gravity_work + en.carried[0];
         en.damping += e.damping + en.carried[1];

@@ -792,10 +792,10 @@ impl<C: Comm> Distributed<C> {
             [local.kinetic_trans, local.kinetic_rot, local.elastic] = self.last_state_energy;
         }
         let e = add_energy(&self.energy_before, &local);
-        let v: [f64; 18] = self
+        let v: [f64; 19] = self
             .sum_over_ranks(&e.to_row())
             .try_into()
-            .expect("17 terms");
+            .expect("19 terms");
         let [initial, pair_initial] = self.initial.unwrap_or_default();
         Energy {
             initial,
@@ -904,6 +904,7 @@ fn cumulative(e: &Energy) -> Energy {
         friction: e.friction,
         fracture: e.fracture,
         plastic: e.plastic,
+        contact: e.contact,
         damping: e.damping + e.carried[1],
         gravity_work: e.gravity_work + e.carried[0],
         imposed_work: e.imposed_work + e.carried[2],
@@ -921,6 +922,7 @@ fn add_energy(a: &Energy, b: &Energy) -> Energy {
         friction: a.friction + b.friction,
         fracture: a.fracture + b.fracture,
         plastic: a.plastic + b.plastic,
+        contact: a.contact + b.contact,
         damping: a.damping + b.damping,
         gravity_work: a.gravity_work + b.gravity_work,
         imposed_work: a.imposed_work + b.imposed_work,

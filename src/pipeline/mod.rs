@@ -11,7 +11,9 @@
 //! corrections → finish when a bridging zone corrects velocities in between), then the
 //! end-of-step stages (moving walls) ([`Pipeline::advance`]).
 
+use crate::contact::ContactStage;
 use crate::core::error::Result;
+use crate::core::vec3::norm2;
 use crate::de::DeStage;
 use crate::fe::FeStage;
 use crate::model::{Model, ModelFacts};
@@ -27,6 +29,8 @@ pub enum Stage {
     De(DeStage),
     /// A force stage of the FE subsystem.
     Fe(FeStage),
+    /// A stage of the DEs' contact with the FE surfaces.
+    Contact(ContactStage),
     /// The tripwire, and the stability check when one is due or tripped (items: checks
     /// made), made by the caller between [`Pipeline::forces`] and [`Pipeline::advance`].
     Check,
@@ -44,6 +48,7 @@ impl Stage {
         match self {
             Stage::De(s) => s.name(),
             Stage::Fe(s) => s.name(),
+            Stage::Contact(s) => s.name(),
             Stage::Check => "stability check",
             Stage::Integrate => "integrate",
             Stage::Predict => "predict velocities",
@@ -76,6 +81,10 @@ fn points(f: &ModelFacts) -> bool {
 
 fn de_forces(f: &ModelFacts) -> bool {
     sphere_contacts(f) || wall_contacts(f) || f.de.links + f.de.beams + f.de.interfaces > 0
+}
+
+fn fe_contact(f: &ModelFacts) -> bool {
+    f.contact.faces > 0 && f.de.spheres > 0
 }
 
 /// The rules, in step order. Every material pair has a contact law
@@ -114,8 +123,8 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         stage: Stage::De(DeStage::Gather),
-        when: "a DE force stage above",
-        admits: de_forces,
+        when: "a DE force stage above, or contact with FE surfaces",
+        admits: |f| de_forces(f) || fe_contact(f),
     },
     Rule {
         stage: Stage::Fe(FeStage::Elements),
@@ -128,9 +137,19 @@ pub const RULES: &[Rule] = &[
         admits: |f| f.fe.elements > 0,
     },
     Rule {
+        stage: Stage::Contact(ContactStage::Detect),
+        when: "DEs and FE surfaces with contact",
+        admits: fe_contact,
+    },
+    Rule {
         stage: Stage::Check,
         when: "points to move (the check every check_interval steps or on a contact formed)",
         admits: points,
+    },
+    Rule {
+        stage: Stage::Contact(ContactStage::Enforce),
+        when: "DEs and FE surfaces with contact",
+        admits: fe_contact,
     },
     Rule {
         stage: Stage::Integrate,
@@ -292,6 +311,25 @@ impl Pipeline {
             let items = match c.stage {
                 Stage::De(s) => m.de.run(s, ctx, e)?,
                 Stage::Fe(s) => m.fe.run(s, ctx)?,
+                Stage::Contact(ContactStage::Detect) => {
+                    let fastest = |v: &[crate::core::vec3::V3]| {
+                        v.iter().map(|x| norm2(*x)).fold(0.0, f64::max).sqrt()
+                    };
+                    let speed = fastest(&m.de.spheres.vel) + fastest(&m.fe.vel);
+                    m.contact
+                        .detect(&m.de.spheres, &m.fe.pos, 2.0 * ctx.dt * speed)
+                }
+                Stage::Contact(ContactStage::Enforce) => m.contact.enforce(
+                    &m.de.spheres,
+                    &mut m.de.force,
+                    &mut m.de.torque,
+                    &mut m.fe,
+                    m.settings.gravity,
+                    ctx.dt,
+                    ctx.dt_prev,
+                    ctx.track_energy,
+                    e,
+                ),
                 Stage::Check => 0, // (the caller's, between the two halves)
                 Stage::Integrate => integrate(m, Phase::Whole, ctx, e)?,
                 Stage::Predict => integrate(m, Phase::Predict, ctx, e)?,
@@ -358,6 +396,7 @@ mod tests {
         let f = ModelFacts {
             de,
             fe: Default::default(),
+            contact: Default::default(),
             velocity_corrections: corrections,
         };
         Pipeline::build(&f).stages.iter().map(|c| c.stage).collect()
@@ -462,10 +501,50 @@ mod tests {
     }
 
     #[test]
+    fn contact_stages_come_only_with_des_and_fe_surfaces_to_meet() {
+        let with = |spheres: usize, faces: usize| {
+            let f = ModelFacts {
+                de: DeFacts { spheres, ..DE },
+                fe: crate::fe::FeFacts {
+                    elements: 8,
+                    nodes: 9,
+                },
+                contact: crate::contact::ContactFacts { faces },
+                velocity_corrections: 0,
+            };
+            Pipeline::build(&f)
+                .stages
+                .iter()
+                .map(|c| c.stage)
+                .collect::<Vec<_>>()
+        };
+        let s = with(1, 8);
+        let (d, c, e, i) = (
+            s.iter()
+                .position(|&x| x == Stage::Contact(ContactStage::Detect)),
+            s.iter().position(|&x| x == Stage::Check),
+            s.iter()
+                .position(|&x| x == Stage::Contact(ContactStage::Enforce)),
+            s.iter().position(|&x| x == Stage::Integrate),
+        );
+        // detection on the state at t_n, the forces with the step's dt after the check
+        assert!(d < c && c < e && e < i, "{s:?}");
+        assert!(
+            s.contains(&Stage::De(DeStage::Gather)),
+            "the DEs' forces are reset: {s:?}"
+        );
+        for (spheres, faces) in [(0, 8), (1, 0)] {
+            let s = with(spheres, faces);
+            assert!(!s.iter().any(|x| matches!(x, Stage::Contact(_))), "{s:?}");
+        }
+    }
+
+    #[test]
     fn the_explanation_lists_every_rule_with_its_verdict() {
         let f = ModelFacts {
             de: DE,
             fe: Default::default(),
+            contact: Default::default(),
             velocity_corrections: 0,
         };
         let text = Pipeline::explain(&f);

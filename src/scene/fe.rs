@@ -316,6 +316,9 @@ pub struct FeScene {
     /// Conditions, applied in order.
     #[serde(default)]
     pub conditions: Vec<FeCondition>,
+    /// Contact between the DEs and the surfaces of FE parts (None: none).
+    #[serde(default)]
+    pub contact: Option<super::contact::ContactSpec>,
 }
 
 impl FeScene {
@@ -541,6 +544,10 @@ impl FeScene {
                 }
             }
         }
+        if let Some(c) = &self.contact {
+            let names: Vec<&str> = self.parts.iter().map(|p| p.name.as_str()).collect();
+            c.validate(&names)?;
+        }
         Ok(())
     }
 }
@@ -640,5 +647,6 @@ pub fn tet_block(
         node_ids: vec![],
         node_sets,
         conditions: vec![],
+        contact: None,
     })
 }

@@ -3,8 +3,8 @@
 /// Energy bookkeeping [J]. Kinetic and elastic energies are those at the time of the last force
 /// evaluation t_n (the kinetic energy in the leapfrog's conserved form ½·m·v_{n−½}·v_{n+½});
 /// the others are accumulated from the start. The balance reads
-/// kinetic + elastic + friction + fracture + plastic + hourglass + damping − gravity_work − imposed_work −
-/// switching = constant, to round-off.
+/// kinetic + elastic + friction + fracture + plastic + hourglass + contact + damping − gravity_work −
+/// imposed_work − switching = constant, to round-off.
 ///
 /// **Switching.** The leapfrog's kinetic energy changes by exactly the work of the forces in
 /// its own quadrature, ½·F_n·(v_{n−½} + v_{n+½})·h_n per step (h_n = ½·(dt_{n−1} + dt_n)):
@@ -37,6 +37,9 @@ pub struct Energy {
     /// Hourglass energy of the shells: stored in the stiffness form's springs at t_n, plus
     /// what the viscous form dissipated since the start.
     pub hourglass: f64,
+    /// Dissipated by the Lagrange-multiplier contacts of DEs and FE surfaces: the work their
+    /// normal forces take from the closing of gaps (inelastic at the contact, `crate::contact`).
+    pub contact: f64,
     /// Work done by gravity.
     pub gravity_work: f64,
     /// Work done by supports imposing velocities (blocked DOFs, moving walls).
@@ -58,8 +61,8 @@ pub struct Energy {
 impl Energy {
     /// Every field as one row (checkpoints, sums over ranks): kinetic trans, rot, elastic,
     /// friction, fracture, damping, gravity work, imposed work, initial, started (0/1),
-    /// carried ×3, plastic, pair work, pair initial, carried pair, hourglass.
-    pub fn to_row(&self) -> [f64; 18] {
+    /// carried ×3, plastic, pair work, pair initial, carried pair, hourglass, contact.
+    pub fn to_row(&self) -> [f64; 19] {
         let c = self.carried;
         [
             self.kinetic_trans,
@@ -80,11 +83,12 @@ impl Energy {
             self.pair_initial,
             c[3],
             self.hourglass,
+            self.contact,
         ]
     }
 
     /// The inverse of [`Energy::to_row`].
-    pub fn from_row(e: &[f64; 18]) -> Energy {
+    pub fn from_row(e: &[f64; 19]) -> Energy {
         Energy {
             kinetic_trans: e[0],
             kinetic_rot: e[1],
@@ -101,6 +105,7 @@ impl Energy {
             pair_work: e[14],
             pair_initial: e[15],
             hourglass: e[17],
+            contact: e[18],
         }
     }
 
@@ -121,6 +126,7 @@ impl Energy {
             + self.fracture
             + self.plastic
             + self.hourglass
+            + self.contact
             + self.damping
             - self.gravity_work
             - self.imposed_work
@@ -135,6 +141,7 @@ impl Energy {
             self.fracture,
             self.plastic,
             self.hourglass,
+            self.contact,
             self.damping,
             self.gravity_work.abs(),
             self.imposed_work.abs(),
@@ -144,9 +151,16 @@ impl Energy {
         .fold(f64::MIN_POSITIVE, f64::max)
     }
 
-    /// pair_work + elastic + friction + fracture + plastic + hourglass: what `switching` is the change of.
+    /// pair_work + elastic + friction + fracture + plastic + hourglass + contact: what
+    /// `switching` is the change of.
     pub fn pair_account(&self) -> f64 {
-        self.pair_work + self.elastic + self.friction + self.fracture + self.plastic + self.hourglass
+        self.pair_work
+            + self.elastic
+            + self.friction
+            + self.fracture
+            + self.plastic
+            + self.hourglass
+            + self.contact
     }
 
     /// Energy created (> 0) or taken (< 0) by the time discretisation of the pair forces since
