@@ -363,6 +363,20 @@ pub(super) mod view {
         d.set_item("hourglass", w.hourglass)?;
         Ok(d)
     }
+    pub fn contact<'py>(py: Python<'py>, s: &RSim) -> PyResult<Bound<'py, PyDict>> {
+        let r = &s.model().contact.report;
+        let d = PyDict::new(py);
+        d.set_item("rows", r.rows)?;
+        d.set_item("active", r.active)?;
+        d.set_item("sweeps", r.sweeps)?;
+        d.set_item("deepest", r.deepest)?;
+        let parts = PyDict::new(py);
+        for (g, f) in s.fe().desc.parts.iter().zip(&r.on_part) {
+            parts.set_item(&g.name, (f[0], f[1], f[2]))?;
+        }
+        d.set_item("on_part", parts)?;
+        Ok(d)
+    }
     pub fn critical_dt(s: &RSim) -> f64 {
         s.fe().critical().0
     }

@@ -541,6 +541,47 @@ impl Scene {
         super::fe::add_condition(&mut self.inner.fe, c)
     }
 
+    /// Contact between the DEs and the surfaces of FE parts (`parts`: their names, None: every
+    /// part), enforced by `method` "lagrange" (multipliers, no penetration) or "penalty" (factor
+    /// `penalty` of the faces' stiffness), with Coulomb `friction`; `None` as `method` removes it.
+    #[pyo3(signature = (parts = None, method = Some("lagrange"), penalty = 0.1, friction = 0.0))]
+    fn set_contact(
+        &mut self,
+        parts: Option<Vec<String>>,
+        method: Option<&str>,
+        penalty: f64,
+        friction: f64,
+    ) -> PyResult<()> {
+        use crate::scene::contact::{ContactMethod, ContactSpec};
+        let Some(method) = method else {
+            self.inner.fe.contact = None;
+            return Ok(());
+        };
+        let method = match method {
+            "lagrange" => ContactMethod::Lagrange,
+            "penalty" => ContactMethod::Penalty,
+            other => {
+                return Err(scene_err(
+                    "contact.method",
+                    format!("{other:?}"),
+                    "\"lagrange\" or \"penalty\"",
+                ))
+            }
+        };
+        let spec = ContactSpec {
+            parts: parts.unwrap_or_default(),
+            method,
+            penalty,
+            friction,
+        };
+        let old = self.inner.fe.contact.replace(spec);
+        if let Err(e) = self.inner.fe.validate() {
+            self.inner.fe.contact = old;
+            return Err(super::errors::to_py(e));
+        }
+        Ok(())
+    }
+
     /// Number of FE nodes and elements.
     #[getter]
     fn num_fe(&self) -> (usize, usize) {

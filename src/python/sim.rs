@@ -110,7 +110,8 @@ impl Simulation {
         self.inner.step_count()
     }
     /// Energy terms [J] at the last force evaluation: kinetic (trans, rot), elastic, and
-    /// accumulated friction, fracture, plastic, damping, gravity_work, imposed_work, pair_work
+    /// accumulated friction, fracture, plastic, hourglass, contact (the contact multipliers'
+    /// dissipation), damping, gravity_work, imposed_work, pair_work
     /// and `switching` (energy created by the time discretisation of the pair forces: contacts
     /// opening or closing between steps); `total` = kinetic + elastic; `created` (all the
     /// energy created, switching included, J), `balance_error_J` (created − switching: the
@@ -133,6 +134,8 @@ impl Simulation {
         d.set_item("friction", e.friction)?;
         d.set_item("fracture", e.fracture)?;
         d.set_item("plastic", e.plastic)?;
+        d.set_item("hourglass", e.hourglass)?;
+        d.set_item("contact", e.contact)?;
         d.set_item("damping", e.damping)?;
         d.set_item("gravity_work", e.gravity_work)?;
         d.set_item("imposed_work", e.imposed_work)?;

@@ -538,6 +538,12 @@ impl FeView {
     fn critical_dt(&self, py: Python<'_>) -> f64 {
         fe_view::critical_dt(&self.sim.borrow(py).inner)
     }
+    /// The DEs' contact with the FE surfaces at the last step: rows (DE–face pairs in reach),
+    /// active (carrying a force), sweeps (of the multipliers' solve), deepest (penetration over
+    /// the DE's radius at t_n), on_part (part name → force of the DEs on it [N]).
+    fn contact<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        fe_view::contact(py, &self.sim.borrow(py).inner)
+    }
     fn __repr__(&self, py: Python<'_>) -> String {
         let s = &self.sim.borrow(py).inner;
         format!(

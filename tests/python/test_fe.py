@@ -152,3 +152,30 @@ def test_a_mesh_helper_tube_crushed_at_its_top_yields_and_keeps_its_energy_balan
     assert sim.fe.plastic_strains("tube").max() > 1e-3
     e = sim.energy()
     assert e["plastic"] > 0 and abs(e["balance_error"]) < 5e-3, e
+
+
+def test_a_ball_meets_a_tet_block_by_contact_and_the_balance_books_it():
+    scene = fracas.Scene()
+    nodes, tets = cube_tets()
+    scene.add_fe_part("cube", "tet4", 0.1 * nodes, tets, STEEL)
+    scene.add_node_set("bottom", np.flatnonzero(nodes[:, 2] == 0))
+    scene.fix("bottom", "xyz")
+    ball = scene.add_material(young=210e9, poisson=0.3, frictionAngle=0.5, density=7850.0)
+    scene.add_spheres([[0.04, 0.06, 0.1 + 0.01 + 5e-4]], [0.01], ball, vel=[[0.0, 0.0, -2.0]])
+    with pytest.raises(fracas.SceneError, match="contact.method"):
+        scene.set_contact(method="sticky")
+    with pytest.raises(fracas.SceneError, match="contact.parts"):
+        scene.set_contact(parts=["nowhere"])
+    scene.set_contact(parts=["cube"], method="lagrange", friction=0.2)
+    sim = fracas.Simulation(scene, track_energy=True)
+    worst = 0.0
+    for _ in range(400):
+        sim.run(1)
+        worst = max(worst, sim.fe.contact()["deepest"])
+    c = sim.fe.contact()
+    e = sim.energy()
+    assert worst <= 1e-3, worst
+    assert e["contact"] > 0 and e["balance_error"] < 1e-9, e
+    assert set(c) == {"rows", "active", "sweeps", "deepest", "on_part"}
+    # the ball's momentum went into the block and its support: the DEs push the cube down
+    assert sim.de.velocities[0, 2] > -2.0
