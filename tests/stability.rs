@@ -210,6 +210,9 @@ fn the_stability_suite_passes_its_thresholds() {
         let fell = o.dt_change.unwrap();
         assert!(o.time > end && fell < 0.8, "{}: t {:e} s, dt end/start {fell}", o.name, o.time);
     }
+    // the contact's cases: the projectile on the DEs is a free system (its momentum checked)
+    let projectile = out.iter().find(|o| o.name.contains("projectile")).unwrap();
+    assert!(projectile.momentum.is_some(), "{}", projectile.name);
     // the cube driven to inversion stops, naming its element (checked by its failures());
     // every other case runs to its end
     let stopping: Vec<&_> = out.iter().filter(|o| o.stops_with.is_some()).collect();

@@ -465,3 +465,120 @@ pub fn fe_crushed_tube(around: usize, along: usize) -> Scene {
         ..Scene::default()
     }
 }
+
+/// Steel balls (R 10 mm, 3 × 3) dropped from 5–21 mm onto a free-edged shell plate (0.3 m,
+/// 5 mm, 6 × 6, its corners held), under gravity, bouncing on it by penalty contact: contacts
+/// opening and closing all run long.
+pub fn balls_on_a_plate() -> Scene {
+    use crate::scene::fe::{ElementKind, FeCondition, FePart, FeScene, NodeSet, ShellProps};
+    let (m, a, r) = (6usize, 0.3, 0.01);
+    let mut nodes = vec![];
+    for j in 0..=m {
+        for i in 0..=m {
+            nodes.push([a * i as f64 / m as f64, a * j as f64 / m as f64, 0.0]);
+        }
+    }
+    let idx = |i: usize, j: usize| (i + (m + 1) * j) as u32;
+    let mut conn = vec![];
+    for j in 0..m {
+        for i in 0..m {
+            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
+        }
+    }
+    let mut fe = FeScene {
+        nodes,
+        parts: vec![FePart {
+            name: "plate".into(),
+            kind: ElementKind::Shell4,
+            material: crate::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3),
+            connectivity: conn,
+            ids: vec![],
+            shell: Some(ShellProps {
+                thickness: 0.005,
+                ..Default::default()
+            }),
+            rigid: None,
+        }],
+        node_sets: vec![NodeSet {
+            name: "corners".into(),
+            nodes: vec![idx(0, 0), idx(m, 0), idx(0, m), idx(m, m)],
+        }],
+        contact: Some(crate::scene::contact::ContactSpec {
+            method: crate::scene::contact::ContactMethod::Penalty,
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    fe.conditions.push(FeCondition::Fix {
+        set: "corners".into(),
+        dofs: 0b11_1111,
+    });
+    let mut sc = Scene {
+        fe,
+        ..Scene::default()
+    };
+    sc.settings.gravity = [0.0, 0.0, -9.81];
+    let ball = sc.add_material(steel());
+    for k in 0..9u64 {
+        let (i, j) = (k % 3, k / 3);
+        let x = [
+            0.09 + 0.06 * i as f64 + 0.003 * j as f64,
+            0.09 + 0.06 * j as f64,
+            r + 0.0025 + 0.005 + 0.002 * k as f64,
+        ];
+        sc.add_sphere(k, x, r, ball);
+    }
+    sc
+}
+
+/// A rigid steel cube (40 mm, T4, free flight) at `speed` onto a free block of 8 × 8 × 4 DEs
+/// (R 5 mm, cubic lattice, frictional contacts, E 30 GPa), contact by Lagrange multipliers.
+pub fn projectile_on_des(speed: f64) -> Scene {
+    use crate::scene::fe::{tet_block, ElementKind, RigidMotion, RigidSpec};
+    let r = 0.005;
+    let mut fe = tet_block(
+        "projectile",
+        [-0.02, -0.02, 0.0005],
+        [0.02, 0.02, 0.0405],
+        [2, 2, 2],
+        ElementKind::Tet4,
+        crate::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3),
+    )
+    .expect("a valid block");
+    fe.parts[0].rigid = Some(RigidSpec {
+        motion: RigidMotion::Free {
+            velocity: [0.0, 0.0, -speed],
+            angular_velocity: [0.0; 3],
+        },
+        mass: None,
+        centre: None,
+        inertia: None,
+    });
+    fe.contact = Some(crate::scene::contact::ContactSpec::default());
+    let mut sc = Scene {
+        fe,
+        ..Scene::default()
+    };
+    let m = sc.add_material(FrictMat {
+        name: "stiff grain".into(),
+        young: 30e9,
+        poisson: 0.2,
+        friction_angle: 0.5,
+        density: 2400.0,
+    });
+    let mut id = 0;
+    for k in 0..4 {
+        for j in 0..8 {
+            for i in 0..8 {
+                let x = [
+                    (2 * i) as f64 * r - 0.035,
+                    (2 * j) as f64 * r - 0.035 + 0.0011,
+                    -r - (2 * k) as f64 * r,
+                ];
+                sc.add_sphere(id, x, r, m);
+                id += 1;
+            }
+        }
+    }
+    sc
+}

@@ -11,11 +11,13 @@
 //! their critical time step, a stiffness ratio of 100 across a material interface, a bar and a
 //! thin tube crushed plastically (the critical time step following the elements: dt/dt_crit is
 //! measured at every step of a scene with finite elements, against the current elements), and
-//! an element driven to inversion, whose run must stop naming it.
+//! an element driven to inversion, whose run must stop naming it; the contact's are balls
+//! bouncing on a plate by penalty contact at 0.9 of the critical time step (contacts opening
+//! and closing) and a rigid projectile at 500 m/s on a block of DEs by multipliers.
 
 use super::scenes::{
-    big_on_small, drop_into_box, fe_bar, fe_bimaterial_bar, fe_crushed_bar, fe_crushed_tube,
-    fe_inverted_cube, fe_plate, rattling_box, Impact,
+    balls_on_a_plate, big_on_small, drop_into_box, fe_bar, fe_bimaterial_bar, fe_crushed_bar,
+    fe_crushed_tube, fe_inverted_cube, fe_plate, projectile_on_des, rattling_box, Impact,
 };
 use crate::scene::fe::ElementKind;
 use crate::core::error::FracasError;
@@ -297,6 +299,23 @@ pub fn cases(size: Size) -> Vec<Case> {
             crushing,
             1,
         ),
+        case(
+            "steel balls bouncing on a shell plate, penalty contact, 0.9·dt_crit (adapting)".into(),
+            balls_on_a_plate(),
+            pick(20_000, 100_000),
+            SimOptions {
+                dt_safety: Some(0.9),
+                ..SimOptions::default()
+            },
+            1,
+        ),
+        case(
+            "a rigid projectile at 500 m/s on a DE block, contact by multipliers".into(),
+            projectile_on_des(500.0),
+            pick(1500, 3000),
+            adapting.clone(),
+            1,
+        ),
         Case {
             stops_with: Some(&["element failure", "element id", "part \"cube\"", "invert"]),
             ..case(
@@ -321,7 +340,10 @@ pub fn cases(size: Size) -> Vec<Case> {
 fn momentum(sim: &Simulation) -> [f64; 3] {
     let (s, fe) = (&sim.de().spheres, sim.fe());
     let mut p = [0.0; 3];
-    let points = s.mass.iter().zip(&s.vel).chain(fe.mass.iter().zip(&fe.vel));
+    // (a node whose translations are all blocked moves with a support or a rigid body: its
+    // momentum is theirs)
+    let nodes = (0..fe.pos.len()).filter(|&i| fe.blocked[i] & 7 != 7);
+    let points = s.mass.iter().zip(&s.vel).chain(nodes.map(|i| (&fe.mass[i], &fe.vel[i])));
     for (m, v) in points {
         for k in 0..3 {
             p[k] += m * v[k];
