@@ -1,0 +1,154 @@
+//! Cost of the DEs' contact with FE surfaces per step, against the number of faces.
+//!
+//!     cargo bench --bench contact -- [STEPS] [REPEATS] [--threads=1] [--method=lagrange|penalty]
+//!
+//! Each case: a fixed square steel plate of m × m shell4 elements (1 m, 5 mm; m = 16, 32, 64:
+//! 256 to 4 096 faces) under a layer of m × m steel DEs (R = a quarter of an element), one
+//! per element, resting on it under gravity, with Coulomb friction 0.3: every DE is a row in
+//! contact at every step (the multipliers' solve coupling the DEs that share nodes). Each
+//! repetition builds the run, makes 20 untimed steps, then STEPS timed ones (default 50;
+//! REPEATS default 3). Prints, per case, the median ns per face-step of contact detection and of
+//! the contact forces, the whole step per face, and the contact's share of the step.
+
+use fracas::laws::contact::FrictMat;
+use fracas::laws::solid::SolidMat;
+use fracas::scene::contact::{ContactMethod, ContactSpec};
+use fracas::scene::fe::{ElementKind, FeCondition, FePart, FeScene, NodeSet, ShellProps};
+use fracas::scene::Scene;
+use fracas::simulation::{SimOptions, Simulation};
+use std::time::Instant;
+
+mod common;
+use common::median;
+
+fn scene(m: usize, method: ContactMethod) -> Scene {
+    let a = 1.0;
+    let h = a / m as f64;
+    let idx = |i: usize, j: usize| (i + (m + 1) * j) as u32;
+    let mut nodes = vec![];
+    for j in 0..=m {
+        for i in 0..=m {
+            nodes.push([h * i as f64, h * j as f64, 0.0]);
+        }
+    }
+    let mut conn = vec![];
+    for j in 0..m {
+        for i in 0..m {
+            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
+        }
+    }
+    let t = 0.005;
+    let fe = FeScene {
+        node_sets: vec![NodeSet {
+            name: "all".into(),
+            nodes: (0..nodes.len() as u32).collect(),
+        }],
+        nodes,
+        parts: vec![FePart {
+            name: "plate".into(),
+            kind: ElementKind::Shell4,
+            material: SolidMat::elastic(7850.0, 210e9, 0.3),
+            connectivity: conn,
+            ids: vec![],
+            shell: Some(ShellProps {
+                thickness: t,
+                points: 3,
+                ..Default::default()
+            }),
+            rigid: None,
+        }],
+        conditions: vec![FeCondition::Fix {
+            set: "all".into(),
+            dofs: 0b11_1111,
+        }],
+        contact: Some(ContactSpec {
+            method,
+            friction: 0.3,
+            ..ContactSpec::default()
+        }),
+        ..FeScene::default()
+    };
+    let mut sc = Scene {
+        fe,
+        ..Scene::default()
+    };
+    sc.settings.gravity = [0.0, 0.0, -9.81];
+    let ball = sc.add_material(FrictMat {
+        name: "ball".into(),
+        young: 210e9,
+        poisson: 0.3,
+        friction_angle: 0.5,
+        density: 7850.0,
+    });
+    let r = 0.25 * h;
+    let mut id = 0;
+    for j in 0..m {
+        for i in 0..m {
+            let x = [h * (i as f64 + 0.5), h * (j as f64 + 0.37), r + 0.5 * t];
+            sc.add_sphere(id, x, r, ball);
+            id += 1;
+        }
+    }
+    sc
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+    let nums: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
+    let steps = nums.first().copied().unwrap_or(50) as u64;
+    let repeats = nums.get(1).copied().unwrap_or(3);
+    let opt = |k: &str| args.iter().find_map(|a| a.strip_prefix(k).map(str::to_string));
+    let threads: usize = opt("--threads=").and_then(|s| s.parse().ok()).unwrap_or(1);
+    let method = match opt("--method=").as_deref() {
+        Some("penalty") => ContactMethod::Penalty,
+        _ => ContactMethod::Lagrange,
+    };
+    println!("| faces | DEs | method | detection [ns/face-step] | forces [ns/face-step] | whole step [ns/face-step] | contact share | sweeps |");
+    println!("|--:|--:|---|--:|--:|--:|--:|--:|");
+    for m in [16, 32, 64] {
+        let (mut det, mut frc, mut whole, mut share) = (vec![], vec![], vec![], vec![]);
+        let mut sweeps = 0;
+        for _ in 0..repeats {
+            let mut s = Simulation::new(
+                scene(m, method),
+                SimOptions {
+                    threads: Some(threads),
+                    ..SimOptions::default()
+                },
+            )
+            .expect("a valid scene");
+            s.run(20).expect("the warm-up runs");
+            let before: Vec<f64> = s.pipeline().stages.iter().map(|c| c.seconds).collect();
+            let t0 = Instant::now();
+            s.run(steps).expect("the timed steps run");
+            let wall = t0.elapsed().as_secs_f64();
+            let spent = |name: &str| -> f64 {
+                s.pipeline()
+                    .stages
+                    .iter()
+                    .zip(&before)
+                    .filter(|(c, _)| c.stage.name() == name)
+                    .map(|(c, b)| c.seconds - b)
+                    .sum()
+            };
+            let faces = (m * m) as f64 * steps as f64;
+            let (d, f) = (spent("contact detection"), spent("contact forces"));
+            det.push(1e9 * d / faces);
+            frc.push(1e9 * f / faces);
+            whole.push(1e9 * wall / faces);
+            share.push((d + f) / wall);
+            sweeps = s.model().contact.report.sweeps;
+        }
+        println!(
+            "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} % | {} |",
+            m * m,
+            m * m,
+            method.name(),
+            median(det),
+            median(frc),
+            median(whole),
+            100.0 * median(share),
+            sweeps
+        );
+    }
+}
