@@ -22,21 +22,8 @@ mod common;
 use common::median;
 
 fn scene(m: usize, method: ContactMethod) -> Scene {
-    let a = 1.0;
-    let h = a / m as f64;
-    let idx = |i: usize, j: usize| (i + (m + 1) * j) as u32;
-    let mut nodes = vec![];
-    for j in 0..=m {
-        for i in 0..=m {
-            nodes.push([h * i as f64, h * j as f64, 0.0]);
-        }
-    }
-    let mut conn = vec![];
-    for j in 0..m {
-        for i in 0..m {
-            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
-        }
-    }
+    let h = 1.0 / m as f64;
+    let (nodes, conn) = fracas::suite::scenes::shell_grid([0.0; 2], 1.0, 1.0, m, m);
     let t = 0.005;
     let fe = FeScene {
         node_sets: vec![NodeSet {
@@ -93,11 +80,17 @@ fn scene(m: usize, method: ContactMethod) -> Scene {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
     let nums: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
     let steps = nums.first().copied().unwrap_or(50) as u64;
     let repeats = nums.get(1).copied().unwrap_or(3);
-    let opt = |k: &str| args.iter().find_map(|a| a.strip_prefix(k).map(str::to_string));
+    let opt = |k: &str| {
+        args.iter()
+            .find_map(|a| a.strip_prefix(k).map(str::to_string))
+    };
     let threads: usize = opt("--threads=").and_then(|s| s.parse().ok()).unwrap_or(1);
     let method = match opt("--method=").as_deref() {
         Some("penalty") => ContactMethod::Penalty,

@@ -10,6 +10,7 @@ use fracas::scene::fe::{
 };
 use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
+use fracas::suite::scenes::shell_grid;
 
 const R: f64 = 0.01;
 
@@ -20,23 +21,7 @@ fn steel() -> SolidMat {
 /// A shell4 plate `a` × `b` centred in z = 0, `nx` × `ny` elements, thickness `t`, all its
 /// nodes in the set "all".
 fn plate(a: f64, b: f64, nx: usize, ny: usize, t: f64) -> FeScene {
-    let mut nodes = vec![];
-    for j in 0..=ny {
-        for i in 0..=nx {
-            nodes.push([
-                a * (i as f64 / nx as f64 - 0.5),
-                b * (j as f64 / ny as f64 - 0.5),
-                0.0,
-            ]);
-        }
-    }
-    let id = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
-    let mut conn = vec![];
-    for j in 0..ny {
-        for i in 0..nx {
-            conn.extend([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
+    let (nodes, conn) = shell_grid([-0.5 * a, -0.5 * b], a, b, nx, ny);
     FeScene {
         node_sets: vec![NodeSet {
             name: "all".into(),
@@ -78,6 +63,19 @@ fn with_ball(mut fe: FeScene, spec: ContactSpec, x: [f64; 3], v: [f64; 3]) -> Sc
     let k = scene.add_sphere(1, x, R, m);
     scene.spheres.vel[k] = v;
     scene
+}
+
+/// A free T4 block 0.1 × 0.1 × 0.05 m (4 × 4 × 2 cells), its top at z = 0.
+fn free_block() -> FeScene {
+    tet_block(
+        "block",
+        [-0.05, -0.05, -0.05],
+        [0.05, 0.05, 0.0],
+        [4, 4, 2],
+        ElementKind::Tet4,
+        steel(),
+    )
+    .unwrap()
 }
 
 fn fixed_plate() -> FeScene {
@@ -200,15 +198,7 @@ fn a_ball_on_a_fixed_plate_with_a_penalty_bounces_back_elastically() {
 #[test]
 fn a_free_tet_block_takes_the_balls_momentum_exactly() {
     for method in [ContactMethod::Lagrange, ContactMethod::Penalty] {
-        let block = tet_block(
-            "block",
-            [-0.05, -0.05, -0.05],
-            [0.05, 0.05, 0.0],
-            [4, 4, 2],
-            ElementKind::Tet4,
-            steel(),
-        )
-        .unwrap();
+        let block = free_block();
         let mut s = sim(
             with_ball(
                 block,
@@ -312,15 +302,7 @@ fn a_sliding_ball_slows_by_mu_g_until_it_rolls_at_five_sevenths() {
 #[test]
 fn contact_has_the_same_bits_on_one_and_two_threads_and_after_a_restart() {
     let scene = || {
-        let block = tet_block(
-            "block",
-            [-0.05, -0.05, -0.05],
-            [0.05, 0.05, 0.0],
-            [4, 4, 2],
-            ElementKind::Tet4,
-            steel(),
-        )
-        .unwrap();
+        let block = free_block();
         let mut spec = spec(ContactMethod::Lagrange);
         spec.friction = 0.2;
         with_ball(block, spec, [0.004, 0.011, R + 0.0005], [0.5, 0.0, -3.0])
@@ -414,56 +396,12 @@ fn a_ball_at_500_m_per_s_does_not_tunnel_through_a_thin_plate() {
     assert!(v[2].abs() < 1e-9, "{v:?}");
 }
 
-/// A rigid projectile (a T4 block of 40 mm, free flight) at `v` onto a free block of 8 × 8 × 4
-/// DEs (R = 5 mm, cubic lattice, frictional contacts): the largest momentum drift over the run
-/// relative to the projectile's momentum, the balance error at the end, the peak force on the
-/// projectile and the projectile's final velocity.
+/// The suite's rigid projectile (a T4 block of 40 mm, free flight) at `v` onto a free block of
+/// 8 × 8 × 4 DEs (R = 5 mm, cubic lattice, frictional contacts): the largest momentum drift over
+/// the run relative to the projectile's momentum, the balance error at the end, the peak force
+/// on the projectile and the projectile's final velocity.
 fn projectile_on_des(v: f64, method: ContactMethod) -> (f64, f64, f64, f64) {
-    let r = 0.005;
-    let mut fe = tet_block(
-        "projectile",
-        [-0.02, -0.02, 0.0005],
-        [0.02, 0.02, 0.0405],
-        [2, 2, 2],
-        ElementKind::Tet4,
-        steel(),
-    )
-    .unwrap();
-    fe.parts[0].rigid = Some(fracas::scene::fe::RigidSpec {
-        motion: fracas::scene::fe::RigidMotion::Free {
-            velocity: [0.0, 0.0, -v],
-            angular_velocity: [0.0; 3],
-        },
-        mass: None,
-        centre: None,
-        inertia: None,
-    });
-    fe.contact = Some(spec(method));
-    let mut scene = Scene {
-        fe,
-        ..Scene::default()
-    };
-    let m = scene.add_material(FrictMat {
-        name: "grain".into(),
-        young: 30e9,
-        poisson: 0.2,
-        friction_angle: 0.5,
-        density: 2400.0,
-    });
-    let mut id = 0;
-    for k in 0..4 {
-        for j in 0..8 {
-            for i in 0..8 {
-                let x = [
-                    (2 * i) as f64 * r - 0.035,
-                    (2 * j) as f64 * r - 0.035 + 0.0011,
-                    -r - (2 * k) as f64 * r,
-                ];
-                scene.add_sphere(id, x, r, m);
-                id += 1;
-            }
-        }
-    }
+    let scene = fracas::suite::scenes::projectile_on_des(v, method);
     let mut s = sim(scene, 1);
     let momentum = |s: &Simulation| -> [f64; 3] {
         let de = &s.de().spheres;

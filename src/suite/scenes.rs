@@ -279,23 +279,30 @@ pub fn fe_bimaterial_bar() -> Scene {
     sc
 }
 
+/// A grid of `nx` × `ny` quadrilaterals over [x0, x0 + a] × [y0, y0 + b] in the plane z = 0:
+/// the nodes (row by row along x) and the shell4 connectivity (counter-clockwise seen from +z).
+pub fn shell_grid(origin: [f64; 2], a: f64, b: f64, nx: usize, ny: usize) -> (Vec<[f64; 3]>, Vec<u32>) {
+    let mut nodes = vec![];
+    for j in 0..=ny {
+        for i in 0..=nx {
+            nodes.push([origin[0] + a * i as f64 / nx as f64, origin[1] + b * j as f64 / ny as f64, 0.0]);
+        }
+    }
+    let idx = |i: usize, j: usize| (i + (nx + 1) * j) as u32;
+    let mut conn = vec![];
+    for j in 0..ny {
+        for i in 0..nx {
+            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
+        }
+    }
+    (nodes, conn)
+}
+
 /// A free square steel plate of shell4 elements (0.5 m, 10 mm, 10 × 10), its nodes given a
 /// transverse velocity field sin(πx/a)·sin(πy/a) (1 m/s) and a small in-plane one.
 pub fn fe_plate() -> Scene {
     let (m, a) = (10usize, 0.5);
-    let mut nodes = vec![];
-    for j in 0..=m {
-        for i in 0..=m {
-            nodes.push([a * i as f64 / m as f64, a * j as f64 / m as f64, 0.0]);
-        }
-    }
-    let idx = |i: usize, j: usize| (i + (m + 1) * j) as u32;
-    let mut conn = vec![];
-    for j in 0..m {
-        for i in 0..m {
-            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
-        }
-    }
+    let (nodes, conn) = shell_grid([0.0; 2], a, a, m, m);
     let mut fe = crate::scene::fe::FeScene {
         nodes,
         parts: vec![crate::scene::fe::FePart {
@@ -472,19 +479,8 @@ pub fn fe_crushed_tube(around: usize, along: usize) -> Scene {
 pub fn balls_on_a_plate() -> Scene {
     use crate::scene::fe::{ElementKind, FeCondition, FePart, FeScene, NodeSet, ShellProps};
     let (m, a, r) = (6usize, 0.3, 0.01);
-    let mut nodes = vec![];
-    for j in 0..=m {
-        for i in 0..=m {
-            nodes.push([a * i as f64 / m as f64, a * j as f64 / m as f64, 0.0]);
-        }
-    }
+    let (nodes, conn) = shell_grid([0.0; 2], a, a, m, m);
     let idx = |i: usize, j: usize| (i + (m + 1) * j) as u32;
-    let mut conn = vec![];
-    for j in 0..m {
-        for i in 0..m {
-            conn.extend([idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]);
-        }
-    }
     let mut fe = FeScene {
         nodes,
         parts: vec![FePart {
@@ -531,9 +527,10 @@ pub fn balls_on_a_plate() -> Scene {
     sc
 }
 
-/// A rigid steel cube (40 mm, T4, free flight) at `speed` onto a free block of 8 × 8 × 4 DEs
-/// (R 5 mm, cubic lattice, frictional contacts, E 30 GPa), contact by Lagrange multipliers.
-pub fn projectile_on_des(speed: f64) -> Scene {
+/// A rigid steel cube (40 mm, 2 × 2 × 2 cells of T4, free flight) at `speed` onto a free block
+/// of 8 × 8 × 4 DEs (R 5 mm, cubic lattice, frictional contacts, E 30 GPa) 0.5 mm below it,
+/// contact by `method`.
+pub fn projectile_on_des(speed: f64, method: crate::scene::contact::ContactMethod) -> Scene {
     use crate::scene::fe::{tet_block, ElementKind, RigidMotion, RigidSpec};
     let r = 0.005;
     let mut fe = tet_block(
@@ -554,7 +551,10 @@ pub fn projectile_on_des(speed: f64) -> Scene {
         centre: None,
         inertia: None,
     });
-    fe.contact = Some(crate::scene::contact::ContactSpec::default());
+    fe.contact = Some(crate::scene::contact::ContactSpec {
+        method,
+        ..Default::default()
+    });
     let mut sc = Scene {
         fe,
         ..Scene::default()

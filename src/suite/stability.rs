@@ -311,7 +311,7 @@ pub fn cases(size: Size) -> Vec<Case> {
         ),
         case(
             "a rigid projectile at 500 m/s on a DE block, contact by multipliers".into(),
-            projectile_on_des(500.0),
+            projectile_on_des(500.0, crate::scene::contact::ContactMethod::Lagrange),
             pick(1500, 3000),
             adapting.clone(),
             1,
