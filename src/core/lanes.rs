@@ -380,11 +380,26 @@ pub mod avx {
         v
     }
 
-    macro_rules! each {
-        ($a:expr, $b:expr, $f:ident) => {
+    // The registers of a value, `$e` for each `$r` in 0..R: a loop in the caller's body, no
+    // closure, so that the intrinsics inline into the AVX2 function that inlines the operation
+    // (a closure does not inherit its target features: its intrinsics would be calls).
+    macro_rules! regs {
+        (|$r:ident| $e:expr) => {{
             // SAFETY: see Av: compiled with and run on AVX2
-            std::array::from_fn(|r| unsafe { $f($a[r], $b[r]) })
-        };
+            let mut out = [unsafe { _mm256_setzero_pd() }; R];
+            for $r in 0..R {
+                out[$r] = $e;
+            }
+            out
+        }};
+    }
+
+    macro_rules! each {
+        ($a:expr, $b:expr, $f:ident) => {{
+            let (a, b) = ($a, $b);
+            // SAFETY: see Av: compiled with and run on AVX2
+            regs!(|r| unsafe { $f(a[r], b[r]) })
+        }};
     }
 
     impl<const R: usize> Default for Av<R> {
@@ -450,14 +465,12 @@ pub mod avx {
 
     #[inline(always)]
     fn cmp<const C: i32, const R: usize>(a: Av<R>, b: Av<R>) -> Am<R> {
-        Am(std::array::from_fn(|r| unsafe {
-            _mm256_cmp_pd::<C>(a.0[r], b.0[r])
-        }))
+        Am(regs!(|r| unsafe { _mm256_cmp_pd::<C>(a.0[r], b.0[r]) }))
     }
 
     #[inline(always)]
     fn blend<const R: usize>(m: [__m256d; R], a: [__m256d; R], b: [__m256d; R]) -> [__m256d; R] {
-        std::array::from_fn(|r| unsafe { _mm256_blendv_pd(b[r], a[r], m[r]) })
+        regs!(|r| unsafe { _mm256_blendv_pd(b[r], a[r], m[r]) })
     }
 
     impl<const R: usize> Real for Av<R> {
@@ -468,7 +481,8 @@ pub mod avx {
         }
         #[inline(always)]
         fn sqrt(self) -> Self {
-            Av(self.0.map(|r| unsafe { _mm256_sqrt_pd(r) }))
+            let x = self.0;
+            Av(regs!(|r| unsafe { _mm256_sqrt_pd(x[r]) }))
         }
         #[inline(always)]
         fn max(self, o: Self) -> Self {
@@ -519,7 +533,7 @@ pub mod avx {
         const N: usize = 4 * R;
         #[inline(always)]
         fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
-            Av(std::array::from_fn(|r| {
+            Av(regs!(|r| {
                 let x = [f(4 * r), f(4 * r + 1), f(4 * r + 2), f(4 * r + 3)];
                 unsafe { _mm256_set_pd(x[3], x[2], x[1], x[0]) }
             }))
@@ -528,9 +542,7 @@ pub mod avx {
         fn load(x: &F8, at: usize) -> Self {
             let p = x.0[at..at + 4 * R].as_ptr();
             // SAFETY: 4·R f64 from p (the slice above)
-            Av(std::array::from_fn(|r| unsafe {
-                _mm256_loadu_pd(p.add(4 * r))
-            }))
+            Av(regs!(|r| unsafe { _mm256_loadu_pd(p.add(4 * r)) }))
         }
         #[inline(always)]
         fn store(self, x: &mut F8, at: usize) {
@@ -553,9 +565,11 @@ pub mod avx {
         }
         #[inline(always)]
         fn bits(m: Am<R>) -> u8 {
-            (0..R).fold(0, |b, r| {
-                b | (unsafe { _mm256_movemask_pd(m.0[r]) } << (4 * r)) as u8
-            })
+            let mut b = 0;
+            for r in 0..R {
+                b |= (unsafe { _mm256_movemask_pd(m.0[r]) } << (4 * r)) as u8;
+            }
+            b
         }
         #[inline(always)]
         fn load3(x: &[V3]) -> [Self; 3] {
@@ -572,13 +586,15 @@ pub mod avx {
                 // [z0 x1 | z2 x3], [y1 z1 | y3 z3], then a shuffle each
                 unsafe {
                     let q = rows.as_ptr() as *const f64;
-                    let half = |a: usize, b: usize| {
-                        _mm256_insertf128_pd::<1>(
-                            _mm256_castpd128_pd256(_mm_loadu_pd(q.add(a))),
-                            _mm_loadu_pd(q.add(b)),
-                        )
-                    };
-                    let (r0, r1, r2) = (half(0, 6), half(2, 8), half(4, 10));
+                    macro_rules! half {
+                        ($a:expr, $b:expr) => {
+                            _mm256_insertf128_pd::<1>(
+                                _mm256_castpd128_pd256(_mm_loadu_pd(q.add($a))),
+                                _mm_loadu_pd(q.add($b)),
+                            )
+                        };
+                    }
+                    let (r0, r1, r2) = (half!(0, 6), half!(2, 8), half!(4, 10));
                     *vx = _mm256_shuffle_pd::<0b1010>(r0, r1);
                     *vy = _mm256_shuffle_pd::<0b0101>(r0, r2);
                     *vz = _mm256_shuffle_pd::<0b1010>(r1, r2);

@@ -2,12 +2,14 @@
 //! properties) as flat arrays — connectivity, integration-point states, shell states — and
 //! their force stage: every element evaluated by its kernel into its own force slots, in
 //! parallel over fixed chunks of elements, the energy terms summed chunk by chunk in element
-//! order (the same bits whatever the thread count).
+//! order (the same bits whatever the thread count). Within a chunk the solid elements go four
+//! at a time, side by side on SIMD lanes where none of the four is eroded and the CPU has AVX2
+//! ([`Solid::forces_lanes`], the bits of one element at a time), else one by one.
 
 use super::element::shell::{Blt4, C0Tri};
 use super::element::tet10::Tet10;
 use super::element::tet4::Tet4;
-use super::element::{Shell, ShellState, Solid, Work};
+use super::element::{Shell, ShellState, Solid, Work, LANES};
 use crate::core::vec3::V3;
 use crate::laws::solid::{PointState, Prepared};
 use crate::scene::fe::{ElementKind, FePart, ShellProps};
@@ -221,6 +223,7 @@ impl Group {
     ) -> GroupReport {
         let (k, p) = (E::NODES, self.points);
         let mat = &self.mat;
+        let lanes = lanes_available();
         let reports: Vec<GroupReport> = self
             .conn
             .par_chunks(ELEMENT_CHUNK * k)
@@ -230,36 +233,54 @@ impl Group {
             .enumerate()
             .map(|(c, (((conn, pts), slots), eroded))| {
                 let mut r = GroupReport::default();
-                for (e, (((nodes, pts), f), gone)) in conn
-                    .chunks_exact(k)
-                    .zip(pts.chunks_exact_mut(p))
-                    .zip(slots.chunks_exact_mut(k))
-                    .zip(eroded.iter_mut())
-                    .enumerate()
-                {
-                    if *gone {
-                        continue;
-                    }
-                    let (mut x, mut v) = ([[0.0; 3]; MAX_NODES], [[0.0; 3]; MAX_NODES]);
-                    for (a, &i) in nodes.iter().enumerate() {
-                        x[a] = pos[i as usize];
-                        v[a] = vel[i as usize];
-                    }
-                    let mut w = match E::forces(&x[..k], &v[..k], dt, mat, pts, energy, f) {
-                        Ok(w) => w,
-                        Err(why) => {
-                            r.failed.get_or_insert((c * ELEMENT_CHUNK + e, why));
-                            Work::default()
+                // blocks of LANES elements (fixed by the element index: chunks hold a multiple
+                // of LANES), side by side where none is eroded, else and in the tail one by one
+                let blocks = conn
+                    .chunks(LANES * k)
+                    .zip(pts.chunks_mut(LANES * p))
+                    .zip(slots.chunks_mut(LANES * k))
+                    .zip(eroded.chunks_mut(LANES));
+                for (b, (((nodes, pts), f), gone)) in blocks.enumerate() {
+                    let e0 = c * ELEMENT_CHUNK + b * LANES;
+                    let side_by_side = lanes && gone.len() == LANES && !gone.contains(&true);
+                    // SAFETY: `lanes_available` detected the CPU features
+                    match side_by_side
+                        .then(|| unsafe { lanes_avx2::<E>(nodes, pos, vel, dt, mat, pts, energy, f) })
+                        .flatten()
+                    {
+                        Some(works) => {
+                            for (l, w) in works.into_iter().enumerate() {
+                                let pts = &pts[l * p..(l + 1) * p];
+                                let f = &mut f[l * k..(l + 1) * k];
+                                erode(mat, pts, f, &mut gone[l], w, &mut r);
+                            }
                         }
-                    };
-                    if mat.j2.is_some() && pts.iter().all(|s| mat.eroded(s)) {
-                        *gone = true;
-                        f.fill([0.0; 3]);
-                        r.eroded += 1;
-                        r.removed += w.elastic;
-                        w.elastic = 0.0;
+                        None => {
+                            for (l, ((nodes, pts), f)) in nodes
+                                .chunks_exact(k)
+                                .zip(pts.chunks_exact_mut(p))
+                                .zip(f.chunks_exact_mut(k))
+                                .enumerate()
+                            {
+                                if gone[l] {
+                                    continue;
+                                }
+                                let (mut x, mut v) = ([[0.0; 3]; MAX_NODES], [[0.0; 3]; MAX_NODES]);
+                                for (a, &i) in nodes.iter().enumerate() {
+                                    x[a] = pos[i as usize];
+                                    v[a] = vel[i as usize];
+                                }
+                                let w = match E::forces(&x[..k], &v[..k], dt, mat, pts, energy, f) {
+                                    Ok(w) => w,
+                                    Err(why) => {
+                                        r.failed.get_or_insert((e0 + l, why));
+                                        Work::default()
+                                    }
+                                };
+                                erode(mat, pts, f, &mut gone[l], w, &mut r);
+                            }
+                        }
                     }
-                    r.work.add(w);
                 }
                 r
             })
@@ -347,6 +368,67 @@ impl Group {
     }
 }
 
+/// Adds the work `w` of a solid element with points `pts` and forces `f` to `r`, eroding the
+/// element (zero forces, its elastic energy removed) where all its points have failed.
+#[inline(always)]
+fn erode(mat: &Prepared, pts: &[PointState], f: &mut [V3], gone: &mut bool, mut w: Work, r: &mut GroupReport) {
+    if mat.j2.is_some() && pts.iter().all(|s| mat.eroded(s)) {
+        *gone = true;
+        f.fill([0.0; 3]);
+        r.eroded += 1;
+        r.removed += w.elastic;
+        w.elastic = 0.0;
+    }
+    r.work.add(w);
+}
+
+/// Whether the CPU runs [`lanes_avx2`].
+fn lanes_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`Solid::forces_lanes`] on AVX2 registers ([`crate::core::lanes::avx::A4`]).
+///
+/// # Safety
+/// The CPU must have AVX2 ([`lanes_available`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn lanes_avx2<E: Solid>(
+    nodes: &[u32],
+    pos: &[V3],
+    vel: &[V3],
+    dt: f64,
+    mat: &Prepared,
+    pts: &mut [PointState],
+    energy: bool,
+    f: &mut [V3],
+) -> Option<[Work; LANES]> {
+    E::forces_lanes::<crate::core::lanes::avx::A4>(nodes, pos, vel, dt, mat, pts, energy, f)
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+#[allow(clippy::too_many_arguments)]
+unsafe fn lanes_avx2<E: Solid>(
+    _: &[u32],
+    _: &[V3],
+    _: &[V3],
+    _: f64,
+    _: &Prepared,
+    _: &mut [PointState],
+    _: bool,
+    _: &mut [V3],
+) -> Option<[Work; LANES]> {
+    None
+}
+
 /// The chunks' reports in chunk order: sums of the terms, the first failure.
 fn merge(reports: Vec<GroupReport>) -> GroupReport {
     let mut out = GroupReport::default();
@@ -359,4 +441,123 @@ fn merge(reports: Vec<GroupReport>) -> GroupReport {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::solid::{Hardening, SolidMat, J2};
+    use crate::suite::scenes::lcg;
+
+    fn steel(j2: bool) -> Prepared {
+        let mut m = SolidMat::elastic(7850.0, 210e9, 0.3);
+        if j2 {
+            m.plasticity = Some(J2 {
+                yield_stress: 250e6,
+                hardening: Hardening::Linear { modulus: 2e9 },
+                rate: None,
+                erosion_strain: None,
+            });
+        }
+        m.prepare()
+    }
+
+    /// LANES random distorted elements of type E (corners of a unit tetrahedron moved by up to
+    /// a fifth, T10 mid-edge nodes off their midpoints), their velocities (strain increments
+    /// of ~1e-3) and points (stresses up to 400 MPa: the J2 ones yield).
+    fn random<E: Solid>(seed: &mut u64) -> (Vec<V3>, Vec<V3>, Vec<PointState>) {
+        let corners = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let edges = super::super::element::tet10::EDGES;
+        let mut r = |s: f64| s * (2.0 * lcg(seed) - 1.0);
+        let (mut pos, mut vel) = (vec![], vec![]);
+        for _ in 0..LANES {
+            let c: Vec<V3> = corners.iter().map(|c| c.map(|x| x + r(0.2))).collect();
+            for a in 0..E::NODES {
+                pos.push(if a < 4 {
+                    c[a]
+                } else {
+                    let (i, j) = edges[a - 4];
+                    std::array::from_fn(|k| 0.5 * (c[i][k] + c[j][k]) + r(0.03))
+                });
+                vel.push([r(1.0), r(1.0), r(1.0)]);
+            }
+        }
+        let pts = (0..LANES * E::POINTS)
+            .map(|_| PointState {
+                stress: std::array::from_fn(|_| r(400e6)),
+                plastic_strain: r(0.01).abs(),
+            })
+            .collect();
+        (pos, vel, pts)
+    }
+
+    fn bits(x: &[V3]) -> Vec<u64> {
+        x.iter().flatten().map(|x| x.to_bits()).collect()
+    }
+
+    fn point_bits(p: &[PointState]) -> Vec<u64> {
+        p.iter()
+            .flat_map(|p| p.stress.iter().chain([&p.plastic_strain]).map(|x| x.to_bits()))
+            .collect()
+    }
+
+    fn lanes_equal_one_by_one<E: Solid>() {
+        if !lanes_available() {
+            return;
+        }
+        let mut seed = 7;
+        let (k, p) = (E::NODES, E::POINTS);
+        let nodes: Vec<u32> = (0..(LANES * k) as u32).collect();
+        let mut yielded = 0;
+        for trial in 0..200 {
+            let mat = steel(trial % 2 == 1);
+            let (pos, vel, pts0) = random::<E>(&mut seed);
+            let dt = 1e-3;
+            let mut pts = pts0.clone();
+            let mut f = vec![[0.0; 3]; LANES * k];
+            let mut want = vec![];
+            for l in 0..LANES {
+                let r = l * k..(l + 1) * k;
+                let w = E::forces(
+                    &pos[r.clone()],
+                    &vel[r.clone()],
+                    dt,
+                    &mat,
+                    &mut pts[l * p..(l + 1) * p],
+                    true,
+                    &mut f[r],
+                );
+                want.push(w.expect("a valid element"));
+            }
+            let mut lpts = pts0.clone();
+            let mut lf = vec![[0.0; 3]; LANES * k];
+            // SAFETY: lanes_available
+            let got = unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, dt, &mat, &mut lpts, true, &mut lf) };
+            assert_eq!(got.expect("no inverted element").to_vec(), want, "{} work, trial {trial}", E::NAME);
+            assert_eq!(bits(&lf), bits(&f), "{} forces, trial {trial}", E::NAME);
+            assert_eq!(point_bits(&lpts), point_bits(&pts), "{} points, trial {trial}", E::NAME);
+            yielded += pts.iter().zip(&pts0).filter(|(a, b)| a.plastic_strain > b.plastic_strain).count();
+        }
+        assert!(yielded > 100, "{yielded} points yielded");
+        // an inverted (mirrored) element among the four: nothing computed, nothing touched
+        let (mut pos, vel, pts0) = random::<E>(&mut seed);
+        for x in &mut pos[k..2 * k] {
+            x[2] = -x[2];
+        }
+        let (mut lpts, mut lf) = (pts0.clone(), vec![[0.0; 3]; LANES * k]);
+        let got = unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, 1e-3, &steel(true), &mut lpts, true, &mut lf) };
+        assert!(got.is_none());
+        assert_eq!(point_bits(&lpts), point_bits(&pts0));
+        assert!(lf.iter().flatten().all(|&x| x == 0.0));
+    }
+
+    #[test]
+    fn tet4_lanes_give_the_bits_of_one_element_at_a_time() {
+        lanes_equal_one_by_one::<Tet4>();
+    }
+
+    #[test]
+    fn tet10_lanes_give_the_bits_of_one_element_at_a_time() {
+        lanes_equal_one_by_one::<Tet10>();
+    }
 }

@@ -50,6 +50,7 @@
 //!
 //! **Erosion** ([`Prepared::eroded`]): a point has failed when ε̄_p ≥ the erosion strain.
 
+use crate::core::lanes::Real;
 use crate::core::error::{FracasError, Result};
 use serde::{Deserialize, Serialize};
 
@@ -355,6 +356,19 @@ fn ddot(a: &Voigt, b: &Voigt) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + 2.0 * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
 }
 
+/// σ ← σ + λ·tr(Δε)·I + 2μ·Δε (Voigt, engineering shears: μ·γ), on one number or lanes.
+#[inline(always)]
+pub fn hooke<T: Real>(lambda: f64, mu: f64, s: &mut [T; 6], de: &[T; 6]) {
+    let (l, m2, m) = (T::splat(lambda), T::splat(2.0 * mu), T::splat(mu));
+    let tr = de[0] + de[1] + de[2];
+    s[0] = s[0] + (l * tr + m2 * de[0]);
+    s[1] = s[1] + (l * tr + m2 * de[1]);
+    s[2] = s[2] + (l * tr + m2 * de[2]);
+    s[3] = s[3] + m * de[3];
+    s[4] = s[4] + m * de[4];
+    s[5] = s[5] + m * de[5];
+}
+
 impl Prepared {
     /// Updates the stress of point `s` by the strain increment `de` over `dt` [s] (3D, the
     /// stress already rotated into the current frame); returns the plastic work density of the
@@ -364,15 +378,7 @@ impl Prepared {
     pub fn update(&self, s: &mut PointState, de: &Voigt, dt: f64) -> f64 {
         match &self.j2 {
             None => {
-                let (l, m) = (self.lambda, self.mu);
-                let tr = de[0] + de[1] + de[2];
-                let st = &mut s.stress;
-                st[0] += l * tr + 2.0 * m * de[0];
-                st[1] += l * tr + 2.0 * m * de[1];
-                st[2] += l * tr + 2.0 * m * de[2];
-                st[3] += m * de[3];
-                st[4] += m * de[4];
-                st[5] += m * de[5];
+                hooke(self.lambda, self.mu, &mut s.stress, de);
                 0.0
             }
             Some(j) => self.update_j2(j, s, de, dt),
@@ -382,16 +388,11 @@ impl Prepared {
     /// The 3D J2 update: elastic trial, radial return (module doc).
     #[inline(never)]
     fn update_j2(&self, j: &J2, s: &mut PointState, de: &Voigt, dt: f64) -> f64 {
-        let (l, m) = (self.lambda, self.mu);
+        let m = self.mu;
         let tr = de[0] + de[1] + de[2];
         let sn = s.stress;
         let mut t = sn;
-        t[0] += l * tr + 2.0 * m * de[0];
-        t[1] += l * tr + 2.0 * m * de[1];
-        t[2] += l * tr + 2.0 * m * de[2];
-        t[3] += m * de[3];
-        t[4] += m * de[4];
-        t[5] += m * de[5];
+        hooke(self.lambda, m, &mut t, de);
         let p = (t[0] + t[1] + t[2]) / 3.0;
         let dev = [t[0] - p, t[1] - p, t[2] - p, t[3], t[4], t[5]];
         let seq = (1.5 * ddot(&dev, &dev)).sqrt();

@@ -12,13 +12,22 @@
 //! rotation Q = (I − ½ΔW)⁻¹(I + ½ΔW) (orthogonal: objective to round-off, Hughes & Winget,
 //! IJNME 15:1862, 1980) before the material update, and the nodal forces are
 //! f_I = −∫ σ·∇N_I dV in the configuration x_n.
+//!
+//! **Lanes.** The solid kernels are written once over [`Real`]: on `f64`, one element
+//! ([`Solid::forces`], the reference), and on [`LANES`] lanes, four elements side by side
+//! ([`Solid::forces_lanes`], AVX2 registers: the groups call it where the CPU has them). Every
+//! lane computes the operations of the one-element kernel in the same order (IEEE-754 rounds
+//! each one exactly, Rust never fuses a multiply-add), so both give the same bits, tested on
+//! random distorted elements, elastic and yielding ([`crate::fe::group`]); a J2 point's
+//! return runs point by point on the scalar law.
 
 pub mod shell;
 pub mod tet10;
 pub mod tet4;
 
+use crate::core::lanes::{Lanes, Real, F8};
 use crate::core::vec3::V3;
-use crate::laws::solid::{PointState, Prepared, Voigt};
+use crate::laws::solid::{hooke, PointState, Prepared, Voigt};
 pub use crate::scene::fe::{HourglassForm, ShellProps};
 
 /// What one element's force evaluation adds to the energy accounts [J].
@@ -78,6 +87,22 @@ pub trait Solid {
         energy: bool,
         f: &mut [V3],
     ) -> Result<Work, &'static str>;
+    /// [`Solid::forces`] of [`LANES`] elements side by side, element l in lane l: its nodes
+    /// `nodes[l·NODES..(l + 1)·NODES]` (indices into the positions `pos` and velocities `vel`),
+    /// its points `pts[l·POINTS..]`, its forces `f[l·NODES..]`; the same bits as `forces`
+    /// element by element, on one number type or another (`T`: [`crate::core::lanes`]). `None`,
+    /// with nothing touched, where one of them is inverted at t_n (`forces` then says why).
+    #[allow(clippy::too_many_arguments)]
+    fn forces_lanes<T: Lanes>(
+        nodes: &[u32],
+        pos: &[V3],
+        vel: &[V3],
+        dt: f64,
+        mat: &Prepared,
+        pts: &mut [PointState],
+        energy: bool,
+        f: &mut [V3],
+    ) -> Option<[Work; LANES]>;
 }
 
 /// History of one shell element besides its integration points: the hourglass generalised
@@ -140,36 +165,45 @@ pub trait Shell {
 /// ΔW = skw(∇Δu), given by its axial vector w = (ΔW₃₂, ΔW₁₃, ΔW₂₁) [rad].
 #[inline(always)]
 pub fn rotate_stress(s: &mut Voigt, w: V3) {
-    if w == [0.0; 3] {
-        return;
-    }
-    // Q = I + (2/(1 + |w/2|²))·(A + A²) with A = ½ΔW (closed form of the Cayley transform)
-    let a = [0.5 * w[0], 0.5 * w[1], 0.5 * w[2]];
-    let k = 2.0 / (1.0 + a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    // A·x = a × x
-    let am = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]];
-    let mut q = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            let a2: f64 = (0..3).map(|m| am[i][m] * am[m][j]).sum();
-            q[i][j] = (i == j) as u8 as f64 + k * (am[i][j] + a2);
-        }
-    }
+    *s = rotated(s, &w);
+}
+
+/// [`rotate_stress`] on one number or lanes: Q = I + k·(A + A²) with A = ½ΔW (A·x = a × x,
+/// a = w/2), A² = a aᵀ − |a|²·I and k = 2/(1 + |a|²) (closed form of the Cayley transform),
+/// then T = Q·σ and σ' = T·Qᵀ (its six upper entries).
+#[inline(always)]
+pub fn rotated<T: Real>(s: &[T; 6], w: &[T; 3]) -> [T; 6] {
+    let h = T::splat(0.5);
+    let a = [h * w[0], h * w[1], h * w[2]];
+    let (a00, a11, a22) = (a[0] * a[0], a[1] * a[1], a[2] * a[2]);
+    let k = T::splat(2.0) / (T::splat(1.0) + a00 + a11 + a22);
+    let (a01, a02, a12) = (a[0] * a[1], a[0] * a[2], a[1] * a[2]);
+    // Q = I + k(A + a aᵀ − |a|² I): diagonal 1 − k(|a|² − a_i²)
+    let one = T::splat(1.0);
+    let q = [
+        [one - k * (a11 + a22), k * (a01 - a[2]), k * (a02 + a[1])],
+        [k * (a01 + a[2]), one - k * (a00 + a22), k * (a12 - a[0])],
+        [k * (a02 - a[1]), k * (a12 + a[0]), one - k * (a00 + a11)],
+    ];
     let t = [[s[0], s[5], s[4]], [s[5], s[1], s[3]], [s[4], s[3], s[2]]];
-    let mut qt = [[0.0; 3]; 3];
+    let mut qt = [[T::splat(0.0); 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
-            qt[i][j] = (0..3).map(|m| q[i][m] * t[m][j]).sum();
+            qt[i][j] = q[i][0] * t[0][j] + q[i][1] * t[1][j] + q[i][2] * t[2][j];
         }
     }
-    let r = |i: usize, j: usize| -> f64 { (0..3).map(|m| qt[i][m] * q[j][m]).sum() };
-    *s = [r(0, 0), r(1, 1), r(2, 2), r(1, 2), r(0, 2), r(0, 1)];
+    let mut r = [T::splat(0.0); 6];
+    for (rk, (i, j)) in r.iter_mut().zip([(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]) {
+        *rk = qt[i][0] * q[j][0] + qt[i][1] * q[j][1] + qt[i][2] * q[j][2];
+    }
+    r
 }
 
 /// The strain increment (Voigt, engineering shears) and the spin's axial vector of the
 /// displacement gradient G = Σ_I Δu_I ⊗ ∇N_I (G[i][j] = ∂Δu_i/∂x_j).
 #[inline(always)]
-pub fn strain_and_spin(g: &[[f64; 3]; 3]) -> (Voigt, V3) {
+pub fn strain_and_spin<T: Real>(g: &[[T; 3]; 3]) -> ([T; 6], [T; 3]) {
+    let h = T::splat(0.5);
     (
         [
             g[0][0],
@@ -180,21 +214,108 @@ pub fn strain_and_spin(g: &[[f64; 3]; 3]) -> (Voigt, V3) {
             g[0][1] + g[1][0],
         ],
         [
-            0.5 * (g[2][1] - g[1][2]),
-            0.5 * (g[0][2] - g[2][0]),
-            0.5 * (g[1][0] - g[0][1]),
+            h * (g[2][1] - g[1][2]),
+            h * (g[0][2] - g[2][0]),
+            h * (g[1][0] - g[0][1]),
         ],
     )
 }
 
 /// −σ·∇N: the internal force on a node with shape-function gradient `dn`, per unit volume.
 #[inline(always)]
-pub fn stress_times(s: &Voigt, dn: V3) -> V3 {
+pub fn stress_times<T: Real>(s: &[T; 6], dn: [T; 3]) -> [T; 3] {
     [
         -(s[0] * dn[0] + s[5] * dn[1] + s[4] * dn[2]),
         -(s[5] * dn[0] + s[1] * dn[1] + s[3] * dn[2]),
         -(s[4] * dn[0] + s[3] * dn[1] + s[2] * dn[2]),
     ]
+}
+
+/// Lanes of [`Solid::forces_lanes`]: four elements side by side.
+pub const LANES: usize = 4;
+
+/// The lanes of `x` as numbers.
+#[inline(always)]
+pub fn numbers<T: Lanes>(x: T) -> [f64; LANES] {
+    let mut b = F8::default();
+    x.store(&mut b, 0);
+    [b.0[0], b.0[1], b.0[2], b.0[3]]
+}
+
+/// Node a of element l in lane l: `at[nodes[l·K + a]]` for the K-node elements whose
+/// connectivity `nodes` (LANES·K entries) lists.
+#[inline(always)]
+pub fn gather<T: Lanes, const K: usize>(nodes: &[u32], at: &[V3]) -> [[T; 3]; K] {
+    let nodes = &nodes[..LANES * K];
+    let mut x = [[T::splat(0.0); 3]; K];
+    for (a, xa) in x.iter_mut().enumerate() {
+        let p = [
+            at[nodes[a] as usize],
+            at[nodes[K + a] as usize],
+            at[nodes[2 * K + a] as usize],
+            at[nodes[3 * K + a] as usize],
+        ];
+        *xa = T::load3(&p);
+    }
+    x
+}
+
+/// Node a's force of element l (lane l of `fl[a]`) into `f[l·K + a]`.
+#[inline(always)]
+pub fn scatter<T: Lanes, const K: usize>(fl: &[[T; 3]; K], f: &mut [V3]) {
+    let f = &mut f[..LANES * K];
+    for (a, fa) in fl.iter().enumerate() {
+        T::rows([fa[0], fa[1], fa[2], fa[2]], |l, r| f[l * K + a] = [r[0], r[1], r[2]]);
+    }
+}
+
+/// The stress of point g of element l (`pts[l·P + g]`) in lane l.
+#[inline(always)]
+pub fn point_stress<T: Lanes>(pts: &[PointState], p: usize, g: usize) -> [T; 6] {
+    let mut s = [T::splat(0.0); 6];
+    for (c, sc) in s.iter_mut().enumerate() {
+        *sc = T::from_fn(|l| pts[l * p + g].stress[c]);
+    }
+    s
+}
+
+/// The material update of point g of the lanes' elements (`pts[l·P + g]`) from the rotated
+/// stress `s` and the strain increment `de`: [`Prepared::update`], on the lanes for an elastic
+/// material (the same operations), point by point for J2. The updated stress, on the lanes
+/// and in `pts`, and each lane's plastic work density.
+#[inline(always)]
+pub fn update_points<T: Lanes>(
+    mat: &Prepared,
+    mut s: [T; 6],
+    de: &[T; 6],
+    dt: f64,
+    pts: &mut [PointState],
+    p: usize,
+    g: usize,
+) -> ([T; 6], [f64; LANES]) {
+    let mut plastic = [0.0; LANES];
+    if mat.j2.is_none() {
+        hooke(mat.lambda, mat.mu, &mut s, de);
+    }
+    let (mut sn, mut den) = ([[0.0; LANES]; 6], [[0.0; LANES]; 6]);
+    for c in 0..6 {
+        sn[c] = numbers(s[c]);
+        if mat.j2.is_some() {
+            den[c] = numbers(de[c]);
+        }
+    }
+    for (l, pl) in plastic.iter_mut().enumerate() {
+        let pt = &mut pts[l * p + g];
+        pt.stress = [sn[0][l], sn[1][l], sn[2][l], sn[3][l], sn[4][l], sn[5][l]];
+        if mat.j2.is_some() {
+            let de = [den[0][l], den[1][l], den[2][l], den[3][l], den[4][l], den[5][l]];
+            *pl = mat.update(pt, &de, dt);
+        }
+    }
+    if mat.j2.is_some() {
+        s = point_stress(pts, p, g);
+    }
+    (s, plastic)
 }
 
 #[cfg(test)]

@@ -22,7 +22,10 @@
 //! J_{n−½} = J_n − ½G_ξ (x ↦ J is linear) and the mid-step displacement gradient
 //! ∇Δu = G_ξ·J_{n−½}⁻¹ gives Δε and the spin; the stress is rotated (Hughes–Winget), updated by
 //! the material, and f_I = −Σ_gp (det J_n/24)·σ_gp·∇N_I(x_n) (with
-//! (det J/24)·∇N_I = adj(J)ᵀ·∂N_I/∂ξ/24, no division per node).
+//! (det J/24)·∇N_I = adj(J)ᵀ·∂N_I/∂ξ/24, no division per node). The step takes the four
+//! Jacobians from the linear dependence of ∂x/∂L on L ([`jacobians`]) and sums the nodal forces
+//! over the points in closed form ([`nodal_forces`]): the same formulation in a third of the
+//! flops of the sums over the tabulated ∂N/∂ξ (which the volume, masses and time step use).
 //!
 //! **Lumped masses** (OpenRadioss `starter/source/elements/solid/solide10/s10mass3.F`:
 //! AM = M·FAC/(4FAC + 6), BM = M/(4FAC + 6) with FAC = 3/14): ρV/32 at each corner, 7ρV/48 at
@@ -57,9 +60,13 @@
 //! with det J ≤ 0 at a point gets Δt_e = 0.
 
 use super::tet4::largest_eigenvalue;
-use super::{rotate_stress, strain_and_spin, stress_times, Solid, Work};
-use crate::core::vec3::{norm2, sub, V3};
-use crate::laws::solid::{PointState, Prepared};
+use super::{
+    gather, numbers, point_stress, rotated, scatter, strain_and_spin, update_points, Solid,
+    Work, LANES,
+};
+use crate::core::lanes::{Lanes, Real};
+use crate::core::vec3::{norm2, scale, sub, V3};
+use crate::laws::solid::{PointState, Prepared, Voigt};
 
 /// The T10 element.
 pub struct Tet10;
@@ -138,7 +145,138 @@ const DN_CORNER: [[[f64; 3]; 10]; 4] = [
     shape_derivatives([0.0, 0.0, 0.0, 1.0]),
 ];
 
-type M3 = [[f64; 3]; 3];
+type M3<T = f64> = [[T; 3]; 3];
+
+/// The node P_mn of the quadratic interpolation between corners m and n: the corner m itself
+/// (n = m) or the mid-edge node of the edge (m, n).
+const fn edge_nodes() -> [[usize; 4]; 4] {
+    let mut p = [[0; 4]; 4];
+    let mut m = 0;
+    while m < 4 {
+        p[m][m] = m;
+        m += 1;
+    }
+    let mut e = 0;
+    while e < 6 {
+        let (a, b) = EDGES[e];
+        p[a][b] = 4 + e;
+        p[b][a] = 4 + e;
+        e += 1;
+    }
+    p
+}
+
+/// [`edge_nodes`].
+const P: [[usize; 4]; 4] = edge_nodes();
+
+/// The Jacobians J_g = Σ_I x_I ⊗ ∂N_I/∂ξ at the four integration points in closed form, on one
+/// number or lanes: ∂x/∂L_m = 4·Σ_n L_n·x_{P_mn} − x_m is linear in the barycentric
+/// coordinates, so at point g (L_g = a, the others b) column k of J_g is
+/// B_k + 4(a − b)·(x_{P_kg} − x_{P_0g}) with B_k = 4b·(R_k − R_0) − (x_k − x_0) and
+/// R_m = Σ_n x_{P_mn} (~110 flops against 720 for the sums over the tabulated ∂N/∂ξ). Linear
+/// in `x`: G_ξ of the displacements alike.
+#[inline(always)]
+fn jacobians<T: Real>(x: &[[T; 3]; 10]) -> [M3<T>; 4] {
+    let zero = T::splat(0.0);
+    let mut r = [[zero; 3]; 4];
+    for (m, rm) in r.iter_mut().enumerate() {
+        for (c, rmc) in rm.iter_mut().enumerate() {
+            *rmc = x[P[m][0]][c] + x[P[m][1]][c] + x[P[m][2]][c] + x[P[m][3]][c];
+        }
+    }
+    let (cb, ca) = (T::splat(4.0 * GB), T::splat(4.0 * (GA - GB)));
+    let mut base = [[zero; 3]; 3];
+    for (k, bk) in base.iter_mut().enumerate() {
+        for (c, bkc) in bk.iter_mut().enumerate() {
+            *bkc = cb * (r[k + 1][c] - r[0][c]) - (x[k + 1][c] - x[0][c]);
+        }
+    }
+    let mut j = [[[zero; 3]; 3]; 4];
+    for (g, jg) in j.iter_mut().enumerate() {
+        for (c, jgc) in jg.iter_mut().enumerate() {
+            for (k, jgck) in jgc.iter_mut().enumerate() {
+                *jgck = base[k][c] + ca * (x[P[k + 1][g]][c] - x[P[0][g]][c]);
+            }
+        }
+    }
+    j
+}
+
+/// det J from J and its adjugate (the first row of J times the first column of adj J).
+#[inline(always)]
+fn det_adj<T: Real>(j: &M3<T>, a: &M3<T>) -> T {
+    j[0][0] * a[0][0] + j[0][1] * a[1][0] + j[0][2] * a[2][0]
+}
+
+/// The strain increment and spin of a point from its Jacobian at t_n `jn` and the
+/// displacements' G_ξ `gx` (module doc): J_{n−½} = J_n − ½G_ξ, ∇Δu = G_ξ·adj(J_{n−½})/det.
+#[inline(always)]
+fn point_increment<T: Real>(jn: &M3<T>, gx: &M3<T>) -> ([T; 6], [T; 3]) {
+    let h = T::splat(0.5);
+    let mut jm = *jn;
+    for (jr, gr) in jm.iter_mut().zip(gx) {
+        for (j, g) in jr.iter_mut().zip(gr) {
+            *j = *j - h * *g;
+        }
+    }
+    let am = adjugate(&jm);
+    let inv = T::splat(1.0) / det_adj(&jm, &am);
+    let mut grad = [[T::splat(0.0); 3]; 3];
+    for (gr, x) in grad.iter_mut().zip(gx) {
+        for (c, gc) in gr.iter_mut().enumerate() {
+            *gc = inv * (x[0] * am[0][c] + x[1] * am[1][c] + x[2] * am[2][c]);
+        }
+    }
+    strain_and_spin(&grad)
+}
+
+/// The columns Q_g1…Q_g3 of M_g = σ_g·adj(J_g)ᵀ and Q_g0 = −(Q_g1 + Q_g2 + Q_g3), from the
+/// stress `s` and the adjugate `an` of J_n at the point (M_g·∂N/∂ξ = Σ_m Q_gm·∂N/∂L_m).
+#[inline(always)]
+fn point_columns<T: Real>(s: &[T; 6], an: &M3<T>) -> [[T; 3]; 4] {
+    let t = [[s[0], s[5], s[4]], [s[5], s[1], s[3]], [s[4], s[3], s[2]]];
+    let mut q = [[T::splat(0.0); 3]; 4];
+    for k in 0..3 {
+        for r in 0..3 {
+            q[k + 1][r] = t[r][0] * an[k][0] + t[r][1] * an[k][1] + t[r][2] * an[k][2];
+        }
+    }
+    for r in 0..3 {
+        q[0][r] = -(q[1][r] + q[2][r] + q[3][r]);
+    }
+    q
+}
+
+/// The nodal forces f_I = −Σ_g M_g·∂N_I/∂ξ(g)/24 in closed form over the points from their
+/// columns `q` ([`point_columns`]): with ∂N_i/∂L_i = 4L_i − 1 at a corner, (4L_b, 4L_a) on
+/// (L_a, L_b) at the edge (a, b), and S_m = Σ_g Q_gm,
+/// f_i = −((4b − 1)·S_i + 4(a − b)·Q_ii)/24 and
+/// f_ab = −(4b·(S_a + S_b) + 4(a − b)·(Q_ba + Q_ab))/24.
+#[inline(always)]
+fn nodal_forces<T: Real>(q: &[[[T; 3]; 4]; 4]) -> [[T; 3]; 10] {
+    let zero = T::splat(0.0);
+    let mut sm = [[zero; 3]; 4];
+    for (m, smm) in sm.iter_mut().enumerate() {
+        for (r, smr) in smm.iter_mut().enumerate() {
+            *smr = q[0][m][r] + q[1][m][r] + q[2][m][r] + q[3][m][r];
+        }
+    }
+    let corner = T::splat((4.0 * GB - 1.0) / 24.0);
+    let edge = T::splat(4.0 * GB / 24.0);
+    let own = T::splat(4.0 * (GA - GB) / 24.0);
+    let mut f = [[zero; 3]; 10];
+    for i in 0..4 {
+        for r in 0..3 {
+            f[i][r] = -(corner * sm[i][r] + own * q[i][i][r]);
+        }
+    }
+    for (e, &(a, b)) in EDGES.iter().enumerate() {
+        for r in 0..3 {
+            f[4 + e][r] = -(edge * (sm[a][r] + sm[b][r]) + own * (q[b][a][r] + q[a][b][r]));
+        }
+    }
+    f
+}
 
 /// J[i][k] = Σ_I x_I[i]·d_I[k].
 #[inline(always)]
@@ -155,7 +293,7 @@ fn jacobian(x: &[V3; 10], d: &[[f64; 3]; 10]) -> M3 {
 }
 
 #[inline(always)]
-fn det(j: &M3) -> f64 {
+fn det<T: Real>(j: &M3<T>) -> T {
     j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1])
         - j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0])
         + j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0])
@@ -163,7 +301,7 @@ fn det(j: &M3) -> f64 {
 
 /// The adjugate: J⁻¹ = adj(J)/det J.
 #[inline(always)]
-fn adjugate(j: &M3) -> M3 {
+fn adjugate<T: Real>(j: &M3<T>) -> M3<T> {
     [
         [
             j[1][1] * j[2][2] - j[1][2] * j[2][1],
@@ -251,7 +389,7 @@ pub fn point_bound(gm: [f64; 6], lambda: f64, mu: f64) -> f64 {
     ])
 }
 
-fn ten(x: &[V3]) -> &[V3; 10] {
+fn ten<X>(x: &[X]) -> &[X; 10] {
     x.try_into().expect("a tet10 has 10 nodes")
 }
 
@@ -390,59 +528,94 @@ impl Solid for Tet10 {
         f: &mut [V3],
     ) -> Result<Work, &'static str> {
         let x = ten(x);
-        let du: [V3; 10] = std::array::from_fn(|i| [v[i][0] * dt, v[i][1] * dt, v[i][2] * dt]);
         // the Jacobians at x_n first: an inverted element leaves its points untouched
-        let jn: [M3; 4] = std::array::from_fn(|g| jacobian(x, &DN_GAUSS[g]));
-        let dn: [f64; 4] = std::array::from_fn(|g| det(&jn[g]));
+        let jn = jacobians(x);
+        let an = [0, 1, 2, 3].map(|g| adjugate(&jn[g]));
+        let dn = [0, 1, 2, 3].map(|g| det_adj(&jn[g], &an[g]));
         if !dn.iter().all(|&d| d > 0.0) {
             return Err("inverted during the run (Jacobian <= 0 at an integration point)");
         }
-        let f = &mut f[..10];
-        f.fill([0.0; 3]);
+        let v = ten(v);
+        let mut du = [[0.0; 3]; 10];
+        for (d, vi) in du.iter_mut().zip(v) {
+            *d = scale(*vi, dt);
+        }
+        let gx = jacobians(&du);
+        let mut q = [[[0.0; 3]; 4]; 4];
         let mut work = Work::default();
         for g in 0..4 {
-            let d = &DN_GAUSS[g];
-            // G_ξ = Σ Δu ⊗ ∂N/∂ξ; J_{n−½} = J_n − ½G_ξ; ∇Δu = G_ξ·J_{n−½}⁻¹
-            let gx = jacobian(&du, d);
-            let mut jm = jn[g];
-            for r in 0..3 {
-                for k in 0..3 {
-                    jm[r][k] -= 0.5 * gx[r][k];
-                }
-            }
-            let am = adjugate(&jm);
-            let inv_dm = 1.0 / det(&jm);
-            let mut grad = [[0.0; 3]; 3];
-            for r in 0..3 {
-                for c in 0..3 {
-                    grad[r][c] =
-                        inv_dm * (gx[r][0] * am[0][c] + gx[r][1] * am[1][c] + gx[r][2] * am[2][c]);
-                }
-            }
-            let (de, spin) = strain_and_spin(&grad);
+            let (de, spin) = point_increment(&jn[g], &gx[g]);
             let p = &mut pts[g];
-            rotate_stress(&mut p.stress, spin);
+            p.stress = rotated(&p.stress, &spin);
             let plastic = mat.update(p, &de, dt);
-            // W·∇N_I = adj(J_n)ᵀ·∂N_I/∂ξ/24
-            let an = adjugate(&jn[g]);
-            for (fi, di) in f.iter_mut().zip(d) {
-                let t = stress_times(&p.stress, adj_t_times(&an, *di, 1.0 / 24.0));
-                fi[0] += t[0];
-                fi[1] += t[1];
-                fi[2] += t[2];
-            }
-            let wg = dn[g] / 24.0;
-            if energy {
-                work.elastic += wg * mat.elastic_energy(&p.stress);
-            }
-            work.plastic += wg * plastic;
+            q[g] = point_columns(&p.stress, &an[g]);
+            point_work(&mut work, mat, dn[g], plastic, &p.stress, energy);
         }
+        f[..10].copy_from_slice(&nodal_forces(&q));
         Ok(work)
     }
+
+    #[inline(always)]
+    fn forces_lanes<T: Lanes>(
+        nodes: &[u32],
+        pos: &[V3],
+        vel: &[V3],
+        dt: f64,
+        mat: &Prepared,
+        pts: &mut [PointState],
+        energy: bool,
+        f: &mut [V3],
+    ) -> Option<[Work; LANES]> {
+        let jn = jacobians(&gather::<T, 10>(nodes, pos));
+        let zero = T::splat(0.0);
+        let (mut an, mut dn) = ([[[zero; 3]; 3]; 4], [zero; 4]);
+        let mut positive = T::mask(true);
+        for g in 0..4 {
+            an[g] = adjugate(&jn[g]);
+            dn[g] = det_adj(&jn[g], &an[g]);
+            positive = positive & dn[g].gt(zero);
+        }
+        if T::bits(positive) != (1 << LANES) - 1 {
+            return None;
+        }
+        let v = gather::<T, 10>(nodes, vel);
+        let dtl = T::splat(dt);
+        let mut du = [[zero; 3]; 10];
+        for (d, vi) in du.iter_mut().zip(&v) {
+            *d = scale(*vi, dtl);
+        }
+        let gx = jacobians(&du);
+        let mut q = [[[zero; 3]; 4]; 4];
+        let mut out = [Work::default(); LANES];
+        for g in 0..4 {
+            let (de, spin) = point_increment(&jn[g], &gx[g]);
+            let s = rotated(&point_stress::<T>(pts, 4, g), &spin);
+            let (s, plastic) = update_points(mat, s, &de, dt, pts, 4, g);
+            q[g] = point_columns(&s, &an[g]);
+            let dn = numbers(dn[g]);
+            for (l, o) in out.iter_mut().enumerate() {
+                point_work(o, mat, dn[l], plastic[l], &pts[l * 4 + g].stress, energy);
+            }
+        }
+        scatter(&nodal_forces(&q), f);
+        Some(out)
+    }
+}
+
+/// Adds point g's share to an element's `work`: its weight det J/24 times its plastic work
+/// density and (when `energy`) the elastic energy density of its stress `s`.
+#[inline(always)]
+fn point_work(work: &mut Work, mat: &Prepared, det: f64, plastic: f64, s: &Voigt, energy: bool) {
+    let wg = det / 24.0;
+    if energy {
+        work.elastic += wg * mat.elastic_energy(s);
+    }
+    work.plastic += wg * plastic;
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::stress_times;
     use super::*;
     use crate::laws::solid::SolidMat;
     use nalgebra::{DMatrix, SymmetricEigen};

@@ -11,9 +11,13 @@
 //! Δt_e = 2/ω_max. On a regular tetrahedron this is the exact element value 0.671·h/c_d
 //! (h the altitude; 0.671 from the 12×12 eigenproblem, docs/fe.md §2).
 
-use super::{rotate_stress, strain_and_spin, stress_times, Solid, Work};
+use super::{
+    gather, numbers, point_stress, rotated, scatter, strain_and_spin, stress_times,
+    update_points, Solid, Work, LANES,
+};
+use crate::core::lanes::{Lanes, Real};
 use crate::core::vec3::{cross, dot, norm2, scale, sub, V3};
-use crate::laws::solid::{PointState, Prepared};
+use crate::laws::solid::{PointState, Prepared, Voigt};
 
 /// The T4 element.
 pub struct Tet4;
@@ -21,17 +25,90 @@ pub struct Tet4;
 /// Shape-function gradients and volume of the tetrahedron `x`: (∇N, V), V ≤ 0 when inverted.
 #[inline(always)]
 pub fn gradients(x: &[V3; 4]) -> ([V3; 4], f64) {
-    let (a, b, c) = (sub(x[1], x[0]), sub(x[2], x[0]), sub(x[3], x[0]));
-    let (bc, ca, ab) = (cross(b, c), cross(c, a), cross(a, b));
-    let six_v = dot(a, bc);
+    let ([n1, n2, n3], six_v) = cofactors(&edges(x));
     let inv = 1.0 / six_v;
-    let (n1, n2, n3) = (scale(bc, inv), scale(ca, inv), scale(ab, inv));
+    let (n1, n2, n3) = (scale(n1, inv), scale(n2, inv), scale(n3, inv));
     let n0 = [
         -(n1[0] + n2[0] + n3[0]),
         -(n1[1] + n2[1] + n3[1]),
         -(n1[2] + n2[2] + n3[2]),
     ];
     ([n0, n1, n2, n3], six_v / 6.0)
+}
+
+/// The edges a_k = x_k − x_0 (k = 1, 2, 3) of the tetrahedron `x`.
+#[inline(always)]
+fn edges<T: Real>(x: &[[T; 3]; 4]) -> [[T; 3]; 3] {
+    [sub(x[1], x[0]), sub(x[2], x[0]), sub(x[3], x[0])]
+}
+
+/// The cofactors c₁ = a₂ × a₃, c₂ = a₃ × a₁, c₃ = a₁ × a₂ of the edges `a` (c_k = 6V·∇N_k) and
+/// 6V = a₁·c₁.
+#[inline(always)]
+fn cofactors<T: Real>(a: &[[T; 3]; 3]) -> ([[T; 3]; 3], T) {
+    let c = [cross(a[1], a[2]), cross(a[2], a[0]), cross(a[0], a[1])];
+    let six_v = dot(a[0], c[0]);
+    (c, six_v)
+}
+
+/// The strain increment and spin of the step (module doc of [`super`]) from the edges `a` at
+/// t_n and the velocities `v`: with d_k = Δu_k − Δu_0 = (v_k − v_0)·dt and the mid-step edges
+/// e_k = a_k − ½d_k, ∇Δu = Σ_k d_k ⊗ c_k(e)/6V(e) (Σ_I Δu_I ⊗ ∇N_I with ∇N_0 = −Σ_k ∇N_k).
+#[inline(always)]
+fn increment<T: Real>(a: &[[T; 3]; 3], v: &[[T; 3]; 4], dt: T) -> ([T; 6], [T; 3]) {
+    let h = T::splat(0.5);
+    let d = [
+        scale(sub(v[1], v[0]), dt),
+        scale(sub(v[2], v[0]), dt),
+        scale(sub(v[3], v[0]), dt),
+    ];
+    let e = [
+        sub(a[0], scale(d[0], h)),
+        sub(a[1], scale(d[1], h)),
+        sub(a[2], scale(d[2], h)),
+    ];
+    let (c, six_v) = cofactors(&e);
+    let inv = T::splat(1.0) / six_v;
+    let mut g = [[T::splat(0.0); 3]; 3];
+    for (i, gi) in g.iter_mut().enumerate() {
+        for (j, gij) in gi.iter_mut().enumerate() {
+            *gij = (d[0][i] * c[0][j] + d[1][i] * c[1][j] + d[2][i] * c[2][j]) * inv;
+        }
+    }
+    strain_and_spin(&g)
+}
+
+/// The nodal forces f_k = −V·σ·∇N_k = −σ·c_k/6 (k = 1, 2, 3) and f_0 = −(f_1 + f_2 + f_3)
+/// from the stress `s` and the cofactors `c` at t_n.
+#[inline(always)]
+fn nodal_forces<T: Real>(s: &[T; 6], c: &[[T; 3]; 3]) -> [[T; 3]; 4] {
+    let k = T::splat(1.0 / 6.0);
+    let s6 = [s[0] * k, s[1] * k, s[2] * k, s[3] * k, s[4] * k, s[5] * k];
+    let f1 = stress_times(&s6, c[0]);
+    let f2 = stress_times(&s6, c[1]);
+    let f3 = stress_times(&s6, c[2]);
+    let f0 = [
+        -(f1[0] + f2[0] + f3[0]),
+        -(f1[1] + f2[1] + f3[1]),
+        -(f1[2] + f2[2] + f3[2]),
+    ];
+    [f0, f1, f2, f3]
+}
+
+/// What the step of element l adds to the energy accounts: its volume `six_v`/6 times the
+/// plastic work density and (when `energy`) the elastic energy density of its stress `s`.
+#[inline(always)]
+fn work(mat: &Prepared, six_v: f64, plastic: f64, s: &Voigt, energy: bool) -> Work {
+    let vol = six_v / 6.0;
+    Work {
+        elastic: if energy {
+            vol * mat.elastic_energy(s)
+        } else {
+            0.0
+        },
+        plastic: plastic * vol,
+        hourglass: 0.0,
+    }
 }
 
 /// The largest eigenvalue of a symmetric 3×3 matrix (xx, yy, zz, yz, xz, xy), by the
@@ -76,7 +153,7 @@ pub fn constant_strain_dt(n: &[V3], mass_fraction: f64, mat: &Prepared) -> f64 {
     2.0 / omega2.sqrt()
 }
 
-fn four(x: &[V3]) -> &[V3; 4] {
+fn four<X>(x: &[X]) -> &[X; 4] {
     x.try_into().expect("a tet4 has 4 nodes")
 }
 
@@ -124,39 +201,45 @@ impl Solid for Tet4 {
         energy: bool,
         f: &mut [V3],
     ) -> Result<Work, &'static str> {
-        let x = four(x);
-        let du: [V3; 4] = std::array::from_fn(|i| scale(v[i], dt));
-        let mid: [V3; 4] = std::array::from_fn(|i| sub(x[i], scale(du[i], 0.5)));
-        let (nm, _) = gradients(&mid);
-        let mut g = [[0.0; 3]; 3];
-        for (u, n) in du.iter().zip(&nm) {
-            for i in 0..3 {
-                for j in 0..3 {
-                    g[i][j] += u[i] * n[j];
-                }
-            }
-        }
-        let (de, w) = strain_and_spin(&g);
-        let p = &mut pts[0];
-        rotate_stress(&mut p.stress, w);
-        let plastic = mat.update(p, &de, dt);
-        let (n, vol) = gradients(x);
-        if !(vol > 0.0) {
+        let a = edges(four(x));
+        let (c, six_v) = cofactors(&a);
+        if !(six_v > 0.0) {
             return Err("inverted during the run (volume <= 0)");
         }
-        for (fi, ni) in f.iter_mut().zip(&n) {
-            *fi = scale(stress_times(&p.stress, *ni), vol);
+        let (de, w) = increment(&a, four(v), dt);
+        let p = &mut pts[0];
+        p.stress = rotated(&p.stress, &w);
+        let plastic = mat.update(p, &de, dt);
+        f[..4].copy_from_slice(&nodal_forces(&p.stress, &c));
+        Ok(work(mat, six_v, plastic, &p.stress, energy))
+    }
+
+    #[inline(always)]
+    fn forces_lanes<T: Lanes>(
+        nodes: &[u32],
+        pos: &[V3],
+        vel: &[V3],
+        dt: f64,
+        mat: &Prepared,
+        pts: &mut [PointState],
+        energy: bool,
+        f: &mut [V3],
+    ) -> Option<[Work; LANES]> {
+        let a = edges(&gather::<T, 4>(nodes, pos));
+        let (c, six_v) = cofactors(&a);
+        if T::bits(six_v.gt(T::splat(0.0))) != (1 << LANES) - 1 {
+            return None;
         }
-        Ok(Work {
-            elastic: if energy {
-                vol * mat.elastic_energy(&p.stress)
-            } else {
-                0.0
-            },
-            // the increment's mid-step volume: the plastic work density times it
-            plastic: plastic * vol,
-            hourglass: 0.0,
-        })
+        let (de, w) = increment(&a, &gather::<T, 4>(nodes, vel), T::splat(dt));
+        let s = rotated(&point_stress::<T>(pts, 1, 0), &w);
+        let (s, plastic) = update_points(mat, s, &de, dt, pts, 1, 0);
+        scatter(&nodal_forces(&s, &c), f);
+        let six_v = numbers(six_v);
+        let mut out = [Work::default(); LANES];
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = work(mat, six_v[l], plastic[l], &pts[l].stress, energy);
+        }
+        Some(out)
     }
 }
 
