@@ -446,19 +446,31 @@ fn merge(reports: Vec<GroupReport>) -> GroupReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::laws::solid::{Hardening, SolidMat, J2};
+    use crate::laws::solid::{CowperSymonds, Hardening, SolidMat, J2};
     use crate::suite::scenes::lcg;
 
-    fn steel(j2: bool) -> Prepared {
+    /// Steel: elastic (law 0), J2 with linear hardening (1: on the lanes), J2 with a
+    /// tabulated curve and Cowper–Symonds rate effect (2: point by point).
+    fn steel(law: usize) -> Prepared {
         let mut m = SolidMat::elastic(7850.0, 210e9, 0.3);
-        if j2 {
-            m.plasticity = Some(J2 {
+        m.plasticity = match law {
+            0 => None,
+            1 => Some(J2 {
                 yield_stress: 250e6,
                 hardening: Hardening::Linear { modulus: 2e9 },
                 rate: None,
                 erosion_strain: None,
-            });
-        }
+            }),
+            _ => Some(J2 {
+                yield_stress: 250e6,
+                hardening: Hardening::Table {
+                    plastic_strain: vec![0.0, 0.01, 0.1],
+                    stress: vec![250e6, 300e6, 400e6],
+                },
+                rate: Some(CowperSymonds { d: 40.4, q: 5.0 }),
+                erosion_strain: None,
+            }),
+        };
         m.prepare()
     }
 
@@ -509,8 +521,8 @@ mod tests {
         let (k, p) = (E::NODES, E::POINTS);
         let nodes: Vec<u32> = (0..(LANES * k) as u32).collect();
         let mut yielded = 0;
-        for trial in 0..200 {
-            let mat = steel(trial % 2 == 1);
+        for trial in 0..300 {
+            let mat = steel(trial % 3);
             let (pos, vel, pts0) = random::<E>(&mut seed);
             let dt = 1e-3;
             let mut pts = pts0.clone();
@@ -545,7 +557,7 @@ mod tests {
             x[2] = -x[2];
         }
         let (mut lpts, mut lf) = (pts0.clone(), vec![[0.0; 3]; LANES * k]);
-        let got = unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, 1e-3, &steel(true), &mut lpts, true, &mut lf) };
+        let got = unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, 1e-3, &steel(1), &mut lpts, true, &mut lf) };
         assert!(got.is_none());
         assert_eq!(point_bits(&lpts), point_bits(&pts0));
         assert!(lf.iter().flatten().all(|&x| x == 0.0));

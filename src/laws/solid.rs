@@ -352,8 +352,8 @@ fn rate_factor(cs: Option<&CowperSymonds>, rate: f64) -> f64 {
 /// Contraction a:b of two symmetric tensors given as stresses in Voigt order (shears are
 /// tensor components, counted twice).
 #[inline(always)]
-fn ddot(a: &Voigt, b: &Voigt) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + 2.0 * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
+fn ddot<T: Real>(a: &[T; 6], b: &[T; 6]) -> T {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + T::splat(2.0) * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
 }
 
 /// σ ← σ + λ·tr(Δε)·I + 2μ·Δε (Voigt, engineering shears: μ·γ), on one number or lanes.
@@ -385,17 +385,73 @@ impl Prepared {
         }
     }
 
+    /// The yield stress and the hardening modulus of a J2 law with linear hardening and no
+    /// rate effect: the return that runs on lanes ([`Prepared::j2_linear`]).
+    #[inline(always)]
+    pub fn linear_j2(&self) -> Option<(f64, f64)> {
+        match self.j2.as_ref() {
+            Some(J2 {
+                yield_stress,
+                hardening: Hardening::Linear { modulus },
+                rate: None,
+                ..
+            }) => Some((*yield_stress, *modulus)),
+            _ => None,
+        }
+    }
+
+    /// The elastic trial σ_tr = σ + C:Δε of the stress `sn`, its pressure p, deviator s_tr and
+    /// equivalent stress σ_eq = √(3/2·s_tr:s_tr), on one number or lanes.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn trial<T: Real>(&self, sn: &[T; 6], de: &[T; 6]) -> ([T; 6], T, [T; 6], T) {
+        let mut t = *sn;
+        hooke(self.lambda, self.mu, &mut t, de);
+        let p = (t[0] + t[1] + t[2]) / T::splat(3.0);
+        let dev = [t[0] - p, t[1] - p, t[2] - p, t[3], t[4], t[5]];
+        let seq = (T::splat(1.5) * ddot(&dev, &dev)).sqrt();
+        (t, p, dev, seq)
+    }
+
+    /// The J2 update with linear hardening σ_y = σ_y0 + h·ε̄_p and no rate effect (module doc)
+    /// of the stress `s` and plastic strain `ep`, on one number or lanes (a lane that does not
+    /// yield keeps its elastic trial): Δε̄_p = max(0, (σ_eq − σ_y)/(3μ + h)),
+    /// σ = (1 − 3μΔε̄_p/σ_eq)·s_tr + p·I; returns the plastic work density (as
+    /// [`Prepared::update`]).
+    #[inline(always)]
+    pub fn j2_linear<T: Real>(&self, sy0: f64, h: f64, s: &mut [T; 6], ep: &mut T, de: &[T; 6]) -> T {
+        let sn = *s;
+        let (t, p, dev, seq) = self.trial(&sn, de);
+        let sy = T::splat(sy0) + T::splat(h) * *ep;
+        let yielding = seq.gt(sy);
+        if !T::any(yielding) {
+            *s = t;
+            return T::splat(0.0);
+        }
+        let zero = T::splat(0.0);
+        let dg = ((seq - sy) / (T::splat(3.0 * self.mu) + T::splat(h))).max(zero);
+        let k = T::splat(1.0) - T::splat(3.0 * self.mu) * dg / seq;
+        for i in 0..6 {
+            let back = k * dev[i] + if i < 3 { p } else { zero };
+            s[i] = T::select(yielding, back, t[i]);
+        }
+        *ep = T::select(yielding, *ep + dg, *ep);
+        // Δε_p = Δε̄_p·(3/2)·s_tr/σ_eq,tr; σ_{n+1}:Δε_p = σ_eq,n+1·Δε̄_p (the pressure of σ_n
+        // does not work on the deviatoric Δε_p)
+        let w = T::splat(0.5) * dg * (k * seq + T::splat(1.5) * ddot(&sn, &dev) / seq);
+        T::select(yielding, w, zero)
+    }
+
     /// The 3D J2 update: elastic trial, radial return (module doc).
     #[inline(never)]
     fn update_j2(&self, j: &J2, s: &mut PointState, de: &Voigt, dt: f64) -> f64 {
+        if let Some((sy0, h)) = self.linear_j2() {
+            return self.j2_linear(sy0, h, &mut s.stress, &mut s.plastic_strain, de);
+        }
         let m = self.mu;
         let tr = de[0] + de[1] + de[2];
         let sn = s.stress;
-        let mut t = sn;
-        hooke(self.lambda, m, &mut t, de);
-        let p = (t[0] + t[1] + t[2]) / 3.0;
-        let dev = [t[0] - p, t[1] - p, t[2] - p, t[3], t[4], t[5]];
-        let seq = (1.5 * ddot(&dev, &dev)).sqrt();
+        let (t, p, dev, seq) = self.trial(&sn, de);
         let ep = s.plastic_strain;
         let (sy, _) = j.hardening.at(j.yield_stress, ep);
         if !(seq > sy) {

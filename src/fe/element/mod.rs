@@ -281,8 +281,9 @@ pub fn point_stress<T: Lanes>(pts: &[PointState], p: usize, g: usize) -> [T; 6] 
 
 /// The material update of point g of the lanes' elements (`pts[l·P + g]`) from the rotated
 /// stress `s` and the strain increment `de`: [`Prepared::update`], on the lanes for an elastic
-/// material (the same operations), point by point for J2. The updated stress, on the lanes
-/// and in `pts`, and each lane's plastic work density.
+/// material and for J2 with linear hardening and no rate effect (the same operations), point
+/// by point for the other laws. The updated stress, on the lanes and in `pts`, and each lane's
+/// plastic work density.
 #[inline(always)]
 pub fn update_points<T: Lanes>(
     mat: &Prepared,
@@ -293,26 +294,35 @@ pub fn update_points<T: Lanes>(
     p: usize,
     g: usize,
 ) -> ([T; 6], [f64; LANES]) {
-    let mut plastic = [0.0; LANES];
-    if mat.j2.is_none() {
+    let on_lanes = mat.j2.is_none() || mat.linear_j2().is_some();
+    let mut w = T::splat(0.0);
+    if let Some((sy0, h)) = mat.linear_j2() {
+        let mut ep = T::from_fn(|l| pts[l * p + g].plastic_strain);
+        w = mat.j2_linear(sy0, h, &mut s, &mut ep, de);
+        let ep = numbers(ep);
+        for (l, e) in ep.into_iter().enumerate() {
+            pts[l * p + g].plastic_strain = e;
+        }
+    } else if mat.j2.is_none() {
         hooke(mat.lambda, mat.mu, &mut s, de);
     }
     let (mut sn, mut den) = ([[0.0; LANES]; 6], [[0.0; LANES]; 6]);
     for c in 0..6 {
         sn[c] = numbers(s[c]);
-        if mat.j2.is_some() {
+        if !on_lanes {
             den[c] = numbers(de[c]);
         }
     }
+    let mut plastic = numbers(w);
     for (l, pl) in plastic.iter_mut().enumerate() {
         let pt = &mut pts[l * p + g];
         pt.stress = [sn[0][l], sn[1][l], sn[2][l], sn[3][l], sn[4][l], sn[5][l]];
-        if mat.j2.is_some() {
+        if !on_lanes {
             let de = [den[0][l], den[1][l], den[2][l], den[3][l], den[4][l], den[5][l]];
             *pl = mat.update(pt, &de, dt);
         }
     }
-    if mat.j2.is_some() {
+    if !on_lanes {
         s = point_stress(pts, p, g);
     }
     (s, plastic)
