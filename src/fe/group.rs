@@ -243,11 +243,16 @@ impl Group {
                 for (b, (((nodes, pts), f), gone)) in blocks.enumerate() {
                     let e0 = c * ELEMENT_CHUNK + b * LANES;
                     let side_by_side = lanes && gone.len() == LANES && !gone.contains(&true);
+                    #[cfg(target_arch = "x86_64")]
                     // SAFETY: `lanes_available` detected the CPU features
-                    match side_by_side
-                        .then(|| unsafe { lanes_avx2::<E>(nodes, pos, vel, dt, mat, pts, energy, f) })
-                        .flatten()
-                    {
+                    let done = side_by_side
+                        .then(|| unsafe {
+                            lanes_avx2::<E>(nodes, pos, vel, dt, mat, pts, energy, f)
+                        })
+                        .flatten();
+                    #[cfg(not(target_arch = "x86_64"))]
+                    let done: Option<[Work; LANES]> = side_by_side.then_some(None).flatten();
+                    match done {
                         Some(works) => {
                             for (l, w) in works.into_iter().enumerate() {
                                 let pts = &pts[l * p..(l + 1) * p];
@@ -371,7 +376,14 @@ impl Group {
 /// Adds the work `w` of a solid element with points `pts` and forces `f` to `r`, eroding the
 /// element (zero forces, its elastic energy removed) where all its points have failed.
 #[inline(always)]
-fn erode(mat: &Prepared, pts: &[PointState], f: &mut [V3], gone: &mut bool, mut w: Work, r: &mut GroupReport) {
+fn erode(
+    mat: &Prepared,
+    pts: &[PointState],
+    f: &mut [V3],
+    gone: &mut bool,
+    mut w: Work,
+    r: &mut GroupReport,
+) {
     if mat.j2.is_some() && pts.iter().all(|s| mat.eroded(s)) {
         *gone = true;
         f.fill([0.0; 3]);
@@ -414,21 +426,6 @@ unsafe fn lanes_avx2<E: Solid>(
     E::forces_lanes::<crate::core::lanes::avx::A4>(nodes, pos, vel, dt, mat, pts, energy, f)
 }
 
-#[cfg(not(target_arch = "x86_64"))]
-#[allow(clippy::too_many_arguments)]
-unsafe fn lanes_avx2<E: Solid>(
-    _: &[u32],
-    _: &[V3],
-    _: &[V3],
-    _: f64,
-    _: &Prepared,
-    _: &mut [PointState],
-    _: bool,
-    _: &mut [V3],
-) -> Option<[Work; LANES]> {
-    None
-}
-
 /// The chunks' reports in chunk order: sums of the terms, the first failure.
 fn merge(reports: Vec<GroupReport>) -> GroupReport {
     let mut out = GroupReport::default();
@@ -443,7 +440,7 @@ fn merge(reports: Vec<GroupReport>) -> GroupReport {
     out
 }
 
-#[cfg(test)]
+#[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
     use crate::laws::solid::{CowperSymonds, Hardening, SolidMat, J2};
@@ -478,7 +475,12 @@ mod tests {
     /// a fifth, T10 mid-edge nodes off their midpoints), their velocities (strain increments
     /// of ~1e-3) and points (stresses up to 400 MPa: the J2 ones yield).
     fn random<E: Solid>(seed: &mut u64) -> (Vec<V3>, Vec<V3>, Vec<PointState>) {
-        let corners = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let corners = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
         let edges = super::super::element::tet10::EDGES;
         let mut r = |s: f64| s * (2.0 * lcg(seed) - 1.0);
         let (mut pos, mut vel) = (vec![], vec![]);
@@ -509,7 +511,12 @@ mod tests {
 
     fn point_bits(p: &[PointState]) -> Vec<u64> {
         p.iter()
-            .flat_map(|p| p.stress.iter().chain([&p.plastic_strain]).map(|x| x.to_bits()))
+            .flat_map(|p| {
+                p.stress
+                    .iter()
+                    .chain([&p.plastic_strain])
+                    .map(|x| x.to_bits())
+            })
             .collect()
     }
 
@@ -544,11 +551,26 @@ mod tests {
             let mut lpts = pts0.clone();
             let mut lf = vec![[0.0; 3]; LANES * k];
             // SAFETY: lanes_available
-            let got = unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, dt, &mat, &mut lpts, true, &mut lf) };
-            assert_eq!(got.expect("no inverted element").to_vec(), want, "{} work, trial {trial}", E::NAME);
+            let got =
+                unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, dt, &mat, &mut lpts, true, &mut lf) };
+            assert_eq!(
+                got.expect("no inverted element").to_vec(),
+                want,
+                "{} work, trial {trial}",
+                E::NAME
+            );
             assert_eq!(bits(&lf), bits(&f), "{} forces, trial {trial}", E::NAME);
-            assert_eq!(point_bits(&lpts), point_bits(&pts), "{} points, trial {trial}", E::NAME);
-            yielded += pts.iter().zip(&pts0).filter(|(a, b)| a.plastic_strain > b.plastic_strain).count();
+            assert_eq!(
+                point_bits(&lpts),
+                point_bits(&pts),
+                "{} points, trial {trial}",
+                E::NAME
+            );
+            yielded += pts
+                .iter()
+                .zip(&pts0)
+                .filter(|(a, b)| a.plastic_strain > b.plastic_strain)
+                .count();
         }
         assert!(yielded > 100, "{yielded} points yielded");
         // an inverted (mirrored) element among the four: nothing computed, nothing touched
@@ -557,7 +579,18 @@ mod tests {
             x[2] = -x[2];
         }
         let (mut lpts, mut lf) = (pts0.clone(), vec![[0.0; 3]; LANES * k]);
-        let got = unsafe { lanes_avx2::<E>(&nodes, &pos, &vel, 1e-3, &steel(1), &mut lpts, true, &mut lf) };
+        let got = unsafe {
+            lanes_avx2::<E>(
+                &nodes,
+                &pos,
+                &vel,
+                1e-3,
+                &steel(1),
+                &mut lpts,
+                true,
+                &mut lf,
+            )
+        };
         assert!(got.is_none());
         assert_eq!(point_bits(&lpts), point_bits(&pts0));
         assert!(lf.iter().flatten().all(|&x| x == 0.0));

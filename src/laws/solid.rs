@@ -50,8 +50,8 @@
 //!
 //! **Erosion** ([`Prepared::eroded`]): a point has failed when ε̄_p ≥ the erosion strain.
 
-use crate::core::lanes::Real;
 use crate::core::error::{FracasError, Result};
+use crate::core::lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// A symmetric 3×3 tensor in Voigt order (xx, yy, zz, yz, xz, xy); strains with engineering
@@ -353,7 +353,10 @@ fn rate_factor(cs: Option<&CowperSymonds>, rate: f64) -> f64 {
 /// tensor components, counted twice).
 #[inline(always)]
 fn ddot<T: Real>(a: &[T; 6], b: &[T; 6]) -> T {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + T::splat(2.0) * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
+    a[0] * b[0]
+        + a[1] * b[1]
+        + a[2] * b[2]
+        + T::splat(2.0) * (a[3] * b[3] + a[4] * b[4] + a[5] * b[5])
 }
 
 /// σ ← σ + λ·tr(Δε)·I + 2μ·Δε (Voigt, engineering shears: μ·γ), on one number or lanes.
@@ -419,7 +422,14 @@ impl Prepared {
     /// σ = (1 − 3μΔε̄_p/σ_eq)·s_tr + p·I; returns the plastic work density (as
     /// [`Prepared::update`]).
     #[inline(always)]
-    pub fn j2_linear<T: Real>(&self, sy0: f64, h: f64, s: &mut [T; 6], ep: &mut T, de: &[T; 6]) -> T {
+    pub fn j2_linear<T: Real>(
+        &self,
+        sy0: f64,
+        h: f64,
+        s: &mut [T; 6],
+        ep: &mut T,
+        de: &[T; 6],
+    ) -> T {
         let sn = *s;
         let (t, p, dev, seq) = self.trial(&sn, de);
         let sy = T::splat(sy0) + T::splat(h) * *ep;

@@ -61,8 +61,8 @@
 
 use super::tet4::largest_eigenvalue;
 use super::{
-    gather, numbers, point_stress, rotated, scatter, strain_and_spin, update_points, Solid,
-    Work, LANES,
+    gather, numbers, point_stress, rotated, scatter, strain_and_spin, update_points, Solid, Work,
+    LANES,
 };
 use crate::core::lanes::{Lanes, Real};
 use crate::core::vec3::{norm2, scale, sub, V3};

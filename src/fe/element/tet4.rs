@@ -12,8 +12,8 @@
 //! (h the altitude; 0.671 from the 12×12 eigenproblem, docs/fe.md §2).
 
 use super::{
-    gather, numbers, point_stress, rotated, scatter, strain_and_spin, stress_times,
-    update_points, Solid, Work, LANES,
+    gather, numbers, point_stress, rotated, scatter, strain_and_spin, stress_times, update_points,
+    Solid, Work, LANES,
 };
 use crate::core::lanes::{Lanes, Real};
 use crate::core::vec3::{cross, dot, norm2, scale, sub, V3};
