@@ -260,12 +260,30 @@ pub fn gather<T: Lanes, const K: usize>(nodes: &[u32], at: &[V3]) -> [[T; 3]; K]
     x
 }
 
-/// Node a's force of element l (lane l of `fl[a]`) into `f[l·K + a]`.
+/// Node a's force of element l (lane l of `fl[a]`) into `f[l·K + a]`: element l's 3K numbers
+/// are consecutive, so they go four at a time (a 4 × 4 transpose of four of the 3K values).
 #[inline(always)]
 pub fn scatter<T: Lanes, const K: usize>(fl: &[[T; 3]; K], f: &mut [V3]) {
-    let f = &mut f[..LANES * K];
-    for (a, fa) in fl.iter().enumerate() {
-        T::rows([fa[0], fa[1], fa[2], fa[2]], |l, r| f[l * K + a] = [r[0], r[1], r[2]]);
+    let n = 3 * K;
+    let f = f[..LANES * K].as_flattened_mut();
+    let mut q = 0;
+    while q < n {
+        let mut four = [fl[0][0]; 4];
+        for (j, x) in four.iter_mut().enumerate() {
+            let i = (q + j).min(n - 1);
+            *x = fl[i / 3][i % 3];
+        }
+        T::rows(four, |l, r| {
+            let at = l * n + q;
+            if q + 4 <= n {
+                f[at..at + 4].copy_from_slice(&r);
+            } else {
+                for (j, x) in r.into_iter().take(n - q).enumerate() {
+                    f[at + j] = x;
+                }
+            }
+        });
+        q += 4;
     }
 }
 

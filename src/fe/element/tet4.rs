@@ -95,11 +95,10 @@ fn nodal_forces<T: Real>(s: &[T; 6], c: &[[T; 3]; 3]) -> [[T; 3]; 4] {
     [f0, f1, f2, f3]
 }
 
-/// What the step of element l adds to the energy accounts: its volume `six_v`/6 times the
+/// What the step of an element adds to the energy accounts: its volume `vol` times the
 /// plastic work density and (when `energy`) the elastic energy density of its stress `s`.
 #[inline(always)]
-fn work(mat: &Prepared, six_v: f64, plastic: f64, s: &Voigt, energy: bool) -> Work {
-    let vol = six_v / 6.0;
+fn work(mat: &Prepared, vol: f64, plastic: f64, s: &Voigt, energy: bool) -> Work {
     Work {
         elastic: if energy {
             vol * mat.elastic_energy(s)
@@ -211,7 +210,7 @@ impl Solid for Tet4 {
         p.stress = rotated(&p.stress, &w);
         let plastic = mat.update(p, &de, dt);
         f[..4].copy_from_slice(&nodal_forces(&p.stress, &c));
-        Ok(work(mat, six_v, plastic, &p.stress, energy))
+        Ok(work(mat, six_v / 6.0, plastic, &p.stress, energy))
     }
 
     #[inline(always)]
@@ -234,10 +233,10 @@ impl Solid for Tet4 {
         let s = rotated(&point_stress::<T>(pts, 1, 0), &w);
         let (s, plastic) = update_points(mat, s, &de, dt, pts, 1, 0);
         scatter(&nodal_forces(&s, &c), f);
-        let six_v = numbers(six_v);
+        let vol = numbers(six_v / T::splat(6.0));
         let mut out = [Work::default(); LANES];
         for (l, o) in out.iter_mut().enumerate() {
-            *o = work(mat, six_v[l], plastic[l], &pts[l].stress, energy);
+            *o = work(mat, vol[l], plastic[l], &pts[l].stress, energy);
         }
         Some(out)
     }
