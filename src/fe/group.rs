@@ -440,8 +440,9 @@ fn merge(reports: Vec<GroupReport>) -> GroupReport {
     out
 }
 
-#[cfg(all(test, target_arch = "x86_64"))]
+#[cfg(test)]
 mod tests {
+    #![cfg(target_arch = "x86_64")]
     use super::*;
     use crate::laws::solid::{CowperSymonds, Hardening, SolidMat, J2};
     use crate::suite::scenes::lcg;
