@@ -322,9 +322,12 @@ impl ContactSystem {
         self.state = st;
     }
 
-    /// The rows at t_n: DEs `de` within reach of the faces, the FE nodes at `x`; `margin` [m]
-    /// the most a gap can close in the step (module doc).
-    pub fn detect(&mut self, de: &Spheres, x: &[V3], margin: f64) -> u64 {
+    /// The rows at t_n of the DEs `de` within reach of the faces of `fe`, for a step `dt` [s]
+    /// (the reach: the most a gap can close in the step, module doc).
+    pub fn detect(&mut self, de: &Spheres, fe: &FeSystem, dt: f64) -> u64 {
+        let fastest = |v: &[V3]| v.iter().map(|x| norm2(*x)).fold(0.0, f64::max).sqrt();
+        let margin = 2.0 * dt * (fastest(&de.vel) + fastest(&fe.vel));
+        let x = &fe.pos[..];
         self.rows.clear();
         if self.faces.is_empty() || de.is_empty() {
             return 0;

@@ -13,7 +13,6 @@
 
 use crate::contact::ContactStage;
 use crate::core::error::Result;
-use crate::core::vec3::norm2;
 use crate::de::DeStage;
 use crate::fe::FeStage;
 use crate::model::{Model, ModelFacts};
@@ -312,12 +311,7 @@ impl Pipeline {
                 Stage::De(s) => m.de.run(s, ctx, e)?,
                 Stage::Fe(s) => m.fe.run(s, ctx)?,
                 Stage::Contact(ContactStage::Detect) => {
-                    let fastest = |v: &[crate::core::vec3::V3]| {
-                        v.iter().map(|x| norm2(*x)).fold(0.0, f64::max).sqrt()
-                    };
-                    let speed = fastest(&m.de.spheres.vel) + fastest(&m.fe.vel);
-                    m.contact
-                        .detect(&m.de.spheres, &m.fe.pos, 2.0 * ctx.dt * speed)
+                    m.contact.detect(&m.de.spheres, &m.fe, ctx.dt)
                 }
                 Stage::Contact(ContactStage::Enforce) => m.contact.enforce(
                     &m.de.spheres,
