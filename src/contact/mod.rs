@@ -121,11 +121,9 @@ struct Row {
 pub struct Applied {
     /// The DE.
     pub sphere: u32,
-    /// The face's nodes (`corners` used).
-    pub nodes: [u32; 4],
-    /// Nodes used.
-    pub corners: u8,
-    /// Their shares.
+    /// The face.
+    pub face: u32,
+    /// The shares of the face's nodes.
     pub w: Weights,
     /// From the DE's centre to its contact point [m].
     pub arm: V3,
@@ -170,9 +168,8 @@ pub struct ContactSystem {
     /// Per FE part: the free rigid body it is (its faces move with the body).
     body_of_part: Vec<Option<u32>>,
     rows: Vec<Row>,
-    /// Rows that were in contact at the last step (their DE, face), sorted: a row not among
-    /// them formed at this step.
-    was: Vec<(u32, u32)>,
+    /// The last step's forces (in row order: sorted by DE, face), a row not among them formed
+    /// at this step.
     state: ContactState,
     /// The last step's figures.
     pub report: ContactReport,
@@ -180,7 +177,7 @@ pub struct ContactSystem {
 
 /// Surface faces of the FE parts named in `spec` (every part if none), with their penalty
 /// stiffness, from the nodes at t = 0.
-fn surface_faces(fe: &FeScene, spec: &ContactSpec) -> Result<Vec<Face>> {
+fn surface_faces(fe: &FeScene, spec: &ContactSpec) -> Vec<Face> {
     // every solid element's faces, counted over all solid parts: a face two elements share
     // (within a part or across parts) is inside the body
     let mut count: BTreeMap<[u32; 3], u32> = BTreeMap::new();
@@ -272,7 +269,7 @@ fn surface_faces(fe: &FeScene, spec: &ContactSpec) -> Result<Vec<Face>> {
             }
         }
     }
-    Ok(faces)
+    faces
 }
 
 impl ContactSystem {
@@ -282,7 +279,7 @@ impl ContactSystem {
         let Some(spec) = fe.contact.clone() else {
             return Ok(ContactSystem::default());
         };
-        let faces = surface_faces(fe, &spec)?;
+        let faces = surface_faces(fe, &spec);
         let body_of_part = fe
             .parts
             .iter()
@@ -485,7 +482,12 @@ impl ContactSystem {
             }
             let dt = 2.0 / (r.k * w).sqrt();
             all = all.min(dt);
-            if self.was.binary_search(&(r.sphere, r.face)).is_err() {
+            let key = (r.sphere, r.face);
+            let last = &self.state.last;
+            if last
+                .binary_search_by_key(&key, |a| (a.sphere, a.face))
+                .is_err()
+            {
                 formed = Some(formed.map_or(dt, |f| f.min(dt)));
             }
         }
@@ -507,7 +509,7 @@ impl ContactSystem {
     fn normal_compliance(&self, r: &Row, de: &Spheres, fe: &FeSystem) -> f64 {
         let f = &self.faces[r.face as usize];
         let s = r.sphere as usize;
-        let w = directional(r.n, de.mass[s], de.blocked[s]);
+        let w = weighted(r.n, inverse_masses(de.mass[s], de.blocked[s], 0));
         match self.body_of_part[f.part as usize] {
             Some(b) => {
                 let b = &fe.bodies[b as usize];
@@ -518,7 +520,9 @@ impl ContactSystem {
                 w + (0..f.corners as usize)
                     .map(|a| {
                         let i = f.nodes[a] as usize;
-                        r.w[a] * r.w[a] * directional(r.n, fe.mass[i], fe.blocked[i])
+                        r.w[a]
+                            * r.w[a]
+                            * weighted(r.n, inverse_masses(fe.mass[i], fe.blocked[i], 0))
                     })
                     .sum::<f64>()
             }
@@ -541,12 +545,11 @@ impl ContactSystem {
         track_energy: bool,
         e: &mut Energy,
     ) -> u64 {
-        let Some(spec) = self.spec.clone() else {
+        let Some(spec) = &self.spec else {
             return 0;
         };
         let h = 0.5 * (dt + dt_prev);
-        let lagrange = spec.method == ContactMethod::Lagrange;
-        let mu = spec.friction;
+        let (lagrange, mu) = (spec.method == ContactMethod::Lagrange, spec.friction);
         // the points of the rows (DEs, FE nodes, free rigid bodies), their predicted velocities
         let body_of = |r: &Row| self.body_of_part[self.faces[r.face as usize].part as usize];
         let mut spheres: Vec<u32> = self.rows.iter().map(|r| r.sphere).collect();
@@ -576,15 +579,7 @@ impl ContactSystem {
                 }
             })
         };
-        let inv = |m: f64, blocked: u8, shift: u32| -> V3 {
-            std::array::from_fn(|c| {
-                if blocked & (DOF_X << (c as u32 + shift)) != 0 {
-                    0.0
-                } else {
-                    1.0 / m
-                }
-            })
-        };
+        let inv = inverse_masses;
         let mut us: Vec<V3> = spheres
             .iter()
             .map(|&s| {
@@ -783,8 +778,7 @@ impl ContactSystem {
             }
             applied.push(Applied {
                 sphere: r.sphere,
-                nodes: f.nodes,
-                corners: f.corners,
+                face: r.face,
                 w: r.w,
                 arm,
                 normal,
@@ -794,12 +788,13 @@ impl ContactSystem {
         if track_energy {
             // the works at v_{n−½} (the velocities now): this step's back half, the last
             // step's forward half
+            let faces = &self.faces;
             let work = |a: &Applied, h: f64| -> (f64, f64) {
-                let s = a.sphere as usize;
+                let (s, f) = (a.sphere as usize, &faces[a.face as usize]);
                 let mut v = de.vel[s];
                 let mut vc = add(v, cross(de.ang_vel[s], a.arm));
-                for b in 0..a.corners as usize {
-                    let vi = scale(fe.vel[a.nodes[b] as usize], a.w[b]);
+                for b in 0..f.corners as usize {
+                    let vi = scale(fe.vel[f.nodes[b] as usize], a.w[b]);
                     v = sub(v, vi);
                     vc = sub(vc, vi);
                 }
@@ -826,14 +821,6 @@ impl ContactSystem {
             }
             e.friction -= friction;
         }
-        self.was = rows
-            .iter()
-            .zip(&lam)
-            .filter(|(_, &l)| l > 0.0)
-            .map(|(r, _)| (r.sphere, r.face))
-            .collect();
-        self.was.sort_unstable();
-        self.was.dedup();
         self.report.active = applied.len() as u64;
         self.report.sweeps = sweeps as u64;
         self.state = ContactState {
@@ -956,10 +943,14 @@ fn weighted(d: V3, inv: V3) -> f64 {
     (0..3).map(|c| d[c] * d[c] * inv[c]).sum()
 }
 
-/// n·M⁻¹·n for a point of mass `m` with blocked DOFs `blocked` [1/kg].
-fn directional(n: V3, m: f64, blocked: u8) -> f64 {
-    (0..3)
-        .filter(|&c| blocked & (DOF_X << c) == 0)
-        .map(|c| n[c] * n[c] / m)
-        .sum()
+/// 1/m on each free DOF of a point, 0 on its blocked ones: DOFs `shift` … `shift` + 2 of
+/// `blocked` (0: translations, 3: rotations) [1/kg or 1/(kg·m²) for m an inertia].
+fn inverse_masses(m: f64, blocked: u8, shift: u32) -> V3 {
+    std::array::from_fn(|c| {
+        if blocked & (DOF_X << (c as u32 + shift)) != 0 {
+            0.0
+        } else {
+            1.0 / m
+        }
+    })
 }
