@@ -130,7 +130,8 @@ class Scene:
     ) -> None: ...
     def set_contact(
         self, parts: Optional[Sequence[str]] = None, method: Optional[str] = "lagrange",
-        penalty: float = 0.1, friction: float = 0.0,
+        penalty: float = 0.1, friction: float = 0.0, between_parts: bool = False,
+        self_contact: bool = False, apart: Optional[Sequence[tuple[str, str]]] = None,
     ) -> None: ...
     @overload
     def add_material(self, material: AnyMat, /) -> int: ...

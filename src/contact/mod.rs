@@ -1,36 +1,46 @@
-//! Contact between DEs and finite-element surfaces: spheres against the boundary faces of
-//! solid parts and the shell elements ([`pinball`]), found by the faces' pinballs (Belytschko &
-//! Neal, IJNME 31:547, 1991) and enforced, as in EUROPLEXUS, by Lagrange multipliers — or by a
-//! penalty.
+//! Contact of DEs and finite-element surfaces, and of FE surfaces with each other and with
+//! themselves: points (DE spheres; with FE–FE contact, the surface nodes too) against the
+//! boundary faces of solid parts and the shell elements ([`pinball`]), found by the faces'
+//! pinballs (Belytschko & Neal, IJNME 31:547, 1991) and enforced, as in EUROPLEXUS, by Lagrange
+//! multipliers — or by a penalty.
 //!
 //! **Detection** ([`ContactStage::Detect`], on the state at t_n). Every face's pinball gathers
-//! the DEs of a cell grid within its reach r + R + m; for each, the face's point closest to the
-//! DE's centre gives a row: the DE, the face, the point's weights w over the face's nodes, the
-//! normal n (from the point to the DE's centre) and the gap g = |x_s − x_p| − R − t/2 (t a
-//! shell's thickness, 0 for solids). Faces sharing the edge or the corner where the point lies
-//! give one row (the first face's). m = 2·dt·(the fastest DE + the fastest FE node) is the most
-//! a gap can close in one step at twice the fastest speed: a contact that may close in the step
-//! is a row before it does (no tunnelling at any speed). A DE whose centre is behind a solid's
-//! face (past its plane) is not held by it.
+//! the points of a cell grid within its reach r + R + m; for each, the face's point closest to
+//! the point's centre gives a row: the point, the face, the closest point's weights w over the
+//! face's nodes, the normal n (from it to the point's centre) and the gap
+//! g = |x_s − x_p| − R − t/2 (R a DE's radius or a node's pinball radius, half its thickest
+//! shell's thickness, 0 on solids; t a shell's thickness, 0 for solids). Faces sharing the
+//! edge or the corner where the point lies give one row (the first face's), and an edge or
+//! corner row within 18° of a nearer row's normal is that surface seen askew (no row). A node
+//! just past a face's rim (within 0.05·√A) meets it along the face's normal, g = |n·(x_s −
+//! x_p)| − R − t/2 (node to segment: no bump where a node's pinball passes the edge of a flat
+//! surface). A node meets the faces of the other parts (`between_parts`) and of its own
+//! (`self_contact`), never a face that touches one of its neighbours. m = 2·dt·(the fastest
+//! point + the fastest FE node) is the most a gap can close in one step at twice the fastest
+//! speed: a contact that may close in the step is a row before it does (no tunnelling at any
+//! speed). A point whose centre is behind a solid's face (past its plane) is not held by it.
 //!
 //! **Enforcement** ([`ContactStage::Enforce`], after the stability check, with the step's dt).
-//! A row's normal force λ ≥ 0 [N] pushes the DE along n and the face's nodes along −n in the
-//! shares w_I; its friction force τ ⊥ n, |τ| ≤ μλ, acts at the DE's contact point x_s − R·n
-//! (a torque on the DE) and against the nodes. With the predicted velocities
+//! A row's normal force λ ≥ 0 [N] pushes the point along n and the face's nodes along −n in
+//! the shares w_I; its friction force τ ⊥ n, |τ| ≤ μλ, acts at a DE's contact point x_s − R·n
+//! (a torque on the DE; on a node, at the node) and against the face's nodes. With the predicted velocities
 //! u* = v_{n−½} + h·(F/m + g) (h = ½(dt_{n−1} + dt_n); blocked DOFs keep their velocity) and
 //! the rows' velocities u = u* + h·M⁻¹·Gᵀ(λ, τ):
 //! - Lagrange multipliers: λ makes the gap at t_{n+1} non-negative, ġ = n·(u_s − Σ w_I u_I)
-//!   ≥ −g/dt, with λ·(ġ + g/dt) = 0 (the contact holds, or it opens);
+//!   ≥ −g/dt, with λ·(ġ + g/dt) = 0 (the contact holds, or it opens); a penetration found at
+//!   t_n (g < 0: a row that formed inside, as where a node slides from one face onto a
+//!   tilted neighbour) is held at ġ ≥ 0, not pushed out: that would give the points energy
+//!   from nowhere;
 //! - penalty: λ = k·max(0, −g), k the leaf's share (by area) of its face's stiffness;
 //! - friction, both: τ stops the tangential relative velocity at the contact point if it can
 //!   (stick), else slides at |τ| = μλ against it.
 //!
-//! The rows are coupled where they share a DE or a node; they are solved by projected
+//! The rows are coupled where they share a point or a node; they are solved by projected
 //! Gauss–Seidel sweeps in row order (each row's update exact for that row alone), until no
 //! row's velocity changes by more than 1e-12 of the rows' velocity scale. The forces then join
 //! the gathered ones (DEs: force and torque; nodes: force), in row order: the same bits whatever
-//! the thread count, the momentum exchanged exactly (each row's force on the DE is minus the
-//! sum of its shares on the nodes, to round-off).
+//! the thread count, the momentum exchanged exactly (each row's force on the point is minus
+//! the sum of its shares on the face's nodes, to round-off).
 //!
 //! **Energy.** The contact forces' work is pair work (the integrator's quadrature). The penalty
 //! springs hold ½·k·g² (elastic); what the multipliers' normal forces work (the inelastic
@@ -38,8 +48,8 @@
 //! friction, both in the leapfrog's quadrature (this step's back half, the last step's forward
 //! half), so the balance closes to round-off.
 //!
-//! **Time step** (penalty): a row's spring between the DE and the face's nodes bounds dt by
-//! 2/√(k·W), W = n·M_s⁻¹·n + Σ w_I²·n·M_I⁻¹·n; a row that forms calls the stability check
+//! **Time step** (penalty): a row's spring between the point and the face's nodes bounds dt
+//! by 2/√(k·W), W = n·M_s⁻¹·n + Σ w_I²·n·M_I⁻¹·n; a row that forms calls the stability check
 //! through the tripwire ([`crate::model::Model::formed_dt_crit`]).
 //!
 //! A face of a rigid part in free flight moves with its body: its side of a row is the body's
@@ -48,14 +58,17 @@
 //! through the body's own update ([`crate::fe::rigid::RigidBody::free_kick`]). A rigid part
 //! with an imposed motion is a support (its nodes keep their velocities).
 //!
-//! Not yet: FE–FE and self-contact (pinball–pinball, with the [`pinball::Hierarchy`]), contact
-//! under MPI.
+//! A row's point side is a DE (its force at the contact point x_s − R·n, a torque), an FE node
+//! (its force at the node) or, for a node of a free rigid part, that body.
+//!
+//! Not yet: edge-to-edge contact of convex edges, the shell offset's moment, contact under
+//! MPI.
 
 pub mod pinball;
 
 use crate::core::error::Result;
 use crate::core::vec3::{add, cross, dot, norm2, scale, sub, V3};
-use crate::fe::rigid::{mul, FreeKick};
+use crate::fe::rigid::{mul, FreeKick, M3};
 use crate::fe::FeSystem;
 use crate::scene::contact::{ContactMethod, ContactSpec};
 use crate::scene::fe::{ElementKind, FeScene};
@@ -90,25 +103,44 @@ impl ContactStage {
 pub struct ContactFacts {
     /// Faces carrying pinballs.
     pub faces: usize,
+    /// FE surfaces meet FE surfaces (between parts or within one).
+    pub fe_fe: bool,
 }
 
 /// Gauss–Seidel sweeps at most (a sweep changing no velocity by more than the tolerance ends
 /// the solve first).
 const MAX_SWEEPS: usize = 1000;
+/// cos 18°: an edge or corner row whose normal is closer than this to a nearer row's of
+/// the same point is that row's surface seen askew, not a contact of its own [-].
+const ALONG: f64 = 0.95;
+/// The rim's skin: a node past a face's edge by at most this fraction of √(face area) still
+/// meets the face along its normal [-].
+const RIM: f64 = 0.05;
 /// Convergence of the sweeps: the largest velocity change of a sweep over the rows' velocity
 /// scale [-].
 const TOLERANCE: f64 = 1e-12;
 
-/// A DE facing a face at t_n.
+/// The point side of a row: a DE, or a node of an FE surface (FE–FE contact).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+pub enum Point {
+    /// A DE (its index).
+    Sphere(u32),
+    /// An FE node (its index).
+    Node(u32),
+}
+
+/// A point facing a face at t_n.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Row {
-    sphere: u32,
+    point: Point,
     face: u32,
     /// Where on the face the closest point lies.
     feature: Feature,
     /// Weights of the closest point over the face's nodes.
     w: Weights,
-    /// From the closest point to the DE's centre [-].
+    /// From the closest point to the point's centre [-].
     n: V3,
     /// |x_s − x_p| − R − t/2 [m].
     gap: f64,
@@ -119,17 +151,17 @@ struct Row {
 /// A row's forces as applied, kept for the energy's forward half.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Applied {
-    /// The DE.
-    pub sphere: u32,
+    /// The DE or the FE node.
+    pub point: Point,
     /// The face.
     pub face: u32,
     /// The shares of the face's nodes.
     pub w: Weights,
-    /// From the DE's centre to its contact point [m].
+    /// From the DE's centre to its contact point (0 for a node) [m].
     pub arm: V3,
-    /// Normal force on the DE [N].
+    /// Normal force on the point [N].
     pub normal: V3,
-    /// Friction force on the DE [N].
+    /// Friction force on the point [N].
     pub tangential: V3,
 }
 
@@ -143,33 +175,105 @@ pub struct ContactState {
     pub last_h: f64,
 }
 
+/// The contact force of one side on one FE part over the last step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairForce {
+    /// The FE part pushing (None: the DEs).
+    pub from: Option<u32>,
+    /// The FE part pushed.
+    pub on: u32,
+    /// The force [N].
+    pub force: V3,
+}
+
 /// Figures of the last step's contact.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ContactReport {
-    /// Rows (DE–face pairs within reach).
+    /// Rows (point–face pairs within reach).
     pub rows: u64,
     /// Rows carrying a force.
     pub active: u64,
     /// Gauss–Seidel sweeps of the last solve.
     pub sweeps: u64,
-    /// The largest penetration over the DE's radius at t_n [-].
+    /// The largest penetration of a DE over its radius at t_n [-].
     pub deepest: f64,
-    /// Force of the DEs on each FE part [N].
+    /// The largest penetration of an FE node at t_n [m].
+    pub deepest_fe: f64,
+    /// Contact force on each FE part (from DEs and other parts) [N].
     pub on_part: Vec<V3>,
+    /// Contact force between sides, by (from, on) (a part on itself is not listed: its
+    /// self-contact forces sum to zero).
+    pub pairs: Vec<PairForce>,
 }
 
-/// The contact of a run's DEs with its FE surfaces.
+/// The nodes of the FE surfaces that meet faces (FE–FE contact), in node order.
+#[derive(Debug, Clone, Default)]
+struct SurfaceNodes {
+    node: Vec<u32>,
+    /// Pinball radius: half the thickest shell's thickness, 0 on solids [m].
+    radius: Vec<f64>,
+    /// The part of the node's first face.
+    part: Vec<u32>,
+    /// The nodes sharing a face with the node, and itself (sorted), at `ring_start[k]`
+    /// … `ring_start[k + 1]`: a face touching one of them is the node's neighbour, never met.
+    ring: Vec<u32>,
+    ring_start: Vec<u32>,
+}
+
+impl SurfaceNodes {
+    fn new(faces: &[Face]) -> SurfaceNodes {
+        let mut at: BTreeMap<u32, (f64, u32, Vec<u32>)> = BTreeMap::new();
+        for f in faces {
+            let corners = &f.nodes[..f.corners as usize];
+            for &n in corners {
+                let e = at.entry(n).or_insert((0.0, f.part, vec![]));
+                e.0 = e.0.max(f.min_radius);
+                e.2.extend_from_slice(corners);
+            }
+        }
+        let mut s = SurfaceNodes {
+            ring_start: vec![0],
+            ..Default::default()
+        };
+        for (n, (r, part, mut ring)) in at {
+            ring.sort_unstable();
+            ring.dedup();
+            s.node.push(n);
+            s.radius.push(r);
+            s.part.push(part);
+            s.ring.extend(ring);
+            s.ring_start.push(s.ring.len() as u32);
+        }
+        s
+    }
+
+    fn ring(&self, k: usize) -> &[u32] {
+        &self.ring[self.ring_start[k] as usize..self.ring_start[k + 1] as usize]
+    }
+
+    /// The part of FE node `i` (a surface node).
+    fn part_of(&self, i: u32) -> u32 {
+        self.part[self.node.binary_search(&i).expect("a surface node")]
+    }
+}
+
+/// The contact of a run's DEs and FE surfaces.
 #[derive(Debug, Clone, Default)]
 pub struct ContactSystem {
     /// The scene's description (None: no contact).
     pub spec: Option<ContactSpec>,
     /// Faces carrying pinballs, in part then element order.
     pub faces: Vec<Face>,
+    /// Surface nodes meeting faces (empty: no FE–FE contact).
+    surface: SurfaceNodes,
+    /// Whether the nodes of part a meet the faces of part b, at a·parts + b.
+    meet: Vec<bool>,
+    parts: usize,
     /// Per FE part: the free rigid body it is (its faces move with the body).
     body_of_part: Vec<Option<u32>>,
     rows: Vec<Row>,
-    /// The last step's forces (in row order: sorted by DE, face), a row not among them formed
-    /// at this step.
+    /// The last step's forces (in row order: sorted by point, face), a row not among them
+    /// formed at this step.
     state: ContactState,
     /// The last step's figures.
     pub report: ContactReport,
@@ -290,13 +394,32 @@ impl ContactSystem {
                     .map(|b| b as u32)
             })
             .collect();
+        let parts = fe.parts.len();
+        let mut meet = vec![false; parts * parts];
+        for (a, pa) in fe.parts.iter().enumerate() {
+            for (b, pb) in fe.parts.iter().enumerate() {
+                meet[a * parts + b] = if a == b {
+                    spec.self_contact && pa.rigid.is_none()
+                } else {
+                    spec.between_parts && spec.may_meet(&pa.name, &pb.name)
+                };
+            }
+        }
+        let surface = if spec.fe_fe() {
+            SurfaceNodes::new(&faces)
+        } else {
+            SurfaceNodes::default()
+        };
         Ok(ContactSystem {
             report: ContactReport {
-                on_part: vec![[0.0; 3]; fe.parts.len()],
+                on_part: vec![[0.0; 3]; parts],
                 ..Default::default()
             },
             spec: Some(spec),
             faces,
+            surface,
+            meet,
+            parts,
             body_of_part,
             ..Default::default()
         })
@@ -306,6 +429,7 @@ impl ContactSystem {
     pub fn facts(&self) -> ContactFacts {
         ContactFacts {
             faces: self.faces.len(),
+            fe_fe: !self.surface.node.is_empty(),
         }
     }
 
@@ -319,24 +443,78 @@ impl ContactSystem {
         self.state = st;
     }
 
-    /// The rows at t_n of the DEs `de` within reach of the faces of `fe`, for a step `dt` [s]
-    /// (the reach: the most a gap can close in the step, module doc).
+    /// Whether surface node `k` may meet face `f`: its part meets the face's, and the face
+    /// touches none of the node's neighbours.
+    fn admits(&self, k: usize, f: &Face) -> bool {
+        let s = &self.surface;
+        let ring = s.ring(k);
+        self.meet[s.part[k] as usize * self.parts + f.part as usize]
+            && !f.nodes[..f.corners as usize]
+                .iter()
+                .any(|n| ring.binary_search(n).is_ok())
+    }
+
+    /// The rows at t_n of the DEs `de` and of the surface nodes of `fe` within reach of the
+    /// faces of `fe`, for a step `dt` [s] (the reach: the most a gap can close in the step,
+    /// module doc).
     pub fn detect(&mut self, de: &Spheres, fe: &FeSystem, dt: f64) -> u64 {
         let fastest = |v: &[V3]| v.iter().map(|x| norm2(*x)).fold(0.0, f64::max).sqrt();
-        let margin = 2.0 * dt * (fastest(&de.vel) + fastest(&fe.vel));
+        let surface = &self.surface;
+        let (v_de, v_fe) = (fastest(&de.vel), fastest(&fe.vel));
+        let v_point = if surface.node.is_empty() {
+            v_de
+        } else {
+            v_de.max(v_fe)
+        };
+        let margin = 2.0 * dt * (v_point + v_fe);
         let x = &fe.pos[..];
         self.rows.clear();
-        if self.faces.is_empty() || de.is_empty() {
-            return 0;
+        // the points: the DEs, then the surface nodes
+        let nde = de.len();
+        let count = nde + surface.node.len();
+        let at = |i: usize| -> (V3, f64) {
+            if i < nde {
+                (de.pos[i], de.radius[i])
+            } else {
+                let k = i - nde;
+                (x[surface.node[k] as usize], surface.radius[k])
+            }
+        };
+        if !self.faces.is_empty() && count > 0 {
+            self.rows = self.rows_within(count, &at, x, margin);
         }
-        let rmax = de.radius.iter().copied().fold(0.0, f64::max);
+        let (mut deepest, mut deepest_fe) = (0.0f64, 0.0f64);
+        for r in &self.rows {
+            match r.point {
+                Point::Sphere(s) => deepest = deepest.max(-r.gap / de.radius[s as usize]),
+                Point::Node(_) => deepest_fe = deepest_fe.max(-r.gap),
+            }
+        }
+        self.report.rows = self.rows.len() as u64;
+        self.report.deepest = deepest;
+        self.report.deepest_fe = deepest_fe;
+        self.rows.len() as u64
+    }
+
+    /// The rows of the `count` points (`at`: centre and radius of point i, the DEs first)
+    /// within `margin` of the faces, the FE nodes at `x`.
+    fn rows_within(
+        &self,
+        count: usize,
+        at: &(dyn Fn(usize) -> (V3, f64) + Sync),
+        x: &[V3],
+        margin: f64,
+    ) -> Vec<Row> {
+        let nde = count - self.surface.node.len();
+        let rmax = (0..count).map(|i| at(i).1).fold(0.0, f64::max);
         let top: Vec<(V3, f64)> = self
             .faces
             .par_iter()
             .map(|f| pinball::pinball(f, x))
             .collect();
         let reach = top.iter().map(|t| t.1).fold(0.0, f64::max) + rmax + margin;
-        // the DEs within reach of the surfaces' box, in a grid of cells of side 2·rmax + margin
+        // the points within reach of the surfaces' box, in a grid of cells of side
+        // 2·rmax + margin
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for (c, _) in &top {
             for k in 0..3 {
@@ -344,16 +522,16 @@ impl ContactSystem {
                 hi[k] = hi[k].max(c[k] + reach);
             }
         }
-        let near: Vec<u32> = (0..de.len() as u32)
-            .filter(|&s| {
-                let p = de.pos[s as usize];
+        let near: Vec<u32> = (0..count as u32)
+            .filter(|&i| {
+                let p = at(i as usize).0;
                 (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k])
             })
             .collect();
         if near.is_empty() {
-            return 0;
+            return vec![];
         }
-        let mut side = 2.0 * rmax + margin;
+        let mut side = (2.0 * rmax + margin).max(f64::MIN_POSITIVE);
         let dims = |side: f64| -> [u64; 3] {
             std::array::from_fn(|k| ((hi[k] - lo[k]) / side).floor() as u64 + 1)
         };
@@ -369,7 +547,7 @@ impl ContactSystem {
         let key = |c: [u64; 3]| c[0] + dim[0] * (c[1] + dim[1] * c[2]);
         let mut grid: Vec<(u64, u32)> = near
             .iter()
-            .map(|&s| (key(cell(de.pos[s as usize])), s))
+            .map(|&i| (key(cell(at(i as usize).0)), i))
             .collect();
         grid.sort_unstable();
         let rows: Vec<Vec<Row>> = self
@@ -390,12 +568,21 @@ impl ContactSystem {
                             let k1 = key([b[0], iy, iz]);
                             let from = grid.partition_point(|g| g.0 < k0);
                             let to = grid.partition_point(|g| g.0 <= k1);
-                            for &(_, s) in &grid[from..to] {
-                                let xs = de.pos[s as usize];
-                                let reach = r + de.radius[s as usize] + margin;
-                                if norm2(sub(xs, c)) < reach * reach {
-                                    out.extend(self.row(f, fi as u32, s, de, x, margin));
+                            for &(_, p) in &grid[from..to] {
+                                let p = p as usize;
+                                let (xs, rs) = at(p);
+                                let reach = r + rs + margin;
+                                if norm2(sub(xs, c)) >= reach * reach {
+                                    continue;
                                 }
+                                let point = if p < nde {
+                                    Point::Sphere(p as u32)
+                                } else if self.admits(p - nde, f) {
+                                    Point::Node(self.surface.node[p - nde])
+                                } else {
+                                    continue;
+                                };
+                                out.extend(self.row(f, fi as u32, point, (xs, rs), x, margin));
                             }
                         }
                     }
@@ -403,19 +590,22 @@ impl ContactSystem {
                 out
             })
             .collect();
-        // a DE meets the surface where its distance to it is least: the row of a face whose
-        // closest point is on an edge or a corner of a nearer row's face is no contact of its
-        // own (the same edge seen from the neighbour, or a neighbour's edge near the face)
+        // a point meets the surface where its distance to it is least: the row of a face
+        // whose closest point is on an edge or a corner of a nearer row's face is no contact
+        // of its own (the same edge seen from the neighbour, or a neighbour's edge near the
+        // face), nor is one whose normal is within 18° of a nearer row's (the rim of a
+        // neighbour on a flat or gently curved surface, seen slightly askew: its tilted normal
+        // would read sliding as closing)
         let mut rows = rows.concat();
         rows.sort_by(|a, b| {
-            (a.sphere, a.gap, a.face)
-                .partial_cmp(&(b.sphere, b.gap, b.face))
+            (a.point, a.gap, a.face)
+                .partial_cmp(&(b.point, b.gap, b.face))
                 .expect("finite gaps")
         });
         let mut kept: Vec<Row> = Vec::with_capacity(rows.len());
         let mut first = 0;
         for r in rows {
-            if kept.get(first).is_none_or(|k| k.sphere != r.sphere) {
+            if kept.get(first).is_none_or(|k| k.point != r.point) {
                 first = kept.len();
             }
             let has = |k: &Row, n: u32| {
@@ -423,48 +613,154 @@ impl ContactSystem {
                 f.nodes[..f.corners as usize].contains(&n)
             };
             let nearer = &kept[first..];
+            let along = |k: &Row| dot(k.n, r.n) > ALONG;
             let shadowed = match r.feature {
                 Feature::Interior(_) => false,
-                Feature::Edge(a, b) => nearer.iter().any(|k| has(k, a) && has(k, b)),
-                Feature::Corner(a) => nearer.iter().any(|k| has(k, a)),
+                Feature::Edge(a, b) => nearer.iter().any(|k| (has(k, a) && has(k, b)) || along(k)),
+                Feature::Corner(a) => nearer.iter().any(|k| has(k, a) || along(k)),
             };
             if !shadowed {
                 kept.push(r);
             }
         }
-        kept.sort_by_key(|r| (r.sphere, r.face));
-        let rows = kept;
-        self.rows = rows;
-        let mut deepest = 0.0f64;
-        for r in &self.rows {
-            deepest = deepest.max(-r.gap / de.radius[r.sphere as usize]);
-        }
-        self.report.rows = self.rows.len() as u64;
-        self.report.deepest = deepest;
-        self.rows.len() as u64
+        kept.sort_by_key(|r| (r.point, r.face));
+        kept
     }
 
-    /// The row of DE `s` and face `f` (index `fi`) if the DE is within `margin` of it.
-    fn row(&self, f: &Face, fi: u32, s: u32, de: &Spheres, x: &[V3], margin: f64) -> Option<Row> {
-        let (xs, rs) = (de.pos[s as usize], de.radius[s as usize]);
+    /// The row of `point` (centre and radius `xs`, `rs`) and face `f` (index `fi`) if the
+    /// point is within `margin` of it.
+    fn row(
+        &self,
+        f: &Face,
+        fi: u32,
+        point: Point,
+        (xs, rs): (V3, f64),
+        x: &[V3],
+        margin: f64,
+    ) -> Option<Row> {
         let (w, feature) = pinball::closest_on_face(f, fi, xs, x);
         let d = sub(xs, pinball::point(f, &w, x));
-        let dist = norm2(d).sqrt();
+        let normal = pinball::normal(f, x);
+        let across = dot(d, normal);
+        // a point meets the face at its closest point (rounded at edges and corners), but a
+        // node just past the face's rim, within its skin, meets it along the face's normal
+        // (node to segment: no bump where a node's pinball passes the edge of a flat
+        // surface)
+        let rim = matches!(
+            (point, feature),
+            (Point::Node(_), Feature::Edge(..) | Feature::Corner(_))
+        ) && norm2(d) - across * across <= RIM * RIM * pinball::area(f, x);
+        let (dist, n) = if rim {
+            (across.abs(), scale(normal, across.signum()))
+        } else {
+            let dist = norm2(d).sqrt();
+            (dist, scale(d, 1.0 / dist))
+        };
         let gap = dist - rs - f.min_radius;
-        // a solid's face does not hold a DE that is past its plane
-        let behind = f.min_radius == 0.0 && dot(d, pinball::normal(f, x)) <= 0.0;
+        // a solid's face does not hold a point that is past its plane
+        let behind = f.min_radius == 0.0 && across <= 0.0;
         if gap >= margin || behind || dist == 0.0 {
             return None;
         }
         Some(Row {
-            sphere: s,
+            point,
             face: fi,
             feature,
             w,
-            n: scale(d, 1.0 / dist),
+            n,
             gap,
             k: f.stiffness,
         })
+    }
+
+    /// The free rigid body moving point `p` (None: a DE, or a node moving on its own).
+    fn body_of_point(&self, p: Point) -> Option<u32> {
+        match p {
+            Point::Sphere(_) => None,
+            Point::Node(i) => self.body_of_part[self.surface.part_of(i) as usize],
+        }
+    }
+
+    /// The DEs, FE nodes and free rigid bodies of `rows`, each sorted.
+    fn members(&self, rows: &[Row]) -> Members {
+        let mut m = Members::default();
+        for r in rows {
+            match (r.point, self.body_of_point(r.point)) {
+                (Point::Sphere(s), _) => m.spheres.push(s),
+                (Point::Node(_), Some(b)) => m.bodies.push(b),
+                (Point::Node(i), None) => m.nodes.push(i),
+            }
+            let f = &self.faces[r.face as usize];
+            match self.body_of_part[f.part as usize] {
+                Some(b) => m.bodies.push(b),
+                None => m.nodes.extend_from_slice(&f.nodes[..f.corners as usize]),
+            }
+        }
+        for v in [&mut m.spheres, &mut m.nodes, &mut m.bodies] {
+            v.sort_unstable();
+            v.dedup();
+        }
+        m
+    }
+
+    /// The two sides of row `r` in the solve, with the local indices of `m` and the inverse
+    /// inertia `inv_inertia(k)` of its k-th body.
+    fn local(
+        &self,
+        r: &Row,
+        m: &Members,
+        de: &Spheres,
+        fe: &FeSystem,
+        inv_inertia: &dyn Fn(usize) -> M3,
+    ) -> Local {
+        let inv = inverse_masses;
+        let body = |b: u32, p: V3| {
+            let k = m.bodies.binary_search(&b).expect("a row's body");
+            let body = &fe.bodies[b as usize];
+            Side::Body {
+                b: k,
+                arm: sub(p, body.centre),
+                inv_mass: 1.0 / body.mass,
+                inv_inertia: inv_inertia(k),
+            }
+        };
+        let nodes = |ids: &[u32], w: Weights| {
+            let mut local = [0usize; 4];
+            let mut inv_n = [[0.0; 3]; 4];
+            for (a, &i) in ids.iter().enumerate() {
+                local[a] = m.nodes.binary_search(&i).expect("a row's node");
+                inv_n[a] = inv(fe.mass[i as usize], fe.blocked[i as usize], 0);
+            }
+            Side::Nodes {
+                nodes: local,
+                corners: ids.len(),
+                w,
+                inv: inv_n,
+            }
+        };
+        let a = match (r.point, self.body_of_point(r.point)) {
+            (Point::Sphere(s), _) => {
+                let s = s as usize;
+                Side::Sphere {
+                    s: m.spheres.binary_search(&(s as u32)).expect("a row's DE"),
+                    inv: inv(de.mass[s], de.blocked[s], 0),
+                    inv_rot: std::array::from_fn(|c| {
+                        inv(1.0, de.blocked[s], 3)[c] / de.inertia[s][c]
+                    }),
+                    arm: scale(r.n, -de.radius[s]),
+                }
+            }
+            (Point::Node(i), Some(b)) => body(b, fe.pos[i as usize]),
+            (Point::Node(i), None) => nodes(&[i], [1.0, 0.0, 0.0, 0.0]),
+        };
+        let f = &self.faces[r.face as usize];
+        let b = match self.body_of_part[f.part as usize] {
+            Some(b) => body(b, pinball::point(f, &r.w, &fe.pos)),
+            None => nodes(&f.nodes[..f.corners as usize], r.w),
+        };
+        let mut l = Local { a, b, wn: 0.0 };
+        l.wn = l.compliance(r.n, false);
+        l
     }
 
     /// The smallest critical time step of the penalty springs of the rows in contact, and of
@@ -475,17 +771,21 @@ impl ContactSystem {
         if !penalty {
             return (all, formed);
         }
-        for r in self.rows.iter().filter(|r| r.gap < 0.0) {
-            let w = self.normal_compliance(r, de, fe);
+        let touching: Vec<Row> = self.rows.iter().filter(|r| r.gap < 0.0).copied().collect();
+        let m = self.members(&touching);
+        let inertia = |k: usize| fe.bodies[m.bodies[k] as usize].world_inverse_inertia();
+        for r in &touching {
+            // W = n·M_a⁻¹·n + n·M_b⁻¹·n of the row's sides
+            let w = self.local(r, &m, de, fe, &inertia).wn;
             if w <= 0.0 {
                 continue;
             }
             let dt = 2.0 / (r.k * w).sqrt();
             all = all.min(dt);
-            let key = (r.sphere, r.face);
+            let key = (r.point, r.face);
             let last = &self.state.last;
             if last
-                .binary_search_by_key(&key, |a| (a.sphere, a.face))
+                .binary_search_by_key(&key, |a| (a.point, a.face))
                 .is_err()
             {
                 formed = Some(formed.map_or(dt, |f| f.min(dt)));
@@ -502,31 +802,6 @@ impl ContactSystem {
     /// The critical time step of the penalty springs that formed at this step (None: none) [s].
     pub fn formed_dt_crit(&self, de: &Spheres, fe: &FeSystem) -> Option<f64> {
         self.spring_dt(de, fe).1
-    }
-
-    /// W = n·M_s⁻¹·n + Σ w_I²·n·M_I⁻¹·n of row `r` (a free rigid body's face: 1/M +
-    /// (a × n)·I⁻¹·(a × n), a from its centre to the row's point) [1/kg].
-    fn normal_compliance(&self, r: &Row, de: &Spheres, fe: &FeSystem) -> f64 {
-        let f = &self.faces[r.face as usize];
-        let s = r.sphere as usize;
-        let w = weighted(r.n, inverse_masses(de.mass[s], de.blocked[s], 0));
-        match self.body_of_part[f.part as usize] {
-            Some(b) => {
-                let b = &fe.bodies[b as usize];
-                let an = cross(sub(pinball::point(f, &r.w, &fe.pos), b.centre), r.n);
-                w + 1.0 / b.mass + dot(an, mul(&b.world_inverse_inertia(), an))
-            }
-            None => {
-                w + (0..f.corners as usize)
-                    .map(|a| {
-                        let i = f.nodes[a] as usize;
-                        r.w[a]
-                            * r.w[a]
-                            * weighted(r.n, inverse_masses(fe.mass[i], fe.blocked[i], 0))
-                    })
-                    .sum::<f64>()
-            }
-        }
     }
 
     /// The rows' forces with the step's `dt` (and the last, `dt_prev`), added to the DEs'
@@ -551,25 +826,7 @@ impl ContactSystem {
         let h = 0.5 * (dt + dt_prev);
         let (lagrange, mu) = (spec.method == ContactMethod::Lagrange, spec.friction);
         // the points of the rows (DEs, FE nodes, free rigid bodies), their predicted velocities
-        let body_of = |r: &Row| self.body_of_part[self.faces[r.face as usize].part as usize];
-        let mut spheres: Vec<u32> = self.rows.iter().map(|r| r.sphere).collect();
-        spheres.sort_unstable();
-        spheres.dedup();
-        let mut nodes: Vec<u32> = vec![];
-        let mut bodies: Vec<u32> = vec![];
-        for r in &self.rows {
-            match body_of(r) {
-                Some(b) => bodies.push(b),
-                None => {
-                    let f = &self.faces[r.face as usize];
-                    nodes.extend_from_slice(&f.nodes[..f.corners as usize]);
-                }
-            }
-        }
-        for v in [&mut nodes, &mut bodies] {
-            v.sort_unstable();
-            v.dedup();
-        }
+        let m = self.members(&self.rows);
         let kick = |v: V3, f: V3, m: f64, blocked: u8| -> V3 {
             std::array::from_fn(|c| {
                 if blocked & (DOF_X << c) != 0 {
@@ -579,32 +836,35 @@ impl ContactSystem {
                 }
             })
         };
-        let inv = inverse_masses;
-        let mut us: Vec<V3> = spheres
+        let mut us: Vec<V3> = m
+            .spheres
             .iter()
             .map(|&s| {
                 let s = s as usize;
                 kick(de.vel[s], de_force[s], de.mass[s], de.blocked[s])
             })
             .collect();
-        let mut ws: Vec<V3> = spheres
+        let mut ws: Vec<V3> = m
+            .spheres
             .iter()
             .map(|&s| {
                 let s = s as usize;
-                let i = inv(1.0, de.blocked[s], 3);
+                let i = inverse_masses(1.0, de.blocked[s], 3);
                 std::array::from_fn(|c| {
                     de.ang_vel[s][c] + h * i[c] * de_torque[s][c] / de.inertia[s][c]
                 })
             })
             .collect();
-        let mut un: Vec<V3> = nodes
+        let mut un: Vec<V3> = m
+            .nodes
             .iter()
             .map(|&i| {
                 let i = i as usize;
                 kick(fe.vel[i], fe.force[i], fe.mass[i], fe.blocked[i])
             })
             .collect();
-        let kicks: Vec<FreeKick> = bodies
+        let kicks: Vec<FreeKick> = m
+            .bodies
             .iter()
             .map(|&b| {
                 fe.bodies[b as usize].free_kick(&fe.pos, &fe.force, &fe.torque, gravity, dt, h)
@@ -612,50 +872,11 @@ impl ContactSystem {
             .collect();
         let mut ub: Vec<V3> = kicks.iter().map(|k| k.velocity).collect();
         let mut wb: Vec<V3> = kicks.iter().map(|k| k.angular_velocity).collect();
+        let inertia = |k: usize| kicks[k].inv_inertia;
         let local: Vec<Local> = self
             .rows
             .iter()
-            .map(|r| {
-                let f = &self.faces[r.face as usize];
-                let s = r.sphere as usize;
-                let side = match body_of(r) {
-                    Some(b) => {
-                        let k = bodies.binary_search(&b).expect("a row's body");
-                        let p = pinball::point(f, &r.w, &fe.pos);
-                        Side::Body {
-                            b: k,
-                            arm: sub(p, fe.bodies[b as usize].centre),
-                            inv_mass: 1.0 / fe.bodies[b as usize].mass,
-                        }
-                    }
-                    None => {
-                        let mut ln = [0usize; 4];
-                        let mut inv_n = [[0.0; 3]; 4];
-                        for a in 0..f.corners as usize {
-                            let i = f.nodes[a];
-                            ln[a] = nodes.binary_search(&i).expect("a row's node");
-                            inv_n[a] = inv(fe.mass[i as usize], fe.blocked[i as usize], 0);
-                        }
-                        Side::Nodes {
-                            nodes: ln,
-                            corners: f.corners as usize,
-                            inv: inv_n,
-                        }
-                    }
-                };
-                let mut l = Local {
-                    s: spheres.binary_search(&r.sphere).expect("a row's DE"),
-                    inv_s: inv(de.mass[s], de.blocked[s], 0),
-                    inv_rot: std::array::from_fn(|c| {
-                        inv(1.0, de.blocked[s], 3)[c] / de.inertia[s][c]
-                    }),
-                    arm: scale(r.n, -de.radius[s]),
-                    side,
-                    wn: 0.0,
-                };
-                l.wn = l.compliance(r.n, false, &r.w, &kicks);
-                l
-            })
+            .map(|r| self.local(r, &m, de, fe, &inertia))
             .collect();
         let rows = &self.rows;
         let mut lam: Vec<f64> = rows
@@ -679,21 +900,14 @@ impl ContactSystem {
         if !lagrange {
             for k in 0..rows.len() {
                 if lam[k] > 0.0 {
-                    v.apply(
-                        &local[k],
-                        &rows[k].w,
-                        scale(rows[k].n, lam[k]),
-                        false,
-                        h,
-                        &kicks,
-                    );
+                    local[k].apply(&mut v, scale(rows[k].n, lam[k]), false, h);
                 }
             }
         }
         let scale_v = rows
             .iter()
             .enumerate()
-            .map(|(k, r)| norm2(v.relative(&local[k], &r.w, true)).sqrt() + (r.gap / dt).abs())
+            .map(|(k, r)| norm2(local[k].relative(&v, true)).sqrt() + (r.gap / dt).abs())
             .fold(0.0, f64::max);
         let mut sweeps = 0;
         if lagrange || mu > 0.0 {
@@ -703,23 +917,25 @@ impl ContactSystem {
                 for k in 0..rows.len() {
                     let (r, l) = (&rows[k], &local[k]);
                     if lagrange && l.wn > 0.0 {
-                        let gdot = dot(r.n, v.relative(l, &r.w, false));
-                        let new = (lam[k] + (-r.gap / dt - gdot) / (h * l.wn)).max(0.0);
+                        let gdot = dot(r.n, l.relative(&v, false));
+                        // a gap closes at most to contact; a penetration found at t_n is held, not
+                        // pushed out (that would give energy from nowhere)
+                        let new = (lam[k] + (-r.gap.max(0.0) / dt - gdot) / (h * l.wn)).max(0.0);
                         let d = new - lam[k];
                         if d != 0.0 {
-                            v.apply(l, &r.w, scale(r.n, d), false, h, &kicks);
+                            l.apply(&mut v, scale(r.n, d), false, h);
                             lam[k] = new;
                             change = change.max((d * h * l.wn).abs());
                         }
                     }
                     if mu > 0.0 && (lam[k] > 0.0 || tau[k] != [0.0; 3]) {
-                        let rel = v.relative(l, &r.w, true);
+                        let rel = l.relative(&v, true);
                         let vt = sub(rel, scale(r.n, dot(r.n, rel)));
                         let speed = norm2(vt).sqrt();
                         let mut want = tau[k];
                         if speed > 0.0 {
                             let t = scale(vt, 1.0 / speed);
-                            let wt = l.compliance(t, true, &r.w, &kicks);
+                            let wt = l.compliance(t, true);
                             if wt > 0.0 {
                                 want = sub(want, scale(t, speed / (h * wt)));
                             }
@@ -735,9 +951,9 @@ impl ContactSystem {
                         }
                         let d = sub(want, tau[k]);
                         if d != [0.0; 3] {
-                            v.apply(l, &r.w, d, true, h, &kicks);
+                            l.apply(&mut v, d, true, h);
                             tau[k] = want;
-                            change = change.max(h * norm2(d).sqrt() / de.mass[r.sphere as usize]);
+                            change = change.max(h * norm2(d).sqrt() * l.wn);
                         }
                     }
                 }
@@ -750,34 +966,54 @@ impl ContactSystem {
         let mut applied = Vec::with_capacity(rows.len());
         let on_part = &mut self.report.on_part;
         on_part.iter_mut().for_each(|p| *p = [0.0; 3]);
+        let mut pairs: BTreeMap<(Option<u32>, u32), V3> = BTreeMap::new();
+        let mut book = |from: Option<u32>, on: u32, f: V3| {
+            let p = pairs.entry((from, on)).or_insert([0.0; 3]);
+            *p = add(*p, f);
+        };
         for (k, r) in rows.iter().enumerate() {
             if lam[k] == 0.0 && tau[k] == [0.0; 3] {
                 continue;
             }
             let f = &self.faces[r.face as usize];
-            let s = r.sphere as usize;
             let normal = scale(r.n, lam[k]);
             let total = add(normal, tau[k]);
-            for c in 0..3 {
-                de_force[s][c] += total[c];
-            }
-            let arm = local[k].arm;
-            let t = cross(arm, tau[k]);
-            for c in 0..3 {
-                de_torque[s][c] += t[c];
-            }
+            let arm = match local[k].a {
+                Side::Sphere { arm, .. } => arm,
+                _ => [0.0; 3],
+            };
+            let from = match r.point {
+                Point::Sphere(s) => {
+                    let s = s as usize;
+                    de_force[s] = add(de_force[s], total);
+                    de_torque[s] = add(de_torque[s], cross(arm, tau[k]));
+                    None
+                }
+                Point::Node(i) => {
+                    let fi = &mut fe.force[i as usize];
+                    *fi = add(*fi, total);
+                    let p = self.surface.part_of(i);
+                    on_part[p as usize] = add(on_part[p as usize], total);
+                    if p != f.part {
+                        book(Some(f.part), p, total);
+                    }
+                    Some(p)
+                }
+            };
             for a in 0..f.corners as usize {
                 let fi = &mut fe.force[f.nodes[a] as usize];
                 for c in 0..3 {
                     fi[c] -= r.w[a] * total[c];
                 }
             }
+            let minus = scale(total, -1.0);
             let p = &mut on_part[f.part as usize];
-            for c in 0..3 {
-                p[c] -= total[c];
+            *p = add(*p, minus);
+            if from != Some(f.part) {
+                book(from, f.part, minus);
             }
             applied.push(Applied {
-                sphere: r.sphere,
+                point: r.point,
                 face: r.face,
                 w: r.w,
                 arm,
@@ -785,14 +1021,23 @@ impl ContactSystem {
                 tangential: tau[k],
             });
         }
+        self.report.pairs = pairs
+            .into_iter()
+            .map(|((from, on), force)| PairForce { from, on, force })
+            .collect();
         if track_energy {
             // the works at v_{n−½} (the velocities now): this step's back half, the last
             // step's forward half
             let faces = &self.faces;
             let work = |a: &Applied, h: f64| -> (f64, f64) {
-                let (s, f) = (a.sphere as usize, &faces[a.face as usize]);
-                let mut v = de.vel[s];
-                let mut vc = add(v, cross(de.ang_vel[s], a.arm));
+                let f = &faces[a.face as usize];
+                let (mut v, mut vc) = match a.point {
+                    Point::Sphere(s) => {
+                        let s = s as usize;
+                        (de.vel[s], add(de.vel[s], cross(de.ang_vel[s], a.arm)))
+                    }
+                    Point::Node(i) => (fe.vel[i as usize], fe.vel[i as usize]),
+                };
                 for b in 0..f.corners as usize {
                     let vi = scale(fe.vel[f.nodes[b] as usize], a.w[b]);
                     v = sub(v, vi);
@@ -831,48 +1076,153 @@ impl ContactSystem {
     }
 }
 
-/// The face side of a row in the multipliers' solve.
+/// The DEs, FE nodes and free rigid bodies some rows hold (global indices, sorted): the
+/// local indices of the solve.
+#[derive(Debug, Default)]
+struct Members {
+    spheres: Vec<u32>,
+    nodes: Vec<u32>,
+    bodies: Vec<u32>,
+}
+
+/// One side of a row in the multipliers' solve (local indices of [`Members`]).
 enum Side {
-    /// FE nodes (local indices), their inverse masses per DOF.
+    /// A DE: its inverse masses and inverse inertias per DOF, the arm from its centre to its
+    /// contact point [m].
+    Sphere {
+        s: usize,
+        inv: V3,
+        inv_rot: V3,
+        arm: V3,
+    },
+    /// FE nodes (one, or a face's), the point's weights over them, their inverse masses per
+    /// DOF.
     Nodes {
         nodes: [usize; 4],
         corners: usize,
+        w: Weights,
         inv: [V3; 4],
     },
-    /// A free rigid body (local index), the contact point's arm from its centre.
-    Body { b: usize, arm: V3, inv_mass: f64 },
+    /// A free rigid body: the contact point's arm from its centre, the inverse mass and the
+    /// inverse inertia of the body's kick.
+    Body {
+        b: usize,
+        arm: V3,
+        inv_mass: f64,
+        inv_inertia: M3,
+    },
 }
 
-/// A row's points in the multipliers' solve.
+impl Side {
+    /// The side's compliance along `d` [1/kg], with a DE's rotation when `turn` (a force at
+    /// its contact point).
+    fn compliance(&self, d: V3, turn: bool) -> f64 {
+        match self {
+            Side::Sphere {
+                inv, inv_rot, arm, ..
+            } => weighted(d, *inv) + if turn { weighted(cross(*arm, d), *inv_rot) } else { 0.0 },
+            Side::Nodes { corners, w, inv, .. } => (0..*corners)
+                .map(|a| w[a] * w[a] * weighted(d, inv[a]))
+                .sum::<f64>(),
+            Side::Body {
+                arm,
+                inv_mass,
+                inv_inertia,
+                ..
+            } => {
+                let ad = cross(*arm, d);
+                inv_mass + dot(ad, mul(inv_inertia, ad))
+            }
+        }
+    }
+
+    /// The velocity of the side's point (a DE's contact point when `spin`).
+    fn velocity(&self, v: &Velocities, spin: bool) -> V3 {
+        match self {
+            Side::Sphere { s, arm, .. } => {
+                if spin {
+                    add(v.us[*s], cross(v.ws[*s], *arm))
+                } else {
+                    v.us[*s]
+                }
+            }
+            Side::Nodes { nodes, corners, w, .. } => (0..*corners)
+                .fold([0.0; 3], |acc, a| add(acc, scale(v.un[nodes[a]], w[a]))),
+            Side::Body { b, arm, .. } => add(v.ub[*b], cross(v.wb[*b], *arm)),
+        }
+    }
+
+    /// A force `f` on the side's point (a DE's contact point when `turn`): the velocity
+    /// changes over the step h.
+    fn push(&self, v: &mut Velocities, f: V3, turn: bool, h: f64) {
+        match self {
+            Side::Sphere {
+                s,
+                inv,
+                inv_rot,
+                arm,
+            } => {
+                for c in 0..3 {
+                    v.us[*s][c] += h * f[c] * inv[c];
+                }
+                if turn {
+                    let t = cross(*arm, f);
+                    for c in 0..3 {
+                        v.ws[*s][c] += h * t[c] * inv_rot[c];
+                    }
+                }
+            }
+            Side::Nodes {
+                nodes,
+                corners,
+                w,
+                inv,
+            } => {
+                for a in 0..*corners {
+                    for c in 0..3 {
+                        v.un[nodes[a]][c] += h * w[a] * f[c] * inv[a][c];
+                    }
+                }
+            }
+            Side::Body {
+                b,
+                arm,
+                inv_mass,
+                inv_inertia,
+            } => {
+                let dw = mul(inv_inertia, cross(*arm, f));
+                for c in 0..3 {
+                    v.ub[*b][c] += h * f[c] * inv_mass;
+                    v.wb[*b][c] += h * dw[c];
+                }
+            }
+        }
+    }
+}
+
+/// A row's two sides in the multipliers' solve: the point (a) and the face (b).
 struct Local {
-    /// The DE (local index), its inverse masses and inverse inertias per DOF.
-    s: usize,
-    inv_s: V3,
-    inv_rot: V3,
-    /// From the DE's centre to its contact point [m].
-    arm: V3,
-    side: Side,
+    a: Side,
+    b: Side,
     /// The normal compliance W [1/kg].
     wn: f64,
 }
 
 impl Local {
-    /// The compliance of the row along `d` [1/kg], with the DE's rotation when `turn` (a
-    /// force at its contact point).
-    fn compliance(&self, d: V3, turn: bool, w: &Weights, kicks: &[FreeKick]) -> f64 {
-        let mut c = weighted(d, self.inv_s);
-        if turn {
-            c += weighted(cross(self.arm, d), self.inv_rot);
-        }
-        c + match &self.side {
-            Side::Nodes { corners, inv, .. } => (0..*corners)
-                .map(|a| w[a] * w[a] * weighted(d, inv[a]))
-                .sum::<f64>(),
-            Side::Body { b, arm, inv_mass } => {
-                let ad = cross(*arm, d);
-                inv_mass + dot(ad, mul(&kicks[*b].inv_inertia, ad))
-            }
-        }
+    /// The row's compliance along `d` [1/kg] (the DE's rotation when `turn`).
+    fn compliance(&self, d: V3, turn: bool) -> f64 {
+        self.a.compliance(d, turn) + self.b.compliance(d, turn)
+    }
+
+    /// The point's velocity (at a DE's contact point when `spin`) less the face's.
+    fn relative(&self, v: &Velocities, spin: bool) -> V3 {
+        sub(self.a.velocity(v, spin), self.b.velocity(v, spin))
+    }
+
+    /// A force `f` on the point (at a DE's contact point when `turn`), −f on the face.
+    fn apply(&self, v: &mut Velocities, f: V3, turn: bool, h: f64) {
+        self.a.push(v, f, turn, h);
+        self.b.push(v, scale(f, -1.0), turn, h);
     }
 }
 
@@ -883,59 +1233,6 @@ struct Velocities<'a> {
     un: &'a mut [V3],
     ub: &'a mut [V3],
     wb: &'a mut [V3],
-}
-
-impl Velocities<'_> {
-    /// The DE's velocity (at its contact point when `spin`) less the face's at the row's point.
-    fn relative(&self, l: &Local, w: &Weights, spin: bool) -> V3 {
-        let mut v = self.us[l.s];
-        if spin {
-            v = add(v, cross(self.ws[l.s], l.arm));
-        }
-        match &l.side {
-            Side::Nodes { nodes, corners, .. } => {
-                for a in 0..*corners {
-                    v = sub(v, scale(self.un[nodes[a]], w[a]));
-                }
-                v
-            }
-            Side::Body { b, arm, .. } => sub(v, add(self.ub[*b], cross(self.wb[*b], *arm))),
-        }
-    }
-
-    /// A force `f` on the row's DE (at its contact point when `turn`), −f on the face at the
-    /// row's point: the velocity changes over the step h.
-    fn apply(&mut self, l: &Local, w: &Weights, f: V3, turn: bool, h: f64, kicks: &[FreeKick]) {
-        for c in 0..3 {
-            self.us[l.s][c] += h * f[c] * l.inv_s[c];
-        }
-        if turn {
-            let t = cross(l.arm, f);
-            for c in 0..3 {
-                self.ws[l.s][c] += h * t[c] * l.inv_rot[c];
-            }
-        }
-        match &l.side {
-            Side::Nodes {
-                nodes,
-                corners,
-                inv,
-            } => {
-                for a in 0..*corners {
-                    for c in 0..3 {
-                        self.un[nodes[a]][c] -= h * w[a] * f[c] * inv[a][c];
-                    }
-                }
-            }
-            Side::Body { b, arm, inv_mass } => {
-                let dw = mul(&kicks[*b].inv_inertia, cross(*arm, f));
-                for c in 0..3 {
-                    self.ub[*b][c] -= h * f[c] * inv_mass;
-                    self.wb[*b][c] -= h * dw[c];
-                }
-            }
-        }
-    }
 }
 
 /// Σ_c d_c²·inv_c: the compliance along `d` of a point with inverse masses (or inertias) `inv`.

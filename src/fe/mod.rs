@@ -700,7 +700,7 @@ impl FeSystem {
     /// imposed motion), their nodes' velocities set; books their kinetic energy, gravity work
     /// and imposed work. The integrator books the work of the node forces of blocked moving
     /// DOFs as imposed work (a support's); on a free body that work is the body's, pair work
-    /// only: it is given back here, in the same quadrature.
+    /// only, in the leapfrog's quadrature: it is set right here.
     fn kick_bodies(&mut self, ctx: &StepCtx, h: f64, e: &mut Energy) {
         for b in &mut self.bodies {
             let free = b.imposed.is_none();
@@ -715,19 +715,26 @@ impl FeSystem {
                 ctx.dt,
                 h,
             );
-            // the integrator's booking, DOF by DOF where the new velocity is not zero
-            let (mut back, mut fwd) = (0.0, 0.0);
+            // the integrator, which sees the nodes at v_{n+½} already, books ½·f·v_{n+½}·h
+            // for both halves, as pair work and, DOF by DOF where v_{n+½} ≠ 0, as imposed
+            // work: the imposed work is given back and the back half's pair work set to
+            // ½·f·v_{n−½}·h, the leapfrog's quadrature
+            let (mut back, mut fwd, mut pair) = (0.0, 0.0, 0.0);
             if free {
                 for (&i, vo) in b.nodes.iter().zip(&old) {
                     let (f, v) = (self.force[i as usize], self.vel[i as usize]);
-                    for c in (0..3).filter(|&c| v[c] != 0.0) {
-                        back += f[c] * 0.5 * vo[c] * h;
-                        fwd += f[c] * 0.5 * v[c] * h;
+                    for c in 0..3 {
+                        pair += f[c] * 0.5 * (vo[c] - v[c]) * h;
+                        if v[c] != 0.0 {
+                            back += f[c] * 0.5 * v[c] * h;
+                            fwd += f[c] * 0.5 * v[c] * h;
+                        }
                     }
                 }
             }
             e.imposed_work += back + k.imposed;
             e.carried[2] += fwd;
+            e.pair_work += pair;
             e.kinetic_trans += k.kinetic.0;
             e.kinetic_rot += k.kinetic.1;
             e.gravity_work += k.gravity.0;

@@ -83,7 +83,7 @@ fn de_forces(f: &ModelFacts) -> bool {
 }
 
 fn fe_contact(f: &ModelFacts) -> bool {
-    f.contact.faces > 0 && f.de.spheres > 0
+    f.contact.faces > 0 && (f.de.spheres > 0 || f.contact.fe_fe)
 }
 
 /// The rules, in step order. Every material pair has a contact law
@@ -122,8 +122,8 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         stage: Stage::De(DeStage::Gather),
-        when: "a DE force stage above, or contact with FE surfaces",
-        admits: |f| de_forces(f) || fe_contact(f),
+        when: "a DE force stage above, or DEs in contact with FE surfaces",
+        admits: |f| de_forces(f) || (fe_contact(f) && f.de.spheres > 0),
     },
     Rule {
         stage: Stage::Fe(FeStage::Elements),
@@ -137,7 +137,7 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         stage: Stage::Contact(ContactStage::Detect),
-        when: "DEs and FE surfaces with contact",
+        when: "FE surfaces with contact, meeting DEs or FE surfaces",
         admits: fe_contact,
     },
     Rule {
@@ -147,7 +147,7 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         stage: Stage::Contact(ContactStage::Enforce),
-        when: "DEs and FE surfaces with contact",
+        when: "FE surfaces with contact, meeting DEs or FE surfaces",
         admits: fe_contact,
     },
     Rule {

@@ -370,11 +370,20 @@ pub(super) mod view {
         d.set_item("active", r.active)?;
         d.set_item("sweeps", r.sweeps)?;
         d.set_item("deepest", r.deepest)?;
+        d.set_item("deepest_fe", r.deepest_fe)?;
+        let names = &s.fe().desc.parts;
         let parts = PyDict::new(py);
-        for (g, f) in s.fe().desc.parts.iter().zip(&r.on_part) {
+        for (g, f) in names.iter().zip(&r.on_part) {
             parts.set_item(&g.name, (f[0], f[1], f[2]))?;
         }
         d.set_item("on_part", parts)?;
+        let pairs = PyDict::new(py);
+        for p in &r.pairs {
+            let from = p.from.map_or("DE", |k| names[k as usize].name.as_str());
+            let f = p.force;
+            pairs.set_item((from, &names[p.on as usize].name), (f[0], f[1], f[2]))?;
+        }
+        d.set_item("pairs", pairs)?;
         Ok(d)
     }
     pub fn critical_dt(s: &RSim) -> f64 {

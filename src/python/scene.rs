@@ -541,16 +541,24 @@ impl Scene {
         super::fe::add_condition(&mut self.inner.fe, c)
     }
 
-    /// Contact between the DEs and the surfaces of FE parts (`parts`: their names, None: every
-    /// part), enforced by `method` "lagrange" (multipliers, no penetration) or "penalty" (factor
-    /// `penalty` of the faces' stiffness), with Coulomb `friction`; `None` as `method` removes it.
-    #[pyo3(signature = (parts = None, method = Some("lagrange"), penalty = 0.1, friction = 0.0))]
+    /// Contact of the DEs with the surfaces of FE parts (`parts`: their names, None: every
+    /// part) and, with `between_parts` and `self_contact`, of those surfaces with each other
+    /// and with themselves (a folding tube), except the pairs of part names in `apart`;
+    /// enforced by `method` "lagrange" (multipliers, no penetration) or "penalty" (factor
+    /// `penalty` of the faces' stiffness), with Coulomb `friction`; `None` as `method` removes
+    /// it.
+    #[pyo3(signature = (parts = None, method = Some("lagrange"), penalty = 0.1, friction = 0.0,
+                        between_parts = false, self_contact = false, apart = None))]
+    #[allow(clippy::too_many_arguments)]
     fn set_contact(
         &mut self,
         parts: Option<Vec<String>>,
         method: Option<&str>,
         penalty: f64,
         friction: f64,
+        between_parts: bool,
+        self_contact: bool,
+        apart: Option<Vec<(String, String)>>,
     ) -> PyResult<()> {
         use crate::scene::contact::{ContactMethod, ContactSpec};
         let Some(method) = method else {
@@ -573,6 +581,13 @@ impl Scene {
             method,
             penalty,
             friction,
+            between_parts,
+            self_contact,
+            apart: apart
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(a, b)| [a, b])
+                .collect(),
         };
         let old = self.inner.fe.contact.replace(spec);
         if let Err(e) = self.inner.fe.validate() {

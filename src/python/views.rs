@@ -538,9 +538,11 @@ impl FeView {
     fn critical_dt(&self, py: Python<'_>) -> f64 {
         fe_view::critical_dt(&self.sim.borrow(py).inner)
     }
-    /// The DEs' contact with the FE surfaces at the last step: rows (DE–face pairs in reach),
-    /// active (carrying a force), sweeps (of the multipliers' solve), deepest (penetration over
-    /// the DE's radius at t_n), on_part (part name → force of the DEs on it [N]).
+    /// The contact with the FE surfaces at the last step: rows (DE–face and node–face pairs
+    /// in reach), active (carrying a force), sweeps (of the multipliers' solve), deepest (a
+    /// DE's penetration over its radius at t_n), deepest_fe (an FE node's penetration at t_n
+    /// [m]), on_part (part name → contact force on it [N]), pairs ((from, on) → force of
+    /// "DE" or part `from` on part `on` [N]; a part's self-contact sums to zero, not listed).
     fn contact<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         fe_view::contact(py, &self.sim.borrow(py).inner)
     }

@@ -1,6 +1,7 @@
-//! Contact between DEs and finite-element surfaces, as a scene describes it: which FE parts
-//! carry pinballs, how contact is enforced (Lagrange multipliers or a penalty) and the Coulomb
-//! friction coefficient ([`crate::contact`] does the work). Plain data in [`super::fe::FeScene::contact`], checked by [`ContactSpec::validate`]
+//! Contact of DEs with finite-element surfaces and of FE surfaces with each other, as a scene
+//! describes it: which FE parts carry pinballs, whether FE parts meet each other and
+//! themselves, which pairs of parts cannot meet, how contact is enforced (Lagrange multipliers
+//! or a penalty) and the Coulomb friction coefficient ([`crate::contact`] does the work). Plain data in [`super::fe::FeScene::contact`], checked by [`ContactSpec::validate`]
 //! with errors naming the field and the value.
 
 use crate::core::error::{FracasError, Result};
@@ -48,6 +49,16 @@ pub struct ContactSpec {
     /// force) [-].
     #[serde(default)]
     pub friction: f64,
+    /// FE parts meet each other: the surface nodes of each against the faces of the others.
+    #[serde(default)]
+    pub between_parts: bool,
+    /// A part meets itself (a tube folding): its surface nodes against its own faces, skipping
+    /// the faces that touch the node's neighbours. Rigid parts never meet themselves.
+    #[serde(default)]
+    pub self_contact: bool,
+    /// Pairs of FE parts that cannot meet (no rows between them).
+    #[serde(default)]
+    pub apart: Vec<[String; 2]>,
 }
 
 fn default_penalty() -> f64 {
@@ -61,17 +72,38 @@ impl Default for ContactSpec {
             method: ContactMethod::default(),
             penalty: default_penalty(),
             friction: 0.0,
+            between_parts: false,
+            self_contact: false,
+            apart: vec![],
         }
     }
 }
 
 impl ContactSpec {
+    /// Whether FE surfaces meet FE surfaces (between parts or within one).
+    pub fn fe_fe(&self) -> bool {
+        self.between_parts || self.self_contact
+    }
+
+    /// Whether the parts named `a` and `b` may meet.
+    pub fn may_meet(&self, a: &str, b: &str) -> bool {
+        !self
+            .apart
+            .iter()
+            .any(|[p, q]| (p == a && q == b) || (p == b && q == a))
+    }
+
     /// Checks the values against the FE parts named `parts`.
     pub fn validate(&self, parts: &[&str]) -> Result<()> {
-        for p in &self.parts {
+        let named = self
+            .parts
+            .iter()
+            .map(|p| ("contact.parts", p))
+            .chain(self.apart.iter().flatten().map(|p| ("contact.apart", p)));
+        for (field, p) in named {
             if !parts.contains(&p.as_str()) {
                 return Err(FracasError::scene(
-                    "contact.parts",
+                    field,
                     None,
                     format!("{p:?}"),
                     format!("the name of an FE part ({parts:?})"),

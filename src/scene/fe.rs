@@ -327,6 +327,36 @@ impl FeScene {
         self.parts.iter().all(|p| p.connectivity.is_empty())
     }
 
+    /// Takes in the nodes, parts, node sets and conditions of `other` (its node indices
+    /// shifted past this scene's nodes; its contact, if this scene has none). Names must stay
+    /// unique ([`FeScene::validate`] says where they do not).
+    pub fn merge(&mut self, other: FeScene) {
+        let shift = self.nodes.len() as u32;
+        if !(self.node_ids.is_empty() && other.node_ids.is_empty()) {
+            let ids: Vec<u64> = (0..self.nodes.len()).map(|i| self.node_id(i)).collect();
+            let next = ids.iter().copied().max().unwrap_or(0);
+            self.node_ids = ids;
+            self.node_ids
+                .extend((0..other.nodes.len()).map(|i| match other.node_ids.get(i) {
+                    Some(&id) => id,
+                    None => next + i as u64 + 1,
+                }));
+        }
+        self.nodes.extend(other.nodes);
+        for mut p in other.parts {
+            p.connectivity.iter_mut().for_each(|i| *i += shift);
+            self.parts.push(p);
+        }
+        for mut s in other.node_sets {
+            s.nodes.iter_mut().for_each(|i| *i += shift);
+            self.node_sets.push(s);
+        }
+        self.conditions.extend(other.conditions);
+        if self.contact.is_none() {
+            self.contact = other.contact;
+        }
+    }
+
     /// Id of node `i`.
     pub fn node_id(&self, i: usize) -> u64 {
         self.node_ids.get(i).copied().unwrap_or(i as u64 + 1)
@@ -361,6 +391,23 @@ impl FeScene {
                 format!("one id per node ({n})"),
             ));
         }
+        let names = |field: &'static str, mut all: Vec<&str>| -> Result<()> {
+            all.sort_unstable();
+            match all.windows(2).find(|w| w[0] == w[1]) {
+                Some(w) => Err(FracasError::scene(
+                    field,
+                    None,
+                    format!("{:?} twice", w[0]),
+                    "distinct names",
+                )),
+                None => Ok(()),
+            }
+        };
+        names("fe.parts", self.parts.iter().map(|p| p.name.as_str()).collect())?;
+        names(
+            "fe.node_sets",
+            self.node_sets.iter().map(|s| s.name.as_str()).collect(),
+        )?;
         for p in &self.parts {
             let field = |f: &str| format!("part {:?}.{f}", p.name);
             p.material.validate(&field("material"), None)?;

@@ -418,8 +418,7 @@ pub fn fe_inverted_cube() -> Scene {
 /// A thin J2 steel tube of shell4 elements (radius 30 mm, length 120 mm, wall 1 mm;
 /// `around` × `along` quads), its bottom ring clamped and its top ring driven down at
 /// 235 m/s (the soft missile's speed) for 204 µs (to 60 % of its length) and then held: the
-/// wall buckles and folds plastically. No
-/// self-contact yet (it comes with the pinballs): the folds may pass through each other.
+/// wall buckles and folds plastically, onto itself by self-contact (Lagrange multipliers).
 pub fn fe_crushed_tube(around: usize, along: usize) -> Scene {
     use crate::scene::fe::{ElementKind, FePart, FeScene, NodeSet, ShellProps};
     let (r, l) = (0.03, 0.12);
@@ -467,6 +466,10 @@ pub fn fe_crushed_tube(around: usize, along: usize) -> Scene {
     fix(&mut fe, "bottom", 0b111_111);
     fix(&mut fe, "top", 0b111_000);
     drive(&mut fe, "top", [0.0, 0.0, -235.0], 0.4 * l / 235.0);
+    fe.contact = Some(crate::scene::contact::ContactSpec {
+        self_contact: true,
+        ..Default::default()
+    });
     Scene {
         fe,
         ..Scene::default()

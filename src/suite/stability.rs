@@ -293,7 +293,7 @@ pub fn cases(size: Size) -> Vec<Case> {
             1,
         ),
         case(
-            "J2 shell4 tube (r 30 mm, wall 1 mm) crushed at 235 m/s to 60 %, then held (adapting, 0.9; no self-contact yet)".into(),
+            "J2 shell4 tube (r 30 mm, wall 1 mm) crushed at 235 m/s to 60 %, folding on itself by self-contact, then held (adapting, 0.9)".into(),
             fe_crushed_tube(pick(24, 48) as usize, pick(16, 32) as usize),
             pick(600, 1200),
             crushing,

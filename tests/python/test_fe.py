@@ -176,6 +176,39 @@ def test_a_ball_meets_a_tet_block_by_contact_and_the_balance_books_it():
     e = sim.energy()
     assert worst <= 1e-3, worst
     assert e["contact"] > 0 and e["balance_error"] < 1e-9, e
-    assert set(c) == {"rows", "active", "sweeps", "deepest", "on_part"}
+    assert set(c) == {"rows", "active", "sweeps", "deepest", "deepest_fe", "on_part", "pairs"}
+    assert set(c["pairs"]) <= {("DE", "cube")}
     # the ball's momentum went into the block and its support: the DEs push the cube down
     assert sim.de.velocities[0, 2] > -2.0
+
+
+def test_a_tet_cube_dropped_on_a_shell_plate_meets_it_between_parts():
+    scene = fracas.Scene()
+    # a fixed 0.3 m plate of 2 × 2 quads (5 mm) in z = 0, a rigid 0.1 m cube 1 mm above it
+    g = np.linspace(-0.15, 0.15, 3)
+    plate = np.array([[x, y, 0.0] for y in g for x in g])
+    quads = np.array([[j * 3 + i, j * 3 + i + 1, j * 3 + i + 4, j * 3 + i + 3] for j in range(2) for i in range(2)])
+    scene.add_fe_part("plate", "shell4", plate, quads, STEEL, thickness=0.005)
+    scene.fix("plate")
+    nodes, tets = cube_tets()
+    scene.add_fe_part("cube", "tet4", 0.1 * nodes + [-0.05, -0.05, 0.0035], tets, STEEL,
+                      rigid=dict(velocity=(0.0, 0.0, -2.0)))
+    scene.gravity = (0.0, 0.0, -9.81)
+    with pytest.raises(fracas.SceneError, match="contact.apart"):
+        scene.set_contact(between_parts=True, apart=[("cube", "nowhere")])
+    scene.set_contact(between_parts=True)
+    sim = fracas.Simulation(scene, track_energy=True)
+    worst = 0.0
+    for _ in range(600):
+        sim.run(1)
+        worst = max(worst, sim.fe.contact()["deepest_fe"])
+    c = sim.fe.contact()
+    e = sim.energy()
+    assert worst <= 1e-6, worst
+    assert e["contact"] > 0 and e["balance_error"] < 1e-9, e
+    # the cube rests on the plate, its weight on it: the plate pushes it up, it pushes the
+    # plate down
+    weight = 7850.0 * 0.1**3 * 9.81
+    assert abs(c["on_part"]["cube"][2] / weight - 1) < 1e-9, (c, weight)
+    assert abs(c["pairs"][("plate", "cube")][2] / weight - 1) < 1e-9, c
+    assert abs(c["pairs"][("cube", "plate")][2] / weight + 1) < 1e-9, c
