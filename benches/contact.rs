@@ -9,6 +9,10 @@
 //! repetition builds the run, makes 20 untimed steps, then STEPS timed ones (default 50;
 //! REPEATS default 3). Prints, per case, the median ns per face-step of contact detection and of
 //! the contact forces, the whole step per face, and the contact's share of the step.
+//!
+//! Then self-contact (FE–FE): the stability suite's J2 tube (r 30 mm, wall 1 mm, 235 m/s;
+//! 48 × 32 and 96 × 64 shell4) crushed to 60 % with self-contact, the whole crush timed
+//! (REPEATS times): the same figures per face-step over the crush, and the most rows of a step.
 
 use fracas::laws::contact::FrictMat;
 use fracas::laws::solid::SolidMat;
@@ -142,6 +146,57 @@ fn main() {
             median(whole),
             100.0 * median(share),
             sweeps
+        );
+    }
+    println!();
+    println!("| tube shells | steps | detection [ns/face-step] | forces [ns/face-step] | whole step [ns/face-step] | contact share | most rows |");
+    println!("|--:|--:|--:|--:|--:|--:|--:|");
+    for (around, along) in [(48, 32), (96, 64)] {
+        let (mut det, mut frc, mut whole, mut share) = (vec![], vec![], vec![], vec![]);
+        let (mut steps, mut most) = (0, 0);
+        for _ in 0..repeats {
+            let mut s = Simulation::new(
+                fracas::suite::scenes::fe_crushed_tube(around, along),
+                SimOptions {
+                    threads: Some(threads),
+                    dt_safety: Some(0.9),
+                    ..SimOptions::default()
+                },
+            )
+            .expect("a valid scene");
+            let t0 = Instant::now();
+            let end = 0.4 * 0.12 / 235.0;
+            steps = 0;
+            while s.time() < end {
+                s.run(1).expect("the crush runs");
+                steps += 1;
+                most = most.max(s.model().contact.report.rows);
+            }
+            let wall = t0.elapsed().as_secs_f64();
+            let spent = |name: &str| -> f64 {
+                s.pipeline()
+                    .stages
+                    .iter()
+                    .filter(|c| c.stage.name() == name)
+                    .map(|c| c.seconds)
+                    .sum()
+            };
+            let faces = (around * along) as f64 * steps as f64;
+            let (d, f) = (spent("contact detection"), spent("contact forces"));
+            det.push(1e9 * d / faces);
+            frc.push(1e9 * f / faces);
+            whole.push(1e9 * wall / faces);
+            share.push((d + f) / wall);
+        }
+        println!(
+            "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} % | {} |",
+            around * along,
+            steps,
+            median(det),
+            median(frc),
+            median(whole),
+            100.0 * median(share),
+            most
         );
     }
 }

@@ -174,7 +174,10 @@ fn a_rigid_block_slides_on_a_shell_plate_with_the_friction_mu_n() {
     );
     assert!((ratio - 1.0).abs() < 0.02, "friction over μN: {ratio}");
     assert!(spread < 0.05, "normal force spread {spread}");
-    assert!((v - expected).abs() < 0.02 * (1.0 - expected), "{v} vs {expected}");
+    assert!(
+        (v - expected).abs() < 0.02 * (1.0 - expected),
+        "{v} vs {expected}"
+    );
 }
 
 /// An elastic T4 block (40 × 40 × 20 mm) at 3 m/s onto a free shell plate, no gravity, no
@@ -296,7 +299,10 @@ fn parts_kept_apart_do_not_meet() {
     let mut s = sim(fe(), spec, [0.0; 3], 1);
     s.run(400).unwrap();
     assert_eq!(s.model().contact.report.rows, 0);
-    assert!(s.fe().bodies[0].velocity[2] == -3.0, "the block flies through");
+    assert!(
+        s.fe().bodies[0].velocity[2] == -3.0,
+        "the block flies through"
+    );
     // and without FE–FE contact no contact stage runs at all
     let s = sim(fe(), ContactSpec::default(), [0.0; 3], 1);
     let stages: Vec<&str> = s.pipeline().stages.iter().map(|c| c.stage.name()).collect();
@@ -365,11 +371,14 @@ fn a_crushed_tube_folds_without_its_wall_passing_through_itself() {
          with it (balance {balance:e}, contact dissipation {dissipated:e} J)"
     );
     // clearance −t: the mid-surfaces cross
-    assert!(without < -0.5e-3, "without self-contact the folds pass through: {without:e}");
-    assert!(with > -0.01e-3, "with it they do not (within 1 % of the wall): {with:e} m");
+    assert!(
+        without < -0.5e-3,
+        "without self-contact the folds pass through: {without:e}"
+    );
+    assert!(
+        with > -0.01e-3,
+        "with it they do not (within 1 % of the wall): {with:e} m"
+    );
     assert!(dissipated > 0.0, "the folds touched");
     assert!(balance < 1e-6, "balance {balance:e}");
 }
-
-
-

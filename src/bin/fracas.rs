@@ -56,6 +56,9 @@ enum Command {
         /// Also write the table (Markdown) to this file.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
+        /// Only the cases whose name contains this text (case-sensitive).
+        #[arg(long, value_name = "TEXT")]
+        only: Option<String>,
     },
 }
 
@@ -392,19 +395,32 @@ fn main() {
             std::process::exit(code)
         }
         Command::Run(a) => run(a),
-        Command::Stability { small, out } => stability(*small, out.as_deref()),
+        Command::Stability { small, out, only } => {
+            stability(*small, out.as_deref(), only.as_deref())
+        }
     };
     if let Err(e) = result {
         std::process::exit(report(&e));
     }
 }
 
-/// `fracas stability`: every case in turn (its row printed as it ends), then the table.
-fn stability(small: bool, out: Option<&Path>) -> fracas::Result<()> {
+/// `fracas stability`: every case (or those whose name contains `only`) in turn, its row
+/// printed as it ends, then the table.
+fn stability(small: bool, out: Option<&Path>, only: Option<&str>) -> fracas::Result<()> {
     use fracas::suite::stability::{cases, run, table, Size};
     let size = if small { Size::Small } else { Size::Full };
+    let chosen: Vec<_> = cases(size)
+        .into_iter()
+        .filter(|c| only.is_none_or(|t| c.name.contains(t)))
+        .collect();
+    if chosen.is_empty() {
+        return Err(FracasError::format(
+            "stability --only",
+            format!("no case's name contains {:?}", only.unwrap_or_default()),
+        ));
+    }
     let mut outcomes = vec![];
-    for case in cases(size) {
+    for case in chosen {
         eprintln!("running: {} ({} steps)", case.name, case.steps);
         let o = run(&case);
         eprint!(

@@ -23,14 +23,14 @@
 //! **Enforcement** ([`ContactStage::Enforce`], after the stability check, with the step's dt).
 //! A row's normal force λ ≥ 0 [N] pushes the point along n and the face's nodes along −n in
 //! the shares w_I; its friction force τ ⊥ n, |τ| ≤ μλ, acts at a DE's contact point x_s − R·n
-//! (a torque on the DE; on a node, at the node) and against the face's nodes. With the predicted velocities
-//! u* = v_{n−½} + h·(F/m + g) (h = ½(dt_{n−1} + dt_n); blocked DOFs keep their velocity) and
-//! the rows' velocities u = u* + h·M⁻¹·Gᵀ(λ, τ):
+//! (a torque on the DE; on a node, at the node) and against the face's nodes. With the
+//! predicted velocities u* = v_{n−½} + h·(F/m + g) (h = ½(dt_{n−1} + dt_n); blocked DOFs keep
+//! their velocity) and the rows' velocities u = u* + h·M⁻¹·Gᵀ(λ, τ):
 //! - Lagrange multipliers: λ makes the gap at t_{n+1} non-negative, ġ = n·(u_s − Σ w_I u_I)
-//!   ≥ −g/dt, with λ·(ġ + g/dt) = 0 (the contact holds, or it opens); a penetration found at
-//!   t_n (g < 0: a row that formed inside, as where a node slides from one face onto a
-//!   tilted neighbour) is held at ġ ≥ 0, not pushed out: that would give the points energy
-//!   from nowhere;
+//!   ≥ −g⁺/dt, with λ·(ġ + g⁺/dt) = 0 (the contact holds, or it opens), g⁺ = max(g, 0): a
+//!   penetration found at t_n (g < 0: a row that formed inside, as where a node slides from
+//!   one face onto a tilted neighbour) is held at ġ ≥ 0, not pushed out, which would give
+//!   the points energy from nowhere;
 //! - penalty: λ = k·max(0, −g), k the leaf's share (by area) of its face's stiffness;
 //! - friction, both: τ stops the tangential relative velocity at the contact point if it can
 //!   (stick), else slides at |τ| = μλ against it.
@@ -1120,8 +1120,17 @@ impl Side {
         match self {
             Side::Sphere {
                 inv, inv_rot, arm, ..
-            } => weighted(d, *inv) + if turn { weighted(cross(*arm, d), *inv_rot) } else { 0.0 },
-            Side::Nodes { corners, w, inv, .. } => (0..*corners)
+            } => {
+                weighted(d, *inv)
+                    + if turn {
+                        weighted(cross(*arm, d), *inv_rot)
+                    } else {
+                        0.0
+                    }
+            }
+            Side::Nodes {
+                corners, w, inv, ..
+            } => (0..*corners)
                 .map(|a| w[a] * w[a] * weighted(d, inv[a]))
                 .sum::<f64>(),
             Side::Body {
@@ -1146,8 +1155,9 @@ impl Side {
                     v.us[*s]
                 }
             }
-            Side::Nodes { nodes, corners, w, .. } => (0..*corners)
-                .fold([0.0; 3], |acc, a| add(acc, scale(v.un[nodes[a]], w[a]))),
+            Side::Nodes {
+                nodes, corners, w, ..
+            } => (0..*corners).fold([0.0; 3], |acc, a| add(acc, scale(v.un[nodes[a]], w[a]))),
             Side::Body { b, arm, .. } => add(v.ub[*b], cross(v.wb[*b], *arm)),
         }
     }

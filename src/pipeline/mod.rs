@@ -496,14 +496,14 @@ mod tests {
 
     #[test]
     fn contact_stages_come_only_with_des_and_fe_surfaces_to_meet() {
-        let with = |spheres: usize, faces: usize| {
+        let with_fe = |spheres: usize, faces: usize, fe_fe: bool| {
             let f = ModelFacts {
                 de: DeFacts { spheres, ..DE },
                 fe: crate::fe::FeFacts {
                     elements: 8,
                     nodes: 9,
                 },
-                contact: crate::contact::ContactFacts { faces },
+                contact: crate::contact::ContactFacts { faces, fe_fe },
                 velocity_corrections: 0,
             };
             Pipeline::build(&f)
@@ -512,6 +512,7 @@ mod tests {
                 .map(|c| c.stage)
                 .collect::<Vec<_>>()
         };
+        let with = |spheres, faces| with_fe(spheres, faces, false);
         let s = with(1, 8);
         let (d, c, e, i) = (
             s.iter()
@@ -531,6 +532,10 @@ mod tests {
             let s = with(spheres, faces);
             assert!(!s.iter().any(|x| matches!(x, Stage::Contact(_))), "{s:?}");
         }
+        // FE surfaces meeting each other: the contact stages without DEs, and no DE gather
+        let s = with_fe(0, 8, true);
+        assert!(s.contains(&Stage::Contact(ContactStage::Detect)), "{s:?}");
+        assert!(!s.contains(&Stage::De(DeStage::Gather)), "{s:?}");
     }
 
     #[test]
