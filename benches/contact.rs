@@ -83,6 +83,28 @@ fn scene(m: usize, method: ContactMethod) -> Scene {
     sc
 }
 
+/// ns per face-step of contact detection, of the contact forces and of the whole `wall` [s]
+/// over `faces` face-steps, and the contact's share of the step; the stages' seconds less
+/// `before` (empty: from 0).
+fn per_face_step(s: &Simulation, before: &[f64], faces: f64, wall: f64) -> (f64, f64, f64, f64) {
+    let spent = |name: &str| -> f64 {
+        s.pipeline()
+            .stages
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.stage.name() == name)
+            .map(|(k, c)| c.seconds - before.get(k).copied().unwrap_or(0.0))
+            .sum()
+    };
+    let (d, f) = (spent("contact detection"), spent("contact forces"));
+    (
+        1e9 * d / faces,
+        1e9 * f / faces,
+        1e9 * wall / faces,
+        (d + f) / wall,
+    )
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -119,21 +141,12 @@ fn main() {
             let t0 = Instant::now();
             s.run(steps).expect("the timed steps run");
             let wall = t0.elapsed().as_secs_f64();
-            let spent = |name: &str| -> f64 {
-                s.pipeline()
-                    .stages
-                    .iter()
-                    .zip(&before)
-                    .filter(|(c, _)| c.stage.name() == name)
-                    .map(|(c, b)| c.seconds - b)
-                    .sum()
-            };
             let faces = (m * m) as f64 * steps as f64;
-            let (d, f) = (spent("contact detection"), spent("contact forces"));
-            det.push(1e9 * d / faces);
-            frc.push(1e9 * f / faces);
-            whole.push(1e9 * wall / faces);
-            share.push((d + f) / wall);
+            let (d, f, w, c) = per_face_step(&s, &before, faces, wall);
+            det.push(d);
+            frc.push(f);
+            whole.push(w);
+            share.push(c);
             sweeps = s.model().contact.report.sweeps;
         }
         println!(
@@ -173,20 +186,12 @@ fn main() {
                 most = most.max(s.model().contact.report.rows);
             }
             let wall = t0.elapsed().as_secs_f64();
-            let spent = |name: &str| -> f64 {
-                s.pipeline()
-                    .stages
-                    .iter()
-                    .filter(|c| c.stage.name() == name)
-                    .map(|c| c.seconds)
-                    .sum()
-            };
             let faces = (around * along) as f64 * steps as f64;
-            let (d, f) = (spent("contact detection"), spent("contact forces"));
-            det.push(1e9 * d / faces);
-            frc.push(1e9 * f / faces);
-            whole.push(1e9 * wall / faces);
-            share.push((d + f) / wall);
+            let (d, f, w, c) = per_face_step(&s, &[], faces, wall);
+            det.push(d);
+            frc.push(f);
+            whole.push(w);
+            share.push(c);
         }
         println!(
             "| {} | {} | {:.1} | {:.1} | {:.1} | {:.1} % | {} |",

@@ -5,12 +5,11 @@
 use fracas::laws::contact::FrictMat;
 use fracas::laws::solid::SolidMat;
 use fracas::scene::contact::{ContactMethod, ContactSpec};
-use fracas::scene::fe::{
-    tet_block, ElementKind, FeCondition, FePart, FeScene, HourglassForm, NodeSet, ShellProps,
-};
+use fracas::scene::fe::{tet_block, ElementKind, FeCondition, FeScene};
 use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
-use fracas::suite::scenes::shell_grid;
+
+mod common;
 
 const R: f64 = 0.01;
 
@@ -18,32 +17,9 @@ fn steel() -> SolidMat {
     SolidMat::elastic(7850.0, 210e9, 0.3)
 }
 
-/// A shell4 plate `a` × `b` centred in z = 0, `nx` × `ny` elements, thickness `t`, all its
-/// nodes in the set "all".
+/// The steel shell4 plate of the tests, its nodes in the set "all".
 fn plate(a: f64, b: f64, nx: usize, ny: usize, t: f64) -> FeScene {
-    let (nodes, conn) = shell_grid([-0.5 * a, -0.5 * b], a, b, nx, ny);
-    FeScene {
-        node_sets: vec![NodeSet {
-            name: "all".into(),
-            nodes: (0..nodes.len() as u32).collect(),
-        }],
-        nodes,
-        parts: vec![FePart {
-            name: "plate".into(),
-            kind: ElementKind::Shell4,
-            material: steel(),
-            connectivity: conn,
-            ids: vec![],
-            shell: Some(ShellProps {
-                thickness: t,
-                points: 3,
-                hourglass: HourglassForm::Stiffness,
-                hourglass_coefficient: 0.01,
-            }),
-            rigid: None,
-        }],
-        ..FeScene::default()
-    }
+    common::steel_plate(a, b, nx, ny, t, "all")
 }
 
 /// `fe` with contact `spec` and one steel DE of radius R at `x` moving at `v`.
@@ -88,16 +64,7 @@ fn fixed_plate() -> FeScene {
 }
 
 fn sim(scene: Scene, threads: usize) -> Simulation {
-    Simulation::new(
-        scene,
-        SimOptions {
-            dt_safety: Some(0.5),
-            threads: Some(threads),
-            track_energy: true,
-            ..SimOptions::default()
-        },
-    )
-    .unwrap()
+    Simulation::new(scene, common::half_dt_tracked(threads)).unwrap()
 }
 
 fn spec(method: ContactMethod) -> ContactSpec {

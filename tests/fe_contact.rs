@@ -8,12 +8,12 @@ use fracas::contact::pinball::{closest_on_face, point, Face};
 use fracas::laws::solid::SolidMat;
 use fracas::scene::contact::{ContactMethod, ContactSpec};
 use fracas::scene::fe::{
-    tet_block, ElementKind, FeCondition, FePart, FeScene, HourglassForm, NodeSet, RigidMotion,
-    RigidSpec, ShellProps,
+    tet_block, ElementKind, FeCondition, FeScene, NodeSet, RigidMotion, RigidSpec,
 };
 use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
-use fracas::suite::scenes::shell_grid;
+
+mod common;
 
 const T: f64 = 0.005;
 
@@ -21,32 +21,10 @@ fn steel() -> SolidMat {
     SolidMat::elastic(7850.0, 210e9, 0.3)
 }
 
-/// A shell4 plate `a` × `b` centred in z = 0 (`nx` × `ny` elements, thickness `t`), named
-/// "plate", its nodes in the set "plate nodes" (fixed when `fixed`).
+/// The steel shell4 plate of the tests (`nx` × `ny` elements, thickness `t`), named "plate",
+/// its nodes in the set "plate nodes" (fixed when `fixed`).
 fn plate(a: f64, b: f64, nx: usize, ny: usize, t: f64, fixed: bool) -> FeScene {
-    let (nodes, conn) = shell_grid([-0.5 * a, -0.5 * b], a, b, nx, ny);
-    let mut fe = FeScene {
-        node_sets: vec![NodeSet {
-            name: "plate nodes".into(),
-            nodes: (0..nodes.len() as u32).collect(),
-        }],
-        nodes,
-        parts: vec![FePart {
-            name: "plate".into(),
-            kind: ElementKind::Shell4,
-            material: steel(),
-            connectivity: conn,
-            ids: vec![],
-            shell: Some(ShellProps {
-                thickness: t,
-                points: 3,
-                hourglass: HourglassForm::Stiffness,
-                hourglass_coefficient: 0.01,
-            }),
-            rigid: None,
-        }],
-        ..FeScene::default()
-    };
+    let mut fe = common::steel_plate(a, b, nx, ny, t, "plate nodes");
     if fixed {
         fe.conditions.push(FeCondition::Fix {
             set: "plate nodes".into(),
@@ -97,16 +75,7 @@ fn sim(mut fe: FeScene, spec: ContactSpec, gravity: [f64; 3], threads: usize) ->
         ..Scene::default()
     };
     scene.settings.gravity = gravity;
-    Simulation::new(
-        scene,
-        SimOptions {
-            dt_safety: Some(0.5),
-            threads: Some(threads),
-            track_energy: true,
-            ..SimOptions::default()
-        },
-    )
-    .unwrap()
+    Simulation::new(scene, common::half_dt_tracked(threads)).unwrap()
 }
 
 /// Σ m·v over the free FE nodes and the rigid bodies [kg·m/s].

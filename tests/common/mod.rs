@@ -145,3 +145,50 @@ pub fn write_accuracy_cost(name: &str, rows: &[String]) {
     }
     write_validation(&format!("fe_accuracy_cost_{name}.csv"), &out);
 }
+
+/// An elastic steel (7 850 kg/m³, 210 GPa, 0.3) shell4 plate named "plate", `a` × `b` centred
+/// in z = 0 (`nx` × `ny` elements, thickness `t`, 3 points, stiffness hourglass 0.01), all its
+/// nodes in the set `set`.
+pub fn steel_plate(
+    a: f64,
+    b: f64,
+    nx: usize,
+    ny: usize,
+    t: f64,
+    set: &str,
+) -> fracas::scene::fe::FeScene {
+    use fracas::scene::fe::{ElementKind, FePart, FeScene, HourglassForm, NodeSet, ShellProps};
+    let (nodes, conn) = fracas::suite::scenes::shell_grid([-0.5 * a, -0.5 * b], a, b, nx, ny);
+    FeScene {
+        node_sets: vec![NodeSet {
+            name: set.into(),
+            nodes: (0..nodes.len() as u32).collect(),
+        }],
+        nodes,
+        parts: vec![FePart {
+            name: "plate".into(),
+            kind: ElementKind::Shell4,
+            material: fracas::laws::solid::SolidMat::elastic(7850.0, 210e9, 0.3),
+            connectivity: conn,
+            ids: vec![],
+            shell: Some(ShellProps {
+                thickness: t,
+                points: 3,
+                hourglass: HourglassForm::Stiffness,
+                hourglass_coefficient: 0.01,
+            }),
+            rigid: None,
+        }],
+        ..FeScene::default()
+    }
+}
+
+/// The contact tests' options: dt = 0.5·dt_crit, the energy tracked, on `threads` threads.
+pub fn half_dt_tracked(threads: usize) -> fracas::simulation::SimOptions {
+    fracas::simulation::SimOptions {
+        dt_safety: Some(0.5),
+        threads: Some(threads),
+        track_energy: true,
+        ..Default::default()
+    }
+}
