@@ -115,6 +115,36 @@ fn a_ball_on_a_fixed_plate_with_multipliers_stops_at_the_surface_and_books_its_e
     assert!(s.model().contact.report.rows > 0, "at the plate");
 }
 
+#[test]
+fn newtons_restitution_with_multipliers_sends_the_ball_back_at_e_times_its_speed() {
+    for e in [1.0, 0.5] {
+        let mut spec = spec(ContactMethod::Lagrange);
+        spec.restitution = e;
+        let start = [0.013, -0.007, R + 0.004];
+        let mut s = sim(with_ball(fixed_plate(), spec, start, [0.0, 0.0, -2.0]), 1);
+        let steps = (2.0 * 0.004 / 2.0 / s.dt()) as u64 + 10;
+        let deepest = run_watching(&mut s, steps);
+        let v = s.de().spheres.vel[0];
+        let en = s.energy();
+        let ke0 = 0.5 * s.de().spheres.mass[0] * 4.0;
+        println!(
+            "restitution {e}: rebound {:.15} of 2 m/s, deepest {deepest:e} R, contact \
+             dissipation {:e} of ½mv², balance {:e}",
+            v[2] / 2.0,
+            en.contact / ke0,
+            en.balance_error()
+        );
+        assert!((v[2] / 2.0 - e).abs() < 1e-6, "restitution {e}: {v:?}");
+        assert!(deepest <= 1e-3, "penetration {deepest} R");
+        assert!(
+            (en.contact / ke0 - (1.0 - e * e)).abs() < 1e-9,
+            "the dissipation is (1 − e²)·½mv²: {}",
+            en.contact / ke0
+        );
+        assert!(en.balance_error() < 1e-10, "{}", en.balance_error());
+    }
+}
+
 /// The restitution of the ball dropped at `v0` on the fixed plate with a penalty, at
 /// `safety`·dt_crit, and the balance error at the end.
 fn penalty_bounce(v0: f64, safety: f64) -> (f64, f64) {
@@ -445,4 +475,21 @@ fn bad_contact_input_gets_named_errors() {
         ..ContactSpec::default()
     });
     assert!(m.contains("contact.friction") && m.contains("-0.1"), "{m}");
+    let m = err(ContactSpec {
+        restitution: 1.5,
+        ..ContactSpec::default()
+    });
+    assert!(
+        m.contains("contact.restitution") && m.contains("1.5"),
+        "{m}"
+    );
+    let m = err(ContactSpec {
+        restitution: 0.5,
+        method: ContactMethod::Penalty,
+        ..ContactSpec::default()
+    });
+    assert!(
+        m.contains("contact.restitution") && m.contains("penalty"),
+        "{m}"
+    );
 }

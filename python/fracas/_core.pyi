@@ -132,6 +132,7 @@ class Scene:
         self, parts: Optional[Sequence[str]] = None, method: Optional[str] = "lagrange",
         penalty: float = 0.1, friction: float = 0.0, between_parts: bool = False,
         self_contact: bool = False, apart: Optional[Sequence[tuple[str, str]]] = None,
+        restitution: float = 0.0,
     ) -> None: ...
     @overload
     def add_material(self, material: AnyMat, /) -> int: ...

@@ -31,6 +31,9 @@
 //!   penetration found at t_n (g < 0: a row that formed inside, as where a node slides from
 //!   one face onto a tilted neighbour) is held at ġ ≥ 0, not pushed out, which would give
 //!   the points energy from nowhere;
+//!   with Newton's restitution e (`ContactSpec::restitution`, 0 by default as in
+//!   EUROPLEXUS), a row that closed at the last step at the normal speed a < 0 leaves at
+//!   ġ ≥ −e·a (e = 1: an elastic impact of rigid bodies, nothing dissipated);
 //! - penalty: λ = k·max(0, −g), k the leaf's share (by area) of its face's stiffness;
 //! - friction, both: τ stops the tangential relative velocity at the contact point if it can
 //!   (stick), else slides at |τ| = μλ against it.
@@ -163,6 +166,9 @@ pub struct Applied {
     pub normal: V3,
     /// Friction force on the point [N].
     pub tangential: V3,
+    /// The normal speed at which the row closed at this step (< 0; 0: it was closed before),
+    /// what Newton's restitution reverses at the next step [m/s].
+    pub approach: f64,
 }
 
 /// The contact state a checkpoint carries: the last step's forces (their forward half of work
@@ -897,6 +903,29 @@ impl ContactSystem {
             ub: &mut ub,
             wb: &mut wb,
         };
+        // the multipliers' target ġ: a gap closes at most to contact, a penetration found at
+        // t_n is held, not pushed out (that would give energy from nowhere); with Newton's
+        // restitution e, a row that closed at the last step at the normal speed a leaves at
+        // −e·a, and one that closes now keeps its a for the next step
+        let restitution = if lagrange { spec.restitution } else { 0.0 };
+        let (target, approach): (Vec<f64>, Vec<f64>) = rows
+            .iter()
+            .zip(&local)
+            .map(|(r, l)| {
+                let hold = -r.gap.max(0.0) / dt;
+                if restitution == 0.0 {
+                    return (hold, 0.0);
+                }
+                let last = &self.state.last;
+                match last.binary_search_by_key(&(r.point, r.face), |a| (a.point, a.face)) {
+                    Ok(i) if last[i].approach < 0.0 => {
+                        (hold.max(-restitution * last[i].approach), 0.0)
+                    }
+                    Ok(_) => (hold, 0.0),
+                    Err(_) => (hold, dot(r.n, l.relative(&v, false)).min(0.0)),
+                }
+            })
+            .unzip();
         if !lagrange {
             for k in 0..rows.len() {
                 if lam[k] > 0.0 {
@@ -918,9 +947,7 @@ impl ContactSystem {
                     let (r, l) = (&rows[k], &local[k]);
                     if lagrange && l.wn > 0.0 {
                         let gdot = dot(r.n, l.relative(&v, false));
-                        // a gap closes at most to contact; a penetration found at t_n is held, not
-                        // pushed out (that would give energy from nowhere)
-                        let new = (lam[k] + (-r.gap.max(0.0) / dt - gdot) / (h * l.wn)).max(0.0);
+                        let new = (lam[k] + (target[k] - gdot) / (h * l.wn)).max(0.0);
                         let d = new - lam[k];
                         if d != 0.0 {
                             l.apply(&mut v, scale(r.n, d), false, h);
@@ -1019,6 +1046,7 @@ impl ContactSystem {
                 arm,
                 normal,
                 tangential: tau[k],
+                approach: approach[k],
             });
         }
         self.report.pairs = pairs

@@ -19,7 +19,7 @@ use std::path::Path;
 
 /// Layout of the checkpoint arrays this version writes (1: the per-store arrays of fracas
 /// before the pair records; 5: the FE state with its time-step tripwire's anchor).
-const LAYOUT: u32 = 7;
+const LAYOUT: u32 = 8;
 
 #[derive(serde::Serialize, serde::Deserialize)]
 struct RunMeta {

@@ -545,10 +545,11 @@ impl Scene {
     /// part) and, with `between_parts` and `self_contact`, of those surfaces with each other
     /// and with themselves (a folding tube), except the pairs of part names in `apart`;
     /// enforced by `method` "lagrange" (multipliers, no penetration) or "penalty" (factor
-    /// `penalty` of the faces' stiffness), with Coulomb `friction`; `None` as `method` removes
-    /// it.
+    /// `penalty` of the faces' stiffness), with Coulomb `friction` and, for the multipliers,
+    /// Newton's `restitution` in [0, 1]; `None` as `method` removes it.
     #[pyo3(signature = (parts = None, method = Some("lagrange"), penalty = 0.1, friction = 0.0,
-                        between_parts = false, self_contact = false, apart = None))]
+                        between_parts = false, self_contact = false, apart = None,
+                        restitution = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn set_contact(
         &mut self,
@@ -559,6 +560,7 @@ impl Scene {
         between_parts: bool,
         self_contact: bool,
         apart: Option<Vec<(String, String)>>,
+        restitution: f64,
     ) -> PyResult<()> {
         use crate::scene::contact::{ContactMethod, ContactSpec};
         let Some(method) = method else {
@@ -588,6 +590,7 @@ impl Scene {
                 .into_iter()
                 .map(|(a, b)| [a, b])
                 .collect(),
+            restitution,
         };
         let old = self.inner.fe.contact.replace(spec);
         if let Err(e) = self.inner.fe.validate() {

@@ -1,8 +1,9 @@
 //! Contact of DEs with finite-element surfaces and of FE surfaces with each other, as a scene
 //! describes it: which FE parts carry pinballs, whether FE parts meet each other and
 //! themselves, which pairs of parts cannot meet, how contact is enforced (Lagrange multipliers
-//! or a penalty) and the Coulomb friction coefficient ([`crate::contact`] does the work). Plain data in [`super::fe::FeScene::contact`], checked by [`ContactSpec::validate`]
-//! with errors naming the field and the value.
+//! or a penalty) and the Coulomb friction coefficient ([`crate::contact`] does the work).
+//! Plain data in [`super::fe::FeScene::contact`], checked by [`ContactSpec::validate`] with
+//! errors naming the field and the value.
 
 use crate::core::error::{FracasError, Result};
 use serde::{Deserialize, Serialize};
@@ -59,6 +60,11 @@ pub struct ContactSpec {
     /// Pairs of FE parts that cannot meet (no rows between them).
     #[serde(default)]
     pub apart: Vec<[String; 2]>,
+    /// Newton's coefficient of restitution e in [0, 1] of the multipliers: after an impact the
+    /// normal relative speed is −e times the approach speed (0: the contact holds, as in
+    /// EUROPLEXUS, the bodies' elasticity making the rebound; 1: elastic) [-].
+    #[serde(default)]
+    pub restitution: f64,
 }
 
 fn default_penalty() -> f64 {
@@ -75,6 +81,7 @@ impl Default for ContactSpec {
             between_parts: false,
             self_contact: false,
             apart: vec![],
+            restitution: 0.0,
         }
     }
 }
@@ -116,6 +123,23 @@ impl ContactSpec {
                 None,
                 self.penalty,
                 "a finite penalty factor > 0",
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.restitution) {
+            return Err(FracasError::scene(
+                "contact.restitution",
+                None,
+                self.restitution,
+                "a coefficient of restitution in [0, 1]",
+            ));
+        }
+        if self.restitution > 0.0 && self.method == ContactMethod::Penalty {
+            return Err(FracasError::scene(
+                "contact.restitution",
+                None,
+                self.restitution,
+                "0 with a penalty (its springs are elastic already): restitution is the \
+                 multipliers'",
             ));
         }
         if !(self.friction.is_finite() && self.friction >= 0.0) {

@@ -316,7 +316,8 @@ pub struct FeScene {
     /// Conditions, applied in order.
     #[serde(default)]
     pub conditions: Vec<FeCondition>,
-    /// Contact between the DEs and the surfaces of FE parts (None: none).
+    /// Contact of the DEs and the FE parts' surfaces, and of those surfaces with each other
+    /// (None: none).
     #[serde(default)]
     pub contact: Option<super::contact::ContactSpec>,
 }

@@ -166,6 +166,8 @@ def test_a_ball_meets_a_tet_block_by_contact_and_the_balance_books_it():
         scene.set_contact(method="sticky")
     with pytest.raises(fracas.SceneError, match="contact.parts"):
         scene.set_contact(parts=["nowhere"])
+    with pytest.raises(fracas.SceneError, match="contact.restitution"):
+        scene.set_contact(method="penalty", restitution=0.5)
     scene.set_contact(parts=["cube"], method="lagrange", friction=0.2)
     sim = fracas.Simulation(scene, track_energy=True)
     worst = 0.0
