@@ -36,7 +36,9 @@ py="$venv/bin/python"
 
 echo "setup: building the fracas wheel"
 rm -rf "$root/target/wheels"
-"$venv/bin/maturin" build --release --quiet --target-dir "$root/target/maturin" -o "$root/target/wheels" >/dev/null
+# one target directory for the wheel, the binary and the tests: the dependencies are built once
+# (a separate one for the wheel cost a fresh CI run about 3 min; switching costs a pyo3 rebuild)
+"$venv/bin/maturin" build --release --quiet -o "$root/target/wheels" >/dev/null
 # --no-deps keeps Debian's numpy 1.24 that YADE and scipy are built against
 "$py" -m pip install -q --no-deps --force-reinstall "$root"/target/wheels/fracas-*.whl
 site=$("$py" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
