@@ -5,6 +5,7 @@
 
 use crate::contact::ContactSystem;
 use crate::core::error::{FracasError, Result};
+use crate::coupling::bridging::BridgingZone;
 use crate::de::records::PairRecords;
 use crate::de::DeSystem;
 use crate::fe::FeSystem;
@@ -129,9 +130,7 @@ impl Simulation {
             interfaces,
             fe,
         } = scene;
-        let fe_sys = FeSystem::new(&fe, settings.gravity)?;
-        let contact = ContactSystem::new(&fe, &fe_sys)?;
-        let fe = fe_sys;
+        let mut fe_sys = FeSystem::new(&fe, settings.gravity)?;
         let build = || {
             DeSystem::new(
                 materials,
@@ -143,10 +142,13 @@ impl Simulation {
                 opts.create_links,
             )
         };
-        let de = match &pool {
+        let mut de = match &pool {
             Some(p) => p.install(build),
             None => build(),
         };
+        let bridges = bridging_zones(&fe, &mut de, &mut fe_sys, true, &settings)?;
+        let contact = ContactSystem::new(&fe, &fe_sys)?;
+        let fe = fe_sys;
         let clock = Clock {
             step: 0,
             time: 0.0,
@@ -162,6 +164,7 @@ impl Simulation {
             de,
             fe,
             contact,
+            bridges,
             settings,
             clock,
             energy: Energy::default(),
@@ -262,9 +265,7 @@ impl Simulation {
             fe,
             ..
         } = scene;
-        let fe_sys = FeSystem::new(&fe, settings.gravity)?;
-        let contact = ContactSystem::new(&fe, &fe_sys)?;
-        let fe = fe_sys;
+        let mut fe_sys = FeSystem::new(&fe, settings.gravity)?;
         let build = || {
             DeSystem::from_records(
                 materials,
@@ -277,10 +278,13 @@ impl Simulation {
                 strict,
             )
         };
-        let de = match &pool {
+        let mut de = match &pool {
             Some(p) => p.install(build),
             None => build(),
         }?;
+        let bridges = bridging_zones(&fe, &mut de, &mut fe_sys, false, &settings)?;
+        let contact = ContactSystem::new(&fe, &fe_sys)?;
+        let fe = fe_sys;
         settings.dt = Some(run.dt);
         let clock = Clock {
             step: run.step,
@@ -297,6 +301,7 @@ impl Simulation {
             de,
             fe,
             contact,
+            bridges,
             settings,
             clock,
             energy: run.energy,
@@ -514,6 +519,14 @@ impl Simulation {
         ];
         for (name, v, positive) in fields {
             let Some(v) = v else { continue };
+            if !self.model.bridges.is_empty() {
+                return Err(FracasError::scene(
+                    format!("link {name}"),
+                    None,
+                    "set in a scene with bridging zones",
+                    "link constants set before the zones weigh them (a scene without zones)",
+                ));
+            }
             if self.model.clock.step > 0 {
                 return Err(FracasError::scene(
                     format!("link {name}"),
@@ -648,16 +661,69 @@ impl Simulation {
         settings.dt = Some(self.model.clock.dt);
         settings.dt_policy = Some(self.model.clock.policy);
         settings.dt_safety = self.model.clock.safety;
+        let mut fe = self.model.fe.desc.clone();
+        for (spec, z) in fe.bridges.iter_mut().zip(&self.model.bridges) {
+            spec.overlap.clone_from(&z.overlap);
+        }
         Scene {
             materials: de.materials().to_vec(),
-            spheres: de.spheres.clone(),
+            spheres: de.scene_spheres(),
             walls: de.walls.clone(),
             settings,
             beams: de.beams().pairs.clone(),
             interfaces: de.interface_specs().to_vec(),
-            fe: self.model.fe.desc.clone(),
+            fe,
         }
     }
+}
+
+/// The bridging zones of the scene `fe` between `de` and `fe_sys` (both weighed here; the
+/// cohesive links too when `fresh`, a resumed run's links carrying their weights). Damping
+/// is refused with a zone ([`crate::coupling::bridging`]), a part may have one zone, and a DE
+/// belong to one.
+fn bridging_zones(
+    fe: &crate::scene::fe::FeScene,
+    de: &mut DeSystem,
+    fe_sys: &mut FeSystem,
+    fresh: bool,
+    settings: &crate::scene::Settings,
+) -> Result<Vec<BridgingZone>> {
+    if fe.bridges.is_empty() {
+        return Ok(vec![]);
+    }
+    if settings.damping != 0.0 {
+        return Err(FracasError::scene(
+            "settings.damping",
+            None,
+            settings.damping,
+            "0 in a scene with bridging zones (the multipliers' energy booking needs undamped \
+             points)",
+        ));
+    }
+    let mut zones: Vec<BridgingZone> = vec![];
+    for (k, b) in fe.bridges.iter().enumerate() {
+        if let Some(j) = fe.bridges[..k].iter().position(|o| o.part == b.part) {
+            return Err(FracasError::scene(
+                format!("fe.bridges[{k}].part"),
+                None,
+                format!("{:?}, the part of zone {j} too", b.part),
+                "one zone per part (one ramp covering both regions)",
+            ));
+        }
+        let z = BridgingZone::new(k, b, de, fe_sys, fresh, settings.gravity)?;
+        for (j, o) in zones.iter().enumerate() {
+            if let Some(&i) = z.des.iter().find(|i| o.des.contains(i)) {
+                return Err(FracasError::scene(
+                    format!("fe.bridges[{k}].ramp"),
+                    Some(de.spheres.id[i as usize]),
+                    format!("a DE in the overlap of zone {j} too"),
+                    "zones whose overlaps hold distinct DEs",
+                ));
+            }
+        }
+        zones.push(z);
+    }
+    Ok(zones)
 }
 
 /// The simulation's own pool of `threads` threads (None: the ambient rayon pool).

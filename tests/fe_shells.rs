@@ -74,6 +74,7 @@ fn plate(lx: f64, ly: f64, nx: usize, ny: usize, t: f64, nu: f64) -> FeScene {
         node_sets,
         conditions: vec![],
         contact: None,
+        bridges: vec![],
     }
 }
 

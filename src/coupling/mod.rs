@@ -5,9 +5,10 @@
 //! constraint operator G, the factored multiplier system A = G·M⁻¹·Gᵀ, the multipliers); it
 //! borrows the two subsystems' points for the length of one call and never integrates.
 //!
-//! The zones themselves come with the FE subsystem; here are their contract
-//! ([`VelocityCorrection`]) and the factored sparse SPD solver they use ([`spd`]).
+//! Here are their contract ([`VelocityCorrection`]), the zones between DEs and tetrahedra
+//! ([`bridging`]) and the factored sparse SPD solver they use ([`spd`]).
 
+pub mod bridging;
 pub mod spd;
 
 use crate::core::error::Result;

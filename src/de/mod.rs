@@ -151,6 +151,9 @@ pub struct DeSystem {
     floors: critical::Floors,
     /// The rows of [`DeSystem::formed_dt_crit`] (kept to reuse its memory).
     formed: Vec<u32>,
+    /// The masses and inertias of the scene before bridging weights scaled them
+    /// ([`DeSystem::weigh`]; None: none did).
+    unweighted: Option<(Vec<f64>, Vec<V3>)>,
 }
 
 impl DeSystem {
@@ -198,6 +201,7 @@ impl DeSystem {
             scene_blocked: None,
             floors: critical::Floors::default(),
             formed: Vec::new(),
+            unweighted: None,
         };
         de.floors = critical::Floors::new(&de.spheres, None, &de.walls, &de.materials);
         de.rebuild_neighbours();
@@ -424,6 +428,53 @@ impl DeSystem {
     /// The steel–concrete interface links (read-only).
     pub fn interfaces(&self) -> &Bonds<InterfaceLaw> {
         &self.interfaces
+    }
+
+    /// Scales the masses and inertias of the DEs by their bridging weights `w` (one per DE, 1
+    /// outside the zones) and, with `links`, the constants of the cohesive links by the
+    /// weight `links(midpoint)` at their midpoints at t = 0 (a resumed run's links carry
+    /// theirs). The Hentz law is homogeneous of degree 1 in its force constants (Kn, Ks, the
+    /// tensile and cohesive limits), so a link so scaled gives w·F and w·energy at every
+    /// displacement.
+    pub fn weigh(&mut self, w: &[f64], links: Option<&dyn Fn(V3) -> f64>) {
+        let s = &mut self.spheres;
+        self.unweighted
+            .get_or_insert_with(|| (s.mass.clone(), s.inertia.clone()));
+        for (i, &wi) in w.iter().enumerate() {
+            s.mass[i] *= wi;
+            let j = s.inertia[i];
+            s.inertia[i] = [wi * j[0], wi * j[1], wi * j[2]];
+        }
+        if let Some(at) = links {
+            for k in 0..self.links.len() {
+                let [a, b] = self.links.pairs()[k].map(|i| s.pos[i as usize]);
+                let wk = at(crate::core::vec3::scale(crate::core::vec3::add(a, b), 0.5));
+                if wk != 1.0 {
+                    let (mut p, law) = (self.links.params(k), self.links.law(k));
+                    p.kn *= wk;
+                    p.ks *= wk;
+                    p.tension *= wk;
+                    p.cohesion *= wk;
+                    self.links.set_params(k, p, law);
+                }
+            }
+        }
+        self.floors = critical::Floors::new(
+            &self.spheres,
+            self.scene_blocked.as_deref(),
+            &self.walls,
+            &self.materials,
+        );
+    }
+
+    /// The spheres as the scene gave them (masses and inertias before bridging weights).
+    pub fn scene_spheres(&self) -> Spheres {
+        let mut s = self.spheres.clone();
+        if let Some((m, j)) = &self.unweighted {
+            s.mass.clone_from(m);
+            s.inertia.clone_from(j);
+        }
+        s
     }
 
     /// The cohesive links, to change their constants (see `Simulation::set_link_constants`).

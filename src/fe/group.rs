@@ -50,6 +50,12 @@ pub struct Group {
     pub slot0: usize,
     /// Whether the part is rigid (no internal forces, no time-step bound).
     pub rigid: bool,
+    /// Bridging weights w_FE of the elements at their centroids, which scale their forces and
+    /// energies (`crate::coupling::bridging`); empty: 1 for every element.
+    pub weight: Vec<f64>,
+    /// Per element, √(smallest weight of its nodes' masses / the element's weight): the factor
+    /// on its critical time step (empty: 1).
+    pub dt_factor: Vec<f64>,
 }
 
 /// What a group's force stage reports.
@@ -94,6 +100,8 @@ impl Group {
             eroded: vec![false; n],
             slot0,
             rigid: p.rigid.is_some(),
+            weight: vec![],
+            dt_factor: vec![],
         }
     }
 
@@ -176,7 +184,7 @@ impl Group {
                     ElementKind::Shell4 => Blt4::critical_dt(x, &self.mat, &self.props),
                     ElementKind::Shell3 => C0Tri::critical_dt(x, &self.mat, &self.props),
                 };
-                (dt, e)
+                (dt * self.dt_factor.get(e).copied().unwrap_or(1.0), e)
             })
             .reduce(
                 || (f64::INFINITY, usize::MAX),
@@ -222,7 +230,7 @@ impl Group {
         slots: &mut [V3],
     ) -> GroupReport {
         let (k, p) = (E::NODES, self.points);
-        let mat = &self.mat;
+        let (mat, weight) = (&self.mat, &self.weight[..]);
         let lanes = lanes_available();
         let reports: Vec<GroupReport> = self
             .conn
@@ -242,6 +250,7 @@ impl Group {
                     .zip(eroded.chunks_mut(LANES));
                 for (b, (((nodes, pts), f), gone)) in blocks.enumerate() {
                     let e0 = c * ELEMENT_CHUNK + b * LANES;
+                    let w = |l: usize| weight.get(e0 + l).copied().unwrap_or(1.0);
                     let side_by_side = lanes && gone.len() == LANES && !gone.contains(&true);
                     #[cfg(target_arch = "x86_64")]
                     // SAFETY: `lanes_available` detected the CPU features
@@ -254,10 +263,11 @@ impl Group {
                     let done: Option<[Work; LANES]> = side_by_side.then_some(None).flatten();
                     match done {
                         Some(works) => {
+                            let wl = w;
                             for (l, w) in works.into_iter().enumerate() {
                                 let pts = &pts[l * p..(l + 1) * p];
                                 let f = &mut f[l * k..(l + 1) * k];
-                                erode(mat, pts, f, &mut gone[l], w, &mut r);
+                                erode(mat, pts, f, &mut gone[l], w, wl(l), &mut r);
                             }
                         }
                         None => {
@@ -275,14 +285,15 @@ impl Group {
                                     x[a] = pos[i as usize];
                                     v[a] = vel[i as usize];
                                 }
-                                let w = match E::forces(&x[..k], &v[..k], dt, mat, pts, energy, f) {
-                                    Ok(w) => w,
+                                let wk = match E::forces(&x[..k], &v[..k], dt, mat, pts, energy, f)
+                                {
+                                    Ok(wk) => wk,
                                     Err(why) => {
                                         r.failed.get_or_insert((e0 + l, why));
                                         Work::default()
                                     }
                                 };
-                                erode(mat, pts, f, &mut gone[l], w, &mut r);
+                                erode(mat, pts, f, &mut gone[l], wk, w(l), &mut r);
                             }
                         }
                     }
@@ -373,17 +384,26 @@ impl Group {
     }
 }
 
-/// Adds the work `w` of a solid element with points `pts` and forces `f` to `r`, eroding the
-/// element (zero forces, its elastic energy removed) where all its points have failed.
+/// Adds the work `w` of a solid element with points `pts` and forces `f`, both scaled by its
+/// bridging weight `weight` (1 outside bridging zones, where nothing is scaled), to `r`,
+/// eroding the element (zero forces, its elastic energy removed) where all its points have
+/// failed.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn erode(
     mat: &Prepared,
     pts: &[PointState],
     f: &mut [V3],
     gone: &mut bool,
     mut w: Work,
+    weight: f64,
     r: &mut GroupReport,
 ) {
+    if weight != 1.0 {
+        w = w.scaled(weight);
+        f.iter_mut()
+            .for_each(|fa| *fa = [weight * fa[0], weight * fa[1], weight * fa[2]]);
+    }
     if mat.j2.is_some() && pts.iter().all(|s| mat.eroded(s)) {
         *gone = true;
         f.fill([0.0; 3]);

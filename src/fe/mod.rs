@@ -334,6 +334,53 @@ impl FeSystem {
         Ok(s)
     }
 
+    /// The nodes as points to integrate or correct.
+    pub fn points(&mut self) -> Points<'_> {
+        Points {
+            pos: &mut self.pos,
+            vel: &mut self.vel,
+            mass: &self.mass,
+            blocked: &self.blocked,
+            force: &self.force,
+            rot: self.rotations.then_some(Rotations {
+                ang_vel: &mut self.ang_vel,
+                inertia: &self.inertia,
+                torque: &self.torque,
+            }),
+        }
+    }
+
+    /// Scales group `g`'s element forces and energies by `elements` (one weight per element)
+    /// and the lumped masses and rotary inertias of the nodes in `nodes` (index, weight) by
+    /// theirs: a bridging zone's weighted energy on the FE side. The elements' critical time
+    /// steps take the factor √(min over the nodes of w_node / w_element), the frequency of
+    /// a weighted element on its lightest node.
+    pub fn weigh(&mut self, g: usize, elements: Vec<f64>, nodes: &[(usize, f64)]) {
+        for &(i, w) in nodes {
+            self.mass[i] *= w;
+            let j = self.inertia[i];
+            self.inertia[i] = [w * j[0], w * j[1], w * j[2]];
+        }
+        let grp = &mut self.groups[g];
+        let k = grp.kind.nodes();
+        let mut wn = vec![1.0; self.pos.len()];
+        for &(i, w) in nodes {
+            wn[i] = w;
+        }
+        grp.dt_factor = grp
+            .conn
+            .chunks_exact(k)
+            .zip(&elements)
+            .map(|(c, &we)| {
+                let lightest = c.iter().map(|&i| wn[i as usize]).fold(1.0, f64::min);
+                (lightest / we).min(1.0).sqrt()
+            })
+            .collect();
+        grp.weight = elements;
+        self.dt_crit0 = self.critical().0;
+        self.anchor.dt_crit = self.dt_crit0;
+    }
+
     /// The rigid bodies of the rigid parts; their nodes' masses go to the bodies, their DOFs
     /// are blocked (the bodies set their velocities). A node of a rigid part may belong to no
     /// other part.
@@ -997,19 +1044,9 @@ impl Subsystem for FeSystem {
                 old.extend(self.loaded.iter().map(|&i| self.ang_vel[i as usize]));
             }
         }
-        let points = Points {
-            pos: &mut self.pos,
-            vel: &mut self.vel,
-            mass: &self.mass,
-            blocked: &self.blocked,
-            force: &self.force,
-            rot: self.rotations.then_some(Rotations {
-                ang_vel: &mut self.ang_vel,
-                inertia: &self.inertia,
-                torque: &self.torque,
-            }),
-        };
-        lf.step(phase, points, &[], None, &mut self.reports);
+        let mut reports = std::mem::take(&mut self.reports);
+        lf.step(phase, self.points(), &[], None, &mut reports);
+        self.reports = reports;
         if phase != Phase::Predict {
             for b in &mut self.bodies {
                 b.advance(&mut self.pos, ctx.dt);

@@ -18,6 +18,7 @@ mod stability;
 pub use stability::CheckSchedule;
 
 use crate::contact::{ContactFacts, ContactSystem};
+use crate::coupling::bridging::BridgingZone;
 use crate::de::{DeFacts, DeSystem};
 use crate::fe::{FeFacts, FeSystem};
 use crate::scene::{DtPolicy, Settings};
@@ -66,7 +67,7 @@ pub struct ModelFacts {
     pub fe: FeFacts,
     /// The contact's facts.
     pub contact: ContactFacts,
-    /// Velocity corrections declared between predict and finish (bridging zones); none yet.
+    /// Velocity corrections between predict and finish (bridging zones).
     pub velocity_corrections: usize,
 }
 
@@ -79,6 +80,8 @@ pub struct Model {
     pub fe: FeSystem,
     /// Contact between the DEs and the FE surfaces (empty without).
     pub contact: ContactSystem,
+    /// Bridging zones between the DEs and FE parts.
+    pub bridges: Vec<BridgingZone>,
     /// Scene-wide settings (dt filled in).
     pub settings: Settings,
     /// Step, time, dt.
@@ -102,7 +105,7 @@ impl Model {
             de: self.de.facts(),
             fe: self.fe.facts(),
             contact: self.contact.facts(),
-            velocity_corrections: 0,
+            velocity_corrections: self.bridges.len(),
         }
     }
 

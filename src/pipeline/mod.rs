@@ -13,6 +13,7 @@
 
 use crate::contact::ContactStage;
 use crate::core::error::Result;
+use crate::coupling::VelocityCorrection;
 use crate::de::DeStage;
 use crate::fe::FeStage;
 use crate::model::{Model, ModelFacts};
@@ -37,6 +38,9 @@ pub enum Stage {
     Integrate,
     /// Velocities v_{n+½} of every subsystem (items: points).
     Predict,
+    /// The bridging zones' multipliers correcting the predicted velocities (items: DEs
+    /// constrained).
+    Bridging,
     /// Positions x_{n+1} of every subsystem (items: points).
     Finish,
 }
@@ -51,6 +55,7 @@ impl Stage {
             Stage::Check => "stability check",
             Stage::Integrate => "integrate",
             Stage::Predict => "predict velocities",
+            Stage::Bridging => "bridging multipliers",
             Stage::Finish => "finish positions",
         }
     }
@@ -159,6 +164,11 @@ pub const RULES: &[Rule] = &[
         stage: Stage::Predict,
         when: "points to move and a velocity correction (bridging zone)",
         admits: |f| points(f) && f.velocity_corrections > 0,
+    },
+    Rule {
+        stage: Stage::Bridging,
+        when: "bridging zones",
+        admits: |f| f.velocity_corrections > 0,
     },
     Rule {
         stage: Stage::Finish,
@@ -327,6 +337,14 @@ impl Pipeline {
                 Stage::Check => 0, // (the caller's, between the two halves)
                 Stage::Integrate => integrate(m, Phase::Whole, ctx, e)?,
                 Stage::Predict => integrate(m, Phase::Predict, ctx, e)?,
+                Stage::Bridging => {
+                    let mut items = 0;
+                    for z in &mut m.bridges {
+                        let de = m.de.spheres.points(&m.de.force, &m.de.torque);
+                        items += z.correct(de, m.fe.points(), ctx, e)?;
+                    }
+                    items
+                }
                 Stage::Finish => integrate(m, Phase::Finish, ctx, e)?,
             };
             c.calls += 1;

@@ -600,6 +600,57 @@ impl Scene {
         Ok(())
     }
 
+    /// Joins the DEs to FE part `part` (4-node tetrahedra) by a bridging zone: the FE weight
+    /// ramps from 0 on the plane through `origin` with normal `normal` (the DE side) to 1 at
+    /// `width` along it; or, with `axis` (and `origin` a point of it), from 0 at radius `r_de`
+    /// to 1 at `r_fe` from that axis. Every DE where the weight is > 0 is tied to the element
+    /// it lies in; `min_weight` clips both sides' weights (docs/bridging.md).
+    #[pyo3(signature = (part, origin, normal = None, width = None, axis = None, r_de = None,
+                        r_fe = None, min_weight = 0.01))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_bridge(
+        &mut self,
+        part: &str,
+        origin: (f64, f64, f64),
+        normal: Option<(f64, f64, f64)>,
+        width: Option<f64>,
+        axis: Option<(f64, f64, f64)>,
+        r_de: Option<f64>,
+        r_fe: Option<f64>,
+        min_weight: f64,
+    ) -> PyResult<()> {
+        use crate::scene::bridging::{BridgeSpec, Ramp};
+        let v = |t: (f64, f64, f64)| [t.0, t.1, t.2];
+        let ramp = match (normal, width, axis, r_de, r_fe) {
+            (Some(n), Some(w), None, None, None) => Ramp::Planes {
+                origin: v(origin),
+                normal: v(n),
+                width: w,
+            },
+            (None, None, Some(a), Some(r0), Some(r1)) => Ramp::Radial {
+                centre: v(origin),
+                axis: v(a),
+                r_de: r0,
+                r_fe: r1,
+            },
+            _ => {
+                return Err(scene_err(
+                    "add_bridge",
+                    "the arguments given",
+                    "normal and width (planes), or axis, r_de and r_fe (cylinders)",
+                ))
+            }
+        };
+        let mut spec = BridgeSpec::new(part, ramp);
+        spec.min_weight = min_weight;
+        self.inner.fe.bridges.push(spec);
+        if let Err(e) = self.inner.fe.validate() {
+            self.inner.fe.bridges.pop();
+            return Err(super::errors::to_py(e));
+        }
+        Ok(())
+    }
+
     /// Number of FE nodes and elements.
     #[getter]
     fn num_fe(&self) -> (usize, usize) {

@@ -49,6 +49,9 @@ pub(super) mod de_ops {
     pub fn ids<'py>(py: Python<'py>, s: &RSim) -> Bound<'py, PyArray1<u64>> {
         PyArray1::from_slice(py, &s.de().spheres.id)
     }
+    pub fn masses<'py>(py: Python<'py>, s: &RSim) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &s.de().spheres.mass)
+    }
     pub fn wall_ids<'py>(py: Python<'py>, s: &RSim) -> Bound<'py, PyArray1<u64>> {
         PyArray1::from_vec(py, s.de().walls.iter().map(|w| w.id).collect())
     }
@@ -335,6 +338,11 @@ impl DeView {
     #[getter]
     fn radii<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         Ok(de_ops::radii(py, &self.get(py)?.inner))
+    }
+    /// Masses (n,) [kg], as the model integrates them (weighted in a bridging overlap).
+    #[getter]
+    fn masses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(de_ops::masses(py, &self.get(py)?.inner))
     }
     /// Body ids (n,).
     #[getter]

@@ -320,6 +320,9 @@ pub struct FeScene {
     /// (None: none).
     #[serde(default)]
     pub contact: Option<super::contact::ContactSpec>,
+    /// Bridging zones joining the DEs to FE parts ([`super::bridging`]).
+    #[serde(default)]
+    pub bridges: Vec<super::bridging::BridgeSpec>,
 }
 
 impl FeScene {
@@ -356,6 +359,7 @@ impl FeScene {
         if self.contact.is_none() {
             self.contact = other.contact;
         }
+        self.bridges.extend(other.bridges);
     }
 
     /// Id of node `i`.
@@ -596,6 +600,34 @@ impl FeScene {
             let names: Vec<&str> = self.parts.iter().map(|p| p.name.as_str()).collect();
             c.validate(&names)?;
         }
+        for (k, b) in self.bridges.iter().enumerate() {
+            b.validate(k)?;
+            match self.parts.iter().find(|p| p.name == b.part) {
+                None => {
+                    return Err(FracasError::scene(
+                        format!("fe.bridges[{k}].part"),
+                        None,
+                        format!("{:?}", b.part),
+                        "the name of an FE part",
+                    ))
+                }
+                Some(p) if p.kind != ElementKind::Tet4 || p.rigid.is_some() => {
+                    return Err(FracasError::scene(
+                        format!("fe.bridges[{k}].part"),
+                        None,
+                        format!(
+                            "{:?}, a {}{} part",
+                            b.part,
+                            if p.rigid.is_some() { "rigid " } else { "" },
+                            p.kind.name()
+                        ),
+                        "a deformable part of 4-node tetrahedra (10-node tetrahedra and \
+                         shells are not bridged yet)",
+                    ))
+                }
+                Some(_) => {}
+            }
+        }
         Ok(())
     }
 }
@@ -696,5 +728,6 @@ pub fn tet_block(
         node_sets,
         conditions: vec![],
         contact: None,
+        bridges: vec![],
     })
 }

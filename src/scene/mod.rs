@@ -12,6 +12,7 @@ use crate::core::vec3::V3;
 use crate::laws::Material;
 use crate::state::spheres::{Spheres, Wall};
 
+pub mod bridging;
 pub mod contact;
 pub mod fe;
 mod geometry;

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import fracas
+import fracas.calibrate
 
 STEEL = dict(density=7850.0, young=210e9, poisson=0.3)
 
@@ -214,3 +215,31 @@ def test_a_tet_cube_dropped_on_a_shell_plate_meets_it_between_parts():
     assert abs(c["on_part"]["cube"][2] / weight - 1) < 1e-9, (c, weight)
     assert abs(c["pairs"][("plate", "cube")][2] / weight - 1) < 1e-9, c
     assert abs(c["pairs"][("cube", "plate")][2] / weight + 1) < 1e-9, c
+
+
+def test_a_de_line_bridged_into_a_tet_cube_exchanges_its_momentum_exactly():
+    scene = fracas.Scene()
+    nodes, tets = cube_tets()
+    scene.add_fe_part("cube", "tet4", 0.1 * nodes, tets, dict(density=2400.0, young=30e9, poisson=0.2))
+    concrete = scene.add_concrete_material(**dict(fracas.calibrate.default_params(), interactionRange=1.2))
+    # ten touching DEs along x through the cube's middle, the last five inside it
+    x = np.arange(-0.045, 0.05, 0.01)
+    pos = np.column_stack([x, np.full_like(x, 0.05), np.full_like(x, 0.05)])
+    vel = np.zeros_like(pos)
+    vel[:2, 0] = 1.0
+    scene.add_spheres(pos, np.full(len(x), 0.005), concrete, vel=vel)
+    with pytest.raises(fracas.SceneError, match="normal and width"):
+        scene.add_bridge("cube", (0.0, 0.0, 0.0), normal=(1.0, 0.0, 0.0))
+    with pytest.raises(fracas.SceneError, match="fe.bridges"):
+        scene.add_bridge("nowhere", (0.0, 0.0, 0.0), normal=(1.0, 0.0, 0.0), width=0.05)
+    scene.add_bridge("cube", (0.0, 0.0, 0.0), normal=(1.0, 0.0, 0.0), width=0.05)
+    sim = fracas.Simulation(scene, track_energy=True)
+    assert "bridging multipliers" in [s["stage"] for s in sim.pipeline()]
+    def momentum():
+        de, fe = sim.de, sim.fe
+        return (de.masses[:, None] * de.velocities).sum(0) + (fe.masses[:, None] * fe.velocities).sum(0)
+    p0 = momentum()
+    sim.run(400)
+    assert np.abs(momentum() - p0).max() <= 1e-12 * abs(p0[0]), (momentum(), p0)
+    assert sim.energy()["balance_error"] < 1e-4, sim.energy()
+    assert np.abs(sim.fe.velocities[:, 0]).max() > 0

@@ -50,6 +50,16 @@ impl Work {
         self.plastic += o.plastic;
         self.hourglass += o.hourglass;
     }
+
+    /// The terms times `w` (an element's bridging weight).
+    #[inline(always)]
+    pub fn scaled(self, w: f64) -> Work {
+        Work {
+            elastic: w * self.elastic,
+            plastic: w * self.plastic,
+            hourglass: w * self.hourglass,
+        }
+    }
 }
 
 /// A solid element type (T4, T10): translational nodes, integration points in the volume.

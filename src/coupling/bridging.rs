@@ -1,0 +1,510 @@
+//! The bridging domain between DEs and 4-node tetrahedra (Xiao & Belytschko 2004; Frangin,
+//! Marin & Daudeville 2006 for DEs and tetrahedra).
+//!
+//! **Weighted energies.** Across the overlap the FE weight η(x) ramps from 0 (DE side) to 1
+//! (FE side) ([`crate::scene::bridging`]); each side's energy is weighted by its own weight
+//! at its own points, clipped at ε so that no mass vanishes: the DE masses and inertias by
+//! w_DE = 1 − η at their centres, the cohesive links by w_DE at their midpoints at t = 0
+//! ([`crate::de::DeSystem::weigh`]), the FE lumped masses by w_FE = η at the nodes and the
+//! element forces and energies by w_FE at the centroids (the one integration point of a T4,
+//! [`crate::fe::FeSystem::weigh`]). Gravity acts on the weighted masses.
+//!
+//! **Constraints.** Every DE i of the overlap (η > 0, found at set-up inside element e of the
+//! part, shape functions N_ia = its barycentric coordinates) moves with the FE interpolation:
+//! g_i = v_i − Σ_a N_ia·v_a = 0, G the operator. After the predict phase the velocities v*
+//! violate it by G·v*; the multipliers λ (impulses [N·s]) solve
+//!
+//!   A·λ = G·v*,  A = G·M⁻¹·Gᵀ,  A_ij = δ_ij/m_i + Σ_a N_ia·N_ja/m_a,
+//!
+//! and correct both sides, v_i ← v_i − λ_i/m_i, v_a ← v_a + Σ_i N_ia·λ_i/m_a, per component
+//! (a blocked DOF has 1/m = 0: it keeps its velocity). A depends on the masses and the shape
+//! functions only, both fixed at set-up, so it is factored once ([`super::spd`]); each step
+//! solves it for the three components (one factorisation when no DOF of the zone is blocked).
+//!
+//! **Momentum** is exchanged exactly: the corrections add −Σ_i λ_i + Σ_i λ_i·Σ_a N_ia = 0
+//! since Σ_a N_ia = 1. **Energy**: the leapfrog's kinetic energy of t_n,
+//! ½·m·v_{n−½}·v_{n+½}, changes by ½·m·v_{n−½}·Δv = −½·λ·G·v_{n−½}, which is the work of the
+//! constraint impulses in the leapfrog's quadrature: zero once the velocities were
+//! constrained at the step before (the constraints are workless). The zone books that change
+//! in the kinetic energy and the forward halves ½·(F + m·g)·Δv·h of the gathered forces and
+//! gravity on the corrected velocities, so that the balance stays closed to round-off.
+//! Non-viscous damping is refused with a zone (v_{n−½} is recovered as v* − h·(F/m + g)).
+
+use super::spd::SpdSolver;
+use super::VelocityCorrection;
+use crate::core::error::{FracasError, Result};
+use crate::core::vec3::{cross, dot, sub, V3};
+use crate::de::DeSystem;
+use crate::fe::FeSystem;
+use crate::scene::bridging::{BridgeSpec, OverlapDe};
+use crate::state::energy::Energy;
+use crate::state::kinematics::{Points, DOF_X};
+use crate::system::StepCtx;
+
+/// Barycentric coordinates below this are outside an element [-].
+const INSIDE: f64 = -1e-9;
+
+/// One bridging zone between the DEs and an FE part of tetrahedra.
+#[derive(Debug, Clone)]
+pub struct BridgingZone {
+    /// Name in reports: the FE part.
+    pub part: String,
+    /// The overlap as found at t = 0 (what a scene written from the run carries).
+    pub overlap: Vec<OverlapDe>,
+    /// The constrained DEs (rows), increasing.
+    pub des: Vec<u32>,
+    /// Per constrained DE: the nodes of its element and their shape functions at it.
+    pub nodes: Vec<[u32; 4]>,
+    /// The shape functions N_ia, summing to 1.
+    pub shape: Vec<[f64; 4]>,
+    /// Which solver each component uses.
+    uses: [usize; 3],
+    /// The factored A of each distinct blocking pattern.
+    solvers: Vec<SpdSolver>,
+    /// Per solver: the rows whose A_ii is 0 (the DE and all its nodes blocked in that
+    /// component: nothing to correct).
+    idle: Vec<Vec<bool>>,
+    /// Gravity [m/s²].
+    gravity: V3,
+    /// The multipliers of the last correction (impulses) [N·s].
+    pub lambda: Vec<V3>,
+    /// max_i |g_i(v*)| at the last correction: the prediction's violation [m/s].
+    pub violation: f64,
+}
+
+/// The element of `conn` (4 nodes each, at `pos`) that holds `x`, with its barycentric
+/// coordinates: the first in element order among those of `cells` (candidates).
+fn locate(x: V3, cells: &[u32], conn: &[u32], pos: &[V3]) -> Option<(usize, [f64; 4])> {
+    cells.iter().find_map(|&e| {
+        let n = &conn[4 * e as usize..4 * e as usize + 4];
+        let p = |a: usize| pos[n[a] as usize];
+        let (d1, d2, d3, r) = (
+            sub(p(1), p(0)),
+            sub(p(2), p(0)),
+            sub(p(3), p(0)),
+            sub(x, p(0)),
+        );
+        let vol = dot(d1, cross(d2, d3));
+        let l1 = dot(r, cross(d2, d3)) / vol;
+        let l2 = dot(d1, cross(r, d3)) / vol;
+        let l3 = dot(d1, cross(d2, r)) / vol;
+        let l = [1.0 - l1 - l2 - l3, l1, l2, l3];
+        l.iter().all(|&c| c >= INSIDE).then_some((e as usize, l))
+    })
+}
+
+/// A uniform grid of the elements' bounding boxes: for a point, the elements whose box holds
+/// its cell.
+struct ElementGrid {
+    lo: V3,
+    size: f64,
+    n: [usize; 3],
+    cells: Vec<Vec<u32>>,
+}
+
+impl ElementGrid {
+    fn new(conn: &[u32], pos: &[V3]) -> ElementGrid {
+        let ne = conn.len() / 4;
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        let mut extent = 0.0;
+        let boxes: Vec<(V3, V3)> = conn
+            .chunks_exact(4)
+            .map(|c| {
+                let (mut a, mut b) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+                for &i in c {
+                    for k in 0..3 {
+                        a[k] = a[k].min(pos[i as usize][k]);
+                        b[k] = b[k].max(pos[i as usize][k]);
+                    }
+                }
+                for k in 0..3 {
+                    lo[k] = lo[k].min(a[k]);
+                    hi[k] = hi[k].max(b[k]);
+                    extent += b[k] - a[k];
+                }
+                (a, b)
+            })
+            .collect();
+        let size = (extent / (3.0 * ne.max(1) as f64)).max(1e-300);
+        let n = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / size) as usize + 1).min(1 << 10));
+        let size = (0..3)
+            .map(|k| (hi[k] - lo[k]) / n[k] as f64)
+            .fold(size, f64::max);
+        let mut g = ElementGrid {
+            lo,
+            size,
+            n,
+            cells: vec![vec![]; n[0] * n[1] * n[2]],
+        };
+        for (e, (a, b)) in boxes.iter().enumerate() {
+            let (ca, cb) = (g.cell(*a), g.cell(*b));
+            for i in ca[0]..=cb[0] {
+                for j in ca[1]..=cb[1] {
+                    for k in ca[2]..=cb[2] {
+                        let c = (i * g.n[1] + j) * g.n[2] + k;
+                        g.cells[c].push(e as u32);
+                    }
+                }
+            }
+        }
+        g
+    }
+
+    fn cell(&self, x: V3) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let c = ((x[k] - self.lo[k]) / self.size).floor();
+            (c.max(0.0) as usize).min(self.n[k] - 1)
+        })
+    }
+
+    fn at(&self, x: V3) -> &[u32] {
+        let c = self.cell(x);
+        &self.cells[(c[0] * self.n[1] + c[1]) * self.n[2] + c[2]]
+    }
+}
+
+/// The DEs of `de` where η > 0 (rows increasing), each in the first element of `conn`
+/// (at `pos`) that holds it, with its weight: a DE there outside every element, or of a bar,
+/// is an error naming it.
+fn find_overlap(
+    k: usize,
+    spec: &BridgeSpec,
+    de: &DeSystem,
+    conn: &[u32],
+    pos: &[V3],
+) -> Result<Vec<OverlapDe>> {
+    let field = |f: &str| format!("fe.bridges[{k}].{f}");
+    let grid = ElementGrid::new(conn, pos);
+    let s = &de.spheres;
+    let bars: std::collections::BTreeSet<u32> = de
+        .beams()
+        .pairs
+        .iter()
+        .chain(de.interfaces().pairs.iter())
+        .flatten()
+        .copied()
+        .collect();
+    let mut out = vec![];
+    for i in 0..s.len() {
+        let x = s.pos[i];
+        let eta = spec.ramp.eta(x);
+        if eta <= 0.0 {
+            continue;
+        }
+        if bars.contains(&(i as u32)) {
+            return Err(FracasError::scene(
+                field("ramp"),
+                Some(s.id[i]),
+                format!("a DE of a bar at {x:?} in the overlap (eta = {eta})"),
+                "an overlap of concrete DEs only (bars are not bridged yet)",
+            ));
+        }
+        let (e, l) = locate(x, grid.at(x), conn, pos).ok_or_else(|| {
+            FracasError::scene(
+                field("part"),
+                Some(s.id[i]),
+                format!(
+                    "the DE at {x:?} (eta = {eta}) inside no element of {:?}",
+                    spec.part
+                ),
+                "every DE where eta > 0 inside an element of the bridged part",
+            )
+        })?;
+        let c = &conn[4 * e..4 * e + 4];
+        out.push(OverlapDe {
+            id: s.id[i],
+            nodes: [c[0], c[1], c[2], c[3]],
+            shape: l,
+            weight: spec.w_de(x),
+        });
+    }
+    Ok(out)
+}
+
+impl BridgingZone {
+    /// Zone `k` of the scene (`spec`, validated): finds the DEs where η > 0 inside the
+    /// elements of its part (a DE there outside every element is an error naming it), weighs
+    /// both sides (the cohesive links too when `weigh_links`: a fresh run; a resumed run's
+    /// links carry their weights) and factors the multiplier system.
+    pub fn new(
+        k: usize,
+        spec: &BridgeSpec,
+        de: &mut DeSystem,
+        fe: &mut FeSystem,
+        weigh_links: bool,
+        gravity: V3,
+    ) -> Result<BridgingZone> {
+        let field = |f: &str| format!("fe.bridges[{k}].{f}");
+        let g = fe
+            .groups
+            .iter()
+            .position(|g| g.name == spec.part)
+            .ok_or_else(|| FracasError::scene(field("part"), None, &spec.part, "an FE part"))?;
+        let grp = &fe.groups[g];
+        let overlap = if spec.overlap.is_empty() {
+            find_overlap(k, spec, de, &grp.conn, &fe.pos)?
+        } else {
+            spec.overlap.clone()
+        };
+        let s = &de.spheres;
+        let row_of: std::collections::HashMap<u64, u32> =
+            s.id.iter()
+                .enumerate()
+                .map(|(i, &id)| (id, i as u32))
+                .collect();
+        let mut w_de = vec![1.0; s.len()];
+        let (mut des, mut nodes, mut shape) = (vec![], vec![], vec![]);
+        for o in &overlap {
+            let &i = row_of.get(&o.id).ok_or_else(|| {
+                FracasError::scene(field("overlap"), Some(o.id), "a DE id", "the id of a DE")
+            })?;
+            if let Some(&a) = o.nodes.iter().find(|&&a| a as usize >= fe.pos.len()) {
+                return Err(FracasError::scene(
+                    field("overlap"),
+                    Some(o.id),
+                    format!("node index {a}"),
+                    format!("an index below the node count {}", fe.pos.len()),
+                ));
+            }
+            des.push(i);
+            nodes.push(o.nodes);
+            shape.push(o.shape);
+            w_de[i as usize] = o.weight;
+        }
+        // weights: DEs at their centres, links at their midpoints; nodes, element centroids
+        let at_mid = |x: V3| spec.w_de(x);
+        de.weigh(&w_de, weigh_links.then_some(&at_mid as &dyn Fn(V3) -> f64));
+        let mut part_nodes: Vec<u32> = grp.conn.clone();
+        part_nodes.sort_unstable();
+        part_nodes.dedup();
+        let node_w: Vec<(usize, f64)> = part_nodes
+            .iter()
+            .map(|&a| (a as usize, spec.w_fe(fe.pos[a as usize])))
+            .collect();
+        let elem_w: Vec<f64> = grp
+            .conn
+            .chunks_exact(4)
+            .map(|c| {
+                let mut x = [0.0; 3];
+                for &a in c {
+                    for d in 0..3 {
+                        x[d] += 0.25 * fe.pos[a as usize][d];
+                    }
+                }
+                spec.w_fe(x)
+            })
+            .collect();
+        fe.weigh(g, elem_w, &node_w);
+        let mut z = BridgingZone {
+            part: spec.part.clone(),
+            overlap,
+            lambda: vec![[0.0; 3]; des.len()],
+            des,
+            nodes,
+            shape,
+            uses: [0; 3],
+            solvers: vec![],
+            idle: vec![],
+            gravity,
+            violation: 0.0,
+        };
+        z.factor(
+            &de.spheres.mass,
+            &de.spheres.blocked,
+            &fe.mass,
+            &fe.blocked,
+            k,
+        )?;
+        Ok(z)
+    }
+
+    /// The inverse masses of component c of the zone's DEs and of every FE node (0 where
+    /// blocked).
+    fn inverse_masses(
+        &self,
+        c: usize,
+        m_de: &[f64],
+        b_de: &[u8],
+        m_fe: &[f64],
+        b_fe: &[u8],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let inv = |m: f64, b: u8| if b & (DOF_X << c) != 0 { 0.0 } else { 1.0 / m };
+        let de = self
+            .des
+            .iter()
+            .map(|&i| inv(m_de[i as usize], b_de[i as usize]))
+            .collect();
+        let fe = m_fe.iter().zip(b_fe).map(|(&m, &b)| inv(m, b)).collect();
+        (de, fe)
+    }
+
+    /// Assembles and factors A for each component (shared where the blocking is).
+    fn factor(
+        &mut self,
+        m_de: &[f64],
+        b_de: &[u8],
+        m_fe: &[f64],
+        b_fe: &[u8],
+        k: usize,
+    ) -> Result<()> {
+        let n = self.des.len();
+        let mut seen: Vec<(Vec<f64>, Vec<f64>)> = vec![];
+        // the constraint rows of each node, in row order
+        let mut rows_of: std::collections::BTreeMap<u32, Vec<(usize, f64)>> = Default::default();
+        for (r, (ns, ls)) in self.nodes.iter().zip(&self.shape).enumerate() {
+            for (&a, &l) in ns.iter().zip(ls) {
+                rows_of.entry(a).or_default().push((r, l));
+            }
+        }
+        for c in 0..3 {
+            let inv = self.inverse_masses(c, m_de, b_de, m_fe, b_fe);
+            if let Some(s) = seen.iter().position(|x| *x == inv) {
+                self.uses[c] = s;
+                continue;
+            }
+            let (inv_de, inv_fe) = &inv;
+            let mut entries: Vec<(usize, usize, f64)> = (0..n).map(|r| (r, r, inv_de[r])).collect();
+            for (&a, rows) in &rows_of {
+                let ia = inv_fe[a as usize];
+                if ia == 0.0 {
+                    continue;
+                }
+                for (p, &(ri, li)) in rows.iter().enumerate() {
+                    for &(rj, lj) in &rows[..=p] {
+                        entries.push((ri.max(rj), ri.min(rj), li * lj * ia));
+                    }
+                }
+            }
+            let mut diag = vec![0.0; n];
+            for &(r, q, v) in &entries {
+                if r == q {
+                    diag[r] += v;
+                }
+            }
+            let idle: Vec<bool> = diag.iter().map(|&d| d == 0.0).collect();
+            entries.extend((0..n).filter(|&r| idle[r]).map(|r| (r, r, 1.0)));
+            let what = format!(
+                "bridging zone {k} ({:?}) multipliers, component {c}",
+                self.part
+            );
+            self.solvers.push(SpdSolver::factor(n, &entries, &what)?);
+            self.idle.push(idle);
+            self.uses[c] = seen.len();
+            seen.push(inv);
+        }
+        Ok(())
+    }
+
+    /// max_i |v_i − Σ_a N_ia·v_a| over the components, for velocities `v_de` (DE rows) and
+    /// `v_fe` (nodes) [m/s].
+    pub fn residual(&self, v_de: &[V3], v_fe: &[V3]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (r, &i) in self.des.iter().enumerate() {
+            for c in 0..3 {
+                worst = worst.max(self.row(r, c, v_de[i as usize], v_fe).abs());
+            }
+        }
+        worst
+    }
+
+    /// g_r(v) in component c.
+    #[inline]
+    fn row(&self, r: usize, c: usize, v_i: V3, v_fe: &[V3]) -> f64 {
+        let (ns, ls) = (&self.nodes[r], &self.shape[r]);
+        let mut u = 0.0;
+        for a in 0..4 {
+            u += ls[a] * v_fe[ns[a] as usize][c];
+        }
+        v_i[c] - u
+    }
+}
+
+/// The energy terms of a free DOF of mass `m` whose predicted velocity `v` (v*) is corrected
+/// by `dv`, `f` its gathered force and `g` gravity: the change of the kinetic energy
+/// ½·m·v_{n−½}·Δv with v_{n−½} = v* − h·(f/m + g), and of the forward halves of the pair
+/// work ½·f·Δv·h and of the gravity work ½·m·g·Δv·h.
+#[inline]
+fn booked(m: f64, v: f64, f: f64, g: f64, dv: f64, h: f64) -> (f64, f64, f64) {
+    let v_old = v - h * (f / m + g);
+    (0.5 * m * v_old * dv, 0.5 * f * dv * h, 0.5 * m * g * dv * h)
+}
+
+impl VelocityCorrection for BridgingZone {
+    fn name(&self) -> &'static str {
+        "bridging"
+    }
+
+    fn correct(&mut self, a: Points, b: Points, ctx: &StepCtx, e: &mut Energy) -> Result<u64> {
+        let n = self.des.len();
+        if n == 0 {
+            return Ok(0);
+        }
+        let h = 0.5 * (ctx.dt_prev + ctx.dt);
+        let mut violation: f64 = 0.0;
+        let mut dv_fe: Vec<(u32, usize, f64)> = Vec::with_capacity(4 * n);
+        for c in 0..3 {
+            let s = self.uses[c];
+            let idle = &self.idle[s];
+            let mut rhs: Vec<f64> = (0..n)
+                .map(|r| {
+                    if idle[r] {
+                        0.0
+                    } else {
+                        self.row(r, c, a.vel[self.des[r] as usize], b.vel)
+                    }
+                })
+                .collect();
+            violation = rhs.iter().fold(violation, |m, v| m.max(v.abs()));
+            self.solvers[s].solve(&mut rhs);
+            let free = |blocked: u8| blocked & (DOF_X << c) == 0;
+            for (r, &i) in self.des.iter().enumerate() {
+                let (i, l) = (i as usize, rhs[r]);
+                self.lambda[r][c] = l;
+                if l == 0.0 || idle[r] {
+                    continue;
+                }
+                if free(a.blocked[i]) {
+                    let m = a.mass[i];
+                    let dv = -l / m;
+                    if ctx.track_energy {
+                        let (k, p, g) =
+                            booked(m, a.vel[i][c], a.force[i][c], self.gravity[c], dv, h);
+                        e.kinetic_trans += k;
+                        e.carried[3] += p;
+                        e.carried[0] += g;
+                    }
+                    a.vel[i][c] += dv;
+                }
+                for q in 0..4 {
+                    let node = self.nodes[r][q];
+                    if free(b.blocked[node as usize]) {
+                        dv_fe.push((node, c, self.shape[r][q] * l));
+                    }
+                }
+            }
+        }
+        // the nodes' corrections summed in row order, then applied
+        dv_fe.sort_by_key(|&(node, c, _)| (node, c));
+        let mut k = 0;
+        while k < dv_fe.len() {
+            let (node, c) = (dv_fe[k].0, dv_fe[k].1);
+            let mut sum = 0.0;
+            while k < dv_fe.len() && (dv_fe[k].0, dv_fe[k].1) == (node, c) {
+                sum += dv_fe[k].2;
+                k += 1;
+            }
+            let i = node as usize;
+            let m = b.mass[i];
+            let dv = sum / m;
+            if ctx.track_energy {
+                let (kin, p, g) = booked(m, b.vel[i][c], b.force[i][c], self.gravity[c], dv, h);
+                e.kinetic_trans += kin;
+                e.carried[3] += p;
+                e.carried[0] += g;
+            }
+            b.vel[i][c] += dv;
+        }
+        self.violation = violation;
+        Ok(n as u64)
+    }
+}
