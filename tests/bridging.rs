@@ -11,59 +11,17 @@ use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
 use fracas::suite::scenes::{concrete, R0};
 
-/// DEs per cross-section side and along the bar.
+mod common;
+
+/// DEs per cross-section side.
 const SIDE: usize = 3;
-const ALONG: usize = 30;
 /// Where the overlap starts and how wide it is [m].
 const X0: f64 = 0.2;
 const WIDTH: f64 = 0.06;
 
-/// The DE bar (simple cubic, touching spheres of radius R0, cohesive links to the face
-/// neighbours) along x from 0 to 0.3 m, its end x > 0.2 m inside a T4 bar 0.2 ≤ x ≤ 0.5 m of
-/// a concrete-like elastic solid, η ramping from 0 at x = 0.2 m to 1 at x = 0.26 m; DE
-/// velocities `v_de(x)`, node velocities `v_fe(x)`.
+/// The DE bar whose end x > 0.2 m lies in a T4 bar ([`fracas::suite::scenes::bridged_bar`]).
 fn coupled(v_de: impl Fn(V3) -> V3) -> Scene {
-    let mut sc = Scene::default();
-    sc.settings.gravity = [0.0; 3];
-    let mat = sc.add_material(concrete(1.2));
-    let mut id = 0;
-    for i in 0..ALONG {
-        for j in 0..SIDE {
-            for k in 0..SIDE {
-                let x = [
-                    R0 + 2.0 * R0 * i as f64,
-                    2.0 * R0 * (j as f64 - 1.0),
-                    2.0 * R0 * (k as f64 - 1.0),
-                ];
-                let row = sc.add_sphere(id, x, R0, mat);
-                sc.spheres.vel[row] = v_de(x);
-                id += 1;
-            }
-        }
-    }
-    let mut fe = tet_block(
-        "bar",
-        [X0, -0.02, -0.02],
-        [0.5, 0.02, 0.02],
-        [15, 2, 2],
-        ElementKind::Tet4,
-        SolidMat::elastic(2400.0, 30e9, 0.2),
-    )
-    .unwrap();
-    fe.node_sets.push(NodeSet {
-        name: "all".into(),
-        nodes: (0..fe.nodes.len() as u32).collect(),
-    });
-    fe.bridges.push(BridgeSpec::new(
-        "bar",
-        Ramp::Planes {
-            origin: [X0, 0.0, 0.0],
-            normal: [1.0, 0.0, 0.0],
-            width: WIDTH,
-        },
-    ));
-    sc.fe = fe;
-    sc
+    fracas::suite::scenes::bridged_bar(v_de)
 }
 
 fn sim(scene: Scene, threads: usize) -> Simulation {
@@ -287,4 +245,253 @@ fn bad_zones_are_named_errors() {
     let again = sc.fe.bridges[0].clone();
     sc.fe.bridges.push(again);
     assert!(err(sc).contains("one zone per part"));
+}
+
+/// What one wave-reflection run gives.
+#[derive(Debug, Clone, Copy)]
+struct Reflection {
+    /// Energy fraction travelling back towards the source after the pulse crossed [-].
+    r_e: f64,
+    /// The energy balance's error at the end [-].
+    balance: f64,
+    /// Wall time of the stepping [s], and the steps made.
+    wall: f64,
+    steps: u64,
+}
+
+/// Which bar a reflection run sends its pulse through.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Bar {
+    /// FE | overlap of `width` elements | DE.
+    Coupled { width: usize },
+    /// All FE (the mesh's own dispersion: the floor of the measurement).
+    Fe,
+    /// All DE (the lattice's own dispersion).
+    De,
+}
+
+/// Longitudinal waves in a bar of one line of DEs (spacing d = 2·R0, lateral DOFs and
+/// rotations held) joined to a bar of one column of T4 (elements h = 4·d long, section d × d,
+/// ν = 0, E·A = Kn·d and ρ·A = m/d from the links' Kn and the DEs' m: the same impedance and
+/// long-wave speed c = d·√(Kn/m)). A sin² velocity pulse of duration λ/c is imposed at x = 0;
+/// once it has crossed the overlap, the left-going part of the field behind it,
+/// v_L = ½·(v + c·∂u/∂x) (the Riemann invariant of the waves moving back), carries
+/// E_L = Σ m·v_L² over the stations (node sections or DEs) left of the overlap:
+/// R_E = E_L / (the pulse's energy).
+fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64) -> Reflection {
+    let d = 2.0 * R0;
+    let h = 4.0 * d;
+    // the links' Kn and the DEs' mass, from a pair
+    let (kn, m) = {
+        let mut sc = Scene::default();
+        let c = sc.add_material(concrete(1.2));
+        sc.add_sphere(0, [0.0; 3], R0, c);
+        sc.add_sphere(1, [d, 0.0, 0.0], R0, c);
+        let s = Simulation::new(sc, SimOptions::default()).unwrap();
+        (s.de().links().params(0).kn, s.de().spheres.mass[0])
+    };
+    let c = d * (kn / m).sqrt();
+    let lambda = lambda_over_h * h;
+    let w = match bar {
+        Bar::Coupled { width } => width as f64 * h,
+        _ => 0.0,
+    };
+    let cells_f = ((1.5 * lambda + 2.0 * w + 4.0 * h) / h).ceil();
+    let l_f = cells_f * h;
+    let t_star = 0.5 * ((l_f + 2.0 * w + lambda) / c + 2.0 * l_f / c);
+    let x_end = 0.5 * (c * t_star + l_f + w) + lambda + 4.0 * h;
+    let (v0, period) = (0.01, lambda / c);
+    let mut history = fracas::scene::fe::History::default();
+    for k in 0..=64 {
+        let t = period * k as f64 / 64.0;
+        history.time.push(t);
+        history.factor.push((std::f64::consts::PI * t / period).sin().powi(2));
+    }
+    let mut sc = Scene::default();
+    sc.settings.gravity = [0.0; 3];
+    let held = 0b111110; // y, z, rotations
+    if bar != Bar::Fe {
+        let mat = sc.add_material(concrete(1.2));
+        let x0 = if bar == Bar::De { 0.0 } else { l_f };
+        let n = ((x_end - x0) / d) as u64;
+        for i in 0..n {
+            let row = sc.add_sphere(i, [x0 + R0 + d * i as f64, 0.0, 0.0], R0, mat);
+            sc.spheres.blocked[row] = held;
+            sc.spheres.mass[row] *= de_mass;
+        }
+    }
+    if bar != Bar::De {
+        let x1 = if bar == Bar::Fe { x_end } else { l_f + w };
+        let cells = (x1 / h).round() as usize;
+        let a = d;
+        let mat = SolidMat::elastic(m / (d * a * a), kn * d / (a * a), 0.0);
+        let mut fe = tet_block(
+            "bar",
+            [0.0, -0.5 * a, -0.5 * a],
+            [cells as f64 * h, 0.5 * a, 0.5 * a],
+            [cells, 1, 1],
+            ElementKind::Tet4,
+            mat,
+        )
+        .unwrap();
+        fe.node_sets.push(NodeSet {
+            name: "all".into(),
+            nodes: (0..fe.nodes.len() as u32).collect(),
+        });
+        fe.conditions.push(FeCondition::Fix {
+            set: "all".into(),
+            dofs: 6,
+        });
+        fe.conditions.push(FeCondition::Velocity {
+            set: "xmin".into(),
+            dofs: 1,
+            velocity: [v0, 0.0, 0.0],
+            history: history.clone(),
+        });
+        if let Bar::Coupled { .. } = bar {
+            fe.bridges.push(BridgeSpec::new(
+                "bar",
+                Ramp::Planes {
+                    origin: [l_f + w, 0.0, 0.0],
+                    normal: [-1.0, 0.0, 0.0],
+                    width: w,
+                },
+            ));
+        }
+        sc.fe = fe;
+    }
+    let mut s = sim(sc, 1);
+    if bar == Bar::De {
+        s.de_mut().spheres.blocked[0] |= 1;
+    }
+    let x_de0: Vec<f64> = s.de().spheres.pos.iter().map(|p| p[0]).collect();
+    let steps = (t_star / s.dt()).ceil() as u64;
+    let t0 = std::time::Instant::now();
+    for _ in 0..steps {
+        if bar == Bar::De {
+            // the velocity of the first DE imposed as the FE end's, at the step's midpoint
+            let t = s.time() + 0.5 * s.dt();
+            s.de_mut().spheres.vel[0][0] = v0 * history.at(t);
+        }
+        s.step().unwrap();
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    // stations left of the overlap (left of x = l_f − h): x, displacement, velocity, mass
+    let mut stations: Vec<(f64, f64, f64, f64)> = vec![];
+    if bar == Bar::De {
+        let de = &s.de().spheres;
+        for i in 0..de.len() {
+            stations.push((x_de0[i], de.pos[i][0] - x_de0[i], de.vel[i][0], de.mass[i]));
+        }
+    } else {
+        let fe = s.fe();
+        let mut by_x: std::collections::BTreeMap<i64, (f64, f64, f64, f64, f64)> =
+            Default::default();
+        for i in 0..fe.pos.len() {
+            let x = fe.pos0[i][0];
+            let e = by_x.entry((x / h).round() as i64).or_default();
+            *e = (
+                x,
+                e.1 + fe.pos[i][0] - x,
+                e.2 + fe.vel[i][0],
+                e.3 + fe.mass[i],
+                e.4 + 1.0,
+            );
+        }
+        stations.extend(by_x.values().map(|&(x, u, v, m, n)| (x, u / n, v / n, m)));
+    }
+    let gauge_end = l_f - h;
+    let mut left = 0.0;
+    for k in 1..stations.len() - 1 {
+        let (x, _, v, m) = stations[k];
+        if x > gauge_end {
+            break;
+        }
+        let strain =
+            (stations[k + 1].1 - stations[k - 1].1) / (stations[k + 1].0 - stations[k - 1].0);
+        let v_l = 0.5 * (v + c * strain);
+        left += m * v_l * v_l;
+    }
+    let e = s.energy();
+    let pulse = e.kinetic_trans + e.kinetic_rot + e.elastic;
+    Reflection {
+        r_e: left / pulse,
+        balance: e.balance_error(),
+        wall,
+        steps,
+    }
+}
+
+#[test]
+fn a_pulse_ten_elements_long_crosses_a_two_element_overlap_with_under_half_a_percent_reflected() {
+    let r = reflection(10.0, Bar::Coupled { width: 2 }, 1.0);
+    let floor = reflection(10.0, Bar::Fe, 1.0);
+    eprintln!("λ/h = 10, overlap 2h: {r:?}; all FE: {floor:?}");
+    assert!(r.r_e <= 0.005, "R_E = {}", r.r_e);
+    assert!(r.balance < 1e-4, "balance error {}", r.balance);
+    assert!(floor.r_e < r.r_e, "the all-FE floor {} under the coupling's", floor.r_e);
+}
+
+#[test]
+fn the_gauge_reads_the_reflection_of_an_impedance_jump() {
+    // DEs 4 times heavier: Z_DE = 2·Z_FE, a sharp jump reflects ((2 − 1)/(2 + 1))² = 1/9; the
+    // overlap grades it over h = λ/40, a little less
+    let r = reflection(40.0, Bar::Coupled { width: 1 }, 4.0);
+    eprintln!("impedance jump 2, λ/h = 40, overlap h: {r:?}");
+    assert!(r.r_e < 1.0 / 9.0 && r.r_e > 0.95 / 9.0, "R_E = {}", r.r_e);
+}
+
+#[test]
+#[ignore = "slow: 40 runs, about a minute"]
+fn reflection_against_wavelength_and_overlap_width() {
+    let mut out = String::from("bar,width_h,lambda_over_h,r_e,balance,steps,wall_s\n");
+    for lh in [4.0, 5.0, 7.0, 10.0, 14.0, 20.0, 28.0, 40.0] {
+        let bars = [Bar::Fe, Bar::De]
+            .into_iter()
+            .chain((1..=4).map(|width| Bar::Coupled { width }));
+        for bar in bars {
+            let r = reflection(lh, bar, 1.0);
+            let (name, w) = match bar {
+                Bar::Fe => ("fe", 0),
+                Bar::De => ("de", 0),
+                Bar::Coupled { width } => ("coupled", width),
+            };
+            eprintln!("{name} {w} λ/h {lh}: {r:?}");
+            out.push_str(&format!(
+                "{name},{w},{lh},{:.6e},{:.3e},{},{:.4}\n",
+                r.r_e, r.balance, r.steps, r.wall
+            ));
+        }
+    }
+    common::write_validation("bridging_reflection.csv", &out);
+}
+
+#[test]
+fn links_break_inside_the_overlap_and_the_run_stays_bounded() {
+    let mut s = sim(coupled(|x| [if x[0] < 0.03 { 10.0 } else { 0.0 }, 0.0, 0.0]), 1);
+    let (p0, scale) = momentum(&s);
+    s.run(3000).unwrap();
+    let (l, x) = (s.de().links(), &s.de().spheres.pos);
+    let inside = (0..l.len())
+        .filter(|&k| l.is_broken(k) && l.pairs[k].iter().all(|&i| x[i as usize][0] > X0))
+        .count();
+    let (p, _) = momentum(&s);
+    eprintln!(
+        "10 m/s: {inside} links broken inside the overlap, {} of {} in all; balance {:e}",
+        l.len() - l.intact,
+        l.len(),
+        s.energy().balance_error()
+    );
+    assert!(inside > 0);
+    assert!((p[0] - p0[0]).abs() <= 1e-12 * scale);
+    assert!(s.energy().balance_error() < 1e-4);
+}
+
+#[test]
+#[ignore = "a cost figure for BENCHMARKS.md, not a check"]
+fn the_stages_of_a_bridged_step() {
+    let mut s = sim(coupled(|x| [if x[0] < 0.03 { 0.1 } else { 0.0 }, 0.0, 0.0]), 1);
+    s.run(20_000).unwrap();
+    let des = s.de().spheres.len() as f64;
+    println!("{}", s.pipeline().report(des * 20_000.0));
 }

@@ -195,8 +195,9 @@ fn the_stability_suite_passes_its_thresholds() {
     assert_eq!(by(ranks).identical, Some(true));
     // the finite elements' cases: free, at 0.9 of dt_crit at the start and at least that
     // after (dt_crit follows the elements as they deform), below 1
+    // (the bridged bar's too: its coupled dt_crit)
     let fe: Vec<&_> = out.iter().filter(|o| o.name.contains("0.9·dt_crit (stop")).collect();
-    assert_eq!(fe.len(), 3);
+    assert_eq!(fe.len(), 4);
     for o in fe {
         let r = o.dt_ratio;
         assert!(o.momentum.is_some() && r >= 0.9 - 1e-12 && r < 1.0, "{}: {r}", o.name);
@@ -213,10 +214,13 @@ fn the_stability_suite_passes_its_thresholds() {
     // the contact's cases: the projectile on the DEs is a free system (its momentum checked)
     let projectile = out.iter().find(|o| o.name.contains("projectile")).unwrap();
     assert!(projectile.momentum.is_some(), "{}", projectile.name);
-    // the cube driven to inversion stops, naming its element (checked by its failures());
-    // every other case runs to its end
+    // the bridged bar at 10 m/s: a free system whose links break
+    let breaking = out.iter().find(|o| o.name.contains("bridged bar at 10 m/s")).unwrap();
+    assert!(breaking.momentum.is_some() && breaking.broken.unwrap() > 0.1, "{}", breaking.name);
+    // the cube driven to inversion and the bridged bar above its critical time step stop,
+    // naming why (checked by their failures()); every other case runs to its end
     let stopping: Vec<&_> = out.iter().filter(|o| o.stops_with.is_some()).collect();
-    assert!(stopping.len() == 1 && stopping[0].error.is_some());
+    assert!(stopping.len() == 2 && stopping.iter().all(|o| o.error.is_some()));
     assert!(out
         .iter()
         .filter(|o| o.stops_with.is_none())

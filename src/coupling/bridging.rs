@@ -64,6 +64,13 @@ pub struct BridgingZone {
     /// Per solver: the rows whose A_ii is 0 (the DE and all its nodes blocked in that
     /// component: nothing to correct).
     idle: Vec<Vec<bool>>,
+    /// The FE nodes the constraints touch, increasing, and for each its (row, N_ia) entries
+    /// in row order (`touched[k]`'s are `entries[start[k]..start[k + 1]]`).
+    touched: Vec<u32>,
+    start: Vec<usize>,
+    entries: Vec<(u32, f64)>,
+    /// Scratch: the three components' right-hand sides, then their multipliers.
+    rhs: Vec<f64>,
     /// Gravity [m/s²].
     gravity: V3,
     /// The multipliers of the last correction (impulses) [N·s].
@@ -305,6 +312,10 @@ impl BridgingZone {
             uses: [0; 3],
             solvers: vec![],
             idle: vec![],
+            touched: vec![],
+            start: vec![0],
+            entries: vec![],
+            rhs: vec![],
             gravity,
             violation: 0.0,
         };
@@ -355,6 +366,11 @@ impl BridgingZone {
             for (&a, &l) in ns.iter().zip(ls) {
                 rows_of.entry(a).or_default().push((r, l));
             }
+        }
+        for (&a, rows) in &rows_of {
+            self.touched.push(a);
+            self.entries.extend(rows.iter().map(|&(r, l)| (r as u32, l)));
+            self.start.push(self.entries.len());
         }
         for c in 0..3 {
             let inv = self.inverse_masses(c, m_de, b_de, m_fe, b_fe);
@@ -440,70 +456,65 @@ impl VelocityCorrection for BridgingZone {
             return Ok(0);
         }
         let h = 0.5 * (ctx.dt_prev + ctx.dt);
-        let mut violation: f64 = 0.0;
-        let mut dv_fe: Vec<(u32, usize, f64)> = Vec::with_capacity(4 * n);
+        // the right-hand sides G·v* of the three components, one after the other, solved
+        // together where they share their factor
+        let mut rhs = std::mem::take(&mut self.rhs);
+        rhs.clear();
         for c in 0..3 {
-            let s = self.uses[c];
-            let idle = &self.idle[s];
-            let mut rhs: Vec<f64> = (0..n)
-                .map(|r| {
-                    if idle[r] {
-                        0.0
-                    } else {
-                        self.row(r, c, a.vel[self.des[r] as usize], b.vel)
-                    }
-                })
-                .collect();
-            violation = rhs.iter().fold(violation, |m, v| m.max(v.abs()));
-            self.solvers[s].solve(&mut rhs);
+            let idle = &self.idle[self.uses[c]];
+            rhs.extend((0..n).map(|r| {
+                if idle[r] {
+                    0.0
+                } else {
+                    self.row(r, c, a.vel[self.des[r] as usize], b.vel)
+                }
+            }));
+        }
+        let violation = rhs.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        if self.uses == [0; 3] {
+            self.solvers[0].solve_columns(&mut rhs, 3);
+        } else {
+            for c in 0..3 {
+                self.solvers[self.uses[c]].solve(&mut rhs[c * n..(c + 1) * n]);
+            }
+        }
+        for c in 0..3 {
+            let (idle, lambda) = (&self.idle[self.uses[c]], &rhs[c * n..(c + 1) * n]);
             let free = |blocked: u8| blocked & (DOF_X << c) == 0;
+            let mut book = |m: f64, v: &mut V3, f: &V3, dv: f64| {
+                if ctx.track_energy {
+                    let (k, p, g) = booked(m, v[c], f[c], self.gravity[c], dv, h);
+                    e.kinetic_trans += k;
+                    e.carried[3] += p;
+                    e.carried[0] += g;
+                }
+                v[c] += dv;
+            };
+            // each DE by its multiplier, each node by the sum of its rows' in row order
             for (r, &i) in self.des.iter().enumerate() {
-                let (i, l) = (i as usize, rhs[r]);
+                let (i, l) = (i as usize, lambda[r]);
                 self.lambda[r][c] = l;
-                if l == 0.0 || idle[r] {
+                if l != 0.0 && !idle[r] && free(a.blocked[i]) {
+                    book(a.mass[i], &mut a.vel[i], &a.force[i], -l / a.mass[i]);
+                }
+            }
+            for (k, &node) in self.touched.iter().enumerate() {
+                let i = node as usize;
+                if !free(b.blocked[i]) {
                     continue;
                 }
-                if free(a.blocked[i]) {
-                    let m = a.mass[i];
-                    let dv = -l / m;
-                    if ctx.track_energy {
-                        let (k, p, g) =
-                            booked(m, a.vel[i][c], a.force[i][c], self.gravity[c], dv, h);
-                        e.kinetic_trans += k;
-                        e.carried[3] += p;
-                        e.carried[0] += g;
+                let mut sum = 0.0;
+                for &(r, l) in &self.entries[self.start[k]..self.start[k + 1]] {
+                    if !idle[r as usize] {
+                        sum += l * lambda[r as usize];
                     }
-                    a.vel[i][c] += dv;
                 }
-                for q in 0..4 {
-                    let node = self.nodes[r][q];
-                    if free(b.blocked[node as usize]) {
-                        dv_fe.push((node, c, self.shape[r][q] * l));
-                    }
+                if sum != 0.0 {
+                    book(b.mass[i], &mut b.vel[i], &b.force[i], sum / b.mass[i]);
                 }
             }
         }
-        // the nodes' corrections summed in row order, then applied
-        dv_fe.sort_by_key(|&(node, c, _)| (node, c));
-        let mut k = 0;
-        while k < dv_fe.len() {
-            let (node, c) = (dv_fe[k].0, dv_fe[k].1);
-            let mut sum = 0.0;
-            while k < dv_fe.len() && (dv_fe[k].0, dv_fe[k].1) == (node, c) {
-                sum += dv_fe[k].2;
-                k += 1;
-            }
-            let i = node as usize;
-            let m = b.mass[i];
-            let dv = sum / m;
-            if ctx.track_energy {
-                let (kin, p, g) = booked(m, b.vel[i][c], b.force[i][c], self.gravity[c], dv, h);
-                e.kinetic_trans += kin;
-                e.carried[3] += p;
-                e.carried[0] += g;
-            }
-            b.vel[i][c] += dv;
-        }
+        self.rhs = rhs;
         self.violation = violation;
         Ok(n as u64)
     }

@@ -93,9 +93,15 @@ impl SpdSolver {
 
     /// Solves A·x = b in place (`b` becomes x), for `b` of length n.
     pub fn solve(&self, b: &mut [f64]) {
-        assert_eq!(b.len(), self.n, "right-hand side of the system's order");
+        self.solve_columns(b, 1);
+    }
+
+    /// Solves A·X = B in place for the `k` columns of B, stored one after the other in `b`
+    /// (length k·n): one sweep of the factor for all of them.
+    pub fn solve_columns(&self, b: &mut [f64], k: usize) {
+        assert_eq!(b.len(), k * self.n, "right-hand sides of the system's order");
         self.llt
-            .solve_in_place(MatMut::from_column_major_slice_mut(b, self.n, 1));
+            .solve_in_place(MatMut::from_column_major_slice_mut(b, self.n, k));
     }
 }
 

@@ -585,3 +585,54 @@ pub fn projectile_on_des(speed: f64, method: crate::scene::contact::ContactMetho
     }
     sc
 }
+
+/// A DE bar (simple cubic, 3 × 3 × 30 touching DEs of radius [`R0`], cohesive links to the face
+/// neighbours) along x from 0 to 0.3 m whose end x > 0.2 m lies in a T4 bar 0.2 ≤ x ≤ 0.5 m
+/// (15 × 2 × 2 cells, 40 mm square, E 30 GPa, ν 0.2, 2 400 kg/m³), joined by a bridging zone
+/// whose FE weight ramps from 0 at x = 0.2 m to 1 at 0.26 m (three elements); no gravity; the
+/// DEs start with the velocities `v_de(x)`. Node set "all" holds every node.
+pub fn bridged_bar(v_de: impl Fn([f64; 3]) -> [f64; 3]) -> Scene {
+    use crate::scene::bridging::{BridgeSpec, Ramp};
+    use crate::scene::fe::{tet_block, ElementKind, NodeSet};
+    let mut sc = Scene::default();
+    sc.settings.gravity = [0.0; 3];
+    let mat = sc.add_material(concrete(1.2));
+    let mut id = 0;
+    for i in 0..30 {
+        for j in 0..3 {
+            for k in 0..3 {
+                let x = [
+                    R0 + 2.0 * R0 * i as f64,
+                    2.0 * R0 * (j as f64 - 1.0),
+                    2.0 * R0 * (k as f64 - 1.0),
+                ];
+                let row = sc.add_sphere(id, x, R0, mat);
+                sc.spheres.vel[row] = v_de(x);
+                id += 1;
+            }
+        }
+    }
+    let mut fe = tet_block(
+        "bar",
+        [0.2, -0.02, -0.02],
+        [0.5, 0.02, 0.02],
+        [15, 2, 2],
+        ElementKind::Tet4,
+        crate::laws::solid::SolidMat::elastic(2400.0, 30e9, 0.2),
+    )
+    .expect("a valid block");
+    fe.node_sets.push(NodeSet {
+        name: "all".into(),
+        nodes: (0..fe.nodes.len() as u32).collect(),
+    });
+    fe.bridges.push(BridgeSpec::new(
+        "bar",
+        Ramp::Planes {
+            origin: [0.2, 0.0, 0.0],
+            normal: [1.0, 0.0, 0.0],
+            width: 0.06,
+        },
+    ));
+    sc.fe = fe;
+    sc
+}

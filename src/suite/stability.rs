@@ -11,12 +11,14 @@
 //! their critical time step, a stiffness ratio of 100 across a material interface, a bar and a
 //! thin tube crushed plastically (the critical time step following the elements: dt/dt_crit is
 //! measured at every step of a scene with finite elements, against the current elements), and
-//! an element driven to inversion, whose run must stop naming it; the contact's are balls
+//! an element driven to inversion, whose run must stop naming it; the bridging's are a DE bar
+//! joined to a T4 bar at 0.9 of the coupled critical time step, elastic and with links
+//! breaking in the overlap, and the same above the critical time step, refused naming it; the contact's are balls
 //! bouncing on a plate by penalty contact at 0.9 of the critical time step (contacts opening
 //! and closing) and a rigid projectile at 500 m/s on a block of DEs by multipliers.
 
 use super::scenes::{
-    balls_on_a_plate, big_on_small, drop_into_box, fe_bar, fe_bimaterial_bar, fe_crushed_bar,
+    balls_on_a_plate, big_on_small, bridged_bar, drop_into_box, fe_bar, fe_bimaterial_bar, fe_crushed_bar,
     fe_crushed_tube, fe_inverted_cube, fe_plate, projectile_on_des, rattling_box, Impact,
 };
 use crate::scene::fe::ElementKind;
@@ -185,6 +187,9 @@ pub fn cases(size: Size) -> Vec<Case> {
         stops_with: None,
     };
     let blocks = pick(2000, 4000);
+    // the coupled critical time step of the bridged bar (weighted masses, links, elements)
+    let bridged_dt_crit = Simulation::new(bridged_bar(|_| [0.0; 3]), SimOptions::default())
+        .map_or(f64::NAN, |s| s.dt_crit());
     // the finite elements' cases: dt = 0.9·dt_crit at the start, kept (the stop policy: a
     // dt_crit that falls below it as the elements deform stops the run)
     let at_limit = SimOptions {
@@ -296,7 +301,7 @@ pub fn cases(size: Size) -> Vec<Case> {
             "J2 shell4 tube (r 30 mm, wall 1 mm) crushed at 235 m/s to 60 %, folding on itself by self-contact, then held (adapting, 0.9)".into(),
             fe_crushed_tube(pick(24, 48) as usize, pick(16, 32) as usize),
             pick(600, 1200),
-            crushing,
+            crushing.clone(),
             1,
         ),
         case(
@@ -316,6 +321,38 @@ pub fn cases(size: Size) -> Vec<Case> {
             adapting.clone(),
             1,
         ),
+        case(
+            "a DE bar bridged into a T4 bar, its end thrown at 0.1 m/s, 0.9·dt_crit (stop policy)".into(),
+            bridged_bar(|x| [if x[0] < 0.03 { 0.1 } else { 0.0 }, 0.0, 0.0]),
+            pick(5000, 100_000),
+            SimOptions {
+                dt_safety: Some(0.9),
+                dt_policy: Some(crate::scene::DtPolicy::Stop),
+                ..SimOptions::default()
+            },
+            1,
+        ),
+        case(
+            "the bridged bar at 10 m/s: links breaking in the overlap, 0.9·dt_crit (adapting)".into(),
+            bridged_bar(|x| [if x[0] < 0.03 { 10.0 } else { 0.0 }, 0.0, 0.0]),
+            pick(5000, 100_000),
+            crushing,
+            1,
+        ),
+        Case {
+            stops_with: Some(&["exceeds the critical time step", "dt/dt_crit"]),
+            ..case(
+                "the bridged bar at 1.1·dt_crit (stop policy): refused naming the time step".into(),
+                bridged_bar(|_| [0.0; 3]),
+                10,
+                SimOptions {
+                    dt: Some(1.1 * bridged_dt_crit),
+                    dt_policy: Some(crate::scene::DtPolicy::Stop),
+                    ..SimOptions::default()
+                },
+                1,
+            )
+        },
         Case {
             stops_with: Some(&["element failure", "element id", "part \"cube\"", "invert"]),
             ..case(
