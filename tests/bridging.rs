@@ -247,6 +247,28 @@ fn bad_zones_are_named_errors() {
     assert!(err(sc).contains("one zone per part"));
 }
 
+/// The Kn of a link between two concrete DEs of radius R0 and the mass of one of them.
+fn link_kn_and_mass() -> (f64, f64) {
+    let mut sc = Scene::default();
+    let c = sc.add_material(concrete(1.2));
+    sc.add_sphere(0, [0.0; 3], R0, c);
+    sc.add_sphere(1, [2.0 * R0, 0.0, 0.0], R0, c);
+    let s = Simulation::new(sc, SimOptions::default()).unwrap();
+    (s.de().links().params(0).kn, s.de().spheres.mass[0])
+}
+
+/// Holds the y and z translations of every node of `fe` (a node set "all" made for it).
+fn hold_lateral(fe: &mut fracas::scene::fe::FeScene) {
+    fe.node_sets.push(NodeSet {
+        name: "all".into(),
+        nodes: (0..fe.nodes.len() as u32).collect(),
+    });
+    fe.conditions.push(FeCondition::Fix {
+        set: "all".into(),
+        dofs: 6,
+    });
+}
+
 /// What one wave-reflection run gives.
 #[derive(Debug, Clone, Copy)]
 struct Reflection {
@@ -271,25 +293,17 @@ enum Bar {
 }
 
 /// Longitudinal waves in a bar of one line of DEs (spacing d = 2·R0, lateral DOFs and
-/// rotations held) joined to a bar of one column of T4 (elements h = 4·d long, section d × d,
+/// rotations held) joined to a bar of one column of T4 (elements h = `h_over_d`·d long, section d × d,
 /// ν = 0, E·A = Kn·d and ρ·A = m/d from the links' Kn and the DEs' m: the same impedance and
 /// long-wave speed c = d·√(Kn/m)). A sin² velocity pulse of duration λ/c is imposed at x = 0;
 /// once it has crossed the overlap, the left-going part of the field behind it,
 /// v_L = ½·(v + c·∂u/∂x) (the Riemann invariant of the waves moving back), carries
 /// E_L = Σ m·v_L² over the stations (node sections or DEs) left of the overlap:
 /// R_E = E_L / (the pulse's energy).
-fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64) -> Reflection {
+fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64, h_over_d: f64) -> Reflection {
     let d = 2.0 * R0;
-    let h = 4.0 * d;
-    // the links' Kn and the DEs' mass, from a pair
-    let (kn, m) = {
-        let mut sc = Scene::default();
-        let c = sc.add_material(concrete(1.2));
-        sc.add_sphere(0, [0.0; 3], R0, c);
-        sc.add_sphere(1, [d, 0.0, 0.0], R0, c);
-        let s = Simulation::new(sc, SimOptions::default()).unwrap();
-        (s.de().links().params(0).kn, s.de().spheres.mass[0])
-    };
+    let h = h_over_d * d;
+    let (kn, m) = link_kn_and_mass();
     let c = d * (kn / m).sqrt();
     let lambda = lambda_over_h * h;
     let w = match bar {
@@ -305,7 +319,9 @@ fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64) -> Reflection {
     for k in 0..=64 {
         let t = period * k as f64 / 64.0;
         history.time.push(t);
-        history.factor.push((std::f64::consts::PI * t / period).sin().powi(2));
+        history
+            .factor
+            .push((std::f64::consts::PI * t / period).sin().powi(2));
     }
     let mut sc = Scene::default();
     sc.settings.gravity = [0.0; 3];
@@ -334,14 +350,7 @@ fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64) -> Reflection {
             mat,
         )
         .unwrap();
-        fe.node_sets.push(NodeSet {
-            name: "all".into(),
-            nodes: (0..fe.nodes.len() as u32).collect(),
-        });
-        fe.conditions.push(FeCondition::Fix {
-            set: "all".into(),
-            dofs: 6,
-        });
+        hold_lateral(&mut fe);
         fe.conditions.push(FeCondition::Velocity {
             set: "xmin".into(),
             dofs: 1,
@@ -380,8 +389,8 @@ fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64) -> Reflection {
     let mut stations: Vec<(f64, f64, f64, f64)> = vec![];
     if bar == Bar::De {
         let de = &s.de().spheres;
-        for i in 0..de.len() {
-            stations.push((x_de0[i], de.pos[i][0] - x_de0[i], de.vel[i][0], de.mass[i]));
+        for (i, &x0) in x_de0.iter().enumerate() {
+            stations.push((x0, de.pos[i][0] - x0, de.vel[i][0], de.mass[i]));
         }
     } else {
         let fe = s.fe();
@@ -424,19 +433,23 @@ fn reflection(lambda_over_h: f64, bar: Bar, de_mass: f64) -> Reflection {
 
 #[test]
 fn a_pulse_ten_elements_long_crosses_a_two_element_overlap_with_under_half_a_percent_reflected() {
-    let r = reflection(10.0, Bar::Coupled { width: 2 }, 1.0);
-    let floor = reflection(10.0, Bar::Fe, 1.0);
+    let r = reflection(10.0, Bar::Coupled { width: 2 }, 1.0, 4.0);
+    let floor = reflection(10.0, Bar::Fe, 1.0, 4.0);
     eprintln!("λ/h = 10, overlap 2h: {r:?}; all FE: {floor:?}");
     assert!(r.r_e <= 0.005, "R_E = {}", r.r_e);
     assert!(r.balance < 1e-4, "balance error {}", r.balance);
-    assert!(floor.r_e < r.r_e, "the all-FE floor {} under the coupling's", floor.r_e);
+    assert!(
+        floor.r_e < r.r_e,
+        "the all-FE floor {} under the coupling's",
+        floor.r_e
+    );
 }
 
 #[test]
 fn the_gauge_reads_the_reflection_of_an_impedance_jump() {
     // DEs 4 times heavier: Z_DE = 2·Z_FE, a sharp jump reflects ((2 − 1)/(2 + 1))² = 1/9; the
     // overlap grades it over h = λ/40, a little less
-    let r = reflection(40.0, Bar::Coupled { width: 1 }, 4.0);
+    let r = reflection(40.0, Bar::Coupled { width: 1 }, 4.0, 4.0);
     eprintln!("impedance jump 2, λ/h = 40, overlap h: {r:?}");
     assert!(r.r_e < 1.0 / 9.0 && r.r_e > 0.95 / 9.0, "R_E = {}", r.r_e);
 }
@@ -450,7 +463,7 @@ fn reflection_against_wavelength_and_overlap_width() {
             .into_iter()
             .chain((1..=4).map(|width| Bar::Coupled { width }));
         for bar in bars {
-            let r = reflection(lh, bar, 1.0);
+            let r = reflection(lh, bar, 1.0, 4.0);
             let (name, w) = match bar {
                 Bar::Fe => ("fe", 0),
                 Bar::De => ("de", 0),
@@ -467,8 +480,35 @@ fn reflection_against_wavelength_and_overlap_width() {
 }
 
 #[test]
+#[ignore = "slow: 24 runs, about a minute"]
+fn accuracy_and_cost_against_overlap_width_and_de_size() {
+    let mut out = String::from("h_over_d,width_h,r_e,static_error_pct,steps,wall_s\n");
+    for h_over_d in [2.0, 4.0, 8.0] {
+        for width in 1..=4 {
+            let r = reflection(10.0, Bar::Coupled { width }, 1.0, h_over_d);
+            let statics = if h_over_d == 4.0 {
+                let (coupled, _) = static_elongation(true, width);
+                let (fe, _) = static_elongation(false, width);
+                format!("{:.4}", 100.0 * (coupled / fe - 1.0))
+            } else {
+                String::new()
+            };
+            eprintln!("h/d {h_over_d} overlap {width} h: {r:?} static {statics}");
+            out.push_str(&format!(
+                "{h_over_d},{width},{:.6e},{statics},{},{:.4}\n",
+                r.r_e, r.steps, r.wall
+            ));
+        }
+    }
+    common::write_validation("bridging_accuracy_cost.csv", &out);
+}
+
+#[test]
 fn links_break_inside_the_overlap_and_the_run_stays_bounded() {
-    let mut s = sim(coupled(|x| [if x[0] < 0.03 { 10.0 } else { 0.0 }, 0.0, 0.0]), 1);
+    let mut s = sim(
+        coupled(|x| [if x[0] < 0.03 { 10.0 } else { 0.0 }, 0.0, 0.0]),
+        1,
+    );
     let (p0, scale) = momentum(&s);
     s.run(3000).unwrap();
     let (l, x) = (s.de().links(), &s.de().spheres.pos);
@@ -490,8 +530,136 @@ fn links_break_inside_the_overlap_and_the_run_stays_bounded() {
 #[test]
 #[ignore = "a cost figure for BENCHMARKS.md, not a check"]
 fn the_stages_of_a_bridged_step() {
-    let mut s = sim(coupled(|x| [if x[0] < 0.03 { 0.1 } else { 0.0 }, 0.0, 0.0]), 1);
+    let mut s = sim(
+        coupled(|x| [if x[0] < 0.03 { 0.1 } else { 0.0 }, 0.0, 0.0]),
+        1,
+    );
     s.run(20_000).unwrap();
     let des = s.de().spheres.len() as f64;
     println!("{}", s.pipeline().report(des * 20_000.0));
+}
+
+/// The static elongation [m] of a bar of one column of T4 (section d × d, elements h = 4·d,
+/// the reflection test's matched material) 0.96 m long, held at x = 0 and pulled at x = 0.96 m
+/// by 100 N applied smoothly over ten periods of its first mode then held: with `des`, its
+/// middle 0.32 ≤ x ≤ 0.64 m is a line of DEs joined to a left and a right FE part across
+/// overlaps of `width` elements (inside the FE parts); without, all FE. The elongation is the mean over the last two
+/// periods; returns it and the analytic F·L/(E·A).
+fn static_elongation(des: bool, width: usize) -> (f64, f64) {
+    let d = 2.0 * R0;
+    let (h, a, force) = (4.0 * d, d, 100.0);
+    let (kn, m) = link_kn_and_mass();
+    let (young, length) = (kn * d / (a * a), 0.96);
+    let mat = SolidMat::elastic(m / (d * a * a), young, 0.0);
+    let c = d * (kn / m).sqrt();
+    let period = 4.0 * length / c;
+    let ramp = 10.0 * period;
+    let mut history = fracas::scene::fe::History::default();
+    for k in 0..=64 {
+        let t = ramp * k as f64 / 64.0;
+        history.time.push(t);
+        history
+            .factor
+            .push(0.5 * (1.0 - (std::f64::consts::PI * t / ramp).cos()));
+    }
+    let block = |name: &str, x0: f64, x1: f64| {
+        let cells = ((x1 - x0) / h).round() as usize;
+        let mut fe = tet_block(
+            name,
+            [x0, -0.5 * a, -0.5 * a],
+            [x1, 0.5 * a, 0.5 * a],
+            [cells, 1, 1],
+            ElementKind::Tet4,
+            mat.clone(),
+        )
+        .unwrap();
+        for s in &mut fe.node_sets {
+            s.name = format!("{name}_{}", s.name);
+        }
+        fe
+    };
+    let mut sc = Scene::default();
+    sc.settings.gravity = [0.0; 3];
+    let mut fe = if des {
+        let w = width as f64 * h;
+        let mut fe = block("left", 0.0, 0.32);
+        fe.merge(block("right", 0.64, length));
+        fe.bridges.push(BridgeSpec::new(
+            "left",
+            Ramp::Planes {
+                origin: [0.32, 0.0, 0.0],
+                normal: [-1.0, 0.0, 0.0],
+                width: w,
+            },
+        ));
+        fe.bridges.push(BridgeSpec::new(
+            "right",
+            Ramp::Planes {
+                origin: [0.64, 0.0, 0.0],
+                normal: [1.0, 0.0, 0.0],
+                width: w,
+            },
+        ));
+        let mat = sc.add_material(concrete(1.2));
+        let x0 = 0.32 - w;
+        let n = ((0.64 + w - x0) / d).round() as u64;
+        for i in 0..n {
+            let row = sc.add_sphere(i, [x0 + R0 + d * i as f64, 0.0, 0.0], R0, mat);
+            sc.spheres.blocked[row] = 0b111110;
+        }
+        fe
+    } else {
+        block("bar", 0.0, length)
+    };
+    let (first, last) = if des {
+        ("left", "right")
+    } else {
+        ("bar", "bar")
+    };
+    hold_lateral(&mut fe);
+    fe.conditions.push(FeCondition::Fix {
+        set: format!("{first}_xmin"),
+        dofs: 1,
+    });
+    fe.conditions.push(FeCondition::Load {
+        set: format!("{last}_xmax"),
+        force: [force / 4.0, 0.0, 0.0],
+        moment: [0.0; 3],
+        history,
+    });
+    let end: Vec<usize> = fe
+        .node_sets
+        .iter()
+        .find(|s| s.name == format!("{last}_xmax"))
+        .unwrap()
+        .nodes
+        .iter()
+        .map(|&i| i as usize)
+        .collect();
+    sc.fe = fe;
+    let mut s = sim(sc, 1);
+    let steps = ((ramp + 2.0 * period) / s.dt()).ceil() as u64;
+    let hold = (2.0 * period / s.dt()) as u64;
+    s.run(steps - hold).unwrap();
+    let mut sum = 0.0;
+    for _ in 0..hold {
+        s.step().unwrap();
+        let f = s.fe();
+        sum += end.iter().map(|&i| f.pos[i][0] - f.pos0[i][0]).sum::<f64>() / end.len() as f64;
+    }
+    (sum / hold as f64, force * length / (young * a * a))
+}
+
+#[test]
+fn a_bar_with_a_de_middle_stretches_as_the_all_fe_bar() {
+    let (coupled, exact) = static_elongation(true, 2);
+    let (fe, _) = static_elongation(false, 2);
+    eprintln!(
+        "static elongation: coupled {coupled:e} m, all FE {fe:e} m, F·L/(E·A) {exact:e} m: \
+         {:+.3} % and {:+.3} %",
+        100.0 * (coupled / fe - 1.0),
+        100.0 * (fe / exact - 1.0)
+    );
+    assert!((coupled / fe - 1.0).abs() < 0.02);
+    assert!((fe / exact - 1.0).abs() < 0.02);
 }

@@ -292,12 +292,10 @@ impl BridgingZone {
             .conn
             .chunks_exact(4)
             .map(|c| {
-                let mut x = [0.0; 3];
-                for &a in c {
-                    for d in 0..3 {
-                        x[d] += 0.25 * fe.pos[a as usize][d];
-                    }
-                }
+                let x = c.iter().fold([0.0; 3], |x: V3, &a| {
+                    let p = fe.pos[a as usize];
+                    [x[0] + 0.25 * p[0], x[1] + 0.25 * p[1], x[2] + 0.25 * p[2]]
+                });
                 spec.w_fe(x)
             })
             .collect();
@@ -369,7 +367,8 @@ impl BridgingZone {
         }
         for (&a, rows) in &rows_of {
             self.touched.push(a);
-            self.entries.extend(rows.iter().map(|&(r, l)| (r as u32, l)));
+            self.entries
+                .extend(rows.iter().map(|&(r, l)| (r as u32, l)));
             self.start.push(self.entries.len());
         }
         for c in 0..3 {

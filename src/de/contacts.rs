@@ -21,7 +21,7 @@
 //! the energy terms are left per pair too and summed in pair order. Nothing therefore depends
 //! on the kernel's order.
 
-use super::critical::Partner;
+use super::critical::{contact_weight, Partner};
 use super::store::Bonded;
 use crate::core::incidence::{ForceSource, Incidence};
 use crate::core::lanes::{gather3, lane, Lanes, F8, W};
@@ -132,6 +132,9 @@ pub struct Contacts {
     energy: Vec<[f64; 2]>,
     /// Force of the DEs on each wall at the last evaluation [N].
     pub wall_force: Vec<V3>,
+    /// The DEs' bridging weights (empty: 1): a contact formed between rows i and j has the
+    /// contact law's stiffnesses times ½·(w_i + w_j) ([`crate::de::DeSystem::weigh`]).
+    pub weight: Vec<f64>,
     /// Per-DE entries (slot << 1 | side), side 0: body 1 of a sphere pair, 1: body 2 or the
     /// sphere of a wall pair: the free sphere pairs that touched since they were listed (the
     /// others' slots are exact zeros, which change no sum; their rows keep room for them) and
@@ -202,6 +205,8 @@ fn mark_bonded(pairs: &[[u32; 2]], store: &dyn Bonded, mut mark: impl FnMut(usiz
 struct StepInput<'a> {
     s: &'a Spheres,
     mats: &'a [Material],
+    /// The DEs' bridging weights (empty: 1), which scale the contacts they form.
+    weight: &'a [f64],
     pairs: &'a [[u32; 2]],
     dt: f64,
     /// Compute the energy terms.
@@ -259,6 +264,7 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
     let StepInput {
         s,
         mats,
+        weight,
         pairs,
         dt,
         energy,
@@ -328,6 +334,8 @@ fn blocks_simd<T: Lanes>(x: &StepInput, task: &mut Task) {
                     &mats[s.material[b] as usize],
                     radius[b],
                 );
+                let w = contact_weight(weight, a, b);
+                let (kn, ks) = (w * kn, w * ks);
                 let h = ContactHistory {
                     active: true,
                     kn,
@@ -638,6 +646,7 @@ impl Contacts {
         let input = StepInput {
             s,
             mats,
+            weight: &self.weight,
             pairs: &self.pairs,
             dt,
             energy,
@@ -727,6 +736,8 @@ impl Contacts {
                     &mats[s.material[i] as usize],
                     r,
                 );
+                let w = contact_weight(&self.weight, i, i);
+                let (kn, ks) = (w * kn, w * ks);
                 *h = ContactHistory {
                     active: true,
                     kn,
@@ -1237,6 +1248,7 @@ mod tests {
         let input = StepInput {
             s: &portable.s,
             mats: &portable.mats,
+            weight: &[],
             pairs: &c.pairs,
             dt,
             energy: true,

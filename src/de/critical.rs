@@ -162,12 +162,21 @@ pub struct Floors {
     /// UNITS / reference.
     units: Vec<f64>,
     floor: Vec<f64>,
+    /// The DEs' bridging weights (empty: 1), which scale the contacts they form.
+    weight: Vec<f64>,
 }
 
 impl Floors {
-    /// The floors of spheres `s` with the blocked DOFs `blocked` (None: theirs), walls and
-    /// materials.
-    pub fn new(s: &Spheres, blocked: Option<&[u8]>, walls: &[Wall], mats: &[Material]) -> Floors {
+    /// The floors of spheres `s` with the blocked DOFs `blocked` (None: theirs), walls,
+    /// materials and bridging weights `weight` (empty: 1; a DE's contacts weighted by
+    /// [`Floors::contact_weight`]).
+    pub fn new(
+        s: &Spheres,
+        blocked: Option<&[u8]>,
+        walls: &[Wall],
+        mats: &[Material],
+        weight: &[f64],
+    ) -> Floors {
         use rayon::prelude::*;
         let blocked = blocked.unwrap_or(&s.blocked);
         let (reference, floor): (Vec<f64>, Vec<f64>) = (0..s.len())
@@ -176,7 +185,9 @@ impl Floors {
                 let mi = &mats[s.material[i] as usize];
                 let r = s.radius[i];
                 let sc = scales(s.mass[i], s.inertia[i], blocked[i]);
+                let w = weight.get(i).copied().unwrap_or(1.0);
                 let (kn, ks, _) = pair_contact(mi, r, mi, r);
+                let (kn, ks) = (w * kn, w * ks);
                 let single = |n: V3, kn, ks, other| {
                     let sp = Spring {
                         n,
@@ -190,11 +201,11 @@ impl Floors {
                     max6(&own_rows(&sp, sc, other))
                 };
                 let mut floor = single([1.0, 0.0, 0.0], kn, ks, sc);
-                for w in walls {
-                    let (kn, ks, _) = pair_contact(&mats[w.material as usize], r, mi, r);
+                for wall in walls {
+                    let (kn, ks, _) = pair_contact(&mats[wall.material as usize], r, mi, r);
                     let mut nrm = [0.0; 3];
-                    nrm[w.axis as usize] = 1.0;
-                    floor = floor.max(single(nrm, kn, ks, WALL));
+                    nrm[wall.axis as usize] = 1.0;
+                    floor = floor.max(single(nrm, w * kn, w * ks, WALL));
                 }
                 (kn / s.mass[i], floor)
             })
@@ -204,7 +215,25 @@ impl Floors {
             reference,
             units,
             floor,
+            weight: weight.to_vec(),
         }
+    }
+
+    /// The weight of a contact of rows `i` and `j` (`j` = `i` for a wall's): the mean of
+    /// theirs, the weight at the contact point of a linear ramp (1 outside bridging zones).
+    #[inline]
+    pub fn contact_weight(&self, i: usize, j: usize) -> f64 {
+        contact_weight(&self.weight, i, j)
+    }
+}
+
+/// [`Floors::contact_weight`] of the weights `w` (empty: 1).
+#[inline]
+pub fn contact_weight(w: &[f64], i: usize, j: usize) -> f64 {
+    if w.is_empty() {
+        1.0
+    } else {
+        0.5 * (w[i] + w[j])
     }
 }
 
@@ -265,6 +294,8 @@ impl Bodies<'_> {
                 &self.mats[s.material[j] as usize],
                 rj,
             );
+            let w = self.floors.contact_weight(i, j);
+            let (kn, ks) = (w * kn, w * ks);
             let un = ri + rj - dist;
             BondStiffness {
                 kn,
@@ -320,6 +351,8 @@ impl Bodies<'_> {
             &self.mats[s.material[i] as usize],
             r,
         );
+        let w = self.floors.contact_weight(i, i);
+        let (kn, ks) = (w * kn, w * ks);
         let mut n = [0.0; 3];
         n[ax] = 1.0;
         let arm = r - 0.5 * (r - dist);
@@ -468,7 +501,7 @@ mod tests {
     use crate::scene::Scene;
 
     fn floors(sc: &Scene) -> Floors {
-        Floors::new(&sc.spheres, None, &sc.walls, &sc.materials)
+        Floors::new(&sc.spheres, None, &sc.walls, &sc.materials, &[])
     }
 
     fn spheres_only(pairs: &[[u32; 2]]) -> Springs<'_> {

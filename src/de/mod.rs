@@ -203,7 +203,7 @@ impl DeSystem {
             formed: Vec::new(),
             unweighted: None,
         };
-        de.floors = critical::Floors::new(&de.spheres, None, &de.walls, &de.materials);
+        de.floors = critical::Floors::new(&de.spheres, None, &de.walls, &de.materials, &de.contacts.weight);
         de.rebuild_neighbours();
         de
     }
@@ -435,12 +435,18 @@ impl DeSystem {
     /// weight `links(midpoint)` at their midpoints at t = 0 (a resumed run's links carry
     /// theirs). The Hentz law is homogeneous of degree 1 in its force constants (Kn, Ks, the
     /// tensile and cohesive limits), so a link so scaled gives w·F and w·energy at every
-    /// displacement.
+    /// displacement. The contacts the DEs form later are weighted by the mean of their two
+    /// weights ([`critical::contact_weight`]), their time-step floors likewise.
     pub fn weigh(&mut self, w: &[f64], links: Option<&dyn Fn(V3) -> f64>) {
         let s = &mut self.spheres;
         self.unweighted
             .get_or_insert_with(|| (s.mass.clone(), s.inertia.clone()));
+        let weight = &mut self.contacts.weight;
+        if weight.is_empty() {
+            *weight = vec![1.0; s.len()];
+        }
         for (i, &wi) in w.iter().enumerate() {
+            weight[i] *= wi;
             s.mass[i] *= wi;
             let j = s.inertia[i];
             s.inertia[i] = [wi * j[0], wi * j[1], wi * j[2]];
@@ -459,11 +465,18 @@ impl DeSystem {
                 }
             }
         }
+        self.rebuild_floors();
+    }
+
+    /// The time-step floors of the DEs as they stand (masses, blocked DOFs as the scene has
+    /// them, walls, materials, weights).
+    fn rebuild_floors(&mut self) {
         self.floors = critical::Floors::new(
             &self.spheres,
             self.scene_blocked.as_deref(),
             &self.walls,
             &self.materials,
+            &self.contacts.weight,
         );
     }
 
@@ -558,12 +571,7 @@ impl DeSystem {
             }
         }
         (self.counted, self.scene_blocked) = rows.unzip();
-        self.floors = critical::Floors::new(
-            &self.spheres,
-            self.scene_blocked.as_deref(),
-            &self.walls,
-            &self.materials,
-        );
+        self.rebuild_floors();
         Ok(())
     }
 

@@ -481,6 +481,55 @@ mod tests {
     }
 
     #[test]
+    fn a_link_with_its_force_constants_scaled_gives_scaled_forces_and_energies() {
+        // the bridging weight of a link (crate::de::DeSystem::weigh): Kn, Ks and the tensile
+        // and cohesive limits times w give w·F and w·energy along a path that slides, softens
+        // and breaks
+        let (p, law) = link();
+        let w = 0.37;
+        let q = LinkParams {
+            kn: w * p.kn,
+            ks: w * p.ks,
+            tension: w * p.tension,
+            cohesion: w * p.cohesion,
+            ..p
+        };
+        let sliding = Bodies {
+            v2: [0.0, 2.0, 0.0],
+            ..STILL
+        };
+        let (mut a, mut b) = (LinkState::new(&p), LinkState::new(&q));
+        let dmax = d_max(&p, &law);
+        let (mut broke, mut slid) = (None, false);
+        for k in 0..=3000 {
+            let d = p.d_init + 1.2 * (dmax - p.d_init) * k as f64 / 3000.0;
+            let n = [1.0, 0.0, 0.0];
+            let (fa, ea, ra) = cohesive_link(n, d, R, R, &sliding, &p, &law, &mut a, 1e-6, true);
+            let (fb, eb, rb) = cohesive_link(n, d, R, R, &sliding, &q, &law, &mut b, 1e-6, true);
+            let close = |x: f64, y: f64, scale: f64| (w * x - y).abs() <= 1e-12 * scale;
+            let f_scale = p.tension.max(p.cohesion);
+            for c in 0..3 {
+                assert!(close(fa.f[c], fb.f[c], f_scale), "step {k}: {:?} {:?}", fa.f, fb.f);
+            }
+            let e_scale = p.tension * (dmax - p.d_init);
+            for (x, y) in [
+                (ea.elastic, eb.elastic),
+                (ea.fracture, eb.fracture),
+                (ea.friction, eb.friction),
+            ] {
+                assert!(close(x, y, e_scale), "step {k}: {ea:?} {eb:?}");
+            }
+            assert_eq!(ra, rb, "step {k}");
+            slid |= ea.friction > 0.0;
+            if ra.is_some() {
+                broke = ra;
+                break;
+            }
+        }
+        assert!(slid && broke.is_some(), "the path slides ({slid}) and breaks ({broke:?})");
+    }
+
+    #[test]
     fn brittle_link_breaks_at_the_peak_releasing_its_energy() {
         let (p, mut law) = link();
         law.zeta = 0.0;
