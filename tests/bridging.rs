@@ -78,6 +78,27 @@ fn the_overlap_des_are_found_in_their_elements_and_both_sides_weighed() {
     // the scene as written keeps the unweighted masses
     let scene = s.to_scene();
     assert!((scene.spheres.mass[mid] / de.spheres.mass[mid] - 1.0 / w).abs() < 1e-12);
+    // the output shows both sides' weights: the DEs' at their centres, the elements' at their
+    // centroids
+    use fracas::system::Values;
+    let pieces = s.output(None);
+    let weights = |series: &str| {
+        let p = pieces.iter().find(|p| p.series == series).unwrap();
+        let f = p.point_fields.iter().chain(&p.cell_fields);
+        match &f
+            .clone()
+            .find(|f| f.name == "bridging_weight")
+            .unwrap()
+            .values
+        {
+            Values::Scalar(v) => v.clone(),
+            other => panic!("{other:?}"),
+        }
+    };
+    let (w_de, w_fe) = (weights("des"), weights("fe_tet4"));
+    assert!((w_de[mid] - w).abs() < 1e-12, "{}", w_de[mid]);
+    assert!(w_fe.iter().all(|&x| (0.01..=1.0).contains(&x)));
+    assert!(w_fe.iter().any(|&x| x < 0.5) && w_fe.iter().any(|&x| x == 1.0));
 }
 
 /// The largest change of any velocity [m/s] after 300 steps of the scene moving at `v0`

@@ -203,7 +203,7 @@ impl DeSystem {
             formed: Vec::new(),
             unweighted: None,
         };
-        de.floors = critical::Floors::new(&de.spheres, None, &de.walls, &de.materials, &de.contacts.weight);
+        de.rebuild_floors();
         de.rebuild_neighbours();
         de
     }
@@ -865,6 +865,14 @@ impl Subsystem for DeSystem {
             fields.push(Field {
                 name: "damage",
                 values: scalar(&|i| dmg[i]),
+            });
+        }
+        if !self.contacts.weight.is_empty() {
+            // the DE side's bridging weight
+            let w = &self.contacts.weight;
+            fields.push(Field {
+                name: "bridging_weight",
+                values: scalar(&|i| w[i]),
             });
         }
         if has(|m| matches!(m, Material::Steel(_))) {

@@ -870,6 +870,7 @@ impl FeSystem {
             }
             let mut cells = vec![];
             let (mut eps, mut gone, mut part, mut ids) = (vec![], vec![], vec![], vec![]);
+            let mut weight = vec![];
             let mut comp: [Vec<f64>; 6] = Default::default();
             for g in &groups {
                 for e in 0..g.len() {
@@ -889,6 +890,7 @@ impl FeSystem {
                     gone.push(g.eroded[e] as u8 as f64);
                     part.push(g.part as u64);
                     ids.push(g.ids[e]);
+                    weight.push(g.weight.get(e).copied().unwrap_or(1.0));
                 }
             }
             let names = ["stress_xx", "stress_yy", "stress_zz", "stress_yz", "stress_xz", "stress_xy"];
@@ -918,6 +920,13 @@ impl FeSystem {
                     values: Values::Id(ids),
                 },
             ]);
+            if groups.iter().any(|g| !g.weight.is_empty()) {
+                // the FE side's bridging weight at the elements' centroids
+                cell_fields.push(Field {
+                    name: "bridging_weight",
+                    values: Values::Scalar(weight),
+                });
+            }
             out.push(Piece {
                 series,
                 points: nodes.iter().map(|&i| self.pos[i]).collect(),
