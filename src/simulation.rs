@@ -701,6 +701,8 @@ fn bridging_zones(
         ));
     }
     let mut zones: Vec<BridgingZone> = vec![];
+    // the zone each DE is tied by
+    let mut zone_of: Vec<Option<usize>> = vec![None; de.spheres.len()];
     for (k, b) in fe.bridges.iter().enumerate() {
         if let Some(j) = fe.bridges[..k].iter().position(|o| o.part == b.part) {
             return Err(FracasError::scene(
@@ -711,8 +713,8 @@ fn bridging_zones(
             ));
         }
         let z = BridgingZone::new(k, b, de, fe_sys, fresh, settings.gravity)?;
-        for (j, o) in zones.iter().enumerate() {
-            if let Some(&i) = z.des.iter().find(|i| o.des.contains(i)) {
+        for &i in &z.des {
+            if let Some(j) = zone_of[i as usize].replace(k) {
                 return Err(FracasError::scene(
                     format!("fe.bridges[{k}].ramp"),
                     Some(de.spheres.id[i as usize]),

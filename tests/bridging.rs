@@ -62,7 +62,7 @@ fn the_overlap_des_are_found_in_their_elements_and_both_sides_weighed() {
     let z = &s.model().bridges[0];
     // the slabs x = 0.205 … 0.295 m of 9 DEs each
     assert_eq!(z.des.len(), 10 * SIDE * SIDE);
-    for l in &z.shape {
+    for l in z.overlap.iter().map(|o| &o.shape) {
         assert!((l.iter().sum::<f64>() - 1.0).abs() < 1e-14, "{l:?}");
         assert!(l.iter().all(|&c| c >= -1e-9), "{l:?}");
     }

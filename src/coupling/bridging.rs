@@ -49,14 +49,11 @@ const INSIDE: f64 = -1e-9;
 pub struct BridgingZone {
     /// Name in reports: the FE part.
     pub part: String,
-    /// The overlap as found at t = 0 (what a scene written from the run carries).
+    /// The overlap as found at t = 0 (what a scene written from the run carries): per
+    /// constrained DE, the nodes of its element and their shape functions N_ia at it.
     pub overlap: Vec<OverlapDe>,
-    /// The constrained DEs (rows), increasing.
+    /// The constrained DEs' rows, in the order of `overlap`.
     pub des: Vec<u32>,
-    /// Per constrained DE: the nodes of its element and their shape functions at it.
-    pub nodes: Vec<[u32; 4]>,
-    /// The shape functions N_ia, summing to 1.
-    pub shape: Vec<[f64; 4]>,
     /// Which solver each component uses.
     uses: [usize; 3],
     /// The factored A of each distinct blocking pattern.
@@ -260,7 +257,7 @@ impl BridgingZone {
                 .map(|(i, &id)| (id, i as u32))
                 .collect();
         let mut w_de = vec![1.0; s.len()];
-        let (mut des, mut nodes, mut shape) = (vec![], vec![], vec![]);
+        let mut des = vec![];
         for o in &overlap {
             let &i = row_of.get(&o.id).ok_or_else(|| {
                 FracasError::scene(field("overlap"), Some(o.id), "a DE id", "the id of a DE")
@@ -274,8 +271,6 @@ impl BridgingZone {
                 ));
             }
             des.push(i);
-            nodes.push(o.nodes);
-            shape.push(o.shape);
             w_de[i as usize] = o.weight;
         }
         // weights: DEs at their centres, links at their midpoints; nodes, element centroids
@@ -305,8 +300,6 @@ impl BridgingZone {
             overlap,
             lambda: vec![[0.0; 3]; des.len()],
             des,
-            nodes,
-            shape,
             uses: [0; 3],
             solvers: vec![],
             idle: vec![],
@@ -360,8 +353,8 @@ impl BridgingZone {
         let mut seen: Vec<(Vec<f64>, Vec<f64>)> = vec![];
         // the constraint rows of each node, in row order
         let mut rows_of: std::collections::BTreeMap<u32, Vec<(usize, f64)>> = Default::default();
-        for (r, (ns, ls)) in self.nodes.iter().zip(&self.shape).enumerate() {
-            for (&a, &l) in ns.iter().zip(ls) {
+        for (r, o) in self.overlap.iter().enumerate() {
+            for (&a, &l) in o.nodes.iter().zip(&o.shape) {
                 rows_of.entry(a).or_default().push((r, l));
             }
         }
@@ -425,7 +418,7 @@ impl BridgingZone {
     /// g_r(v) in component c.
     #[inline]
     fn row(&self, r: usize, c: usize, v_i: V3, v_fe: &[V3]) -> f64 {
-        let (ns, ls) = (&self.nodes[r], &self.shape[r]);
+        let (ns, ls) = (&self.overlap[r].nodes, &self.overlap[r].shape);
         let mut u = 0.0;
         for a in 0..4 {
             u += ls[a] * v_fe[ns[a] as usize][c];
