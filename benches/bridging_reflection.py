@@ -9,7 +9,7 @@ docs/validation/bridging_reflection.png and bridging_accuracy_cost.png (R_E at Î
 the static error against the wall time, for overlaps of 1 to 4 elements and DE diameters of
 h/2, h/4, h/8).
 
-    FRACAS_WRITE_VALIDATION=1 cargo test --release --test bridging -- --ignored reflection_against accuracy_and
+    FRACAS_WRITE_VALIDATION=1 cargo test --release --test integration -- --ignored bridging::reflection_against bridging::accuracy_and
     /usr/bin/python3 benches/bridging_reflection.py
 """
 import csv

@@ -12,8 +12,8 @@ of BENCHMARKS.md and writes into docs/validation/:
 * fe_taylor_length.png: the Taylor bar's final length against the number of elements;
 * fe_uniaxial.png: σ_xx against ε of the one-element runs over the bilinear law.
 
-    FRACAS_WRITE_VALIDATION=1 cargo test --release --test fe_plasticity -- --include-ignored   # the CSVs (minutes)
-    FRACAS_WRITE_VALIDATION=1 cargo test --release --test fe_shells -- --ignored shell_cantilevers
+    FRACAS_WRITE_VALIDATION=1 cargo test --release --test integration -- --include-ignored fe_plasticity::  # the CSVs (minutes)
+    FRACAS_WRITE_VALIDATION=1 cargo test --release --test integration -- --ignored fe_shells::shell_cantilevers
     /usr/bin/python3 benches/fe_accuracy_cost.py
 """
 import csv

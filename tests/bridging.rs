@@ -11,7 +11,7 @@ use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
 use fracas::suite::scenes::{concrete, R0};
 
-mod common;
+use crate::common;
 
 /// DEs per cross-section side.
 const SIDE: usize = 3;

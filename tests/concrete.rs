@@ -18,8 +18,7 @@
 //! ν = 0.2, ρ = 2400 kg/m³, T = 3 MPa, C0 = 10 MPa, Φi = Φc = 0.5 rad, ζ = 1; the micro–macro
 //! coefficients α = 3, β = γ = 1 are placeholders (not calibrated on a packing).
 
-mod common;
-use common::{concrete, impact_scene, lcg, steel, R0};
+use crate::common::{concrete, impact_scene, lcg, steel, R0};
 use fracas::laws::concrete::ConcreteMat;
 use fracas::laws::concrete::Rupture;
 use fracas::laws::Material;

@@ -9,7 +9,7 @@ use fracas::scene::fe::{tet_block, ElementKind, FeCondition, FeScene};
 use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
 
-mod common;
+use crate::common;
 
 const R: f64 = 0.01;
 

@@ -3,8 +3,8 @@
 //! velocities and angular velocities bit for bit, and the same ruptures; the DEs migrate
 //! between the sub-domains on the way (the fragments cross the borders).
 
-mod common;
-use common::impact_scene;
+use crate::common;
+use crate::common::impact_scene;
 use fracas::de::links::Crack;
 use fracas::parallel::distributed::{Distributed, Stats};
 use fracas::parallel::ThreadComm;

@@ -13,7 +13,7 @@ use fracas::scene::fe::{
 use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
 
-mod common;
+use crate::common;
 
 const T: f64 = 0.005;
 

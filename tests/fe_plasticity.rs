@@ -11,8 +11,7 @@ use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
 use std::time::Instant;
 
-mod common;
-use common::{accuracy_cost_row, process_cpu_s, write_accuracy_cost, write_validation, Cost};
+use crate::common::{accuracy_cost_row, process_cpu_s, write_accuracy_cost, write_validation, Cost};
 
 /// The nodes of the set `name` of `fe`, as indices.
 fn set_nodes(fe: &FeScene, name: &str) -> Vec<usize> {

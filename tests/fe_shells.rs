@@ -13,8 +13,7 @@ use fracas::scene::{DtPolicy, Scene};
 use fracas::simulation::{SimOptions, Simulation};
 use std::f64::consts::PI;
 
-mod common;
-use common::{accuracy_cost_row, process_cpu_s, write_accuracy_cost, Cost};
+use crate::common::{accuracy_cost_row, process_cpu_s, write_accuracy_cost, Cost};
 
 const E: f64 = 210e9;
 const RHO: f64 = 7850.0;

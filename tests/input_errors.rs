@@ -2,8 +2,8 @@
 //! (docs/ARCHITECTURE.md §8: the library never panics on user input): an unstable time step, and each
 //! kind of bad scene input caught by `Scene::validate`.
 
-mod common;
-use common::rebar;
+use crate::common;
+use crate::common::rebar;
 use fracas::laws::contact::FrictMat;
 use fracas::scene::Scene;
 use fracas::state::kinematics::DOF_ALL;
@@ -278,7 +278,7 @@ fn scene_error(e: FracasError) -> (String, Option<u64>, String) {
 /// around it, by 0.57·R0. Rows: the first half of the block, the bar, the second half (beam
 /// links in the middle rows); concrete ids 0..225, bar ids 1000...
 fn bar_through_a_block() -> Scene {
-    use common::{concrete, R0};
+    use crate::common::{concrete, R0};
     let mut sc = Scene::default();
     let c = sc.add_material(concrete(1.3));
     let s = sc.add_material(rebar());

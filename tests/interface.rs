@@ -7,9 +7,8 @@
 //! axis and so changes it, got none: a 5-DE bar with one concrete DE grew from 1e-9 m/s of
 //! round-off to 4e9 J in 2000 steps.)
 
-mod common;
 
-use common::{concrete, lcg, rebar};
+use crate::common::{concrete, lcg, rebar};
 use fracas::laws::interface::InterfaceMat;
 use fracas::scene::{InterfaceSpec, Scene};
 use fracas::{SimOptions, Simulation};

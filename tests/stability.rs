@@ -3,8 +3,7 @@
 //! blowing up while its values stay finite (src/model/stability.rs); the small versions of the
 //! stability suite (src/suite/stability.rs, `fracas stability --small`).
 
-mod common;
-use common::drop_into_box;
+use crate::common::drop_into_box;
 use fracas::scene::{DtPolicy, Scene};
 use fracas::suite::stability::{cases, run, table, Size};
 use fracas::{FracasError, SimOptions, Simulation};

@@ -5,9 +5,9 @@
 //! DOFs; loads are imposed displacements (a blocked DOF moved at a velocity, then held) and the
 //! load is the support's reaction, as in a displacement-controlled test.
 
-mod common;
+use crate::common;
 
-use common::rebar;
+use crate::common::rebar;
 use fracas::scene::Scene;
 use fracas::state::kinematics::{DOF_ALL, DOF_X};
 use fracas::{SimOptions, Simulation};
