@@ -560,6 +560,61 @@ fn the_stages_of_a_bridged_step() {
     println!("{}", s.pipeline().report(des * 20_000.0));
 }
 
+#[test]
+#[ignore = "a cost figure for BENCHMARKS.md, not a check"]
+fn the_coupling_share_of_a_10k_de_block_joined_to_tets_on_two_faces() {
+    // the impact block of 4·14³ = 10 976 DEs (FCC, lattice constant a), hit on its top face at
+    // 10 m/s; T4 blocks (cells of side a) on its faces x = 0 and x = 14·a, each reaching 2·a
+    // into it, the overlaps 1.5·a wide
+    let impact = fracas::suite::scenes::Impact {
+        cells: 14,
+        ..fracas::suite::scenes::Impact::block(10.0, 0.1)
+    };
+    let (mut sc, _) = impact.scene();
+    let a = 2.42 * R0 * 2f64.sqrt();
+    let side = 14.0 * a;
+    let mat = SolidMat::elastic(2400.0, 30e9, 0.2);
+    let block = |name: &str, x0: f64, x1: f64| {
+        let mut fe = tet_block(
+            name,
+            [x0, -a, -a],
+            [x1, side, side],
+            [7, 15, 15],
+            ElementKind::Tet4,
+            mat.clone(),
+        )
+        .unwrap();
+        for s in &mut fe.node_sets {
+            s.name = format!("{name}_{}", s.name);
+        }
+        fe
+    };
+    let mut fe = block("left", -5.0 * a, 2.0 * a);
+    fe.merge(block("right", side - 2.0 * a, side + 5.0 * a));
+    for (part, origin, normal) in [("left", 1.5 * a, -1.0), ("right", side - 1.5 * a, 1.0)] {
+        fe.bridges.push(BridgeSpec::new(
+            part,
+            Ramp::Planes {
+                origin: [origin, 0.0, 0.0],
+                normal: [normal, 0.0, 0.0],
+                width: 1.5 * a,
+            },
+        ));
+    }
+    sc.fe = fe;
+    let mut s = sim(sc, 1);
+    let steps = 2_000;
+    s.run(steps).unwrap();
+    let tied: usize = s.model().bridges.iter().map(|z| z.des.len()).sum();
+    let des = s.de().spheres.len();
+    println!(
+        "{des} DEs ({tied} tied), {} nodes, {} elements, {steps} steps",
+        s.fe().pos.len(),
+        s.fe().facts().elements
+    );
+    println!("{}", s.pipeline().report((des * steps as usize) as f64));
+}
+
 /// The static elongation [m] of a bar of one column of T4 (section d × d, elements h = 4·d,
 /// the reflection test's matched material) 0.96 m long, held at x = 0 and pulled at x = 0.96 m
 /// by 100 N applied smoothly over ten periods of its first mode then held: with `des`, its

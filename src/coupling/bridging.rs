@@ -21,6 +21,17 @@
 //! functions only, both fixed at set-up, so it is factored once ([`super::spd`]); each step
 //! solves it for the three components (one factorisation when no DOF of the zone is blocked).
 //!
+//! **The node system.** With D = diag(1/m_i) and W = diag(1/m_a) over the free nodes,
+//! A = D + N·W·Nᵀ, and Woodbury's identity gives
+//!
+//!   A⁻¹ = D⁻¹ − D⁻¹·N·K⁻¹·Nᵀ·D⁻¹,  K = W⁻¹ + Nᵀ·D⁻¹·N,  K_ab = δ_ab·m_a + Σ_i N_ia·N_ib·m_i,
+//!
+//! so λ = y − D⁻¹·N·u with y = D⁻¹·G·v* and K·u = Nᵀ·y. K is the nodes' mass with the tied
+//! DEs' masses projected on them: one row per node of the overlap (fewer than its DEs), its
+//! pattern the element mesh's (a node couples with the nodes of its elements), where A
+//! couples every two DEs whose elements share a node. A component in which a DE of the zone
+//! is blocked (D singular) solves A itself.
+//!
 //! **Momentum** is exchanged exactly: the corrections add −Σ_i λ_i + Σ_i λ_i·Σ_a N_ia = 0
 //! since Σ_a N_ia = 1. **Energy**: the leapfrog's kinetic energy of t_n,
 //! ½·m·v_{n−½}·v_{n+½}, changes by ½·m·v_{n−½}·Δv = −½·λ·G·v_{n−½}, which is the work of the
@@ -41,6 +52,75 @@ use crate::state::energy::Energy;
 use crate::state::kinematics::{Points, DOF_X};
 use crate::system::StepCtx;
 
+/// The multiplier system of one blocking pattern, factored.
+#[derive(Debug, Clone)]
+enum System {
+    /// A itself (a DE of the zone is blocked in the component); `idle`: the rows whose A_ii
+    /// is 0 (the DE and all its nodes blocked: nothing to correct).
+    Direct { a: SpdSolver, idle: Vec<bool> },
+    /// The node system K (module doc): `m` the rows' DE masses, `slots` the K rows of each
+    /// row's four nodes (`BLOCKED` for a blocked node).
+    Nodes {
+        k: SpdSolver,
+        m: Vec<f64>,
+        slots: Vec<[u32; 4]>,
+    },
+}
+
+/// The slot of a blocked node in [`System::Nodes`].
+const BLOCKED: u32 = u32::MAX;
+
+impl System {
+    /// Whether row r has nothing to correct.
+    #[inline]
+    fn idle(&self, r: usize) -> bool {
+        match self {
+            System::Direct { idle, .. } => idle[r],
+            System::Nodes { .. } => false,
+        }
+    }
+
+    /// Solves A·λ = b in place for the `cols` right-hand sides stored one after the other in
+    /// `b` (each of the zone's row count), `shape` the rows' shape functions and `z` scratch.
+    fn solve(&mut self, b: &mut [f64], cols: usize, shape: &[OverlapDe], z: &mut Vec<f64>) {
+        match self {
+            System::Direct { a, .. } => a.solve_columns(b, cols),
+            System::Nodes { k, m, slots } => {
+                let (n, nk) = (m.len(), k.len());
+                z.clear();
+                z.resize(cols * nk, 0.0);
+                for j in 0..cols {
+                    let (b, z) = (&mut b[j * n..(j + 1) * n], &mut z[j * nk..(j + 1) * nk]);
+                    // y = D⁻¹·b, then Nᵀ·y, in row order
+                    for r in 0..n {
+                        b[r] *= m[r];
+                        for (&q, &l) in slots[r].iter().zip(&shape[r].shape) {
+                            if q != BLOCKED {
+                                z[q as usize] += l * b[r];
+                            }
+                        }
+                    }
+                }
+                if nk > 0 {
+                    k.solve_columns(z, cols);
+                }
+                for j in 0..cols {
+                    let (b, u) = (&mut b[j * n..(j + 1) * n], &z[j * nk..(j + 1) * nk]);
+                    for r in 0..n {
+                        let mut nu = 0.0;
+                        for (&q, &l) in slots[r].iter().zip(&shape[r].shape) {
+                            if q != BLOCKED {
+                                nu += l * u[q as usize];
+                            }
+                        }
+                        b[r] -= m[r] * nu;
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Barycentric coordinates below this are outside an element [-].
 const INSIDE: f64 = -1e-9;
 
@@ -54,20 +134,19 @@ pub struct BridgingZone {
     pub overlap: Vec<OverlapDe>,
     /// The constrained DEs' rows, in the order of `overlap`.
     pub des: Vec<u32>,
-    /// Which solver each component uses.
+    /// Which system each component uses.
     uses: [usize; 3],
-    /// The factored A of each distinct blocking pattern.
-    solvers: Vec<SpdSolver>,
-    /// Per solver: the rows whose A_ii is 0 (the DE and all its nodes blocked in that
-    /// component: nothing to correct).
-    idle: Vec<Vec<bool>>,
+    /// The factored system of each distinct blocking pattern.
+    systems: Vec<System>,
     /// The FE nodes the constraints touch, increasing, and for each its (row, N_ia) entries
     /// in row order (`touched[k]`'s are `entries[start[k]..start[k + 1]]`).
     touched: Vec<u32>,
     start: Vec<usize>,
     entries: Vec<(u32, f64)>,
-    /// Scratch: the three components' right-hand sides, then their multipliers.
+    /// Scratch: the three components' right-hand sides, then their multipliers; the node
+    /// system's right-hand sides.
     rhs: Vec<f64>,
+    scratch: Vec<f64>,
     /// Gravity [m/s²].
     gravity: V3,
     /// The multipliers of the last correction (impulses) [N·s].
@@ -301,12 +380,12 @@ impl BridgingZone {
             lambda: vec![[0.0; 3]; des.len()],
             des,
             uses: [0; 3],
-            solvers: vec![],
-            idle: vec![],
+            systems: vec![],
             touched: vec![],
             start: vec![0],
             entries: vec![],
             rhs: vec![],
+            scratch: vec![],
             gravity,
             violation: 0.0,
         };
@@ -340,7 +419,8 @@ impl BridgingZone {
         (de, fe)
     }
 
-    /// Assembles and factors A for each component (shared where the blocking is).
+    /// Assembles and factors the multiplier system of each component (shared where the
+    /// blocking is): the node system K, or A where a DE of the zone is blocked.
     fn factor(
         &mut self,
         m_de: &[f64],
@@ -371,6 +451,16 @@ impl BridgingZone {
                 continue;
             }
             let (inv_de, inv_fe) = &inv;
+            let what = format!(
+                "bridging zone {k} ({:?}) multipliers, component {c}",
+                self.part
+            );
+            self.uses[c] = seen.len();
+            if inv_de.iter().all(|&x| x > 0.0) {
+                self.systems.push(self.node_system(inv_de, inv_fe, &what)?);
+                seen.push(inv);
+                continue;
+            }
             let mut entries: Vec<(usize, usize, f64)> = (0..n).map(|r| (r, r, inv_de[r])).collect();
             for (&a, rows) in &rows_of {
                 let ia = inv_fe[a as usize];
@@ -391,16 +481,43 @@ impl BridgingZone {
             }
             let idle: Vec<bool> = diag.iter().map(|&d| d == 0.0).collect();
             entries.extend((0..n).filter(|&r| idle[r]).map(|r| (r, r, 1.0)));
-            let what = format!(
-                "bridging zone {k} ({:?}) multipliers, component {c}",
-                self.part
-            );
-            self.solvers.push(SpdSolver::factor(n, &entries, &what)?);
-            self.idle.push(idle);
-            self.uses[c] = seen.len();
+            let a = SpdSolver::factor(n, &entries, &what)?;
+            self.systems.push(System::Direct { a, idle });
             seen.push(inv);
         }
         Ok(())
+    }
+
+    /// The node system K = W⁻¹ + Nᵀ·D⁻¹·N over the free touched nodes (in increasing node
+    /// order), factored, for the inverse masses `inv_de` (rows, all > 0) and `inv_fe` (nodes).
+    fn node_system(&self, inv_de: &[f64], inv_fe: &[f64], what: &str) -> Result<System> {
+        let mut slot_of = std::collections::HashMap::new();
+        let mut entries = vec![];
+        for &a in &self.touched {
+            if inv_fe[a as usize] > 0.0 {
+                let q = slot_of.len();
+                slot_of.insert(a, q as u32);
+                entries.push((q, q, 1.0 / inv_fe[a as usize]));
+            }
+        }
+        let m: Vec<f64> = inv_de.iter().map(|&x| 1.0 / x).collect();
+        let slots: Vec<[u32; 4]> = self
+            .overlap
+            .iter()
+            .map(|o| o.nodes.map(|a| *slot_of.get(&a).unwrap_or(&BLOCKED)))
+            .collect();
+        for (r, (q, o)) in slots.iter().zip(&self.overlap).enumerate() {
+            for p in 0..4 {
+                for t in 0..=p {
+                    if q[p] != BLOCKED && q[t] != BLOCKED {
+                        let (i, j) = (q[p].max(q[t]), q[p].min(q[t]));
+                        entries.push((i as usize, j as usize, o.shape[p] * o.shape[t] * m[r]));
+                    }
+                }
+            }
+        }
+        let k = SpdSolver::factor(slot_of.len(), &entries, what)?;
+        Ok(System::Nodes { k, m, slots })
     }
 
     /// max_i |v_i − Σ_a N_ia·v_a| over the components, for velocities `v_de` (DE rows) and
@@ -453,9 +570,9 @@ impl VelocityCorrection for BridgingZone {
         let mut rhs = std::mem::take(&mut self.rhs);
         rhs.clear();
         for c in 0..3 {
-            let idle = &self.idle[self.uses[c]];
+            let sys = &self.systems[self.uses[c]];
             rhs.extend((0..n).map(|r| {
-                if idle[r] {
+                if sys.idle(r) {
                     0.0
                 } else {
                     self.row(r, c, a.vel[self.des[r] as usize], b.vel)
@@ -463,15 +580,18 @@ impl VelocityCorrection for BridgingZone {
             }));
         }
         let violation = rhs.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let mut z = std::mem::take(&mut self.scratch);
         if self.uses == [0; 3] {
-            self.solvers[0].solve_columns(&mut rhs, 3);
+            self.systems[0].solve(&mut rhs, 3, &self.overlap, &mut z);
         } else {
             for c in 0..3 {
-                self.solvers[self.uses[c]].solve(&mut rhs[c * n..(c + 1) * n]);
+                let b = &mut rhs[c * n..(c + 1) * n];
+                self.systems[self.uses[c]].solve(b, 1, &self.overlap, &mut z);
             }
         }
+        self.scratch = z;
         for c in 0..3 {
-            let (idle, lambda) = (&self.idle[self.uses[c]], &rhs[c * n..(c + 1) * n]);
+            let (sys, lambda) = (&self.systems[self.uses[c]], &rhs[c * n..(c + 1) * n]);
             let free = |blocked: u8| blocked & (DOF_X << c) == 0;
             let mut book = |m: f64, v: &mut V3, f: &V3, dv: f64| {
                 if ctx.track_energy {
@@ -486,7 +606,7 @@ impl VelocityCorrection for BridgingZone {
             for (r, &i) in self.des.iter().enumerate() {
                 let (i, l) = (i as usize, lambda[r]);
                 self.lambda[r][c] = l;
-                if l != 0.0 && !idle[r] && free(a.blocked[i]) {
+                if l != 0.0 && !sys.idle(r) && free(a.blocked[i]) {
                     book(a.mass[i], &mut a.vel[i], &a.force[i], -l / a.mass[i]);
                 }
             }
@@ -497,7 +617,7 @@ impl VelocityCorrection for BridgingZone {
                 }
                 let mut sum = 0.0;
                 for &(r, l) in &self.entries[self.start[k]..self.start[k + 1]] {
-                    if !idle[r as usize] {
+                    if !sys.idle(r as usize) {
                         sum += l * lambda[r as usize];
                     }
                 }
@@ -509,5 +629,105 @@ impl VelocityCorrection for BridgingZone {
         self.rhs = rhs;
         self.violation = violation;
         Ok(n as u64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A zone of 40 DEs in random elements of 12 nodes (random shape functions summing to 1,
+    /// random masses), the DE `blocked_de` blocked in y and node 3 in every component.
+    fn zone(blocked_de: usize) -> (BridgingZone, Vec<f64>, Vec<u8>, Vec<f64>, Vec<u8>) {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (n, nodes) = (40, 12u32);
+        let mut overlap = vec![];
+        for i in 0..n {
+            let first = (rnd() * (nodes - 3) as f64) as u32;
+            let l: [f64; 4] = std::array::from_fn(|_| 0.1 + rnd());
+            let sum: f64 = l.iter().sum();
+            overlap.push(OverlapDe {
+                id: i as u64,
+                nodes: [first, first + 1, first + 2, first + 3],
+                shape: l.map(|x| x / sum),
+                weight: 0.5,
+            });
+        }
+        let m_de: Vec<f64> = (0..n).map(|_| 0.01 + rnd()).collect();
+        let m_fe: Vec<f64> = (0..nodes).map(|_| 0.5 + rnd()).collect();
+        let mut b_de = vec![0u8; n];
+        b_de[blocked_de] = DOF_X << 1;
+        let mut b_fe = vec![0u8; nodes as usize];
+        b_fe[3] = 0b111;
+        let z = BridgingZone {
+            part: "p".into(),
+            overlap,
+            des: (0..n as u32).collect(),
+            uses: [0; 3],
+            systems: vec![],
+            touched: vec![],
+            start: vec![0],
+            entries: vec![],
+            rhs: vec![],
+            scratch: vec![],
+            gravity: [0.0; 3],
+            lambda: vec![[0.0; 3]; n],
+            violation: 0.0,
+        };
+        (z, m_de, b_de, m_fe, b_fe)
+    }
+
+    #[test]
+    fn the_node_system_and_a_itself_give_the_dense_solution() {
+        let (mut z, m_de, b_de, m_fe, b_fe) = zone(5);
+        z.factor(&m_de, &b_de, &m_fe, &b_fe, 0).unwrap();
+        // x and z through the node system, y (a DE blocked) through A
+        assert!(matches!(z.systems[z.uses[0]], System::Nodes { .. }));
+        assert!(matches!(z.systems[z.uses[1]], System::Direct { .. }));
+        assert_eq!(z.uses[0], z.uses[2]);
+        let n = z.des.len();
+        for c in 0..2 {
+            let (inv_de, inv_fe) = z.inverse_masses(c, &m_de, &b_de, &m_fe, &b_fe);
+            let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+            for i in 0..n {
+                a[(i, i)] += inv_de[i];
+                for j in 0..n {
+                    for (p, &na) in z.overlap[i].nodes.iter().enumerate() {
+                        for (q, &nb) in z.overlap[j].nodes.iter().enumerate() {
+                            if na == nb {
+                                a[(i, j)] += z.overlap[i].shape[p]
+                                    * z.overlap[j].shape[q]
+                                    * inv_fe[na as usize];
+                            }
+                        }
+                    }
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let exact = a
+                .clone()
+                .cholesky()
+                .unwrap()
+                .solve(&nalgebra::DVector::from_column_slice(&b));
+            let mut x = b.clone();
+            let mut scratch = vec![];
+            let overlap = z.overlap.clone();
+            z.systems[z.uses[c]].solve(&mut x, 1, &overlap, &mut scratch);
+            let scale = exact.amax();
+            for i in 0..n {
+                assert!(
+                    (x[i] - exact[i]).abs() <= 1e-11 * scale,
+                    "component {c}, row {i}: {} against {}",
+                    x[i],
+                    exact[i]
+                );
+            }
+        }
     }
 }

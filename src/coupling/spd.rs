@@ -2,21 +2,77 @@
 //! the multiplier system A = G·M⁻¹·Gᵀ of a bridging zone (constant while the overlap keeps its
 //! reference configuration), by faer's sparse Cholesky A = L·Lᵀ (fill-reducing ordering and
 //! symbolic factorisation once, numeric factorisation on [`SpdSolver::refactor`]). faer runs
-//! sequentially here (no rayon feature), so every solve gives the same bits whatever the thread
-//! count.
+//! sequentially here (`Par::Seq`), so every solve gives the same bits whatever the thread
+//! count. A solve reuses the solver's workspace: it allocates nothing (the systems are small
+//! and solved every step).
+
+use std::sync::Arc;
 
 use crate::core::error::{FracasError, Result};
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Par, Side};
 
 /// A factored SPD matrix.
-#[derive(Debug, Clone)]
 pub struct SpdSolver {
     n: usize,
-    symbolic: SymbolicLlt<usize>,
-    llt: Llt<usize, f64>,
+    symbolic: Arc<SymbolicCholesky<usize>>,
+    /// The values of the factor L.
+    values: Vec<f64>,
+    /// The solves' workspace, and the right-hand-side count it is sized for.
+    scratch: MemBuffer,
+    columns: usize,
+}
+
+impl std::fmt::Debug for SpdSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpdSolver")
+            .field("n", &self.n)
+            .field("factor_values", &self.values.len())
+            .finish()
+    }
+}
+
+impl Clone for SpdSolver {
+    fn clone(&self) -> SpdSolver {
+        SpdSolver {
+            n: self.n,
+            symbolic: self.symbolic.clone(),
+            values: self.values.clone(),
+            scratch: workspace(&self.symbolic, self.columns),
+            columns: self.columns,
+        }
+    }
+}
+
+/// The workspace of a solve with `columns` right-hand sides.
+fn workspace(symbolic: &SymbolicCholesky<usize>, columns: usize) -> MemBuffer {
+    MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(columns, Par::Seq))
+}
+
+/// The values of the factor L of `a` (lower triangle) on `symbolic`'s pattern.
+fn numeric(
+    symbolic: &SymbolicCholesky<usize>,
+    a: &SparseColMat<usize, f64>,
+    what: &str,
+) -> Result<Vec<f64>> {
+    let mut values = vec![0.0; symbolic.len_val()];
+    let mut stack = MemBuffer::new(
+        symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+    );
+    symbolic
+        .factorize_numeric_llt(
+            &mut values,
+            a.as_ref(),
+            Side::Lower,
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut stack),
+            Default::default(),
+        )
+        .map_err(|e| not_spd(what, e))?;
+    Ok(values)
 }
 
 /// The lower triangle of an n×n matrix from its entries (row, column, value), row ≥ column;
@@ -66,18 +122,28 @@ impl SpdSolver {
     /// `what`.
     pub fn factor(n: usize, entries: &[(usize, usize, f64)], what: &str) -> Result<SpdSolver> {
         let a = lower(n, entries, what)?;
-        let symbolic =
-            SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| not_spd(what, e))?;
-        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
-            .map_err(|e| not_spd(what, e))?;
-        Ok(SpdSolver { n, symbolic, llt })
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            Default::default(),
+            Default::default(),
+        )
+        .map_err(|e| not_spd(what, e))?;
+        let values = numeric(&symbolic, &a, what)?;
+        let columns = 3;
+        Ok(SpdSolver {
+            n,
+            scratch: workspace(&symbolic, columns),
+            symbolic: Arc::new(symbolic),
+            values,
+            columns,
+        })
     }
 
     /// Factors new values with the same pattern (the symbolic factorisation is kept).
     pub fn refactor(&mut self, entries: &[(usize, usize, f64)], what: &str) -> Result<()> {
         let a = lower(self.n, entries, what)?;
-        self.llt = Llt::try_new_with_symbolic(self.symbolic.clone(), a.as_ref(), Side::Lower)
-            .map_err(|e| not_spd(what, e))?;
+        self.values = numeric(&self.symbolic, &a, what)?;
         Ok(())
     }
 
@@ -92,16 +158,24 @@ impl SpdSolver {
     }
 
     /// Solves A·x = b in place (`b` becomes x), for `b` of length n.
-    pub fn solve(&self, b: &mut [f64]) {
+    pub fn solve(&mut self, b: &mut [f64]) {
         self.solve_columns(b, 1);
     }
 
     /// Solves A·X = B in place for the `k` columns of B, stored one after the other in `b`
     /// (length k·n): one sweep of the factor for all of them.
-    pub fn solve_columns(&self, b: &mut [f64], k: usize) {
+    pub fn solve_columns(&mut self, b: &mut [f64], k: usize) {
         assert_eq!(b.len(), k * self.n, "right-hand sides of the system's order");
-        self.llt
-            .solve_in_place(MatMut::from_column_major_slice_mut(b, self.n, k));
+        if k > self.columns {
+            self.scratch = workspace(&self.symbolic, k);
+            self.columns = k;
+        }
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(b, self.n, k),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+        );
     }
 }
 

@@ -81,10 +81,12 @@ def test_usage_and_run_errors_are_one_line(tmp_path):
 
 def test_stability_suite_command_prints_its_table_and_passes(tmp_path):
     out = tmp_path / "table.md"
-    r = run_cli("stability", "--small", "--out", out)
+    # one case, the one the command runs under MPI (the whole suite runs in the Rust tests,
+    # tests/stability.rs)
+    r = run_cli("stability", "--small", "--only", "on 2 ranks", "--out", out)
     assert r.returncode == 0, r.stdout + r.stderr
     rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and "---" not in line][1:]
-    assert len(rows) == 21 and all("| pass |" in row for row in rows), r.stdout
+    assert len(rows) == 1 and all("| pass |" in row for row in rows), r.stdout
     assert out.read_text() in r.stdout + "\n"
     assert "the 200 m/s impact on 2 ranks" in rows[-1] and "| yes |" in rows[-1]
 

@@ -243,3 +243,18 @@ def test_a_de_line_bridged_into_a_tet_cube_exchanges_its_momentum_exactly():
     assert np.abs(momentum() - p0).max() <= 1e-12 * abs(p0[0]), (momentum(), p0)
     assert sim.energy()["balance_error"] < 1e-4, sim.energy()
     assert np.abs(sim.fe.velocities[:, 0]).max() > 0
+
+
+def test_the_bridged_bar_example_builds_from_yade_and_gmsh_and_passes_the_wave(tmp_path):
+    """examples/bridged_bar.py: a YADE packing and a gmsh mesh joined in a few lines."""
+    pytest.importorskip("gmsh")
+    from conftest import run_yade
+    r = run_yade("examples/bridged_bar.py", "--steps", 4000, "--frames", 2, "--out", tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    line = next(x for x in r.stdout.splitlines() if x.startswith("t = "))
+    balance = float(line.split("balance error ")[1].split()[0])
+    kin = float(line.split("kinetic energy of the block ")[1].split()[0])
+    assert balance < 1e-6 and kin > 0, line
+    vtu = sorted(tmp_path.glob("fe_tet4*.vtu"))
+    assert vtu and b"bridging_weight" in vtu[-1].read_bytes()
+    assert b"bridging_weight" in sorted(tmp_path.glob("des*.vtu"))[-1].read_bytes()
