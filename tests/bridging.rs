@@ -259,6 +259,18 @@ fn bad_zones_are_named_errors() {
         e.contains("inside no element") && e.contains("fe.bridges[0]"),
         "{e}"
     );
+    // an overlap beyond the DEs' end
+    let mut sc = coupled(|_| [0.0; 3]);
+    sc.fe.bridges[0].ramp = Ramp::Planes {
+        origin: [0.4, 0.0, 0.0],
+        normal: [1.0, 0.0, 0.0],
+        width: WIDTH,
+    };
+    let e = err(sc);
+    assert!(
+        e.contains("fe.bridges[0].ramp") && e.contains("no DE where eta > 0"),
+        "{e}"
+    );
     let mut sc = coupled(|_| [0.0; 3]);
     sc.settings.damping = 0.2;
     assert!(err(sc).contains("settings.damping"));

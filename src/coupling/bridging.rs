@@ -329,6 +329,16 @@ impl BridgingZone {
         } else {
             spec.overlap.clone()
         };
+        // (a DE where η > 0 inside an element has a node of it where η > 0 too: an affine
+        // ramp is largest at a vertex, so an overlap with DEs and no node cannot pass here)
+        if overlap.is_empty() {
+            return Err(FracasError::scene(
+                field("ramp"),
+                None,
+                format!("{:?}: no DE where eta > 0", spec.ramp),
+                format!("an overlap holding DEs (eta > 0 at their centres) inside {:?}", spec.part),
+            ));
+        }
         let s = &de.spheres;
         let row_of: std::collections::HashMap<u64, u32> =
             s.id.iter()
