@@ -384,8 +384,21 @@ impl BridgingZone {
             })
             .collect();
         fe.weigh(g, elem_w, &node_w);
-        let mut z = BridgingZone {
-            part: spec.part.clone(),
+        let mut z = BridgingZone::unfactored(spec.part.clone(), overlap, des, gravity);
+        z.factor(
+            &de.spheres.mass,
+            &de.spheres.blocked,
+            &fe.mass,
+            &fe.blocked,
+            k,
+        )?;
+        Ok(z)
+    }
+
+    /// The zone of the DEs at rows `des` tied as `overlap` says, before [`BridgingZone::factor`].
+    fn unfactored(part: String, overlap: Vec<OverlapDe>, des: Vec<u32>, gravity: V3) -> Self {
+        BridgingZone {
+            part,
             overlap,
             lambda: vec![[0.0; 3]; des.len()],
             des,
@@ -398,15 +411,7 @@ impl BridgingZone {
             scratch: vec![],
             gravity,
             violation: 0.0,
-        };
-        z.factor(
-            &de.spheres.mass,
-            &de.spheres.blocked,
-            &fe.mass,
-            &fe.blocked,
-            k,
-        )?;
-        Ok(z)
+        }
     }
 
     /// The inverse masses of component c of the zone's DEs and of every FE node (0 where
@@ -650,12 +655,7 @@ mod tests {
     /// random masses), the DE `blocked_de` blocked in y and node 3 in every component.
     fn zone(blocked_de: usize) -> (BridgingZone, Vec<f64>, Vec<u8>, Vec<f64>, Vec<u8>) {
         let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = || crate::suite::scenes::lcg(&mut seed);
         let (n, nodes) = (40, 12u32);
         let mut overlap = vec![];
         for i in 0..n {
@@ -675,21 +675,7 @@ mod tests {
         b_de[blocked_de] = DOF_X << 1;
         let mut b_fe = vec![0u8; nodes as usize];
         b_fe[3] = 0b111;
-        let z = BridgingZone {
-            part: "p".into(),
-            overlap,
-            des: (0..n as u32).collect(),
-            uses: [0; 3],
-            systems: vec![],
-            touched: vec![],
-            start: vec![0],
-            entries: vec![],
-            rhs: vec![],
-            scratch: vec![],
-            gravity: [0.0; 3],
-            lambda: vec![[0.0; 3]; n],
-            violation: 0.0,
-        };
+        let z = BridgingZone::unfactored("p".into(), overlap, (0..n as u32).collect(), [0.0; 3]);
         (z, m_de, b_de, m_fe, b_fe)
     }
 
