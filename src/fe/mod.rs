@@ -203,6 +203,8 @@ pub struct FeSystem {
     pub bodies: Vec<RigidBody>,
     /// The configuration of the last critical-time-step estimate ([`tripwire`]).
     anchor: tripwire::Anchor,
+    /// Scratch of the tripwire: the nodes' displacements since the anchor [m].
+    moved: Vec<V3>,
     /// The elements' critical time step at t = 0 (the reference of [`COLLAPSE`]) [s].
     pub dt_crit0: f64,
 }
@@ -995,7 +997,8 @@ impl Subsystem for FeSystem {
             return None;
         }
         let a = &self.anchor;
-        let motion = tripwire::largest_relative_motion(&self.groups, &self.pos, &a.pos);
+        let motion =
+            tripwire::largest_relative_motion(&self.groups, &self.pos, &a.pos, &mut self.moved);
         (motion != 0.0).then(|| tripwire::bound(a, motion, wave))
     }
 

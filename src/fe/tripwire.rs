@@ -36,8 +36,18 @@ pub struct Anchor {
 
 /// The largest D_e (module doc) of the deformable, uneroded elements of `groups`, with the
 /// nodes at `pos` and at `anchor` [m]: the same bits whatever the thread count (a maximum).
-pub fn largest_relative_motion(groups: &[Group], pos: &[V3], anchor: &[V3]) -> f64 {
-    let moved = |i: u32| sub(pos[i as usize], anchor[i as usize]);
+/// `scratch` receives the nodes' displacements, each computed once rather than once per
+/// element holding the node.
+pub fn largest_relative_motion(
+    groups: &[Group],
+    pos: &[V3],
+    anchor: &[V3],
+    scratch: &mut Vec<V3>,
+) -> f64 {
+    scratch.clear();
+    scratch.extend(pos.iter().zip(anchor).map(|(&x, &a)| sub(x, a)));
+    let du: &[V3] = scratch;
+    let moved = |i: u32| du[i as usize];
     let mut largest = 0.0f64;
     for g in groups.iter().filter(|g| !g.rigid && !g.is_empty()) {
         let k = g.kind.nodes();
@@ -107,11 +117,11 @@ mod tests {
             let anchor = Anchor { dt_crit: dt0, pos: x0.clone() };
             let moved: Vec<V3> = x0.iter().map(|p| [p[0] + 0.3, p[1] - 0.2, p[2]]).collect();
             // (to the round-off of the coordinates, 0.3 m + 0.1 m)
-            assert!(largest_relative_motion(std::slice::from_ref(&g), &moved, &x0) < 1e-15);
+            assert!(largest_relative_motion(std::slice::from_ref(&g), &moved, &x0, &mut vec![]) < 1e-15);
             // the bar squeezed along y by 1 % … 40 %: the bound stays below the exact value
             for s in [0.01, 0.05, 0.2, 0.4] {
                 let x: Vec<V3> = x0.iter().map(|p| [p[0], p[1] * (1.0 - s), p[2]]).collect();
-                let d = largest_relative_motion(std::slice::from_ref(&g), &x, &x0);
+                let d = largest_relative_motion(std::slice::from_ref(&g), &x, &x0, &mut vec![]);
                 let exact = g.critical_dt(&x).0;
                 let b = bound(&anchor, d, wave);
                 assert!(b <= exact, "{kind:?} squeezed {s}: bound {b:e} > exact {exact:e}");
@@ -119,7 +129,7 @@ mod tests {
             }
             let mut nan = x0.clone();
             nan[3][1] = f64::NAN;
-            let d = largest_relative_motion(std::slice::from_ref(&g), &nan, &x0);
+            let d = largest_relative_motion(std::slice::from_ref(&g), &nan, &x0, &mut vec![]);
             assert_eq!(bound(&anchor, d, wave), f64::MIN_POSITIVE);
         }
     }
