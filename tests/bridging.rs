@@ -271,6 +271,17 @@ fn bad_zones_are_named_errors() {
         e.contains("fe.bridges[0].ramp") && e.contains("no DE where eta > 0"),
         "{e}"
     );
+    // every DE held in y, the nodes free: 90 constraints in y on the 48 nodes' y
+    let mut sc = coupled(|_| [0.0; 3]);
+    for b in &mut sc.spheres.blocked {
+        *b |= 0b10;
+    }
+    let e = err(sc);
+    eprintln!("{e}");
+    assert!(
+        e.contains("fe.bridges[0]") && e.contains("singular multiplier system in component 1"),
+        "{e}"
+    );
     let mut sc = coupled(|_| [0.0; 3]);
     sc.settings.damping = 0.2;
     assert!(err(sc).contains("settings.damping"));

@@ -121,6 +121,29 @@ impl System {
     }
 }
 
+/// The rows of a factored A (`entries`: its lower triangle) along which it is singular to
+/// working precision, worst first: A·x = A·e solved for a fixed e of entries in [0.5, 1.5]
+/// gives x = e to round-off where A is well conditioned, and errors of order 1 along its null
+/// space (empty: none above 1e-6).
+fn dependent_rows(a: &mut SpdSolver, entries: &[(usize, usize, f64)]) -> Vec<usize> {
+    let n = a.len();
+    let e: Vec<f64> = (0..n).map(|r| 1.0 + 0.5 * (r as f64 * 0.618).sin()).collect();
+    let mut x = vec![0.0; n];
+    for &(r, q, v) in entries {
+        x[r] += v * e[q];
+        if r != q {
+            x[q] += v * e[r];
+        }
+    }
+    a.solve(&mut x);
+    let mut bad: Vec<(f64, usize)> = (0..n)
+        .map(|r| ((x[r] - e[r]).abs(), r))
+        .filter(|&(d, _)| !(d <= 1e-6))
+        .collect();
+    bad.sort_by(|p, q| q.0.total_cmp(&p.0).then(p.1.cmp(&q.1)));
+    bad.into_iter().map(|(_, r)| r).collect()
+}
+
 /// Barycentric coordinates below this are outside an element [-].
 const INSIDE: f64 = -1e-9;
 
@@ -143,9 +166,9 @@ pub struct BridgingZone {
     touched: Vec<u32>,
     start: Vec<usize>,
     entries: Vec<(u32, f64)>,
-    /// Scratch: the three components' right-hand sides, then their multipliers; the node
-    /// system's right-hand sides.
+    /// Scratch: the three components' right-hand sides, then their multipliers.
     rhs: Vec<f64>,
+    /// Scratch: the node system's right-hand sides, then its solutions.
     scratch: Vec<f64>,
     /// Gravity [m/s²].
     gravity: V3,
@@ -496,7 +519,28 @@ impl BridgingZone {
             }
             let idle: Vec<bool> = diag.iter().map(|&d| d == 0.0).collect();
             entries.extend((0..n).filter(|&r| idle[r]).map(|r| (r, r, 1.0)));
-            let a = SpdSolver::factor(n, &entries, &what)?;
+            let blocked: Vec<usize> = (0..n).filter(|&r| inv_de[r] == 0.0 && !idle[r]).collect();
+            let singular = |rows: &[usize]| {
+                let ids: Vec<u64> = rows.iter().take(8).map(|&r| self.overlap[r].id).collect();
+                FracasError::scene(
+                    format!("fe.bridges[{k}]"),
+                    ids.first().copied(),
+                    format!(
+                        "a singular multiplier system in component {c} (part {:?}): the DEs \
+                         {ids:?} ({} in all) are held in that component, and the free nodes \
+                         of their elements cannot meet that many constraints",
+                        self.part,
+                        rows.len()
+                    ),
+                    "no more DEs blocked in a component than the free nodes of their \
+                     elements can follow (free them, or block those nodes too)",
+                )
+            };
+            let mut a = SpdSolver::factor(n, &entries, &what).map_err(|_| singular(&blocked))?;
+            let dependent = dependent_rows(&mut a, &entries);
+            if !dependent.is_empty() {
+                return Err(singular(&dependent));
+            }
             self.systems.push(System::Direct { a, idle });
             seen.push(inv);
         }
