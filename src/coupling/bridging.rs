@@ -127,7 +127,9 @@ impl System {
 /// space (empty: none above 1e-6).
 fn dependent_rows(a: &mut SpdSolver, entries: &[(usize, usize, f64)]) -> Vec<usize> {
     let n = a.len();
-    let e: Vec<f64> = (0..n).map(|r| 1.0 + 0.5 * (r as f64 * 0.618).sin()).collect();
+    let e: Vec<f64> = (0..n)
+        .map(|r| 1.0 + 0.5 * (r as f64 * 0.618).sin())
+        .collect();
     let mut x = vec![0.0; n];
     for &(r, q, v) in entries {
         x[r] += v * e[q];
@@ -138,7 +140,7 @@ fn dependent_rows(a: &mut SpdSolver, entries: &[(usize, usize, f64)]) -> Vec<usi
     a.solve(&mut x);
     let mut bad: Vec<(f64, usize)> = (0..n)
         .map(|r| ((x[r] - e[r]).abs(), r))
-        .filter(|&(d, _)| !(d <= 1e-6))
+        .filter(|&(d, _)| d > 1e-6 || d.is_nan())
         .collect();
     bad.sort_by(|p, q| q.0.total_cmp(&p.0).then(p.1.cmp(&q.1)));
     bad.into_iter().map(|(_, r)| r).collect()
@@ -359,7 +361,10 @@ impl BridgingZone {
                 field("ramp"),
                 None,
                 format!("{:?}: no DE where eta > 0", spec.ramp),
-                format!("an overlap holding DEs (eta > 0 at their centres) inside {:?}", spec.part),
+                format!(
+                    "an overlap holding DEs (eta > 0 at their centres) inside {:?}",
+                    spec.part
+                ),
             ));
         }
         let s = &de.spheres;
@@ -721,6 +726,26 @@ mod tests {
         b_fe[3] = 0b111;
         let z = BridgingZone::unfactored("p".into(), overlap, (0..n as u32).collect(), [0.0; 3]);
         (z, m_de, b_de, m_fe, b_fe)
+    }
+
+    #[test]
+    fn with_every_node_held_the_des_take_the_nodes_velocity() {
+        // K is empty: λ = m·G·v*, each DE's velocity becomes its element's (held) one
+        let (mut z, m_de, _, m_fe, _) = zone(0);
+        let (b_de, b_fe) = (vec![0u8; m_de.len()], vec![0b111u8; m_fe.len()]);
+        z.factor(&m_de, &b_de, &m_fe, &b_fe, 0).unwrap();
+        let b: Vec<f64> = (0..m_de.len()).map(|i| 0.1 * i as f64).collect();
+        let mut x = b.clone();
+        let overlap = z.overlap.clone();
+        z.systems[0].solve(&mut x, 1, &overlap, &mut vec![]);
+        for i in 0..b.len() {
+            // (m is 1/(1/m): to an ulp)
+            assert!(
+                (x[i] - m_de[i] * b[i]).abs() <= 1e-15 * m_de[i] * b[i],
+                "{i}: {}",
+                x[i]
+            );
+        }
     }
 
     #[test]

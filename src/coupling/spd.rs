@@ -58,9 +58,8 @@ fn numeric(
     what: &str,
 ) -> Result<Vec<f64>> {
     let mut values = vec![0.0; symbolic.len_val()];
-    let mut stack = MemBuffer::new(
-        symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-    );
+    let mut stack =
+        MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()));
     symbolic
         .factorize_numeric_llt(
             &mut values,
@@ -165,7 +164,11 @@ impl SpdSolver {
     /// Solves A·X = B in place for the `k` columns of B, stored one after the other in `b`
     /// (length k·n): one sweep of the factor for all of them.
     pub fn solve_columns(&mut self, b: &mut [f64], k: usize) {
-        assert_eq!(b.len(), k * self.n, "right-hand sides of the system's order");
+        assert_eq!(
+            b.len(),
+            k * self.n,
+            "right-hand sides of the system's order"
+        );
         if k > self.columns {
             self.scratch = workspace(&self.symbolic, k);
             self.columns = k;

@@ -103,8 +103,15 @@ mod tests {
     use crate::scene::fe::{tet_block, ElementKind};
 
     fn group_and_nodes(kind: ElementKind) -> (Group, Vec<V3>) {
-        let fe = tet_block("b", [0.0; 3], [0.1, 0.02, 0.02], [5, 1, 1], kind, SolidMat::elastic(7850.0, 210e9, 0.3))
-            .unwrap();
+        let fe = tet_block(
+            "b",
+            [0.0; 3],
+            [0.1, 0.02, 0.02],
+            [5, 1, 1],
+            kind,
+            SolidMat::elastic(7850.0, 210e9, 0.3),
+        )
+        .unwrap();
         (Group::new(&fe.parts[0], 0, 0), fe.nodes)
     }
 
@@ -114,17 +121,25 @@ mod tests {
             let (g, x0) = group_and_nodes(kind);
             let (dt0, _) = g.critical_dt(&x0);
             let wave = g.mat.wave_speed();
-            let anchor = Anchor { dt_crit: dt0, pos: x0.clone() };
+            let anchor = Anchor {
+                dt_crit: dt0,
+                pos: x0.clone(),
+            };
             let moved: Vec<V3> = x0.iter().map(|p| [p[0] + 0.3, p[1] - 0.2, p[2]]).collect();
             // (to the round-off of the coordinates, 0.3 m + 0.1 m)
-            assert!(largest_relative_motion(std::slice::from_ref(&g), &moved, &x0, &mut vec![]) < 1e-15);
+            assert!(
+                largest_relative_motion(std::slice::from_ref(&g), &moved, &x0, &mut vec![]) < 1e-15
+            );
             // the bar squeezed along y by 1 % … 40 %: the bound stays below the exact value
             for s in [0.01, 0.05, 0.2, 0.4] {
                 let x: Vec<V3> = x0.iter().map(|p| [p[0], p[1] * (1.0 - s), p[2]]).collect();
                 let d = largest_relative_motion(std::slice::from_ref(&g), &x, &x0, &mut vec![]);
                 let exact = g.critical_dt(&x).0;
                 let b = bound(&anchor, d, wave);
-                assert!(b <= exact, "{kind:?} squeezed {s}: bound {b:e} > exact {exact:e}");
+                assert!(
+                    b <= exact,
+                    "{kind:?} squeezed {s}: bound {b:e} > exact {exact:e}"
+                );
                 assert!(exact < dt0);
             }
             let mut nan = x0.clone();
