@@ -769,45 +769,48 @@ impl ContactSystem {
         l
     }
 
-    /// The smallest critical time step of the penalty springs of the rows in contact, and of
-    /// those among them that formed at this step (None: none) [s].
-    fn spring_dt(&self, de: &Spheres, fe: &FeSystem) -> (f64, Option<f64>) {
+    /// The smallest critical time step 2/√(k·W) of the penalty springs of the rows in contact
+    /// (`formed_only`: of those that formed at this step, the others skipped before their W
+    /// is computed); None: no such row [s].
+    fn spring_dt(&self, de: &Spheres, fe: &FeSystem, formed_only: bool) -> Option<f64> {
         let penalty = matches!(&self.spec, Some(s) if s.method == ContactMethod::Penalty);
-        let (mut all, mut formed) = (f64::INFINITY, None::<f64>);
         if !penalty {
-            return (all, formed);
+            return None;
         }
-        let touching: Vec<Row> = self.rows.iter().filter(|r| r.gap < 0.0).copied().collect();
-        let m = self.members(&touching);
+        let last = &self.state.last;
+        let formed = |r: &Row| {
+            last.binary_search_by_key(&(r.point, r.face), |a| (a.point, a.face))
+                .is_err()
+        };
+        let rows: Vec<Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.gap < 0.0 && (!formed_only || formed(r)))
+            .copied()
+            .collect();
+        let m = self.members(&rows);
         let inertia = |k: usize| fe.bodies[m.bodies[k] as usize].world_inverse_inertia();
-        for r in &touching {
+        let mut least = None::<f64>;
+        for r in &rows {
             // W = n·M_a⁻¹·n + n·M_b⁻¹·n of the row's sides
             let w = self.local(r, &m, de, fe, &inertia).wn;
-            if w <= 0.0 {
-                continue;
-            }
-            let dt = 2.0 / (r.k * w).sqrt();
-            all = all.min(dt);
-            let key = (r.point, r.face);
-            let last = &self.state.last;
-            if last
-                .binary_search_by_key(&key, |a| (a.point, a.face))
-                .is_err()
-            {
-                formed = Some(formed.map_or(dt, |f| f.min(dt)));
+            if w > 0.0 {
+                let dt = 2.0 / (r.k * w).sqrt();
+                least = Some(least.map_or(dt, |l| l.min(dt)));
             }
         }
-        (all, formed)
+        least
     }
 
     /// The critical time step of the penalty springs in contact (∞: none) [s].
     pub fn dt_crit(&self, de: &Spheres, fe: &FeSystem) -> f64 {
-        self.spring_dt(de, fe).0
+        self.spring_dt(de, fe, false).unwrap_or(f64::INFINITY)
     }
 
-    /// The critical time step of the penalty springs that formed at this step (None: none) [s].
+    /// The critical time step of the penalty springs that formed at this step (None: none) [s]:
+    /// the check's tripwire, made at every step, so the rows in contact before are skipped.
     pub fn formed_dt_crit(&self, de: &Spheres, fe: &FeSystem) -> Option<f64> {
-        self.spring_dt(de, fe).1
+        self.spring_dt(de, fe, true)
     }
 
     /// The rows' forces with the step's `dt` (and the last, `dt_prev`), added to the DEs'
