@@ -6,7 +6,7 @@
 use fracas::core::vec3::V3;
 use fracas::laws::solid::SolidMat;
 use fracas::scene::bridging::{BridgeSpec, Ramp};
-use fracas::scene::fe::{tet_block, ElementKind, FeCondition, NodeSet};
+use fracas::scene::fe::{tet_block, ElementKind, FeCondition, FeScene, NodeSet};
 use fracas::scene::Scene;
 use fracas::simulation::{SimOptions, Simulation};
 use fracas::suite::scenes::{concrete, R0};
@@ -289,6 +289,16 @@ fn bad_zones_are_named_errors() {
     let again = sc.fe.bridges[0].clone();
     sc.fe.bridges.push(again);
     assert!(err(sc).contains("one zone per part"));
+}
+
+/// A T4 block `name` from `lo` to `hi` in `cells`, its node sets named `<name>_xmin` …, so
+/// that two blocks merge into one scene.
+fn named_block(name: &str, lo: V3, hi: V3, cells: [usize; 3], mat: &SolidMat) -> FeScene {
+    let mut fe = tet_block(name, lo, hi, cells, ElementKind::Tet4, mat.clone()).unwrap();
+    for s in &mut fe.node_sets {
+        s.name = format!("{name}_{}", s.name);
+    }
+    fe
 }
 
 /// The Kn of a link between two concrete DEs of radius R0 and the mass of one of them.
@@ -598,19 +608,7 @@ fn the_coupling_share_of_a_10k_de_block_joined_to_tets_on_two_faces() {
     let side = 14.0 * a;
     let mat = SolidMat::elastic(2400.0, 30e9, 0.2);
     let block = |name: &str, x0: f64, x1: f64| {
-        let mut fe = tet_block(
-            name,
-            [x0, -a, -a],
-            [x1, side, side],
-            [7, 15, 15],
-            ElementKind::Tet4,
-            mat.clone(),
-        )
-        .unwrap();
-        for s in &mut fe.node_sets {
-            s.name = format!("{name}_{}", s.name);
-        }
-        fe
+        named_block(name, [x0, -a, -a], [x1, side, side], [7, 15, 15], &mat)
     };
     let mut fe = block("left", -5.0 * a, 2.0 * a);
     fe.merge(block("right", side - 2.0 * a, side + 5.0 * a));
@@ -663,19 +661,8 @@ fn static_elongation(des: bool, width: usize) -> (f64, f64) {
     }
     let block = |name: &str, x0: f64, x1: f64| {
         let cells = ((x1 - x0) / h).round() as usize;
-        let mut fe = tet_block(
-            name,
-            [x0, -0.5 * a, -0.5 * a],
-            [x1, 0.5 * a, 0.5 * a],
-            [cells, 1, 1],
-            ElementKind::Tet4,
-            mat.clone(),
-        )
-        .unwrap();
-        for s in &mut fe.node_sets {
-            s.name = format!("{name}_{}", s.name);
-        }
-        fe
+        let (lo, hi) = ([x0, -0.5 * a, -0.5 * a], [x1, 0.5 * a, 0.5 * a]);
+        named_block(name, lo, hi, [cells, 1, 1], &mat)
     };
     let mut sc = Scene::default();
     sc.settings.gravity = [0.0; 3];
